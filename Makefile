@@ -1,0 +1,42 @@
+# Thin wrapper around CMake. `make demo` and `make check` install the Debian packages first.
+BUILD    ?= build
+SANITIZE ?= 0
+WERROR   ?= 0
+PREFIX   ?= /usr/local
+JOBS     ?= $(shell nproc)
+
+ifeq ($(SANITIZE),1)
+  BUILD := build-sanitize
+  CMAKE_FLAGS += -DPL_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
+endif
+ifeq ($(WERROR),1)
+  CMAKE_FLAGS += -DPL_WERROR=ON
+endif
+
+.PHONY: all deps build demo check bench install clean fuzz
+
+all: build
+
+deps:
+	@scripts/install-deps
+
+$(BUILD)/Makefile: CMakeLists.txt
+	cmake -S . -B $(BUILD) $(CMAKE_FLAGS) -DCMAKE_INSTALL_PREFIX=$(PREFIX)
+
+build: $(BUILD)/Makefile
+	cmake --build $(BUILD) -j $(JOBS)
+
+demo: deps build
+	OPENBLAS_NUM_THREADS=1 scripts/demo $(BUILD)/piezolink
+
+check: deps build
+	cd $(BUILD) && OPENBLAS_NUM_THREADS=1 ctest --output-on-failure -j $(JOBS)
+
+bench: deps build
+	OPENBLAS_NUM_THREADS=1 bench/run $(BUILD)
+
+install: build
+	cmake --install $(BUILD)
+
+clean:
+	rm -rf build build-sanitize build-fuzz report

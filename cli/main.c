@@ -1,0 +1,39 @@
+/* piezolink: sub-command dispatch. */
+#include "cli.h"
+
+#include <string.h>
+
+static const cli_command commands[] = {
+    {"params", "print the parameters and every derived quantity", cmd_params},
+};
+static const int n_commands = (int)(sizeof commands / sizeof commands[0]);
+
+static void usage(FILE *out)
+{
+    fprintf(out, "usage: piezolink COMMAND [OPTIONS]   (piezolink COMMAND --help for its options)\n\n"
+                 "Models and simulates a smart materials robot: a flexible link on a motor hub covered\n"
+                 "by piezoelectric layers (Ge, Lee and Gong). Commands:\n");
+    for (int i = 0; i < n_commands; i++) fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
+    fprintf(out, "\n  --help      this text\n  --version   print the version\n"
+                 "Exit status: 0 ok, 1 runtime failure, 2 bad usage or input.\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return CLI_OK;
+    }
+    if (!strcmp(argv[1], "--version")) {
+        printf("piezolink %s\n", pl_version());
+        return CLI_OK;
+    }
+    for (int i = 0; i < n_commands; i++)
+        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 1, argv + 1);
+    cli_fail(CLI_USAGE, "unknown command '%s' (try piezolink --help)", argv[1]);
+    return CLI_USAGE;
+}

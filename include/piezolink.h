@@ -1,0 +1,328 @@
+/* piezolink: dynamic models of a smart materials robot (one flexible link on a motor hub,
+ * covered above and below by piezoelectric layers), after Ge, Lee and Gong, "Dynamic Modeling
+ * of a Smart Materials Robot". The one public header; every public name starts with pl_.
+ *
+ * Conventions: SI units everywhere (m, kg, s, N, V, rad); frequencies in Hz unless a name says
+ * rad_s. Functions return a pl_status and, when `err` is not NULL, fill it with a one-line
+ * message. The library never prints and never exits. Objects are built once (a model, pl_system)
+ * and used read-only by the solvers; everything that evolves lives in the caller's arrays.
+ */
+#ifndef PIEZOLINK_H
+#define PIEZOLINK_H
+
+#include <stddef.h>
+
+#ifdef __cplusplus
+extern "C" {
+#endif
+
+/* ------------------------------------------------------------------------------------------ */
+/* Status, errors, memory                                                                      */
+/* ------------------------------------------------------------------------------------------ */
+
+typedef enum pl_status {
+    PL_OK = 0,
+    PL_E_INVALID,      /* a parameter, option or input is out of its allowed range */
+    PL_E_NOMEM,        /* an allocation failed, or the model would not fit in memory */
+    PL_E_IO,           /* a file could not be read or written */
+    PL_E_NUMERIC,      /* singular matrix, NaN/Inf, a root finder that did not converge */
+    PL_E_SOLVER,       /* the time integrator failed (a diverging open loop, say) */
+    PL_E_INTERRUPTED,  /* stopped by the caller (pl_sim_options.stop flag) */
+    PL_E_EXTERNAL      /* an outside program (gnuplot) is missing or failed */
+} pl_status;
+
+#define PL_ERROR_LEN 512
+typedef struct pl_error {
+    pl_status status;
+    char message[PL_ERROR_LEN];
+} pl_error;
+
+const char *pl_version(void);
+const char *pl_status_name(pl_status s);
+
+/* Allocator hook (the one process-wide setting, as in Box2D): every allocation the library makes
+ * goes through it. Set it before building objects; NULL functions restore malloc/free. */
+typedef void *(*pl_alloc_fn)(size_t size, void *user);
+typedef void (*pl_free_fn)(void *ptr, void *user);
+void pl_set_allocator(pl_alloc_fn alloc_fn, pl_free_fn free_fn, void *user);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Parameters (params.c): the paper's Table 1 and what follows from it                        */
+/* ------------------------------------------------------------------------------------------ */
+
+#define PL_MAX_PATCHES 32
+
+/* An actuator patch: a uniform voltage acts on the piezo layers over [x_start, x_end] (m). */
+typedef struct pl_patch {
+    double x_start, x_end; /* m, 0 <= x_start < x_end <= length */
+} pl_patch;
+
+typedef struct pl_params {
+    double hub_inertia; /* I_h, kg m^2 */
+    double a;           /* beam thickness, m */
+    double c1;          /* upper piezo layer thickness, m */
+    double c2;          /* lower piezo layer thickness, m */
+    double b;           /* width of beam and layers, m */
+    double rho1;        /* beam density, kg/m^3 */
+    double rho2;        /* piezo density, kg/m^3 */
+    double tip_mass;    /* m_3, point payload at x = L, kg */
+    double length;      /* L, m */
+    double c11_beam;    /* c11^M, N/m^2 */
+    double c11_piezo;   /* c11^S, N/m^2 */
+    double mu33;        /* permeability, H/m */
+    double beta22;      /* impermeability, m/F */
+    double h12;         /* piezo coupling, V/m */
+    int n_patches;
+    pl_patch patch[PL_MAX_PATCHES];
+} pl_params;
+
+/* Per-unit-length quantities (nomenclature of the paper) and the stability case (eqs. 47-49). */
+typedef struct pl_derived {
+    double rho_L;        /* kg/m */
+    double c_L;          /* N m^2 */
+    double h_L;          /* V (coupling per unit length) */
+    double beta_L;       /* m^3/F (b (c1 + c2) beta22) */
+    double mu_L;         /* H m */
+    double EI_eff;       /* c_L - h_L^2/beta_L, N m^2 */
+    double h12_critical; /* h12 at which c_L beta_L = h_L^2, V/m (inf when c1 == c2) */
+    double J_total;      /* I_h + rho_L L^3/3 + m3 L^2, kg m^2 (rigid-body inertia) */
+    int stability_case;  /* 1: c_L beta_L > h_L^2 (harmonic), 2: < (divergent), 3: = (trivial) */
+} pl_derived;
+
+/* Table 1 exactly, with the default actuator patches (4 equal patches from the root). */
+void pl_params_default(pl_params *p);
+/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping). */
+pl_status pl_params_validate(const pl_params *p, pl_error *err);
+void pl_params_derive(const pl_params *p, pl_derived *d);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
+/* ------------------------------------------------------------------------------------------ */
+
+/* Reads FILE over the values already in *p. Errors read "FILE:LINE: key = value: why
+ * (allowed: ...)". *p is left unchanged on failure. */
+pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
+/* Applies one "section.key=value" override (as --set gives it). */
+pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
+/* Writes *p as an INI file that pl_config_load reads back to the same values. */
+pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Models and the common system (system.c, amm.c, fem.c)                                       */
+/* ------------------------------------------------------------------------------------------ */
+
+typedef enum pl_model_kind {
+    PL_MODEL_AMM = 0,      /* assumed modes, eqs. 66-78 */
+    PL_MODEL_FEM = 1,      /* reduced FEM, eq. 96 (electrical DOFs condensed) */
+    PL_MODEL_FEM_FULL = 2, /* full FEM, eq. 95 (electrical DOFs dynamic) */
+    PL_MODEL_PDE = 3       /* exact linearized PDE (pde.c; frequency domain only) */
+} pl_model_kind;
+
+typedef enum pl_magnetic_field {
+    PL_MAGNETIC_ELEMENT = 0, /* the paper's FEM: H restarts in every element (eq. 81) */
+    PL_MAGNETIC_ROOT = 1     /* H_z(x) = -int_0^x D-dot from the root (eq. 9) */
+} pl_magnetic_field;
+
+typedef struct pl_model_options {
+    pl_model_kind kind;
+    int size;                  /* modes (AMM) or elements (FEM) */
+    pl_magnetic_field magnetic; /* FEM full only */
+} pl_model_options;
+
+/* Limits that a model build refuses beyond (with the memory it would need). */
+#define PL_MAX_MODES 100
+#define PL_MAX_ELEMENTS 10000000
+
+/* The common second-order system of every finite model (eqs. 76, 95, 96):
+ *     M(q) q'' + g(q, q') + D q' + K q = B u,   y = C q,
+ *     M(q) = M0 + e_theta e_theta^T (w^T G w),  g from it (eqs. 77-78),
+ * q = the paper's coordinates [theta, elastic..., (electrical...)], u = [tau, V_1..V_p, F_tip],
+ * y = [theta, tip deflection w(L), root strain, (patch charges, full FEM)].
+ * Opaque; built once, then read-only. */
+typedef struct pl_system pl_system;
+
+/* Inputs and outputs by index. */
+enum { PL_IN_TORQUE = 0 };       /* then PL_IN_TORQUE + k for patch k (1-based), then tip force */
+enum { PL_OUT_THETA = 0, PL_OUT_TIP = 1, PL_OUT_STRAIN = 2 }; /* then charges (full FEM) */
+
+/* Memory a build would take, bytes (for --dry-run and the refusal of absurd sizes). */
+pl_status pl_system_estimate(const pl_params *p, const pl_model_options *o, double *bytes,
+                             pl_error *err);
+pl_status pl_system_build(const pl_params *p, const pl_model_options *o, pl_system **out,
+                          pl_error *err);
+void pl_system_free(pl_system *s);
+
+pl_model_kind pl_system_kind(const pl_system *s);
+int pl_system_size(const pl_system *s);     /* modes or elements */
+int pl_system_ndof(const pl_system *s);     /* dynamic coordinates q */
+int pl_system_ninputs(const pl_system *s);  /* 1 + patches + 1 */
+int pl_system_noutputs(const pl_system *s);
+int pl_system_input_tipforce(const pl_system *s); /* index of the tip force input */
+const char *pl_system_dof_name(const pl_system *s, int i);    /* "theta", "v3", "phi3", "d3", "q2" */
+const char *pl_system_dof_unit(const pl_system *s, int i);
+int pl_system_dof_is_electrical(const pl_system *s, int i);
+const char *pl_system_input_name(const pl_system *s, int j);  /* "tau", "V1", ..., "F_tip" */
+const char *pl_system_input_unit(const pl_system *s, int j);
+const char *pl_system_output_name(const pl_system *s, int k); /* "theta", "tip", "strain", "charge1" */
+const char *pl_system_output_unit(const pl_system *s, int k);
+const pl_params *pl_system_params(const pl_system *s);
+
+/* Dense copies of the linearized matrices at rest, in the paper's coordinates q (n = ndof):
+ * M, D, K are n x n (reduced FEM: K = K^M - K^CT K^E^-1 K^C), B is n x ninputs, C is
+ * noutputs x n, all column-major. Any pointer may be NULL. Refused above max_n. */
+pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, double *K,
+                          double *B, double *C, pl_error *err);
+/* Products in the paper's coordinates, O(n): out = M0 x, K x (condensed for the reduced FEM). */
+pl_status pl_system_mass_apply(const pl_system *s, const double *x, double *out, pl_error *err);
+pl_status pl_system_stiffness_apply(const pl_system *s, const double *x, double *out,
+                                    pl_error *err);
+/* Outputs y = C q (noutputs values). */
+void pl_system_outputs(const pl_system *s, const double *q, double *y);
+/* Deflection w(x) (m) and curvature w''(x) (1/m) of the configuration q at x in [0, L]. */
+pl_status pl_system_deflection(const pl_system *s, const double *q, double x, double *w,
+                               double *curvature, pl_error *err);
+/* Energies of a state (q, q'): kinetic (mechanical + magnetic) and potential, J. For the reduced
+ * FEM the condensed electrical energy is included in the potential. */
+pl_status pl_system_energy(const pl_system *s, const double *q, const double *qdot,
+                           const double *u, double *kinetic, double *potential, pl_error *err);
+
+/* Damping (none by default, as in the paper): D = beta K (stiffness-proportional, s) plus modal
+ * damping with ratio zeta on the first n_modes elastic modes of the linearized model. The rigid
+ * rotation is never damped. */
+pl_status pl_system_set_damping(pl_system *s, double beta, double zeta, int n_modes,
+                                pl_error *err);
+
+/* FEM element matrices of the Appendix for element i (1-based) of length h (m), in the
+ * element's coordinates [theta, v_a, phi_a, v_b, phi_b] and [d_a, d_b]; alpha = [v_a, phi_a,
+ * v_b, phi_b] enters N_11 (eq. 82). Unscaled: K_i^M = c_L P^M, K_i^E = beta_L P^E,
+ * K_i^C = h_L P^C, M_i^E = mu_L N^E, M_i^M = rho_L N^M. Row-major 5x5, 2x2, 2x5. */
+void pl_fem_element(int i, double h, const double alpha[4], double NM[25], double NE[4],
+                    double PM[25], double PE[4], double PC[10]);
+
+/* AMM: the first n roots v_i of the frequency equation (46) for mass ratio
+ * m3/(rho_L L) >= 0, by bracketing (none missed or repeated). */
+pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Modes and stiffness eigenvalues (modes.c)                                                   */
+/* ------------------------------------------------------------------------------------------ */
+
+typedef struct pl_mode_result {
+    int count;
+    double *omega_rad_s;  /* natural frequencies (0 for the rigid mode), rad/s */
+    double *freq_hz;
+    int *is_electrical;   /* 1 for electrical modes of the full FEM */
+    double *shapes;       /* ndof x count, column-major, M0-normalized (may be NULL) */
+} pl_mode_result;
+
+/* The first `count` natural frequencies of the linearized system at rest (K x = w^2 M0 x),
+ * including the zero rigid-body mode; with_shapes also returns the eigenvectors. */
+pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_result *out,
+                   pl_error *err);
+void pl_mode_result_free(pl_mode_result *r);
+
+/* All eigenvalues of the stiffness K (ascending, N/m or N m per coordinate, as in Tables 2-3).
+ * *n is set to the count; the caller frees *values with pl_free. */
+pl_status pl_stiffness_eigenvalues(const pl_system *s, double **values, int *n, pl_error *err);
+void pl_free(void *p);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Exact linearized PDE (pde.c)                                                                 */
+/* ------------------------------------------------------------------------------------------ */
+
+/* The first `count` natural frequencies of the linearized PDE (rad/s), the rigid mode (0) first.
+ * mu_L is neglected (the mechanical problem of eqs. 29-32 with the corrected tip moment). */
+pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s, pl_error *err);
+/* Roots bL of the characteristic equation for the hub ratio eta = I_h/(rho_L L^3) and tip mass
+ * ratio m3/(rho_L L); eta = INFINITY gives the clamped-free case. */
+pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_error *err);
+
+/* Exact transfer functions G(j omega) from input `input` (index as pl_system inputs) to output
+ * `output` (theta, tip, strain) at n frequencies (Hz). with_mu: include mu_L (6-state
+ * formulation). re, im: n values each. */
+pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu,
+                          const double *f_hz, int n, double *re, double *im, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Time simulation (sim.c, inputs.c)                                                           */
+/* ------------------------------------------------------------------------------------------ */
+
+/* An input signal u(t): parsed from "pulse:AMP,DURATION", "step:AMP[,T0]",
+ * "sine:AMP,FREQ_HZ[,PHASE]", "chirp:AMP,F0,F1,DURATION", "table:FILE.csv", or "0". */
+typedef struct pl_signal pl_signal;
+pl_status pl_signal_parse(const char *spec, pl_signal **out, pl_error *err);
+void pl_signal_free(pl_signal *sig);
+double pl_signal_eval(const pl_signal *sig, double t);
+/* Times in (t0, t1) where the signal or its slope jumps (integration stops); returns count. */
+int pl_signal_breaks(const pl_signal *sig, double t0, double t1, double *times, int max);
+
+/* Closed loop: u (ninputs values) from time, state (q, q') and outputs y. Return nonzero to
+ * stop the run. */
+typedef int (*pl_control_fn)(double t, const double *q, const double *qdot, const double *y,
+                             double *u, void *user);
+
+typedef enum pl_sim_method { PL_SIM_BDF = 0, PL_SIM_ADAMS = 1 } pl_sim_method;
+
+typedef struct pl_sim_options {
+    double t_end;        /* s */
+    double dt_out;       /* output interval, s */
+    double rtol, atol;   /* integrator tolerances */
+    pl_sim_method method;
+    int linear;          /* 1: integrate the linearized system (no centripetal terms) */
+    const pl_signal *const *inputs; /* ninputs signals (NULL entries mean 0); may be NULL */
+    pl_control_fn controller;       /* adds to the signal inputs; may be NULL */
+    void *controller_user;
+    const double *q0, *qdot0;       /* initial state (ndof each); NULL means at rest */
+    int field_points;    /* deflection w(x) at this many equally spaced x per row (0: none) */
+    volatile int *stop;  /* set to nonzero (from a signal handler) to stop the run */
+} pl_sim_options;
+
+void pl_sim_options_default(pl_sim_options *o); /* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, BDF */
+
+/* One output row, handed to the sink as soon as it is computed. */
+typedef struct pl_sim_row {
+    double t;
+    const double *q, *qdot; /* ndof each */
+    const double *y;        /* noutputs */
+    const double *u;        /* ninputs */
+    double energy;          /* J */
+    double tip_rate;        /* m/s */
+    const double *field;    /* field_points values of w(x), or NULL */
+} pl_sim_row;
+typedef int (*pl_sim_sink)(const pl_sim_row *row, void *user); /* nonzero stops the run */
+
+typedef struct pl_sim_stats {
+    long steps, rhs_evals, jac_evals, lin_solves;
+    double t_reached;
+    double peak_tip, peak_tip_time; /* largest |w(L)|, m, and when, s */
+    double first_extremum_tip, first_extremum_time;
+    double wall_seconds;
+} pl_sim_stats;
+
+pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
+                      void *sink_user, pl_sim_stats *stats, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Frequency responses (freq.c)                                                                */
+/* ------------------------------------------------------------------------------------------ */
+
+/* G(j 2 pi f) from input j to output k of the linearized system at rest, at n frequencies (Hz),
+ * by a structured O(n) solve per frequency. singular[i] is set to 1 where the point is an
+ * undamped resonance (the value is then NaN). singular may be NULL. */
+pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
+                      double *re, double *im, int *singular, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Export (export.c)                                                                           */
+/* ------------------------------------------------------------------------------------------ */
+
+typedef enum pl_export_format { PL_EXPORT_MAT = 0, PL_EXPORT_JSON = 1, PL_EXPORT_CSV = 2 } pl_export_format;
+/* Writes M, D, K, B, C (second order) and A, B, C, D (first order, x = [q; q']) with names and
+ * units. Dense A is refused above max_dense_states (use the sparse second-order form). */
+pl_status pl_export(const pl_system *s, pl_export_format fmt, const char *path,
+                    int max_dense_states, pl_error *err);
+
+#ifdef __cplusplus
+}
+#endif
+#endif /* PIEZOLINK_H */

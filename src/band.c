@@ -1,0 +1,144 @@
+/* Banded storage, products and LU factorizations (LAPACK dgbtrf/zgbtrf). Cost O(n k^2). */
+#include "band.h"
+
+#include <lapacke.h>
+#include <string.h>
+
+pl_status pl_band_init(pl_band *b, int n, int k, pl_error *err)
+{
+    b->n = n;
+    b->k = k;
+    b->a = pl_dalloc((size_t)(2 * k + 1) * (size_t)n, err);
+    return b->a ? PL_OK : PL_E_NOMEM;
+}
+
+void pl_band_free(pl_band *b)
+{
+    if (!b) return;
+    pl_free(b->a);
+    b->a = NULL;
+}
+
+int pl_band_inside(const pl_band *b, int i, int j)
+{
+    return i >= 0 && j >= 0 && i < b->n && j < b->n && i - j <= b->k && j - i <= b->k;
+}
+
+double pl_band_get(const pl_band *b, int i, int j)
+{
+    return pl_band_inside(b, i, j) ? PL_BAND_AT(b, i, j) : 0.0;
+}
+
+void pl_band_add(pl_band *b, int i, int j, double v) { PL_BAND_AT(b, i, j) += v; }
+
+void pl_band_gemv(const pl_band *b, const double *x, double *y)
+{
+    int n = b->n, k = b->k;
+    for (int i = 0; i < n; i++) y[i] = 0.0;
+    for (int j = 0; j < n; j++) {
+        int i0 = j - k < 0 ? 0 : j - k, i1 = j + k >= n ? n - 1 : j + k;
+        const double *col = &b->a[(size_t)(2 * k + 1) * (size_t)j + (size_t)(k - j)];
+        for (int i = i0; i <= i1; i++) y[i] += col[i] * x[j];
+    }
+}
+
+double pl_band_dot(const pl_band *b, const double *x, const double *y)
+{
+    int n = b->n, k = b->k;
+    double s = 0.0;
+    for (int j = 0; j < n; j++) {
+        int i0 = j - k < 0 ? 0 : j - k, i1 = j + k >= n ? n - 1 : j + k;
+        const double *col = &b->a[(size_t)(2 * k + 1) * (size_t)j + (size_t)(k - j)];
+        double c = 0.0;
+        for (int i = i0; i <= i1; i++) c += x[i] * col[i];
+        s += c * y[j];
+    }
+    return s;
+}
+
+pl_status pl_bandlu_init(pl_bandlu *f, int n, int k, pl_error *err)
+{
+    f->n = n;
+    f->k = k;
+    f->ab = pl_dalloc((size_t)(3 * k + 1) * (size_t)n, err);
+    f->ipiv = pl_calloc((size_t)n, sizeof(int));
+    if (!f->ab || !f->ipiv) {
+        pl_bandlu_free(f);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for a band factor of order %d", n);
+    }
+    return PL_OK;
+}
+
+void pl_bandlu_free(pl_bandlu *f)
+{
+    if (!f) return;
+    pl_free(f->ab);
+    pl_free(f->ipiv);
+    f->ab = NULL;
+    f->ipiv = NULL;
+}
+
+void pl_bandlu_zero(pl_bandlu *f)
+{
+    memset(f->ab, 0, sizeof(double) * (size_t)(3 * f->k + 1) * (size_t)f->n);
+}
+
+pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err)
+{
+    lapack_int info = LAPACKE_dgbtrf(LAPACK_COL_MAJOR, f->n, f->n, f->k, f->k, f->ab,
+                                     3 * f->k + 1, f->ipiv);
+    if (info > 0)
+        return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", (int)info, f->n);
+    if (info < 0) return pl_fail(err, PL_E_NUMERIC, "dgbtrf: bad argument %d", (int)-info);
+    return PL_OK;
+}
+
+void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs)
+{
+    LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs, f->ab, 3 * f->k + 1, f->ipiv,
+                   b, f->n);
+}
+
+pl_status pl_zbandlu_init(pl_zbandlu *f, int n, int k, pl_error *err)
+{
+    f->n = n;
+    f->k = k;
+    f->ab = pl_calloc((size_t)(3 * k + 1) * (size_t)n, sizeof(double complex));
+    f->ipiv = pl_calloc((size_t)n, sizeof(int));
+    if (!f->ab || !f->ipiv) {
+        pl_zbandlu_free(f);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for a complex band factor of order %d", n);
+    }
+    return PL_OK;
+}
+
+void pl_zbandlu_free(pl_zbandlu *f)
+{
+    if (!f) return;
+    pl_free(f->ab);
+    pl_free(f->ipiv);
+    f->ab = NULL;
+    f->ipiv = NULL;
+}
+
+void pl_zbandlu_zero(pl_zbandlu *f)
+{
+    memset(f->ab, 0, sizeof(double complex) * (size_t)(3 * f->k + 1) * (size_t)f->n);
+}
+
+pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
+{
+    lapack_int info = LAPACKE_zgbtrf(LAPACK_COL_MAJOR, f->n, f->n, f->k, f->k,
+                                     (lapack_complex_double *)f->ab, 3 * f->k + 1, f->ipiv);
+    if (info > 0)
+        return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", (int)info, f->n);
+    if (info < 0) return pl_fail(err, PL_E_NUMERIC, "zgbtrf: bad argument %d", (int)-info);
+    return PL_OK;
+}
+
+void pl_zbandlu_solve(const pl_zbandlu *f, double complex *b, int nrhs)
+{
+    LAPACKE_zgbtrs(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs,
+                   (const lapack_complex_double *)f->ab, 3 * f->k + 1, f->ipiv,
+                   (lapack_complex_double *)b, f->n);
+}

@@ -1,0 +1,17 @@
+/* TEMPORARY during parallel development: weak fallbacks so the tree links while modules are
+ * written. Each module's real definition overrides these. This file is deleted before release. */
+#include "models.h"
+
+#define PL_WEAK __attribute__((weak))
+#define PENDING(name) pl_fail(err, PL_E_INVALID, "%s: not available in this build", name)
+
+PL_WEAK pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system **out, pl_error *err)
+{ (void)p; (void)o; *out = NULL; return PENDING("amm"); }
+PL_WEAK pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out, pl_error *err)
+{ (void)p; (void)o; *out = NULL; return PENDING("fem"); }
+PL_WEAK double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
+{ (void)o; (void)n_patches; return 0.0; }
+PL_WEAK pl_status pl_config_load(const char *path, pl_params *p, pl_error *err)
+{ (void)path; (void)p; return PENDING("config"); }
+PL_WEAK pl_status pl_config_set(pl_params *p, const char *a, pl_error *err)
+{ (void)p; (void)a; return PENDING("config"); }

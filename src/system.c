@@ -1,0 +1,289 @@
+/* The common system: coordinates, condensation, forces, hub term and structured factors. */
+#include "system.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
+                       int k, int ny, int with_t, int with_alg, pl_error *err)
+{
+    *out = NULL;
+    pl_system *s = pl_calloc(1, sizeof *s);
+    if (!s) return pl_fail(err, PL_E_NOMEM, "out of memory for the system");
+    s->params = *p;
+    pl_params_derive(p, &s->d);
+    s->opt = *o;
+    s->nz = nz;
+    s->k = k;
+    s->hub = 0;
+    s->nu = 2 + p->n_patches;
+    s->ny = ny;
+    int ok = pl_band_init(&s->M0, nz, k, err) == PL_OK && pl_band_init(&s->K, nz, k, err) == PL_OK &&
+             pl_band_init(&s->D, nz, k, err) == PL_OK && pl_band_init(&s->G, nz, k, err) == PL_OK;
+    if (ok) {
+        s->B = pl_dalloc((size_t)nz * (size_t)s->nu, err);
+        s->C = pl_dalloc((size_t)ny * (size_t)nz, err);
+        s->t = with_t ? pl_dalloc((size_t)nz, err) : NULL;
+        s->alg = with_alg ? pl_calloc((size_t)nz, 1) : NULL;
+        s->dof_elec = pl_calloc((size_t)nz, 1);
+        s->qz = pl_calloc((size_t)nz, sizeof(int));
+        s->dof_name = pl_calloc((size_t)nz, PL_NAME_LEN);
+        s->dof_unit = pl_calloc((size_t)nz, PL_NAME_LEN);
+        s->in_name = pl_calloc((size_t)s->nu, PL_NAME_LEN);
+        s->in_unit = pl_calloc((size_t)s->nu, PL_NAME_LEN);
+        s->out_name = pl_calloc((size_t)ny, PL_NAME_LEN);
+        s->out_unit = pl_calloc((size_t)ny, PL_NAME_LEN);
+        ok = s->B && s->C && (!with_t || s->t) && (!with_alg || s->alg) && s->dof_elec && s->qz &&
+             s->dof_name && s->dof_unit && s->in_name && s->in_unit && s->out_name && s->out_unit;
+    }
+    if (!ok) {
+        pl_system_free(s);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for a system of %d coordinates", nz);
+    }
+    /* Inputs: torque, one voltage per patch, transverse tip force. */
+    strcpy(s->in_name[0], "tau");
+    strcpy(s->in_unit[0], "N m");
+    for (int j = 1; j <= p->n_patches; j++) {
+        snprintf(s->in_name[j], PL_NAME_LEN, "V%d", j);
+        strcpy(s->in_unit[j], "V");
+    }
+    strcpy(s->in_name[s->nu - 1], "F_tip");
+    strcpy(s->in_unit[s->nu - 1], "N");
+    *out = s;
+    return PL_OK;
+}
+
+void pl_system_free(pl_system *s)
+{
+    if (!s) return;
+    if (s->model_free) s->model_free(s->model);
+    pl_band_free(&s->M0);
+    pl_band_free(&s->K);
+    pl_band_free(&s->D);
+    pl_band_free(&s->G);
+    pl_bandlu_free(&s->mass_lu);
+    pl_bandlu_free(&s->cond_lu);
+    void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_name,
+                      s->dof_unit, s->dof_elec, s->in_name, s->in_unit, s->out_name, s->out_unit};
+    for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) pl_free(arrays[i]);
+    pl_free(s);
+}
+
+static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
+
+pl_status pl_sys_finish(pl_system *s, pl_error *err)
+{
+    int nz = s->nz, k = s->k;
+    s->nq = 0;
+    s->n_alg = 0;
+    for (int i = 0; i < nz; i++) {
+        if (is_alg(s, i)) s->n_alg++;
+        else s->qz[s->nq++] = i;
+    }
+    pl_status st = pl_bandlu_init(&s->mass_lu, nz, k, err);
+    if (st) return st;
+    for (int j = 0; j < nz; j++)
+        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
+            double v = (is_alg(s, i) || is_alg(s, j)) ? (i == j ? 1.0 : 0.0) : PL_BAND_AT(&s->M0, i, j);
+            PL_BANDLU_AT(&s->mass_lu, i, j) = v;
+        }
+    st = pl_bandlu_factor(&s->mass_lu, err);
+    if (st) return pl_fail(err, PL_E_NUMERIC, "the mass matrix is singular: %s", err ? err->message : "");
+    s->mass_inv_hub = pl_dalloc((size_t)nz, err);
+    if (!s->mass_inv_hub) return PL_E_NOMEM;
+    s->mass_inv_hub[s->hub] = 1.0;
+    pl_bandlu_solve(&s->mass_lu, s->mass_inv_hub, 1);
+    if (s->n_alg > 0) {
+        st = pl_bandlu_init(&s->cond_lu, nz, k, err);
+        if (st) return st;
+        for (int j = 0; j < nz; j++)
+            for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++)
+                PL_BANDLU_AT(&s->cond_lu, i, j) =
+                    is_alg(s, i) ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
+        st = pl_bandlu_factor(&s->cond_lu, err);
+        if (st) return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
+    }
+    return PL_OK;
+}
+
+/* ---- coordinates ---------------------------------------------------------------------- */
+
+void pl_sys_q_to_z(const pl_system *s, const double *q, double *z)
+{
+    memset(z, 0, sizeof(double) * (size_t)s->nz);
+    double th = q[0]; /* the hub is q[0] and z[0] */
+    for (int i = 0; i < s->nq; i++) {
+        int j = s->qz[i];
+        z[j] = q[i] - (s->t ? s->t[j] * th : 0.0);
+    }
+}
+
+void pl_sys_z_to_r(const pl_system *s, const double *z, double *r)
+{
+    double th = z[s->hub];
+    for (int j = 0; j < s->nz; j++) r[j] = z[j] + (s->t ? s->t[j] * th : 0.0);
+}
+
+void pl_sys_z_to_q(const pl_system *s, const double *z, double *q)
+{
+    double th = z[s->hub];
+    for (int i = 0; i < s->nq; i++) {
+        int j = s->qz[i];
+        q[i] = z[j] + (s->t ? s->t[j] * th : 0.0);
+    }
+}
+
+void pl_sys_force_to_q(const pl_system *s, const double *f, double *out_q)
+{
+    double tf = 0.0;
+    if (s->t)
+        for (int j = 0; j < s->nz; j++) tf += s->t[j] * f[j];
+    for (int i = 0; i < s->nq; i++) out_q[i] = f[s->qz[i]];
+    out_q[0] -= tf; /* (T^-T f)_hub = f_hub - t.f */
+}
+
+/* ---- forces --------------------------------------------------------------------------- */
+
+void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work)
+{
+    if (s->n_alg == 0) return;
+    for (int i = 0; i < s->nz; i++) {
+        if (!is_alg(s, i)) {
+            work[i] = z[i];
+            continue;
+        }
+        double b = 0.0;
+        if (u)
+            for (int j = 0; j < s->nu; j++) b += s->B[(size_t)j * (size_t)s->nz + (size_t)i] * u[j];
+        work[i] = b;
+    }
+    pl_bandlu_solve(&s->cond_lu, work, 1);
+    for (int i = 0; i < s->nz; i++)
+        if (is_alg(s, i)) z[i] = work[i];
+}
+
+void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,
+                  double *f, double *work)
+{
+    int nz = s->nz;
+    pl_band_gemv(&s->K, z, f);
+    for (int i = 0; i < nz; i++) f[i] = -f[i];
+    if (zdot && s->has_D) {
+        pl_band_gemv(&s->D, zdot, work);
+        for (int i = 0; i < nz; i++) f[i] -= work[i];
+    }
+    if (zdot && s->nr > 0) { /* modal damping: f -= U diag(c) U^T zdot */
+        for (int r = 0; r < s->nr; r++) {
+            const double *ur = &s->U[(size_t)r * (size_t)nz];
+            double a = 0.0;
+            for (int i = 0; i < nz; i++) a += ur[i] * zdot[i];
+            a *= s->c[r];
+            for (int i = 0; i < nz; i++) f[i] -= a * ur[i];
+        }
+    }
+    if (u)
+        for (int j = 0; j < s->nu; j++) {
+            if (u[j] == 0.0) continue;
+            const double *bj = &s->B[(size_t)j * (size_t)nz];
+            for (int i = 0; i < nz; i++) f[i] += bj[i] * u[j];
+        }
+    for (int i = 0; i < nz; i++)
+        if (is_alg(s, i)) f[i] = 0.0;
+}
+
+void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, double *phi,
+                      double *psi, double *work)
+{
+    double *r = work, *rd = work + s->nz;
+    pl_sys_z_to_r(s, z, r);
+    *phi = pl_band_dot(&s->G, r, r);
+    if (psi) {
+        pl_sys_z_to_r(s, zdot, rd);
+        *psi = pl_band_dot(&s->G, r, rd);
+    }
+}
+
+void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
+                           double *work)
+{
+    int nz = s->nz;
+    double *r = work, *rd = work + nz, *gr = work + 2 * nz;
+    pl_sys_z_to_r(s, z, r);
+    pl_sys_z_to_r(s, zdot, rd);
+    pl_band_gemv(&s->G, r, gr); /* G r */
+    double psi = 0.0;
+    for (int i = 0; i < nz; i++) psi += rd[i] * gr[i];
+    double w = zdot[s->hub];
+    /* In r: g_theta = 2 theta' (r^T G r'), g_r = -theta'^2 G r; in z: g_z = T^T g_r. */
+    double g_hub = 2.0 * w * psi, tg = 0.0;
+    for (int i = 0; i < nz; i++) {
+        double gi = -w * w * gr[i];
+        f[i] -= gi;
+        if (s->t) tg += s->t[i] * gi;
+    }
+    f[s->hub] -= g_hub + tg;
+    for (int i = 0; i < nz; i++)
+        if (is_alg(s, i)) f[i] = 0.0;
+}
+
+void pl_sys_mass_solve(const pl_system *s, double phi, double *f)
+{
+    pl_bandlu_solve(&s->mass_lu, f, 1);
+    if (phi != 0.0) { /* Sherman-Morrison for M0 + phi e e^T */
+        const double *m = s->mass_inv_hub;
+        double c = phi * f[s->hub] / (1.0 + phi * m[s->hub]);
+        for (int i = 0; i < s->nz; i++) f[i] -= c * m[i];
+    }
+}
+
+/* ---- structured factors --------------------------------------------------------------- */
+
+pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
+                        double gamma, double phi, pl_error *err)
+{
+    int nz = s->nz, k = s->k;
+    if (lu->ab == NULL || lu->n != nz || lu->k != k) {
+        pl_bandlu_free(lu);
+        pl_status st = pl_bandlu_init(lu, nz, k, err);
+        if (st) return st;
+    }
+    for (int j = 0; j < nz; j++)
+        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
+            double v;
+            if (is_alg(s, i)) v = gamma != 0.0 ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
+            else if (is_alg(s, j)) v = gamma * PL_BAND_AT(&s->K, i, j);
+            else {
+                v = alpha * PL_BAND_AT(&s->M0, i, j) + gamma * PL_BAND_AT(&s->K, i, j);
+                if (s->has_D) v += beta * PL_BAND_AT(&s->D, i, j);
+            }
+            PL_BANDLU_AT(lu, i, j) = v;
+        }
+    PL_BANDLU_AT(lu, s->hub, s->hub) += alpha * phi;
+    return pl_bandlu_factor(lu, err);
+}
+
+pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alpha,
+                         double complex beta, double complex gamma, const double *scale,
+                         pl_error *err)
+{
+    int nz = s->nz, k = s->k;
+    if (lu->ab == NULL || lu->n != nz || lu->k != k) {
+        pl_zbandlu_free(lu);
+        pl_status st = pl_zbandlu_init(lu, nz, k, err);
+        if (st) return st;
+    }
+    for (int j = 0; j < nz; j++)
+        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
+            double complex v;
+            if (is_alg(s, i)) v = PL_BAND_AT(&s->K, i, j);
+            else if (is_alg(s, j)) v = gamma * PL_BAND_AT(&s->K, i, j);
+            else {
+                v = alpha * PL_BAND_AT(&s->M0, i, j) + gamma * PL_BAND_AT(&s->K, i, j);
+                if (s->has_D) v += beta * PL_BAND_AT(&s->D, i, j);
+            }
+            if (scale) v *= scale[i] * scale[j];
+            lu->ab[(size_t)(2 * k + i - j) + (size_t)(3 * k + 1) * (size_t)j] = v;
+        }
+    return pl_zbandlu_factor(lu, err);
+}

@@ -1,0 +1,86 @@
+/* The common system behind every finite model (AMM, FEM reduced, FEM full).
+ *
+ * Storage: matrices live in *solver coordinates* z, in which every FEM matrix is banded:
+ * z uses the absolute nodal displacements y = w + x theta (and rotations phi + theta), so the
+ * hub couples only to the root node. The paper's (relative) coordinates are r = T z with
+ * T = I + t e_hub^T (t_j = -x_j for a displacement, -1 for a rotation, 0 otherwise); for the AMM
+ * T = I. Coordinates flagged `alg` are condensed (zero mass: the electrical DOFs of the reduced
+ * FEM, eq. 96): solving the whole band with their rows of K gives the Schur complement
+ * K^M - K^CT K^E^-1 K^C without ever forming it. The public coordinates q are the dynamic
+ * (non-condensed) entries of r, in node order.
+ */
+#ifndef PL_SYSTEM_H
+#define PL_SYSTEM_H
+
+#include "band.h"
+
+#define PL_NAME_LEN 16
+
+typedef pl_status (*pl_deflection_fn)(const pl_system *s, const double *r, double x, double *w,
+                                      double *curvature);
+
+struct pl_system {
+    pl_params params;
+    pl_derived d;
+    pl_model_options opt;
+    int nz, k, hub;          /* solver coordinates, half bandwidth, index of theta */
+    double *t;               /* nz, hub transform (NULL: identity) */
+    unsigned char *alg;      /* nz, 1 = condensed coordinate (NULL: none) */
+    int n_alg;
+    int nq;                  /* public (dynamic) coordinates */
+    int *qz;                 /* nq: z index of q[i] */
+    pl_band M0, K, D, G;     /* M0, K, D in z; G (w^T G w of eq. 70/N_11) in r */
+    int has_D;
+    int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
+    double *U, *c;
+    int nu, ny;
+    double *B;               /* nz x nu, column-major, z coordinates */
+    double *C;               /* ny x nz, row-major, acting on z */
+    pl_bandlu mass_lu;       /* M0, condensed rows and columns replaced by identity */
+    pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
+    double *mass_inv_hub;    /* M0^-1 e_hub, for the hub term (Sherman-Morrison) */
+    char (*dof_name)[PL_NAME_LEN], (*dof_unit)[PL_NAME_LEN];
+    unsigned char *dof_elec; /* nz */
+    char (*in_name)[PL_NAME_LEN], (*in_unit)[PL_NAME_LEN];
+    char (*out_name)[PL_NAME_LEN], (*out_unit)[PL_NAME_LEN];
+    pl_deflection_fn deflection;
+    void *model;             /* model-specific constant data, freed with model_free */
+    void (*model_free)(void *model);
+};
+
+/* Building (for amm.c and fem.c): allocate, fill M0 K G B C t alg names, then finish. */
+pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
+                       int k, int ny, int with_t, int with_alg, pl_error *err);
+pl_status pl_sys_finish(pl_system *s, pl_error *err);
+
+/* Coordinates. */
+void pl_sys_q_to_z(const pl_system *s, const double *q, double *z); /* condensed entries -> 0 */
+void pl_sys_z_to_q(const pl_system *s, const double *z, double *q);
+void pl_sys_z_to_r(const pl_system *s, const double *z, double *r);
+/* out_q = T^-T f_z restricted to the dynamic coordinates (a force back to the paper's q). */
+void pl_sys_force_to_q(const pl_system *s, const double *f, double *out_q);
+
+/* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0). */
+void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work);
+/* f = B u - K z - D zdot on dynamic rows (0 on condensed rows); z condensed; zdot, u may be NULL. */
+void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,
+                  double *f, double *work);
+/* Hub term: phi = r^T G r, psi = r^T G rdot (r = T z); work has 2 nz. */
+void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, double *phi,
+                      double *psi, double *work);
+/* Adds -g (centripetal/Coriolis, eqs. 77-78, in z) to f; work has 3 nz. */
+void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
+                           double *work);
+/* Solves (M0 + phi e_hub e_hub^T) a = f in place (condensed rows give 0). */
+void pl_sys_mass_solve(const pl_system *s, double phi, double *f);
+
+/* S = alpha (M0 + phi e e^T) + beta D + gamma K on dynamic rows; condensed rows hold K (or the
+ * identity when gamma == 0), dynamic rows of condensed columns gamma K. Solving S x = [b; 0]
+ * applies (alpha M + beta D + gamma K_red)^-1. Modal damping is not in S (see nr). */
+pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
+                        double gamma, double phi, pl_error *err);
+pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alpha,
+                         double complex beta, double complex gamma, const double *scale,
+                         pl_error *err);
+
+#endif

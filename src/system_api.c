@@ -1,0 +1,220 @@
+/* Public face of the common system: build dispatch, accessors, dense copies, products. */
+#include "models.h"
+
+#include <math.h>
+#include <string.h>
+
+static pl_status check_options(const pl_params *p, const pl_model_options *o, pl_error *err)
+{
+    pl_status st = pl_params_validate(p, err);
+    if (st) return st;
+    switch (o->kind) {
+    case PL_MODEL_AMM:
+        if (o->size < 1 || o->size > PL_MAX_MODES)
+            return pl_fail(err, PL_E_INVALID, "modes = %d: out of range (allowed: 1 to %d)", o->size,
+                           PL_MAX_MODES);
+        return PL_OK;
+    case PL_MODEL_FEM:
+    case PL_MODEL_FEM_FULL:
+        if (o->size < 1 || o->size > PL_MAX_ELEMENTS)
+            return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: 1 to %d)",
+                           o->size, PL_MAX_ELEMENTS);
+        if (o->magnetic != PL_MAGNETIC_ELEMENT && o->magnetic != PL_MAGNETIC_ROOT)
+            return pl_fail(err, PL_E_INVALID, "magnetic = %d: unknown (allowed: element, root)",
+                           (int)o->magnetic);
+        return PL_OK;
+    case PL_MODEL_PDE:
+        return pl_fail(err, PL_E_INVALID,
+                       "model = pde: the exact PDE has no finite system (allowed here: amm, fem, fem-full)");
+    }
+    return pl_fail(err, PL_E_INVALID, "model = %d: unknown (allowed: amm, fem, fem-full)", (int)o->kind);
+}
+
+pl_status pl_system_estimate(const pl_params *p, const pl_model_options *o, double *bytes,
+                             pl_error *err)
+{
+    pl_status st = check_options(p, o, err);
+    if (st) return st;
+    if (o->kind == PL_MODEL_AMM) {
+        double n = o->size + 1.0;
+        *bytes = 8.0 * n * n * 12.0 + 8.0 * n * (p->n_patches + 8.0);
+    } else {
+        *bytes = pl_fem_estimate_bytes(o, p->n_patches);
+    }
+    return PL_OK;
+}
+
+pl_status pl_system_build(const pl_params *p, const pl_model_options *o, pl_system **out,
+                          pl_error *err)
+{
+    *out = NULL;
+    pl_status st = check_options(p, o, err);
+    if (st) return st;
+    return o->kind == PL_MODEL_AMM ? pl_amm_build(p, o, out, err) : pl_fem_build(p, o, out, err);
+}
+
+pl_model_kind pl_system_kind(const pl_system *s) { return s->opt.kind; }
+int pl_system_size(const pl_system *s) { return s->opt.size; }
+int pl_system_ndof(const pl_system *s) { return s->nq; }
+int pl_system_ninputs(const pl_system *s) { return s->nu; }
+int pl_system_noutputs(const pl_system *s) { return s->ny; }
+int pl_system_input_tipforce(const pl_system *s) { return s->nu - 1; }
+const pl_params *pl_system_params(const pl_system *s) { return &s->params; }
+
+static int in_range(int i, int n) { return i >= 0 && i < n; }
+const char *pl_system_dof_name(const pl_system *s, int i)
+{
+    return in_range(i, s->nq) ? s->dof_name[s->qz[i]] : "";
+}
+const char *pl_system_dof_unit(const pl_system *s, int i)
+{
+    return in_range(i, s->nq) ? s->dof_unit[s->qz[i]] : "";
+}
+int pl_system_dof_is_electrical(const pl_system *s, int i)
+{
+    return in_range(i, s->nq) ? s->dof_elec[s->qz[i]] : 0;
+}
+const char *pl_system_input_name(const pl_system *s, int j) { return in_range(j, s->nu) ? s->in_name[j] : ""; }
+const char *pl_system_input_unit(const pl_system *s, int j) { return in_range(j, s->nu) ? s->in_unit[j] : ""; }
+const char *pl_system_output_name(const pl_system *s, int k) { return in_range(k, s->ny) ? s->out_name[k] : ""; }
+const char *pl_system_output_unit(const pl_system *s, int k) { return in_range(k, s->ny) ? s->out_unit[k] : ""; }
+
+void pl_system_outputs(const pl_system *s, const double *q, double *y)
+{
+    /* C acts on z; dynamic z follows from q, condensed entries do not enter the outputs. */
+    double th = q[0];
+    for (int k = 0; k < s->ny; k++) {
+        const double *ck = &s->C[(size_t)k * (size_t)s->nz];
+        double v = 0.0;
+        for (int i = 0; i < s->nq; i++) {
+            int j = s->qz[i];
+            v += ck[j] * (q[i] - (s->t ? s->t[j] * th : 0.0));
+        }
+        y[k] = v;
+    }
+}
+
+/* out = T^-T A T^-1 x for A = M0 or K (condensed), x and out in q. */
+static pl_status apply(const pl_system *s, int stiffness, const double *x, double *out, pl_error *err)
+{
+    double *z = pl_dalloc((size_t)s->nz * 2, err);
+    if (!z) return PL_E_NOMEM;
+    double *f = z + s->nz;
+    pl_sys_q_to_z(s, x, z);
+    if (stiffness) {
+        pl_sys_condense(s, z, NULL, f);
+        pl_sys_force(s, z, NULL, NULL, f, NULL); /* f = -K z */
+        for (int i = 0; i < s->nz; i++) f[i] = -f[i];
+    } else {
+        pl_band_gemv(&s->M0, z, f);
+    }
+    pl_sys_force_to_q(s, f, out);
+    pl_free(z);
+    return PL_OK;
+}
+
+pl_status pl_system_mass_apply(const pl_system *s, const double *x, double *out, pl_error *err)
+{
+    return apply(s, 0, x, out, err);
+}
+
+pl_status pl_system_stiffness_apply(const pl_system *s, const double *x, double *out, pl_error *err)
+{
+    return apply(s, 1, x, out, err);
+}
+
+pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, double *K,
+                          double *B, double *C, pl_error *err)
+{
+    int n = s->nq, nz = s->nz;
+    if (n > max_n)
+        return pl_fail(err, PL_E_INVALID,
+                       "dense matrices of order %d refused (limit %d): use the sparse second-order form",
+                       n, max_n);
+    double *x = pl_dalloc((size_t)n + 3 * (size_t)nz, err);
+    if (!x) return PL_E_NOMEM;
+    double *z = x + n, *f = z + nz, *w = f + nz;
+    for (int j = 0; j < n; j++) {
+        memset(x, 0, sizeof(double) * (size_t)n);
+        x[j] = 1.0;
+        double *cols[3] = {M, K, D};
+        for (int m = 0; m < 3; m++) {
+            if (!cols[m]) continue;
+            pl_sys_q_to_z(s, x, z);
+            if (m == 0) pl_band_gemv(&s->M0, z, f);
+            else if (m == 1) {
+                pl_sys_condense(s, z, NULL, w);
+                pl_sys_force(s, z, NULL, NULL, f, w);
+                for (int i = 0; i < nz; i++) f[i] = -f[i];
+            } else { /* D zdot with zdot = T^-1 e_j; condensed rates do not enter */
+                memset(w, 0, sizeof(double) * (size_t)nz);
+                pl_sys_force(s, w, z, NULL, f, w + 0);
+                for (int i = 0; i < nz; i++) f[i] = -f[i];
+            }
+            pl_sys_force_to_q(s, f, &cols[m][(size_t)j * (size_t)n]);
+        }
+    }
+    if (B)
+        for (int j = 0; j < s->nu; j++) {
+            double *u = pl_dalloc((size_t)s->nu, err);
+            if (!u) {
+                pl_free(x);
+                return PL_E_NOMEM;
+            }
+            u[j] = 1.0;
+            memset(z, 0, sizeof(double) * (size_t)nz);
+            pl_sys_condense(s, z, u, w);
+            pl_sys_force(s, z, NULL, u, f, w);
+            pl_sys_force_to_q(s, f, &B[(size_t)j * (size_t)n]);
+            pl_free(u);
+        }
+    if (C)
+        for (int j = 0; j < n; j++) {
+            memset(x, 0, sizeof(double) * (size_t)n);
+            x[j] = 1.0;
+            double *y = w;
+            pl_system_outputs(s, x, y);
+            for (int k = 0; k < s->ny; k++) C[(size_t)j * (size_t)s->ny + (size_t)k] = y[k];
+        }
+    pl_free(x);
+    return PL_OK;
+}
+
+pl_status pl_system_deflection(const pl_system *s, const double *q, double x, double *w,
+                               double *curvature, pl_error *err)
+{
+    if (!(x >= 0.0 && x <= s->params.length))
+        return pl_fail(err, PL_E_INVALID, "x = %.17g: outside the beam (allowed: 0 to %.17g m)", x,
+                       s->params.length);
+    double *z = pl_dalloc(2 * (size_t)s->nz, err);
+    if (!z) return PL_E_NOMEM;
+    pl_sys_q_to_z(s, q, z);
+    pl_sys_z_to_r(s, z, z + s->nz);
+    double wv = 0.0, cv = 0.0;
+    pl_status st = s->deflection(s, z + s->nz, x, &wv, &cv);
+    pl_free(z);
+    if (st) return pl_fail(err, st, "deflection at x = %.17g failed", x);
+    if (w) *w = wv;
+    if (curvature) *curvature = cv;
+    return PL_OK;
+}
+
+pl_status pl_system_energy(const pl_system *s, const double *q, const double *qdot,
+                           const double *u, double *kinetic, double *potential, pl_error *err)
+{
+    size_t nz = (size_t)s->nz;
+    double *z = pl_dalloc(5 * nz, err);
+    if (!z) return PL_E_NOMEM;
+    double *zd = z + nz, *f = zd + nz, *w = f + nz;
+    pl_sys_q_to_z(s, q, z);
+    pl_sys_q_to_z(s, qdot, zd);
+    pl_sys_condense(s, z, u, w);
+    double phi;
+    pl_sys_hub_terms(s, z, NULL, &phi, NULL, w);
+    double om = zd[s->hub];
+    /* kinetic: 1/2 zdot^T M0 zdot + 1/2 phi theta'^2 (eq. 69); potential: 1/2 z^T K z (eq. 72) */
+    *kinetic = 0.5 * pl_band_dot(&s->M0, zd, zd) + 0.5 * phi * om * om;
+    *potential = 0.5 * pl_band_dot(&s->K, z, z);
+    pl_free(z);
+    return PL_OK;
+}
