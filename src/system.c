@@ -20,7 +20,7 @@ pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_optio
     s->nu = 2 + p->n_patches;
     s->ny = ny;
     int ok = pl_band_init(&s->M0, nz, k, err) == PL_OK && pl_band_init(&s->K, nz, k, err) == PL_OK &&
-             pl_band_init(&s->D, nz, k, err) == PL_OK && pl_band_init(&s->G, nz, k, err) == PL_OK;
+             pl_band_init(&s->G, nz, k, err) == PL_OK;
     if (ok) {
         s->B = pl_dalloc((size_t)nz * (size_t)s->nu, err);
         s->C = pl_dalloc((size_t)ny * (size_t)nz, err);
@@ -60,7 +60,6 @@ void pl_system_free(pl_system *s)
     if (s->model_free) s->model_free(s->model);
     pl_band_free(&s->M0);
     pl_band_free(&s->K);
-    pl_band_free(&s->D);
     pl_band_free(&s->G);
     pl_bandlu_free(&s->mass_lu);
     pl_bandlu_free(&s->cond_lu);
@@ -169,9 +168,12 @@ void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const
     int nz = s->nz;
     pl_band_gemv(&s->K, z, f);
     for (int i = 0; i < nz; i++) f[i] = -f[i];
-    if (zdot && s->has_D) {
-        pl_band_gemv(&s->D, zdot, work);
-        for (int i = 0; i < nz; i++) f[i] -= work[i];
+    if (zdot && s->beta_K != 0.0) { /* -beta_K K_red zdot: condense the rates with u = 0 */
+        double *zc = work + nz;
+        memcpy(zc, zdot, sizeof(double) * (size_t)nz);
+        pl_sys_condense(s, zc, NULL, work);
+        pl_band_gemv(&s->K, zc, work);
+        for (int i = 0; i < nz; i++) f[i] -= s->beta_K * work[i];
     }
     if (zdot && s->nr > 0) { /* modal damping: f -= U diag(c) U^T zdot */
         for (int r = 0; r < s->nr; r++) {
@@ -248,15 +250,13 @@ pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double 
         pl_status st = pl_bandlu_init(lu, nz, k, err);
         if (st) return st;
     }
+    double g = gamma + beta * s->beta_K;
     for (int j = 0; j < nz; j++)
         for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
             double v;
-            if (is_alg(s, i)) v = gamma != 0.0 ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
-            else if (is_alg(s, j)) v = gamma * PL_BAND_AT(&s->K, i, j);
-            else {
-                v = alpha * PL_BAND_AT(&s->M0, i, j) + gamma * PL_BAND_AT(&s->K, i, j);
-                if (s->has_D) v += beta * PL_BAND_AT(&s->D, i, j);
-            }
+            if (is_alg(s, i)) v = g != 0.0 ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
+            else if (is_alg(s, j)) v = g * PL_BAND_AT(&s->K, i, j);
+            else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
             PL_BANDLU_AT(lu, i, j) = v;
         }
     PL_BANDLU_AT(lu, s->hub, s->hub) += alpha * phi;
@@ -273,15 +273,13 @@ pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alph
         pl_status st = pl_zbandlu_init(lu, nz, k, err);
         if (st) return st;
     }
+    double complex g = gamma + beta * s->beta_K;
     for (int j = 0; j < nz; j++)
         for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
             double complex v;
             if (is_alg(s, i)) v = PL_BAND_AT(&s->K, i, j);
-            else if (is_alg(s, j)) v = gamma * PL_BAND_AT(&s->K, i, j);
-            else {
-                v = alpha * PL_BAND_AT(&s->M0, i, j) + gamma * PL_BAND_AT(&s->K, i, j);
-                if (s->has_D) v += beta * PL_BAND_AT(&s->D, i, j);
-            }
+            else if (is_alg(s, j)) v = g * PL_BAND_AT(&s->K, i, j);
+            else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
             if (scale) v *= scale[i] * scale[j];
             lu->ab[(size_t)(2 * k + i - j) + (size_t)(3 * k + 1) * (size_t)j] = v;
         }

@@ -29,8 +29,8 @@ struct pl_system {
     int n_alg;
     int nq;                  /* public (dynamic) coordinates */
     int *qz;                 /* nq: z index of q[i] */
-    pl_band M0, K, D, G;     /* M0, K, D in z; G (w^T G w of eq. 70/N_11) in r */
-    int has_D;
+    pl_band M0, K, G;        /* M0, K in z; G (w^T G w of eq. 70/N_11) in r */
+    double beta_K;           /* stiffness-proportional damping D = beta_K K (K condensed), s */
     int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
     double *U, *c;
     int nu, ny;
@@ -62,7 +62,8 @@ void pl_sys_force_to_q(const pl_system *s, const double *f, double *out_q);
 
 /* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0). */
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work);
-/* f = B u - K z - D zdot on dynamic rows (0 on condensed rows); z condensed; zdot, u may be NULL. */
+/* f = B u - K z - D zdot on dynamic rows (0 on condensed rows); z condensed; zdot, u may be NULL.
+ * D = beta_K K_red + U diag(c) U^T. work has 2 nz. */
 void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,
                   double *f, double *work);
 /* Hub term: phi = r^T G r, psi = r^T G rdot (r = T z); work has 2 nz. */
@@ -74,9 +75,10 @@ void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zd
 /* Solves (M0 + phi e_hub e_hub^T) a = f in place (condensed rows give 0). */
 void pl_sys_mass_solve(const pl_system *s, double phi, double *f);
 
-/* S = alpha (M0 + phi e e^T) + beta D + gamma K on dynamic rows; condensed rows hold K (or the
- * identity when gamma == 0), dynamic rows of condensed columns gamma K. Solving S x = [b; 0]
- * applies (alpha M + beta D + gamma K_red)^-1. Modal damping is not in S (see nr). */
+/* S = alpha (M0 + phi e e^T) + (gamma + beta beta_K) K on dynamic rows; condensed rows hold K
+ * (or the identity when gamma + beta beta_K == 0), dynamic rows of condensed columns
+ * (gamma + beta beta_K) K. Solving S x = [b; 0] applies (alpha M + beta D + gamma K_red)^-1 for
+ * D = beta_K K_red. Modal damping (rank nr) is not in S: add it by Woodbury. */
 pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
                         double gamma, double phi, pl_error *err);
 pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alpha,

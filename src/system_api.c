@@ -131,7 +131,7 @@ pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, d
         return pl_fail(err, PL_E_INVALID,
                        "dense matrices of order %d refused (limit %d): use the sparse second-order form",
                        n, max_n);
-    double *x = pl_dalloc((size_t)n + 3 * (size_t)nz, err);
+    double *x = pl_dalloc((size_t)n + 5 * (size_t)nz, err);
     if (!x) return PL_E_NOMEM;
     double *z = x + n, *f = z + nz, *w = f + nz;
     for (int j = 0; j < n; j++) {
@@ -146,9 +146,10 @@ pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, d
                 pl_sys_condense(s, z, NULL, w);
                 pl_sys_force(s, z, NULL, NULL, f, w);
                 for (int i = 0; i < nz; i++) f[i] = -f[i];
-            } else { /* D zdot with zdot = T^-1 e_j; condensed rates do not enter */
-                memset(w, 0, sizeof(double) * (size_t)nz);
-                pl_sys_force(s, w, z, NULL, f, w + 0);
+            } else { /* D zdot with zdot = T^-1 e_j (z = 0) */
+                double *zero = w + 2 * nz;
+                memset(zero, 0, sizeof(double) * (size_t)nz);
+                pl_sys_force(s, zero, z, NULL, f, w);
                 for (int i = 0; i < nz; i++) f[i] = -f[i];
             }
             pl_sys_force_to_q(s, f, &cols[m][(size_t)j * (size_t)n]);
@@ -203,7 +204,7 @@ pl_status pl_system_energy(const pl_system *s, const double *q, const double *qd
                            const double *u, double *kinetic, double *potential, pl_error *err)
 {
     size_t nz = (size_t)s->nz;
-    double *z = pl_dalloc(5 * nz, err);
+    double *z = pl_dalloc(6 * nz, err);
     if (!z) return PL_E_NOMEM;
     double *zd = z + nz, *f = zd + nz, *w = f + nz;
     pl_sys_q_to_z(s, q, z);
