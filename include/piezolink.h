@@ -322,6 +322,80 @@ typedef enum pl_export_format { PL_EXPORT_MAT = 0, PL_EXPORT_JSON = 1, PL_EXPORT
 pl_status pl_export(const pl_system *s, pl_export_format fmt, const char *path,
                     int max_dense_states, pl_error *err);
 
+/* ------------------------------------------------------------------------------------------ */
+/* Plots and report (plot.c, report.c)                                                         */
+/* ------------------------------------------------------------------------------------------ */
+
+/* Figures are drawn by gnuplot run as a child process. For an output FILE.png|.svg|.pdf the data
+ * go to FILE.csv and a readable script to FILE.gp beside it; `gnuplot FILE.gp` in that folder
+ * redraws the figure after the script is edited. If gnuplot is not on PATH the call returns
+ * PL_E_EXTERNAL and keeps the CSV and the script. */
+
+/* One curve: n points (x[i], y[i]); a NaN leaves a gap (a singular frequency, say). For Bode
+ * plots x is the frequency (Hz), y the magnitude (dB) and y2 the phase (deg); y2 is NULL in
+ * other plots. */
+typedef struct pl_plot_series {
+    const char *label; /* legend entry (printed literally) */
+    const double *x, *y, *y2;
+    int n;
+    int points;        /* 1: mark the points as well as joining them (convergence plots) */
+} pl_plot_series;
+
+typedef struct pl_plot_options {
+    const char *title;
+    const char *xlabel, *ylabel; /* with units, gnuplot enhanced text: "h_{12} (V/m)" */
+    const char *y2label;         /* Bode phase panel; NULL: "phase (deg)" */
+    int logx, logy;
+    int width, height;           /* pixels (PNG, SVG; PDF at 100 px per inch); 0: 1000 x 700 */
+    double xmin, xmax;           /* axis range when xmin < xmax; otherwise automatic */
+    double ymin, ymax;
+    int has_hline;               /* a horizontal reference line y = hline (the zero line) */
+    double hline;
+    int has_vline;               /* a vertical marker x = vline with a label (critical h12) */
+    double vline;
+    const char *vline_label;
+    const char *key;             /* gnuplot legend placement ("top right", ...); NULL: automatic */
+    const char *gnuplot;         /* the program; NULL: "gnuplot" found on PATH */
+} pl_plot_options;
+
+void pl_plot_options_default(pl_plot_options *o); /* 1000 x 700, linear axes, automatic ranges */
+/* Curves against x in one panel. */
+pl_status pl_plot_xy(const pl_plot_series *series, int n_series, const pl_plot_options *o,
+                     const char *path, pl_error *err);
+/* Bode diagram: two aligned panels, magnitude (o->ylabel, dB) over phase (deg), log frequency. */
+pl_status pl_plot_bode(const pl_plot_series *series, int n_series, const pl_plot_options *o,
+                       const char *path, pl_error *err);
+/* Magnitude (dB) and unwrapped phase (deg) of n complex values; NaN where re or im is NaN. */
+void pl_bode_mag_phase(const double *re, const double *im, int n, double *mag_db,
+                       double *phase_deg);
+/* The first `count` elastic mode shapes w(x) of s (each scaled to max |w| = 1) on `points`
+ * positions along the beam, plotted against x (m). */
+pl_status pl_plot_mode_shapes(const pl_system *s, int count, int points,
+                              const pl_plot_options *o, const char *path, pl_error *err);
+/* Stability map: the lowest nonzero eigenvalue of K (full FEM) and of K_red (reduced FEM) with
+ * `elements` elements against h12 on [h12_min, h12_max] (V/m, log spaced, `points` values),
+ * with the zero line and the critical h12 of pl_params_derive marked. */
+pl_status pl_plot_stability_map(const pl_params *p, int elements, double h12_min,
+                                double h12_max, int points, const pl_plot_options *o,
+                                const char *path, pl_error *err);
+
+/* `piezolink reproduce`: every table and figure of the paper, regenerated, into one folder. */
+typedef void (*pl_progress_fn)(const char *artefact, double seconds, void *user);
+typedef struct pl_report_options {
+    const char *out_dir;       /* created if missing (its parent must exist); NULL: "report" */
+    int quick;                 /* coarser grids and looser tolerances: a few seconds */
+    const char *config_label;  /* where the parameters came from, shown in the report */
+    const char *gnuplot;       /* NULL: "gnuplot" on PATH */
+    pl_progress_fn progress;   /* called once per artefact written, with its wall time (s) */
+    void *progress_user;
+} pl_report_options;
+
+void pl_report_options_default(pl_report_options *o);
+/* Writes index.html, summary.json, the tables and every figure (PNG + CSV + gnuplot script)
+ * into o->out_dir. An unwritable folder fails before anything is written. Without gnuplot the
+ * data, scripts and the page are still written and PL_E_EXTERNAL is returned. */
+pl_status pl_reproduce(const pl_params *p, const pl_report_options *o, pl_error *err);
+
 #ifdef __cplusplus
 }
 #endif
