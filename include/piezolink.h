@@ -99,12 +99,18 @@ void pl_params_derive(const pl_params *p, pl_derived *d);
 /* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
 /* ------------------------------------------------------------------------------------------ */
 
-/* Reads FILE over the values already in *p. Errors read "FILE:LINE: key = value: why
- * (allowed: ...)". *p is left unchanged on failure. */
+/* Reads FILE (format: docs/config.md) over the values already in *p; keys not in the file keep
+ * their values. If the file has any [patch.N] (N = 1..32, gaps allowed) or [patches] count,
+ * its patches, in increasing N, replace those in *p. Errors (PL_E_INVALID) read
+ * "FILE:LINE: section.key = value: why (allowed: ...)"; an unreadable file is PL_E_IO
+ * "FILE: cannot read: reason". *p is left unchanged on failure. */
 pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
-/* Applies one "section.key=value" override (as --set gives it). */
+/* Applies one "section.key=value" override (as --set gives it): the keys of the file, with
+ * patch.N.start/end for the existing patch N (1-based) and patches.count=K keeping the first K.
+ * Errors read "--set ASSIGNMENT: why (allowed: ...)"; *p is left unchanged on failure. */
 pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
-/* Writes *p as an INI file that pl_config_load reads back to the same values. */
+/* Writes *p (validated first) as an INI file that pl_config_load reads back to the same values
+ * (%.17g), atomically ("-" writes to standard output). */
 pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */

@@ -11,7 +11,3 @@ PL_WEAK pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl
 { (void)p; (void)o; *out = NULL; return PENDING("fem"); }
 PL_WEAK double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
 { (void)o; (void)n_patches; return 0.0; }
-PL_WEAK pl_status pl_config_load(const char *path, pl_params *p, pl_error *err)
-{ (void)path; (void)p; return PENDING("config"); }
-PL_WEAK pl_status pl_config_set(pl_params *p, const char *a, pl_error *err)
-{ (void)p; (void)a; return PENDING("config"); }
