@@ -1,0 +1,295 @@
+/* The finite-element model (paper eqs. 79-96 and the Appendix), full (eq. 95) and reduced
+ * (eq. 96), with the factors of NOTES.md: K_i^M = c_L P^M, K_i^E = beta_L P^E, K_i^C = h_L P^C,
+ * M_i^M = rho_L N^M, M_i^E = mu_L N^E, and the coupling energy Q2^T K^C Q1 without a 1/2.
+ *
+ * N equal elements of length h = L/N. Solver coordinates z (see system.h), node by node:
+ *   z[0] = theta (the absolute rotation of node 0), z[1] = d_0,
+ *   node k = 1..N: z[3k-1] = y_k, z[3k] = psi_k, z[3k+1] = d_k,
+ * with the absolute displacement y = w + x theta and rotation psi = phi + theta. The cubic
+ * Hermite interpolation of y reproduces x theta exactly, so y'' = w'' and every element matrix
+ * acts on its own nodes only: M0, K are banded with half bandwidth 5. The paper's relative
+ * coordinates r = z + t z[0] (t = -x_k on y_k, -1 on psi_k) make them banded-plus-hub. The
+ * reduced model keeps the same z and marks the d's as condensed (zero mass), so that solving the
+ * band with the d rows of K applies K^M - K^CT K^E^-1 K^C without forming it.
+ *
+ * The option PL_MAGNETIC_ROOT replaces the element-local magnetic field of eq. (81) by
+ * H_z(x) = -int_0^x D-dot (eq. 9, NOTES.md). That field couples every d to all others, so the
+ * electrical mass is dense: the band widens to 3N, memory grows as N^2 and the build is refused
+ * above PL_FEM_ROOT_MAX_ELEMENTS elements.
+ */
+#include "models.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+#define PL_FEM_MAX_BYTES 8e9           /* refuse builds that would need more, bytes */
+#define PL_FEM_ROOT_MAX_ELEMENTS 500   /* dense electrical mass of the root-integrated field */
+
+/* z index of y_k, psi_k (k >= 1) and d_k (k >= 0). */
+static int iy(int k) { return 3 * k - 1; }
+static int ipsi(int k) { return 3 * k; }
+static int id(int k) { return 3 * k + 1; }
+
+void pl_fem_element(int i, double h, const double alpha[4], double NM[25], double NE[4],
+                    double PM[25], double PE[4], double PC[10])
+{
+    double h2 = h * h, h3 = h2 * h;
+    if (NM) {
+        double n1 = 13.0 / 35.0 * h, n2 = h3 / 105.0, n3 = 13.0 / 35.0 * h, n4 = h3 / 105.0;
+        double n5 = 11.0 / 210.0 * h2, n6 = 9.0 / 70.0 * h, n7 = -13.0 / 420.0 * h2;
+        double n8 = 13.0 / 420.0 * h2, n9 = -h3 / 140.0, n10 = -11.0 / 210.0 * h2;
+        double im = i - 1.0;
+        double n11 = im * im * h3 + im * h3 + h3 / 3.0; /* int ((i-1)h + x)^2 dx */
+        double va = 0, pa = 0, vb = 0, pb = 0;
+        if (alpha) {
+            va = alpha[0];
+            pa = alpha[1];
+            vb = alpha[2];
+            pb = alpha[3];
+        }
+        /* N_11 = int (X^2 + w^2) dx (eq. 82), the deflection-dependent hub inertia */
+        NM[0] = n1 * va * va + n2 * pa * pa + n3 * vb * vb + n4 * pb * pb + 2 * n5 * va * pa +
+                2 * n6 * va * vb + 2 * n7 * va * pb + 2 * n8 * pa * vb + 2 * n9 * pa * pb +
+                2 * n10 * vb * pb + n11;
+        double row[4] = {(i / 2.0 - 7.0 / 20.0) * h2, (i / 12.0 - 1.0 / 20.0) * h3,
+                         (i / 2.0 - 3.0 / 20.0) * h2, (-i / 12.0 + 1.0 / 30.0) * h3};
+        double m[4][4] = {{n1, n5, n6, n7}, {n5, n2, n8, n9}, {n6, n8, n3, n10}, {n7, n9, n10, n4}};
+        for (int a = 0; a < 4; a++) {
+            NM[1 + a] = NM[5 * (1 + a)] = row[a];
+            for (int b = 0; b < 4; b++) NM[5 * (1 + a) + 1 + b] = m[a][b];
+        }
+    }
+    if (NE) { /* int P_H P_H^T dx (eq. 83) */
+        NE[0] = 2.0 / 15.0 * h3;
+        NE[1] = NE[2] = 3.0 / 40.0 * h3;
+        NE[3] = h3 / 20.0;
+    }
+    if (PM) { /* int P_s P_s^T dx (eq. 86); theta row and column zero */
+        double k4[4][4] = {{12 / h3, 6 / h2, -12 / h3, 6 / h2},
+                           {6 / h2, 4 / h, -6 / h2, 2 / h},
+                           {-12 / h3, -6 / h2, 12 / h3, -6 / h2},
+                           {6 / h2, 2 / h, -6 / h2, 4 / h}};
+        for (int a = 0; a < 25; a++) PM[a] = 0.0;
+        for (int a = 0; a < 4; a++)
+            for (int b = 0; b < 4; b++) PM[5 * (1 + a) + 1 + b] = k4[a][b];
+    }
+    if (PE) { /* int P_D P_D^T dx */
+        PE[0] = PE[3] = h / 3.0;
+        PE[1] = PE[2] = h / 6.0;
+    }
+    if (PC) { /* int P_D P_s^T dx */
+        double c[10] = {0, -1 / h, -1, 1 / h, 0, 0, 1 / h, 0, -1 / h, 1};
+        memcpy(PC, c, sizeof c);
+    }
+}
+
+static int root_field(const pl_model_options *o)
+{
+    return o->kind == PL_MODEL_FEM_FULL && o->magnetic == PL_MAGNETIC_ROOT;
+}
+
+double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
+{
+    double N = o->size, nz = 2.0 + 3.0 * N;
+    double k = root_field(o) ? 3.0 * N : 5.0;
+    double nu = 2.0 + n_patches, ny = 3.0 + (o->kind == PL_MODEL_FEM_FULL ? n_patches : 0);
+    double bands = 3.0 * (2.0 * k + 1.0) * nz * 8.0;                 /* M0, K, G */
+    double factors = (o->kind == PL_MODEL_FEM ? 2.0 : 1.0) * ((3.0 * k + 1.0) * 8.0 + 4.0) * nz;
+    double vectors = nz * (8.0 * (nu + ny + 2.0) + 1.0 + 1.0 + 4.0 + 2.0 * 16.0);
+    return bands + factors + vectors + 4096.0;
+}
+
+/* Deflection and curvature at x from the relative coordinates r (Hermite interpolation, eq. 79). */
+static pl_status fem_deflection(const pl_system *s, const double *r, double x, double *w,
+                                double *curvature)
+{
+    int N = s->opt.size;
+    double h = s->params.length / N;
+    int i = (int)floor(x / h) + 1;
+    if (i < 1) i = 1;
+    if (i > N) i = N;
+    double xi = x - (i - 1) * h, u = xi / h;
+    double va = i == 1 ? 0.0 : r[iy(i - 1)], pa = i == 1 ? 0.0 : r[ipsi(i - 1)];
+    double vb = r[iy(i)], pb = r[ipsi(i)];
+    double P[4] = {1 - 3 * u * u + 2 * u * u * u, h * (u - 2 * u * u + u * u * u), 3 * u * u - 2 * u * u * u,
+                   h * (-u * u + u * u * u)};
+    double S[4] = {(-6 + 12 * u) / (h * h), (-4 + 6 * u) / h, (6 - 12 * u) / (h * h), (-2 + 6 * u) / h};
+    *w = P[0] * va + P[1] * pa + P[2] * vb + P[3] * pb;
+    *curvature = S[0] * va + S[1] * pa + S[2] * vb + S[3] * pb;
+    return PL_OK;
+}
+
+/* Dense electrical mass of the root-integrated field: (1/2) mu_L int_0^L H^2 dx with
+ * H = -c_i^T d' + P_H^T q2i' in element i, c_i the trapezoid weights of int_0^{x_{i-1}} D. */
+static void root_electrical_mass(pl_band *M, int N, double h, double mu)
+{
+    double NE[4];
+    pl_fem_element(1, h, NULL, NULL, NE, NULL, NULL, NULL);
+    double iph[2] = {-h * h / 3.0, -h * h / 6.0}; /* int_0^h P_H dx */
+    /* weight of d_j in int_0^{x_{i-1}} D dx */
+#define CW(i, j) ((j) > (i) - 1 ? 0.0 : ((j) == 0 || (j) == (i) - 1) ? 0.5 * h : h)
+    /* h sum_i c_i c_i^T: for j <= k only elements i >= k + 1 contribute. */
+    for (int k = 0; k <= N; k++)
+        for (int j = 0; j <= k; j++) {
+            double v = 0.0;
+            if (k + 1 <= N) v += CW(k + 1, j) * CW(k + 1, k);
+            if (k + 2 <= N) {
+                double wj = j == 0 ? 0.5 * h : h, wk = k == 0 ? 0.5 * h : h;
+                v += (N - k - 1) * wj * wk;
+            }
+            v *= mu * h;
+            pl_band_add(M, id(j), id(k), v);
+            if (j != k) pl_band_add(M, id(k), id(j), v);
+        }
+    for (int i = 1; i <= N; i++) {
+        int dl[2] = {id(i - 1), id(i)};
+        for (int a = 0; a < 2; a++)
+            for (int b = 0; b < 2; b++) pl_band_add(M, dl[a], dl[b], mu * NE[2 * a + b]);
+        /* cross terms -(c m^T + m c^T), m = int P_H on (d_{i-1}, d_i) */
+        for (int j = 0; j <= i - 1; j++) {
+            double c = CW(i, j);
+            for (int a = 0; a < 2; a++) {
+                double v = -mu * c * iph[a];
+                pl_band_add(M, id(j), dl[a], v);
+                pl_band_add(M, dl[a], id(j), v);
+            }
+        }
+    }
+#undef CW
+}
+
+pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out,
+                       pl_error *err)
+{
+    *out = NULL;
+    int N = o->size, full = o->kind == PL_MODEL_FEM_FULL, root = root_field(o);
+    if (o->kind != PL_MODEL_FEM && !full)
+        return pl_fail(err, PL_E_INVALID, "model = %d: not a finite-element model", (int)o->kind);
+    if (N < 1) return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: >= 1)", N);
+    if (root && N > PL_FEM_ROOT_MAX_ELEMENTS)
+        return pl_fail(err, PL_E_INVALID,
+                       "elements = %d with magnetic = root: the root-integrated field makes the "
+                       "electrical mass dense (allowed: 1 to %d elements, or magnetic = element)",
+                       N, PL_FEM_ROOT_MAX_ELEMENTS);
+    double bytes = pl_fem_estimate_bytes(o, p->n_patches);
+    if (bytes > PL_FEM_MAX_BYTES)
+        return pl_fail(err, PL_E_NOMEM, "elements = %d: the model would need %.3g GB (limit %.3g GB)",
+                       N, bytes / 1e9, PL_FEM_MAX_BYTES / 1e9);
+    int nz = 2 + 3 * N, k = root ? 3 * N : 5;
+    int ny = 3 + (full ? p->n_patches : 0);
+    pl_system *s;
+    pl_status st = pl_sys_alloc(&s, p, o, nz, k, ny, 1, !full, err);
+    if (st) return st;
+    const pl_derived *d = &s->d;
+    double L = p->length, h = L / N;
+
+    /* coordinates: names of the paper's relative coordinates, hub transform, condensed d's */
+    strcpy(s->dof_name[0], "theta");
+    strcpy(s->dof_unit[0], "rad");
+    for (int n = 0; n <= N; n++) {
+        int j = id(n);
+        snprintf(s->dof_name[j], PL_NAME_LEN, "d%d", n);
+        strcpy(s->dof_unit[j], "C/m^2");
+        s->dof_elec[j] = 1;
+        s->t[j] = 0.0;
+        if (!full) s->alg[j] = 1;
+        if (n == 0) continue;
+        snprintf(s->dof_name[iy(n)], PL_NAME_LEN, "v%d", n);
+        strcpy(s->dof_unit[iy(n)], "m");
+        snprintf(s->dof_name[ipsi(n)], PL_NAME_LEN, "phi%d", n);
+        strcpy(s->dof_unit[ipsi(n)], "rad");
+        s->t[iy(n)] = -(n == N ? L : n * h);
+        s->t[ipsi(n)] = -1.0;
+    }
+    s->t[0] = 0.0;
+
+    /* element matrices (Appendix), identical for all elements apart from the theta couplings,
+     * which the absolute coordinates carry implicitly */
+    double NM[25], NE[4], PM[25], PE[4], PC[10];
+    pl_fem_element(1, h, NULL, NM, NE, PM, PE, PC);
+    pl_band_add(&s->M0, 0, 0, p->hub_inertia);
+    for (int i = 1; i <= N; i++) {
+        /* absolute [y_a, psi_a, y_b, psi_b]; element 1: y_a = 0 is clamped, psi_a = theta */
+        int zm[4] = {i == 1 ? -1 : iy(i - 1), i == 1 ? 0 : ipsi(i - 1), iy(i), ipsi(i)};
+        /* relative [v_a, phi_a, v_b, phi_b] for G; element 1: v_a = phi_a = 0 */
+        int rm[4] = {i == 1 ? -1 : iy(i - 1), i == 1 ? -1 : ipsi(i - 1), iy(i), ipsi(i)};
+        int de[2] = {id(i - 1), id(i)};
+        for (int a = 0; a < 4; a++)
+            for (int b = 0; b < 4; b++) {
+                double m = d->rho_L * NM[5 * (1 + a) + 1 + b];
+                if (zm[a] >= 0 && zm[b] >= 0) {
+                    pl_band_add(&s->M0, zm[a], zm[b], m);
+                    pl_band_add(&s->K, zm[a], zm[b], d->c_L * PM[5 * (1 + a) + 1 + b]);
+                }
+                if (rm[a] >= 0 && rm[b] >= 0) pl_band_add(&s->G, rm[a], rm[b], m);
+            }
+        for (int a = 0; a < 2; a++) {
+            for (int b = 0; b < 2; b++) {
+                pl_band_add(&s->K, de[a], de[b], d->beta_L * PE[2 * a + b]);
+                if (full && !root) pl_band_add(&s->M0, de[a], de[b], d->mu_L * NE[2 * a + b]);
+            }
+            for (int b = 0; b < 4; b++) { /* K^C and K^CT (eqs. 93-94) */
+                if (zm[b] < 0) continue;
+                double c = d->h_L * PC[5 * a + 1 + b];
+                pl_band_add(&s->K, de[a], zm[b], c);
+                pl_band_add(&s->K, zm[b], de[a], c);
+            }
+        }
+    }
+    if (root) root_electrical_mass(&s->M0, N, h, d->mu_L);
+    /* tip mass m3 at x = L (NOTES): kinetic 1/2 m3 y'(L)^2 + 1/2 m3 theta'^2 w(L)^2 */
+    pl_band_add(&s->M0, iy(N), iy(N), p->tip_mass);
+    pl_band_add(&s->G, iy(N), iy(N), p->tip_mass);
+
+    /* inputs: torque on theta only (F_1^M, NOTES), voltages b V int P_D over the patch on the
+     * d's (eq. 88), tip force on y_N (L on theta and 1 on v_N in relative coordinates) */
+    int nu = s->nu;
+    s->B[0] = 1.0;
+    for (int j = 0; j < p->n_patches; j++) {
+        double *bj = &s->B[(size_t)(1 + j) * (size_t)nz];
+        double ps = p->patch[j].x_start, pe = p->patch[j].x_end;
+        int i0 = (int)floor(ps / h), i1 = (int)ceil(pe / h) + 1;
+        if (i0 < 1) i0 = 1;
+        if (i1 > N) i1 = N;
+        for (int i = i0; i <= i1; i++) {
+            double xa = (i - 1) * h, xb = i == N ? L : i * h;
+            double lo = ps > xa ? ps : xa, hi = pe < xb ? pe : xb;
+            if (hi <= lo) continue;
+            double sa = lo - xa, sb = hi - xa, q = (sb * sb - sa * sa) / (2.0 * h);
+            bj[id(i - 1)] += p->b * ((sb - sa) - q);
+            bj[id(i)] += p->b * q;
+        }
+    }
+    s->B[(size_t)(nu - 1) * (size_t)nz + (size_t)iy(N)] = 1.0;
+
+    /* outputs: theta, tip w(L) = y_N - L theta, root strain -(a/2 + c1) w''(0), charges */
+    s->C[0] = 1.0;
+    s->C[(size_t)nz + (size_t)iy(N)] = 1.0;
+    s->C[(size_t)nz] = -L;
+    double e = -(p->a / 2.0 + p->c1), *c2 = &s->C[2 * (size_t)nz];
+    c2[0] = e * (-4.0 / h); /* psi_0 = theta */
+    c2[iy(1)] = e * (6.0 / (h * h));
+    c2[ipsi(1)] = e * (-2.0 / h);
+    strcpy(s->out_name[0], "theta");
+    strcpy(s->out_unit[0], "rad");
+    strcpy(s->out_name[1], "tip");
+    strcpy(s->out_unit[1], "m");
+    strcpy(s->out_name[2], "strain");
+    strcpy(s->out_unit[2], "1");
+    if (full)
+        for (int j = 0; j < p->n_patches; j++) {
+            memcpy(&s->C[(size_t)(3 + j) * (size_t)nz], &s->B[(size_t)(1 + j) * (size_t)nz],
+                   sizeof(double) * (size_t)nz); /* b int_patch D dx, C */
+            snprintf(s->out_name[3 + j], PL_NAME_LEN, "charge%u", (unsigned)(j + 1) & 0xffu);
+            strcpy(s->out_unit[3 + j], "C");
+        }
+    s->deflection = fem_deflection;
+    st = pl_sys_finish(s, err);
+    if (st) {
+        pl_system_free(s);
+        return st;
+    }
+    *out = s;
+    return PL_OK;
+}
