@@ -7,7 +7,3 @@
 
 PL_WEAK pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system **out, pl_error *err)
 { (void)p; (void)o; *out = NULL; return PENDING("amm"); }
-PL_WEAK pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out, pl_error *err)
-{ (void)p; (void)o; *out = NULL; return PENDING("fem"); }
-PL_WEAK double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
-{ (void)o; (void)n_patches; return 0.0; }
