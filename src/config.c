@@ -136,13 +136,13 @@ static int parse_value(const char *value, enum bound b, const char *unit, double
                  end, allowed, unit);
         return 1;
     }
+    if (errno == ERANGE) { /* overflow to +-HUGE_VAL or underflow below the denormals */
+        snprintf(why, len, "outside the range of a double (allowed: %s, in %s)", allowed, unit);
+        return 1;
+    }
     if (isnan(v) || isinf(v)) {
         snprintf(why, len, "%s (allowed: %s, in %s)", isnan(v) ? "NaN is not allowed" : "not finite",
                  allowed, unit);
-        return 1;
-    }
-    if (errno == ERANGE) {
-        snprintf(why, len, "outside the range of a double (allowed: %s, in %s)", allowed, unit);
         return 1;
     }
     if ((b == GT0 && v <= 0.0) || (b == GE0 && v < 0.0)) {
@@ -366,7 +366,7 @@ static int on_value(void *user, const char *section, const char *name, const cha
         file_patch *fp = &c->patch[n];
         if (which < 0) {
             bad = 1;
-            failw(c->err, &w, what, "unknown key (allowed in [%s]: %s)", section, keys_allowed[sec]);
+            failw(c->err, &w, what, "unknown key (allowed: %s)", keys_allowed[sec]);
         } else if (fp->has[which]) {
             bad = 1;
             failw(c->err, &w, what, "duplicate key, first at line %d (allowed: each key once)",
@@ -382,7 +382,7 @@ static int on_value(void *user, const char *section, const char *name, const cha
     } else if (sec == SEC_PATCHES) {
         if (strcmp(name, "count")) {
             bad = 1;
-            failw(c->err, &w, what, "unknown key (allowed in [patches]: count)");
+            failw(c->err, &w, what, "unknown key (allowed: count)");
         } else if (c->count_line) {
             bad = 1;
             failw(c->err, &w, what, "duplicate key, first at line %d (allowed: each key once)", c->count_line);
@@ -398,7 +398,7 @@ static int on_value(void *user, const char *section, const char *name, const cha
         double v;
         if (k < 0) {
             bad = 1;
-            failw(c->err, &w, what, "unknown key (allowed in [%s]: %s)", section, keys_allowed[sec]);
+            failw(c->err, &w, what, "unknown key (allowed: %s)", keys_allowed[sec]);
         } else if (c->key_line[k]) {
             bad = 1;
             failw(c->err, &w, what, "duplicate key, first at line %d (allowed: each key once)", c->key_line[k]);
@@ -560,7 +560,7 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
     if (sec == SEC_PATCHES) {
         int count;
         if (strcmp(key, "count"))
-            return failw(err, &w, NULL, "unknown key (allowed in [patches]: count)");
+            return failw(err, &w, NULL, "unknown key (allowed: count)");
         if (parse_count(value, q.n_patches, &count, why, sizeof why)) {
             /* the count keeps the first patches; more cannot be made from nothing */
             return failw(err, &w, NULL, "%s; --set keeps the first patches, define new ones in a "
@@ -569,7 +569,7 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
         q.n_patches = count;
     } else if (sec == SEC_PATCH) {
         int which = !strcmp(key, "start") ? 0 : !strcmp(key, "end") ? 1 : -1;
-        if (which < 0) return failw(err, &w, NULL, "unknown key (allowed in [patch.N]: start, end)");
+        if (which < 0) return failw(err, &w, NULL, "unknown key (allowed: start, end)");
         if (n > q.n_patches)
             return failw(err, &w, NULL, "no patch %d (allowed: patch.1 to patch.%d, the current "
                          "patches; define new ones in a parameter file)", n, q.n_patches);
@@ -593,7 +593,7 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
     } else {
         int k = find_key(sec, key);
         if (k < 0)
-            return failw(err, &w, NULL, "unknown key (allowed in [%s]: %s)", section_names[sec],
+            return failw(err, &w, NULL, "unknown key (allowed: %s)",
                          keys_allowed[sec]);
         double v;
         if (parse_value(value, keys[k].bound, keys[k].unit, &v, why, sizeof why))
