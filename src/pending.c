@@ -5,5 +5,5 @@
 #define PL_WEAK __attribute__((weak))
 #define PENDING(name) pl_fail(err, PL_E_INVALID, "%s: not available in this build", name)
 
-PL_WEAK pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system **out, pl_error *err)
-{ (void)p; (void)o; *out = NULL; return PENDING("amm"); }
+PL_WEAK pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s, pl_error *err)
+{ (void)p; (void)count; (void)omega_rad_s; return PENDING("pde"); }

@@ -1,0 +1,304 @@
+/* Assumed-modes model (paper eqs. 28-78, with the corrections of NOTES.md).
+ *
+ * The deflection is expanded in the constrained (clamped-base, tip-mass) modes of the beam,
+ * w(x, t) = sum_i psi_i(x) q_i(t) (eq. 66), and the generalized coordinates are
+ * Q = [theta, q_1 .. q_N] (eq. 68). The model fills the common system of system.h with the
+ * identity hub transform and no condensed coordinates:
+ *   M0 = M_A at rest (eqs. 70-71), K = K_A (eq. 73), G = rho_L I on q (the rho_L sum q_i^2 of
+ *   d in eq. 70), B from the virtual work (eq. 74) plus a transverse tip force, and
+ *   C = [theta; w(L); root strain].
+ * Units: v_i, gamma_i dimensionless; psi_i in m^-1/2 (normalization (59)), so q_i in m^1.5.
+ */
+#include "models.h"
+
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+/* ---- roots of the frequency equation (46) -------------------------------------------- */
+
+/* Eq. (46) divided by cosh v (finite for every v > 0): r = m3 / (rho_L L). */
+static double freq_eq(double v, double r)
+{
+    return 1.0 / cosh(v) + cos(v) + r * v * (tanh(v) * cos(v) - sin(v));
+}
+
+/* Clamped-pinned limit (r -> infinity): sin v cosh v - cos v sinh v = 0, divided by cosh v. */
+static double pinned_eq(double v, double r)
+{
+    (void)r;
+    return sin(v) - tanh(v) * cos(v);
+}
+
+/* Bisection to the last bit on [a, b], where f(a) and f(b) differ in sign. */
+static double bisect(double (*f)(double, double), double r, double a, double b)
+{
+    double fa = f(a, r);
+    for (int it = 0; it < 400; it++) {
+        double m = a + 0.5 * (b - a);
+        if (m <= a || m >= b) break;
+        double fm = f(m, r);
+        if (fm == 0.0) return m;
+        if ((fm < 0.0) == (fa < 0.0)) {
+            a = m;
+            fa = fm;
+        } else {
+            b = m;
+        }
+    }
+    /* return whichever end has the smaller residual */
+    return fabs(f(a, r)) <= fabs(f(b, r)) ? a : b;
+}
+
+pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err)
+{
+    if (!(mass_ratio >= 0.0) || !isfinite(mass_ratio))
+        return pl_fail(err, PL_E_INVALID, "amm roots: mass ratio = %.17g: not allowed (allowed: >= 0)",
+                       mass_ratio);
+    if (n < 1 || n > PL_MAX_MODES)
+        return pl_fail(err, PL_E_INVALID, "amm roots: n = %d: out of range (allowed: 1 to %d)", n,
+                       PL_MAX_MODES);
+    /* For r = 0 (clamped-free) the i-th root lies in ((i-1) pi, i pi), where cos v = -1/cosh v
+     * has exactly one solution; the clamped-pinned root cp_i lies in (i pi, i pi + pi/2), where
+     * sin v - tanh v cos v is monotone. A tip mass lowers every root, but not below the next
+     * lower clamped-pinned one (interlacing of constrained eigenvalues), so root i of (46) is the
+     * single root in (cp_{i-1}, cf_i], cp_0 = 0. Each bracket is scanned to prove it holds
+     * exactly one sign change: no root is missed or repeated. */
+    double cp_prev = 0.0;
+    for (int i = 1; i <= n; i++) {
+        double cf = bisect(freq_eq, 0.0, (i - 1) * PL_PI, i * PL_PI);
+        if (mass_ratio == 0.0) {
+            v[i - 1] = cf;
+        } else {
+            double lo = cp_prev, hi = cf;
+            const int scan = 64;
+            int changes = 0;
+            double a = lo, ra = lo, rb = hi;
+            int neg_a = freq_eq(lo, mass_ratio) < 0.0;
+            for (int k = 1; k <= scan; k++) {
+                double b = k == scan ? hi : lo + (hi - lo) * k / scan;
+                int neg_b = freq_eq(b, mass_ratio) < 0.0;
+                if (neg_b != neg_a && changes++ == 0) {
+                    ra = a;
+                    rb = b;
+                }
+                a = b;
+                neg_a = neg_b;
+            }
+            if (changes != 1)
+                return pl_fail(err, PL_E_NUMERIC,
+                               "amm roots: eq. 46 has %d sign changes in bracket %d [%.17g, %.17g] "
+                               "(mass ratio %.17g): expected exactly 1",
+                               changes, i, lo, hi, mass_ratio);
+            v[i - 1] = bisect(freq_eq, mass_ratio, ra, rb);
+        }
+        cp_prev = bisect(pinned_eq, 0.0, i * PL_PI, i * PL_PI + 0.5 * PL_PI);
+    }
+    return PL_OK;
+}
+
+/* ---- mode shapes (eq. 54) -------------------------------------------------------------- */
+
+typedef struct amm_model {
+    int n;
+    double L;       /* m */
+    double *v;      /* roots of (46) */
+    double *gamma;  /* eq. (51) */
+    double *dscale; /* (1 - gamma) e^v, finite for any v */
+    double *A;      /* eq. (61), m^-1/2 */
+} amm_model;
+
+static void amm_model_free(void *p)
+{
+    amm_model *m = p;
+    if (!m) return;
+    pl_free(m->v);
+    pl_free(m);
+}
+
+/* gamma (eq. 51) and (1 - gamma) e^v. With s = v x / L, cosh s - gamma sinh s
+ * = e^-s + (1 - gamma) sinh s, and (1 - gamma) = e^-v 2 (sin v - cos v - e^-v) /
+ * (1 - e^-2v + 2 e^-v sin v): every term below is O(1), nothing cancels catastrophically. */
+static void mode_constants(double v, double *gamma, double *dscale)
+{
+    double e = exp(-v);
+    double ds = 2.0 * (sin(v) - cos(v) - e) / (1.0 - e * e + 2.0 * e * sin(v));
+    *dscale = ds;
+    *gamma = 1.0 - ds * e;
+}
+
+/* Unnormalized psi-bar (eq. 54) and its derivatives in s (d/dx = (v/L) d/ds): out[0..3]. */
+static void mode_eval(double v, double gamma, double ds, double s, double out[4])
+{
+    double e = exp(-s), ep = exp(s - v), em = exp(-s - v);
+    double dsh = 0.5 * ds * (ep - em), dch = 0.5 * ds * (ep + em); /* (1-gamma) sinh s, cosh s */
+    double c = cos(s), sn = sin(s);
+    out[0] = e + dsh - c + gamma * sn;
+    out[1] = -e + dch + sn + gamma * c;
+    out[2] = e + dsh + c - gamma * sn;
+    out[3] = -e + dch - sn - gamma * c;
+}
+
+/* psi_i and its first two x-derivatives at x (m), normalized. */
+static void psi(const amm_model *m, int i, double x, double *p0, double *p1, double *p2)
+{
+    double out[4], k = m->v[i] / m->L;
+    mode_eval(m->v[i], m->gamma[i], m->dscale[i], m->v[i] * x / m->L, out);
+    if (p0) *p0 = m->A[i] * out[0];
+    if (p1) *p1 = m->A[i] * k * out[1];
+    if (p2) *p2 = m->A[i] * k * k * out[2];
+}
+
+static pl_status amm_deflection(const pl_system *s, const double *r, double x, double *w,
+                                double *curvature)
+{
+    const amm_model *m = s->model;
+    double wv = 0.0, cv = 0.0;
+    for (int i = 0; i < m->n; i++) {
+        double p0, p2;
+        psi(m, i, x, &p0, NULL, &p2);
+        wv += p0 * r[i + 1];
+        cv += p2 * r[i + 1];
+    }
+    *w = wv;
+    *curvature = cv;
+    return PL_OK;
+}
+
+/* ---- the system ------------------------------------------------------------------------ */
+
+#define AMM_QPTS 24 /* Gauss-Legendre points per panel */
+
+pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system **out,
+                       pl_error *err)
+{
+    *out = NULL;
+    int n = o->size, nz = n + 1;
+    if (n < 1 || n > PL_MAX_MODES)
+        return pl_fail(err, PL_E_INVALID, "modes = %d: out of range (allowed: 1 to %d)", n,
+                       PL_MAX_MODES);
+    pl_system *s = NULL;
+    pl_status st = pl_sys_alloc(&s, p, o, nz, n, 3, 0, 0, err);
+    if (st) return st;
+    const pl_derived *d = &s->d;
+    double L = p->length, m3 = p->tip_mass, rho = d->rho_L;
+
+    amm_model *m = pl_calloc(1, sizeof *m);
+    if (!m) {
+        pl_system_free(s);
+        return pl_fail(err, PL_E_NOMEM, "amm: out of memory for %d modes", n);
+    }
+    s->model = m;
+    s->model_free = amm_model_free;
+    m->n = n;
+    m->L = L;
+    m->v = pl_dalloc(4 * (size_t)n, err); /* v, gamma, dscale, A in one block */
+    /* quadrature: n + 4 panels (each under half a wavelength of the highest mode) */
+    int panels = n + 4, nq = panels * AMM_QPTS;
+    double *xq = pl_dalloc((size_t)nq * (2 + 2 * (size_t)n), err);
+    if (!m->v || !xq) {
+        pl_free(xq);
+        pl_system_free(s);
+        return pl_fail(err, PL_E_NOMEM, "amm: out of memory for %d modes", n);
+    }
+    m->gamma = m->v + n;
+    m->dscale = m->v + 2 * n;
+    m->A = m->v + 3 * n;
+    double *wq = xq + nq, *P0 = wq + nq, *P1 = P0 + (size_t)nq * n; /* psi, psi' at nodes */
+
+    st = pl_amm_roots(m3 / (rho * L), n, m->v, err);
+    if (st) {
+        pl_free(xq);
+        pl_system_free(s);
+        return st;
+    }
+    double gx[AMM_QPTS], gw[AMM_QPTS];
+    pl_gauss_legendre(AMM_QPTS, gx, gw);
+    for (int k = 0; k < panels; k++) {
+        double a = L * k / panels, h = L / panels;
+        for (int j = 0; j < AMM_QPTS; j++) {
+            xq[k * AMM_QPTS + j] = a + 0.5 * h * (gx[j] + 1.0);
+            wq[k * AMM_QPTS + j] = 0.5 * h * gw[j];
+        }
+    }
+    for (int i = 0; i < n; i++) {
+        mode_constants(m->v[i], &m->gamma[i], &m->dscale[i]);
+        double kv = m->v[i] / L, e[4], int2 = 0.0;
+        for (int q = 0; q < nq; q++) {
+            mode_eval(m->v[i], m->gamma[i], m->dscale[i], m->v[i] * xq[q] / L, e);
+            P0[(size_t)i * nq + q] = e[0];
+            P1[(size_t)i * nq + q] = kv * e[1];
+            int2 += wq[q] * e[0] * e[0];
+        }
+        mode_eval(m->v[i], m->gamma[i], m->dscale[i], m->v[i], e);
+        m->A[i] = 1.0 / sqrt(int2 + (m3 / rho) * e[0] * e[0]); /* eq. (61), any m3 */
+        for (int q = 0; q < nq; q++) {
+            P0[(size_t)i * nq + q] *= m->A[i];
+            P1[(size_t)i * nq + q] *= m->A[i];
+        }
+    }
+
+    /* M0 = M_A at rest (eqs. 70-71). */
+    double elec = d->mu_L * d->h_L * d->h_L / (d->beta_L * d->beta_L); /* mu_L h_L^2 / beta_L^2 of eq. 71 */
+    PL_BAND_AT(&s->M0, 0, 0) = p->hub_inertia + rho * L * L * L / 3.0 + m3 * L * L;
+    for (int i = 0; i < n; i++) {
+        double pl0, pr2;
+        psi(m, i, L, &pl0, NULL, NULL);
+        psi(m, i, 0.0, NULL, NULL, &pr2);
+        double xm = 0.0;
+        const double *pi0 = &P0[(size_t)i * nq], *pi1 = &P1[(size_t)i * nq];
+        for (int q = 0; q < nq; q++) xm += wq[q] * xq[q] * pi0[q];
+        double mA = rho * xm + m3 * L * pl0;
+        PL_BAND_AT(&s->M0, 0, i + 1) = mA;
+        PL_BAND_AT(&s->M0, i + 1, 0) = mA;
+        for (int j = 0; j <= i; j++) {
+            const double *pj1 = &P1[(size_t)j * nq];
+            double sij = 0.0;
+            for (int q = 0; q < nq; q++) sij += wq[q] * pi1[q] * pj1[q];
+            double v = elec * sij + (i == j ? rho : 0.0);
+            PL_BAND_AT(&s->M0, i + 1, j + 1) = v;
+            PL_BAND_AT(&s->M0, j + 1, i + 1) = v;
+        }
+        /* K_A (eq. 73): omega_i^2 rho_L = EI* (v_i/L)^4 by (60); negative in stability case 2. */
+        double kv = m->v[i] / L;
+        PL_BAND_AT(&s->K, i + 1, i + 1) = d->EI_eff * kv * kv * kv * kv;
+        PL_BAND_AT(&s->G, i + 1, i + 1) = rho;
+        /* B (eq. 74): torque on theta; patch voltage -(b h_L/beta_L)(psi'(x_b) - psi'(x_a));
+         * tip force F does work F (L d theta + d w(L)). */
+        double *B = s->B;
+        for (int k = 0; k < p->n_patches; k++) {
+            double da, db;
+            psi(m, i, p->patch[k].x_start, NULL, &da, NULL);
+            psi(m, i, p->patch[k].x_end, NULL, &db, NULL);
+            B[(size_t)(k + 1) * nz + (size_t)(i + 1)] = -(p->b * d->h_L / d->beta_L) * (db - da);
+        }
+        B[(size_t)(s->nu - 1) * nz + (size_t)(i + 1)] = pl0;
+        /* C: tip deflection and root strain -(a/2 + c1) w''(0) at the upper layer's surface */
+        s->C[(size_t)1 * nz + (size_t)(i + 1)] = pl0;
+        s->C[(size_t)2 * nz + (size_t)(i + 1)] = -(0.5 * p->a + p->c1) * pr2;
+    }
+    pl_free(xq);
+    s->B[0] = 1.0;
+    s->B[(size_t)(s->nu - 1) * nz] = L;
+    s->C[0] = 1.0;
+
+    strcpy(s->dof_name[0], "theta");
+    strcpy(s->dof_unit[0], "rad");
+    for (int i = 1; i < nz; i++) {
+        snprintf(s->dof_name[i], PL_NAME_LEN, "q%d", i);
+        strcpy(s->dof_unit[i], "m^1.5"); /* w = sum psi_i q_i with psi_i in m^-1/2 */
+    }
+    static const char *on[3] = {"theta", "tip", "strain"}, *ou[3] = {"rad", "m", "1"};
+    for (int k = 0; k < 3; k++) {
+        strcpy(s->out_name[k], on[k]);
+        strcpy(s->out_unit[k], ou[k]);
+    }
+    s->deflection = amm_deflection;
+    st = pl_sys_finish(s, err);
+    if (st) {
+        pl_system_free(s);
+        return st;
+    }
+    *out = s;
+    return PL_OK;
+}
