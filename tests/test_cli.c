@@ -52,7 +52,6 @@ static void usage_errors(void **state)
 {
     (void)state;
     assert_usage_error("frobnicate", "frobnicate");
-    assert_usage_error("params --no-such-option", "--no-such-option");
     assert_usage_error("params -c /nonexistent/robot.ini", "/nonexistent/robot.ini: cannot read");
     assert_usage_error("params --set beam.length=abc", "--set beam.length=abc: not a number");
     assert_usage_error("params --set beam.thickness=0", "--set beam.thickness=0: zero");
@@ -70,6 +69,9 @@ static void usage_errors(void **state)
     snprintf(args, sizeof args, "params --json -c %s", path);
     assert_usage_error(args, what);
     pl_test_rmdir(dir);
+
+    /* an unknown option: one line too, not the whole help text */
+    assert_usage_error("params --no-such-option", "--no-such-option");
 }
 
 static double json_num(const cJSON *obj, const char *a, const char *b)
