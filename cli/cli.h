@@ -48,6 +48,9 @@ int cli_setup_params(const cli_setup *c, pl_params *p);
 /* Builds the system of the chosen model. */
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out);
 
+/* One line for an option getopt_long rejected (opterr is 0: main sets it); returns 2. */
+int cli_bad_option(const char *cmd, int argc, char **argv);
+
 /* Strict number parsing: the whole string, finite, inside [lo, hi]. Print the error and return
  * nonzero on failure, naming `key`. */
 int cli_parse_int(const char *key, const char *value, long lo, long hi, int *out);
@@ -71,5 +74,8 @@ typedef struct cli_command {
 } cli_command;
 
 int cmd_params(int argc, char **argv);
+int cmd_eig(int argc, char **argv);
+int cmd_bode(int argc, char **argv);
+int cmd_export(int argc, char **argv);
 
 #endif

@@ -23,13 +23,13 @@ int cmd_params(int argc, char **argv)
             help(stdout);
             return CLI_OK;
         }
+        if (opt == CLI_OPT_MODEL || opt == CLI_OPT_MODES || opt == CLI_OPT_ELEMENTS ||
+            opt == CLI_OPT_MAGNETIC)
+            return cli_fail(CLI_USAGE, "params: %s does not apply (the parameters do not depend on a model)",
+                            argv[optind - 1]);
         int r = cli_setup_option(&c, opt, optarg);
         if (r < 0) return CLI_USAGE;
-        if (r == 0 || opt == CLI_OPT_MODEL || opt == CLI_OPT_MODES || opt == CLI_OPT_ELEMENTS ||
-            opt == CLI_OPT_MAGNETIC) {
-            help(stderr);
-            return CLI_USAGE;
-        }
+        if (r == 0) return cli_bad_option("params", argc, argv);
     }
     if (optind < argc) return cli_fail(CLI_USAGE, "params: unexpected argument '%s'", argv[optind]);
     pl_params p;

@@ -49,6 +49,14 @@ void cli_setup_init(cli_setup *c, pl_model_kind default_kind, int default_size)
     c->model.magnetic = PL_MAGNETIC_ELEMENT;
 }
 
+int cli_bad_option(const char *cmd, int argc, char **argv)
+{
+    const char *arg = optind - 1 < argc && optind >= 1 ? argv[optind - 1] : "?";
+    if (optopt && !(arg[0] == '-' && arg[1] == '-'))
+        return cli_fail(CLI_USAGE, "%s: unknown option or missing value '-%c' (try piezolink %s --help)", cmd, optopt, cmd);
+    return cli_fail(CLI_USAGE, "%s: unknown option or missing value '%s' (try piezolink %s --help)", cmd, arg, cmd);
+}
+
 int cli_parse_int(const char *key, const char *value, long lo, long hi, int *out)
 {
     char *end = NULL;

@@ -5,6 +5,9 @@
 
 static const cli_command commands[] = {
     {"params", "print the parameters and every derived quantity", cmd_params},
+    {"eig", "eigenvalues of the FEM stiffness K and K_red (Tables 2 and 3)", cmd_eig},
+    {"bode", "frequency response of the linearized model (CSV, JSON)", cmd_bode},
+    {"export", "write M, D, K, B, C and the state space A, B, C, D (.mat, JSON, CSV)", cmd_export},
 };
 static const int n_commands = (int)(sizeof commands / sizeof commands[0]);
 
@@ -20,10 +23,7 @@ static void usage(FILE *out)
 
 int main(int argc, char **argv)
 {
-    if (argc < 2) {
-        usage(stderr);
-        return CLI_USAGE;
-    }
+    if (argc < 2) return cli_fail(CLI_USAGE, "no command given (try piezolink --help)");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
         usage(stdout);
         return CLI_OK;
@@ -32,6 +32,7 @@ int main(int argc, char **argv)
         printf("piezolink %s\n", pl_version());
         return CLI_OK;
     }
+    opterr = 0; /* commands report bad options in one line (cli_bad_option) */
     for (int i = 0; i < n_commands; i++)
         if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 1, argv + 1);
     cli_fail(CLI_USAGE, "unknown command '%s' (try piezolink --help)", argv[1]);

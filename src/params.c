@@ -58,7 +58,7 @@ static pl_status check_value(pl_error *err, const char *name, double v, double l
                              const char *allowed)
 {
     if (!isfinite(v) || v < lo || (lo_open && v == lo))
-        return pl_fail(err, PL_E_INVALID, "%s = %.17g: out of range (allowed: %s)", name, v, allowed);
+        return pl_fail(err, PL_E_INVALID, "%s = %.15g: out of range (allowed: %s)", name, v, allowed);
     return PL_OK;
 }
 
@@ -79,7 +79,7 @@ pl_status pl_params_validate(const pl_params *p, pl_error *err)
         if (st) return st;
     }
     if (!isfinite(p->h12))
-        return pl_fail(err, PL_E_INVALID, "piezo.h12 = %.17g: not finite (allowed: a finite number)", p->h12);
+        return pl_fail(err, PL_E_INVALID, "piezo.h12 = %.15g: not finite (allowed: a finite number)", p->h12);
     if (p->c1 + p->c2 <= 0.0)
         return pl_fail(err, PL_E_INVALID,
                        "piezo.upper_thickness + piezo.lower_thickness = 0: no piezo layer (allowed: a sum > 0)");
@@ -91,13 +91,13 @@ pl_status pl_params_validate(const pl_params *p, pl_error *err)
         if (!isfinite(q->x_start) || !isfinite(q->x_end) || q->x_start < 0.0 ||
             q->x_end > p->length * (1 + 1e-12) || q->x_start >= q->x_end)
             return pl_fail(err, PL_E_INVALID,
-                           "patch.%d = [%.17g, %.17g]: outside the beam or empty (allowed: 0 <= start < end <= L = %.17g m)",
+                           "patch.%d = [%.15g, %.15g]: outside the beam or empty (allowed: 0 <= start < end <= L = %.15g m)",
                            k + 1, q->x_start, q->x_end, p->length);
         for (int j = 0; j < k; j++) {
             const pl_patch *r = &p->patch[j];
             if (q->x_start < r->x_end && r->x_start < q->x_end)
                 return pl_fail(err, PL_E_INVALID,
-                               "patch.%d = [%.17g, %.17g]: overlaps patch.%d = [%.17g, %.17g] (allowed: disjoint patches)",
+                               "patch.%d = [%.15g, %.15g]: overlaps patch.%d = [%.15g, %.15g] (allowed: disjoint patches)",
                                k + 1, q->x_start, q->x_end, j + 1, r->x_start, r->x_end);
         }
     }
