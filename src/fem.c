@@ -127,8 +127,8 @@ static void root_electrical_mass(pl_band *M, int N, double h, double mu)
     double NE[4];
     pl_fem_element(1, h, NULL, NULL, NE, NULL, NULL, NULL);
     double iph[2] = {-h * h / 3.0, -h * h / 6.0}; /* int_0^h P_H dx */
-    /* weight of d_j in int_0^{x_{i-1}} D dx */
-#define CW(i, j) ((j) > (i) - 1 ? 0.0 : ((j) == 0 || (j) == (i) - 1) ? 0.5 * h : h)
+    /* weight of d_j in int_0^{x_{i-1}} D dx (trapezoid rule, exact for the linear D) */
+#define CW(i, j) ((i) == 1 || (j) > (i) - 1 ? 0.0 : ((j) == 0 || (j) == (i) - 1) ? 0.5 * h : h)
     /* h sum_i c_i c_i^T: for j <= k only elements i >= k + 1 contribute. */
     for (int k = 0; k <= N; k++)
         for (int j = 0; j <= k; j++) {
