@@ -3,6 +3,7 @@ BUILD    ?= build
 SANITIZE ?= 0
 WERROR   ?= 0
 PREFIX   ?= /usr/local
+FUZZ_SECONDS ?= 60
 JOBS     ?= $(shell nproc)
 
 ifeq ($(SANITIZE),1)
@@ -34,6 +35,11 @@ check: deps build
 
 bench: deps build
 	OPENBLAS_NUM_THREADS=1 bench/run $(BUILD)
+
+# libFuzzer harnesses (clang, ASan + UBSan), each run FUZZ_SECONDS seconds: scripts/fuzz.
+fuzz:
+	@scripts/install-deps --fuzz
+	FUZZ_SECONDS=$(FUZZ_SECONDS) scripts/fuzz
 
 install: build
 	cmake --install $(BUILD)

@@ -1,0 +1,44 @@
+# libFuzzer harnesses (issue 8, item 2). A project of its own, built by scripts/fuzz (make fuzz):
+#   cmake -S tests/fuzz -B build-fuzz -DCMAKE_C_COMPILER=clang && cmake --build build-fuzz
+# The library and the CLI helpers are compiled with coverage instrumentation and ASan + UBSan
+# (-fsanitize=fuzzer-no-link,address,undefined, every UB report fatal); each harness fuzz_*.c is
+# linked with libFuzzer (-fsanitize=fuzzer). Needs clang and libclang-rt-dev
+# (scripts/install-deps --fuzz).
+cmake_minimum_required(VERSION 3.20)
+project(piezolink_fuzz LANGUAGES C)
+
+if(NOT CMAKE_C_COMPILER_ID MATCHES "Clang")
+  message(FATAL_ERROR "the fuzz harnesses need clang (libFuzzer): -DCMAKE_C_COMPILER=clang")
+endif()
+set(CMAKE_C_STANDARD 17)
+set(CMAKE_C_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE RelWithDebInfo)
+endif()
+get_filename_component(PL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
+
+set(PL_FUZZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
+add_compile_options(-Wall -Wextra -Wpedantic -Werror ${PL_FUZZ_SAN} -fsanitize=fuzzer-no-link)
+add_link_options(${PL_FUZZ_SAN})
+
+find_package(PkgConfig REQUIRED)
+find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke lapack blas)
+pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
+pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
+pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+
+file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PL_ROOT}/src/*.c)
+add_library(pl_fuzz_lib STATIC ${PL_SOURCES} ${PL_ROOT}/cli/common.c)
+target_include_directories(pl_fuzz_lib PUBLIC ${PL_ROOT}/include ${PL_ROOT}/src ${PL_ROOT}/cli)
+target_compile_definitions(pl_fuzz_lib PRIVATE PL_VERSION_STRING="fuzz")
+target_link_libraries(pl_fuzz_lib PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
+  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
+
+file(GLOB PL_HARNESSES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.c)
+foreach(src ${PL_HARNESSES})
+  get_filename_component(name ${src} NAME_WE)
+  add_executable(${name} ${src})
+  target_link_libraries(${name} PRIVATE pl_fuzz_lib)
+  target_link_options(${name} PRIVATE -fsanitize=fuzzer)
+endforeach()

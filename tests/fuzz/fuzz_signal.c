@@ -1,0 +1,89 @@
+/* libFuzzer harness: input specs (pl_signal_parse: 0, pulse:, step:, sine:, chirp:, table:).
+ * The input is the spec on its first line; for a "table:" spec the rest of the input is the
+ * file's content, served from a memfd (so the fuzzer never opens arbitrary paths).
+ * Contract checked: failure returns *out == NULL and a one-line message that starts with the
+ * spec (or the table's file name); success gives a signal whose breaks lie strictly inside the
+ * interval asked for, in increasing order, and whose values are finite wherever the spec cannot
+ * overflow (pulse, step, tables; sine and chirp are amp sin(...) and may reach sin(inf)). */
+#define _GNU_SOURCE
+#include "fuzz_common.h"
+#include "signal.h"
+
+#include <math.h>
+#include <sys/mman.h>
+#include <unistd.h>
+
+static int signal_fd = -1;
+static char signal_table_spec[64];
+
+static void signal_init(void)
+{
+    if (signal_fd >= 0) return;
+    signal_fd = memfd_create("fuzz_signal.csv", 0);
+    if (signal_fd < 0) abort();
+    snprintf(signal_table_spec, sizeof signal_table_spec, "table:/proc/self/fd/%d", signal_fd);
+}
+
+static void signal_check(const char *H, const char *spec, const pl_signal *sig)
+{
+    static const double t0[] = {-1.0, 0.0, 0.5, 1e-3};
+    static const double t1[] = {1.0, 2.0, 1e3, 1e-3};
+    for (int k = 0; k < 4; k++) {
+        int n = pl_signal_breaks(sig, t0[k], t1[k], NULL, 0);
+        if (n < 0) fuzz_fail(H, "negative break count", spec);
+        double times[64];
+        int m = pl_signal_breaks(sig, t0[k], t1[k], times, 64);
+        if (m != n) fuzz_fail(H, "break count depends on the buffer", spec);
+        for (int i = 0; i < n && i < 64; i++) {
+            if (!(times[i] > t0[k] && times[i] < t1[k])) fuzz_fail(H, "break outside (t0, t1)", spec);
+            if (i > 0 && !(times[i] > times[i - 1])) fuzz_fail(H, "breaks not increasing", spec);
+        }
+    }
+    int may_overflow = !strncmp(spec, "sine:", 5) || !strncmp(spec, "chirp:", 6);
+    static const double ts[] = {-1.0, 0.0, 1e-9, 0.25, 1.0, 2.0, 1e6};
+    for (int i = 0; i < 7; i++) {
+        double v = pl_signal_eval(sig, ts[i]);
+        if (!may_overflow && !isfinite(v)) fuzz_fail(H, "non-finite value", spec);
+        double mid = ts[i] + 1e-6;
+        double w = pl_signal_eval_piece(sig, ts[i], mid);
+        if (!may_overflow && !isfinite(w)) fuzz_fail(H, "non-finite piece value", spec);
+    }
+}
+
+int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
+{
+    static const char *H = "fuzz_signal";
+    signal_init();
+    char *text = fuzz_cstring(data, size);
+    size_t len = size > FUZZ_MAX_INPUT ? FUZZ_MAX_INPUT : size;
+    char *nl = memchr(text, '\n', len);
+    const char *body = nl ? nl + 1 : text + len;
+    size_t body_len = (size_t)(text + len - body);
+    if (nl) *nl = '\0';
+    const char *spec = text;
+    int table = !strncmp(text, "table:", 6);
+    if (table) {
+        if (ftruncate(signal_fd, 0) != 0) abort();
+        if (body_len && pwrite(signal_fd, body, body_len, 0) != (ssize_t)body_len) abort();
+        spec = signal_table_spec;
+    }
+    pl_signal *sig = (pl_signal *)&sig; /* a non-NULL sentinel: the parser must clear it */
+    pl_error e = {0};
+    pl_status st = pl_signal_parse(spec, &sig, &e);
+    fuzz_check_error(H, st, &e);
+    if (st != PL_OK) {
+        if (sig != NULL) fuzz_fail(H, "failure left *out set", e.message);
+        if (st != PL_E_INVALID && st != PL_E_NOMEM) fuzz_fail(H, "unexpected status", e.message);
+        const char *prefix = table ? signal_table_spec + 6 : spec;
+        /* messages quote the spec in full only while it fits the message */
+        size_t cmp = strlen(prefix) < 200 ? strlen(prefix) : 200;
+        if (*prefix && strncmp(e.message, prefix, cmp) != 0)
+            fuzz_fail(H, "message does not start with the spec", e.message);
+    } else {
+        if (!sig) fuzz_fail(H, "success without a signal", spec);
+        signal_check(H, spec, sig);
+        pl_signal_free(sig);
+    }
+    free(text);
+    return 0;
+}
