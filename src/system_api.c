@@ -16,9 +16,13 @@ static pl_status check_options(const pl_params *p, const pl_model_options *o, pl
         return PL_OK;
     case PL_MODEL_FEM:
     case PL_MODEL_FEM_FULL:
-        if (o->size < 1 || o->size > PL_MAX_ELEMENTS)
+        if (o->size < 1)
             return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: 1 to %d)",
                            o->size, PL_MAX_ELEMENTS);
+        if (o->size > PL_MAX_ELEMENTS)
+            return pl_fail(err, PL_E_NOMEM,
+                           "elements = %d: too large, the model would need %.3g GB (allowed: 1 to %d)",
+                           o->size, pl_fem_estimate_bytes(o, p->n_patches) / 1e9, PL_MAX_ELEMENTS);
         if (o->magnetic != PL_MAGNETIC_ELEMENT && o->magnetic != PL_MAGNETIC_ROOT)
             return pl_fail(err, PL_E_INVALID, "magnetic = %d: unknown (allowed: element, root)",
                            (int)o->magnetic);
