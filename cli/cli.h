@@ -74,6 +74,7 @@ typedef struct cli_command {
 } cli_command;
 
 int cmd_params(int argc, char **argv);
+int cmd_modes(int argc, char **argv);
 int cmd_eig(int argc, char **argv);
 int cmd_bode(int argc, char **argv);
 int cmd_export(int argc, char **argv);

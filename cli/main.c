@@ -5,6 +5,7 @@
 
 static const cli_command commands[] = {
     {"params", "print the parameters and every derived quantity", cmd_params},
+    {"modes", "natural frequencies of the linearized model (AMM, FEM, exact PDE)", cmd_modes},
     {"eig", "eigenvalues of the FEM stiffness K and K_red (Tables 2 and 3)", cmd_eig},
     {"bode", "frequency response of the linearized model (CSV, JSON)", cmd_bode},
     {"export", "write M, D, K, B, C and the state space A, B, C, D (.mat, JSON, CSV)", cmd_export},

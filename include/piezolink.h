@@ -215,20 +215,27 @@ pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err);
 
 typedef struct pl_mode_result {
     int count;
-    double *omega_rad_s;  /* natural frequencies (0 for the rigid mode), rad/s */
+    double *omega_rad_s;  /* natural frequencies (0 for the rigid mode), rad/s; negative:
+                             a divergence rate, 1/s (stability case 2) */
     double *freq_hz;
     int *is_electrical;   /* 1 for electrical modes of the full FEM */
     double *shapes;       /* ndof x count, column-major, M0-normalized (may be NULL) */
 } pl_mode_result;
 
 /* The first `count` natural frequencies of the linearized system at rest (K x = w^2 M0 x),
- * including the zero rigid-body mode; with_shapes also returns the eigenvectors. */
+ * including the zero rigid-body mode of the free hub (first, exactly 0), then ordered by
+ * |w^2|; with_shapes also returns the eigenvectors (in q, x^T M0 x = 1). Each eigenpair is
+ * refined with the structured band factor. In stability case 2 (EI* < 0) elastic eigenvalues
+ * are negative: such a mode has omega_rad_s = -sqrt(-w^2), a divergence rate (1/s), and
+ * freq_hz = omega_rad_s / (2 pi) is negative too. Works for any model and size (O(ndof) per
+ * iteration above 400 coordinates). */
 pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_result *out,
                    pl_error *err);
 void pl_mode_result_free(pl_mode_result *r);
 
-/* All eigenvalues of the stiffness K (ascending, N/m or N m per coordinate, as in Tables 2-3).
- * *n is set to the count; the caller frees *values with pl_free. */
+/* All eigenvalues of the stiffness K (ascending, N/m or N m per coordinate, as in Tables 2-3),
+ * dense (LAPACKE_dsyev), refused above 2000 coordinates. *n is set to the count; the caller
+ * frees *values with pl_free. */
 pl_status pl_stiffness_eigenvalues(const pl_system *s, double **values, int *n, pl_error *err);
 void pl_free(void *p);
 
