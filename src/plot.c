@@ -324,7 +324,7 @@ static double phase_step(const pl_plot_series *s, int ns)
     return step;
 }
 
-static void write_axis_setup(FILE *f, const pl_plot_options *o, int logx, int logy)
+static void write_axis_setup(FILE *f, const pl_plot_options *o, int logx, int logy, int points)
 {
     if (logx) fputs("set logscale x 10\nset format x \"10^{%L}\"\nset mxtics 10\n", f);
     else fputs("set format x \"%g\"\n", f);
@@ -332,7 +332,8 @@ static void write_axis_setup(FILE *f, const pl_plot_options *o, int logx, int lo
     else fputs("set format y \"%g\"\n", f);
     fputs("set grid xtics ytics lc rgb \"#bbbbbb\" lw 1 dt 1\n", f);
     if (o->xmin < o->xmax) fprintf(f, "set xrange [%.12g:%.12g]\n", o->xmin, o->xmax);
-    else if (logx) fputs("set autoscale xfix\n", f);
+    else if (logx && !points) fputs("set autoscale xfix\n", f); /* lines end at the frame */
+    else if (points) fputs("set offsets graph 0.03, graph 0.03, graph 0.03, graph 0.03\n", f);
     if (o->ymin < o->ymax) fprintf(f, "set yrange [%.12g:%.12g]\n", o->ymin, o->ymax);
 }
 
@@ -370,10 +371,14 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
     fputc('\n', f);
     write_terminal(f, fmt, w, h);
     fputs("set output outfile\nset datafile separator comma\nset datafile columnheaders\n", f);
-    fputs("# Line styles: Okabe-Ito colours, dashed from the fifth curve on.\n", f);
+    /* Curves that coincide must stay visible: earlier curves are drawn wider, later ones thinner
+     * and dashed on top of them. */
+    static const double widths[8] = {4.0, 3.0, 2.3, 1.6, 3.4, 2.6, 2.0, 1.4};
+    static const int dashes[8] = {1, 2, 1, 4, 1, 2, 5, 1};
+    fputs("# Line styles: Okabe-Ito colours; earlier curves wider so that coinciding ones stay visible.\n", f);
     for (int i = 0; i < 8; i++)
-        fprintf(f, "set style line %d lc rgb \"%s\" lw 2.2 dt %d pt %d ps 1.2\n", i + 1, colours[i],
-                i < 4 ? 1 : (i % 4) + 2, i + 5);
+        fprintf(f, "set style line %d lc rgb \"%s\" lw %.1f dt %d pt %d ps 1.3\n", i + 1, colours[i], widths[i],
+                dashes[i], i + 5);
     fputs("set border lw 1.2\nset tics out nomirror\nset border 3\n", f);
     fprintf(f, "set key %s box opaque samplen 3 spacing 1.15\n", o->key ? o->key : "top right");
     if (o->has_vline) {
@@ -382,7 +387,7 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
         if (o->vline_label) {
             fprintf(f, "set label 1 ");
             put_gp_string(f, o->vline_label);
-            fprintf(f, " at first %.12g, graph 0.06 offset 0.6,0 left front\n", o->vline);
+            fprintf(f, " at first %.12g, graph 0.5 offset -0.8,0 right front\n", o->vline);
         }
     }
     if (o->has_hline)
@@ -399,7 +404,9 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
         fputs("\nset ylabel ", f);
         put_gp_string(f, o->ylabel ? o->ylabel : "y");
         fputc('\n', f);
-        write_axis_setup(f, o, o->logx, o->logy);
+        int points = 0;
+        for (int i = 0; i < ns; i++) points |= s[i].points;
+        write_axis_setup(f, o, o->logx, o->logy, points);
         write_plot_command(f, csv, s, ns, xcol, ycol, 1);
         fputs("unset output\n", f);
         return;
@@ -413,7 +420,7 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
         put_gp_string(f, o->title);
         fputc('\n', f);
     }
-    write_axis_setup(f, o, 1, 0);
+    write_axis_setup(f, o, 1, 0, 0);
     fputs("set format x \"\"\nunset xlabel\nset ylabel ", f);
     put_gp_string(f, o->ylabel ? o->ylabel : "magnitude (dB)");
     fputc('\n', f);
@@ -544,4 +551,152 @@ void pl_bode_mag_phase(const double *re, const double *im, int n, double *mag_db
         }
         phase_deg[i] = prev = ph;
     }
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Figures computed from a model                                                               */
+/* ------------------------------------------------------------------------------------------ */
+
+pl_status pl_plot_mode_shapes(const pl_system *s, int count, int points, const pl_plot_options *o,
+                              const char *path, pl_error *err)
+{
+    if (count < 1 || count > 16)
+        return pl_fail(err, PL_E_INVALID, "mode shapes: count = %d (allowed: 1 to 16)", count);
+    if (points < 2 || points > 100000)
+        return pl_fail(err, PL_E_INVALID, "mode shapes: points = %d (allowed: 2 to 100000)", points);
+    int ndof = pl_system_ndof(s);
+    int want = count + 1; /* the rigid mode comes first */
+    if (want > ndof) want = ndof;
+    pl_mode_result mr = {0};
+    pl_status st = pl_modes(s, want, 1, &mr, err);
+    if (st) return st;
+    if (!mr.shapes) {
+        pl_mode_result_free(&mr);
+        return pl_fail(err, PL_E_NUMERIC, "mode shapes: pl_modes returned no eigenvectors");
+    }
+    double L = pl_system_params(s)->length;
+    double *x = pl_dalloc((size_t)points, err);
+    double *w = pl_dalloc((size_t)points * (size_t)count, err);
+    pl_plot_series *ser = pl_calloc((size_t)count, sizeof *ser);
+    char (*labels)[64] = pl_calloc((size_t)count, sizeof *labels);
+    if (!x || !w || !ser || !labels) {
+        st = pl_fail(err, PL_E_NOMEM, "mode shapes: out of memory");
+        goto done;
+    }
+    for (int j = 0; j < points; j++) x[j] = L * j / (points - 1);
+    int ns = 0;
+    for (int m = 0; m < mr.count && ns < count; m++) {
+        if (mr.omega_rad_s[m] <= 0.0 || (mr.is_electrical && mr.is_electrical[m])) continue;
+        const double *q = mr.shapes + (size_t)m * (size_t)ndof;
+        double *wm = w + (size_t)ns * (size_t)points, big = 0.0;
+        for (int j = 0; j < points; j++) {
+            double curv;
+            st = pl_system_deflection(s, q, x[j], &wm[j], &curv, err);
+            if (st) goto done;
+            if (fabs(wm[j]) > fabs(big)) big = wm[j];
+        }
+        if (big == 0.0) continue; /* a mode without deflection (pure hub rotation) */
+        for (int j = 0; j < points; j++) wm[j] /= big;
+        snprintf(labels[ns], sizeof labels[ns], "mode %d, %.4g Hz", ns + 1, mr.freq_hz[m]);
+        ser[ns] = (pl_plot_series){labels[ns], x, wm, NULL, points, 0};
+        ns++;
+    }
+    if (ns == 0) {
+        st = pl_fail(err, PL_E_NUMERIC, "mode shapes: the model has no elastic mode to draw");
+        goto done;
+    }
+    pl_plot_options po;
+    if (o) po = *o;
+    else pl_plot_options_default(&po);
+    if (!po.xlabel) po.xlabel = "position along the beam x (m)";
+    if (!po.ylabel) po.ylabel = "deflection w(x), scaled to max |w| = 1";
+    if (!po.title) po.title = "Elastic mode shapes of the linearized system at rest";
+    if (!po.key) po.key = "below";
+    po.has_hline = 1;
+    po.hline = 0.0;
+    st = pl_plot_xy(ser, ns, &po, path, err);
+done:
+    pl_free(x);
+    pl_free(w);
+    pl_free(ser);
+    pl_free(labels);
+    pl_mode_result_free(&mr);
+    return st;
+}
+
+/* The lowest eigenvalue of K apart from the rigid rotation's zero (the one nearest 0). */
+static pl_status lowest_nonzero(const pl_params *p, pl_model_kind kind, int elements, double *out, pl_error *err)
+{
+    pl_model_options mo = {kind, elements, PL_MAGNETIC_ELEMENT};
+    pl_system *s = NULL;
+    pl_status st = pl_system_build(p, &mo, &s, err);
+    if (st) return st;
+    double *ev = NULL;
+    int n = 0;
+    st = pl_stiffness_eigenvalues(s, &ev, &n, err);
+    pl_system_free(s);
+    if (st) return st;
+    if (n < 2) {
+        pl_free(ev);
+        return pl_fail(err, PL_E_NUMERIC, "stability map: only %d stiffness eigenvalue(s)", n);
+    }
+    int rigid = 0;
+    for (int i = 1; i < n; i++)
+        if (fabs(ev[i]) < fabs(ev[rigid])) rigid = i;
+    double lo = INFINITY;
+    for (int i = 0; i < n; i++)
+        if (i != rigid && ev[i] < lo) lo = ev[i];
+    pl_free(ev);
+    *out = lo;
+    return PL_OK;
+}
+
+pl_status pl_plot_stability_map(const pl_params *p, int elements, double h12_min, double h12_max,
+                                int points, const pl_plot_options *o, const char *path, pl_error *err)
+{
+    if (!(h12_min > 0.0) || !(h12_max > h12_min) || !isfinite(h12_max))
+        return pl_fail(err, PL_E_INVALID, "stability map: h12 range [%g, %g] V/m (allowed: 0 < min < max)",
+                       h12_min, h12_max);
+    if (points < 2 || points > 10000)
+        return pl_fail(err, PL_E_INVALID, "stability map: points = %d (allowed: 2 to 10000)", points);
+    if (elements < 1 || elements > 1000)
+        return pl_fail(err, PL_E_INVALID, "stability map: elements = %d (allowed: 1 to 1000)", elements);
+    double *h = pl_dalloc((size_t)points * 3, err);
+    if (!h) return PL_E_NOMEM;
+    double *full = h + points, *red = h + 2 * points;
+    pl_params q = *p;
+    pl_status st = PL_OK;
+    for (int i = 0; i < points && !st; i++) {
+        h[i] = h12_min * pow(h12_max / h12_min, (double)i / (points - 1));
+        q.h12 = h[i];
+        st = lowest_nonzero(&q, PL_MODEL_FEM_FULL, elements, &full[i], err);
+        if (!st) st = lowest_nonzero(&q, PL_MODEL_FEM, elements, &red[i], err);
+    }
+    if (!st) {
+        char lf[64], lr[64], vl[96];
+        snprintf(lf, sizeof lf, "full FEM, K (%d element%s)", elements, elements > 1 ? "s" : "");
+        snprintf(lr, sizeof lr, "reduced FEM, K_red (%d element%s)", elements, elements > 1 ? "s" : "");
+        pl_plot_series ser[2] = {{lf, h, full, NULL, points, 0}, {lr, h, red, NULL, points, 0}};
+        pl_plot_options po;
+        if (o) po = *o;
+        else pl_plot_options_default(&po);
+        pl_derived d;
+        pl_params_derive(p, &d);
+        if (isfinite(d.h12_critical) && d.h12_critical > 0) {
+            po.has_vline = 1;
+            po.vline = d.h12_critical;
+            snprintf(vl, sizeof vl, "critical h_{12} = %.5g V/m", d.h12_critical);
+            po.vline_label = vl;
+        }
+        po.has_hline = 1;
+        po.hline = 0.0;
+        po.logx = 1;
+        if (!po.xlabel) po.xlabel = "piezo coupling h_{12} (V/m)";
+        if (!po.ylabel) po.ylabel = "lowest nonzero eigenvalue of K (N/m, as in Tables 2-3)";
+        if (!po.title) po.title = "Open-loop stability: stable while the lowest eigenvalue is positive";
+        if (!po.key) po.key = "bottom left";
+        st = pl_plot_xy(ser, 2, &po, path, err);
+    }
+    pl_free(h);
+    return st;
 }
