@@ -184,7 +184,7 @@ static pl_status prepare_dir(const char *dir, pl_error *err)
         if (!S_ISDIR(st.st_mode))
             return pl_fail(err, PL_E_IO, "output folder %s: exists and is not a folder (allowed: a writable folder)", dir);
     } else {
-        if (errno != ENOENT)
+        if (errno != ENOENT && errno != ENOTDIR)
             return pl_fail(err, PL_E_IO, "output folder %s: %s (allowed: a writable folder)", dir, strerror(errno));
         if (mkdir(dir, 0777) != 0)
             return pl_fail(err, PL_E_IO, "output folder %s: cannot create it: %s (allowed: a writable folder)", dir,
