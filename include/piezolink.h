@@ -243,50 +243,74 @@ void pl_free(void *p);
 /* Exact linearized PDE (pde.c)                                                                 */
 /* ------------------------------------------------------------------------------------------ */
 
-/* The first `count` natural frequencies of the linearized PDE (rad/s), the rigid mode (0) first.
- * mu_L is neglected (the mechanical problem of eqs. 29-32 with the corrected tip moment). */
+/* The first `count` natural frequencies of the linearized PDE (rad/s), the rigid mode (0) first
+ * (count >= 1). mu_L is neglected (the mechanical problem of eqs. 29-32 with the corrected tip
+ * moment); they do not depend on the patches. In stability case 2 (EI* = c_L - h_L^2/beta_L < 0)
+ * the elastic entries are negative: -sigma, the divergence rates (1/s), as in pl_modes.
+ * PL_E_INVALID in case 3 (EI* = 0). */
 pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s, pl_error *err);
-/* Roots bL of the characteristic equation for the hub ratio eta = I_h/(rho_L L^3) and tip mass
- * ratio m3/(rho_L L); eta = INFINITY gives the clamped-free case. */
+/* The first `count` nonzero roots bL of the characteristic equation
+ *   eta (bL)^3 [1 + cos bL cosh bL + m (cos bL sinh bL - sin bL cosh bL)]
+ *     + sin bL cosh bL - cos bL sinh bL + 2 m bL sin bL sinh bL = 0
+ * for the hub ratio eta = I_h/(rho_L L^3) and tip mass ratio m = m3/(rho_L L), ascending;
+ * eta = INFINITY gives the clamped-free case. omega = (bL)^2 sqrt(EI* / rho_L) / L^2. */
 pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_error *err);
 
-/* Exact transfer functions G(j omega) from input `input` (index as pl_system inputs) to output
- * `output` (theta, tip, strain) at n frequencies (Hz). with_mu: include mu_L (6-state
- * formulation). re, im: n values each. */
+/* Exact transfer functions G(j omega) of the PDE linearized at rest, from input `input`
+ * (0 = torque N m, 1..n_patches = patch voltage V, n_patches + 1 = transverse tip force N) to
+ * output `output` (PL_OUT_THETA rad, PL_OUT_TIP w(L) m, PL_OUT_STRAIN -(a/2 + c1) w''(0)) at n
+ * frequencies f_hz (> 0, Hz). with_mu = 0: mu_L neglected (item 1, EI* model); with_mu = 1:
+ * the electrical kinetic energy included (corrected eqs. 22/27 of NOTES, 6-state model).
+ * re, im: n values each. Near a resonance the value is large and finite; at an exact undamped
+ * resonance (reciprocal condition below 64 eps) it is NaN, every other frequency is still
+ * computed, and the call returns PL_E_NUMERIC naming the first such frequency. */
 pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu,
                           const double *f_hz, int n, double *re, double *im, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
-/* Time simulation (sim.c, inputs.c)                                                           */
+/* Time simulation (sim.c, signal.c, damping.c)                                                */
 /* ------------------------------------------------------------------------------------------ */
 
-/* An input signal u(t): parsed from "pulse:AMP,DURATION", "step:AMP[,T0]",
- * "sine:AMP,FREQ_HZ[,PHASE]", "chirp:AMP,F0,F1,DURATION", "table:FILE.csv", or "0". */
+/* An input signal u(t), in the unit of its input (N m, V, N): parsed from "pulse:AMP,DURATION"
+ * (AMP for 0 <= t < DURATION), "step:AMP[,T0]" (AMP from T0, default 0), "sine:AMP,FREQ_HZ[,PHASE]"
+ * (AMP sin(2 pi f t + PHASE), PHASE in rad), "chirp:AMP,F0,F1,DURATION" (linear chirp from F0 to
+ * F1 Hz over DURATION, 0 after), "table:FILE.csv" (rows t_s,value, an optional header line;
+ * strictly increasing times; piecewise linear, the first value before the first row and the last
+ * after the last), or "0". Errors read "SPEC: why (allowed: ...)", for tables "FILE:LINE: why". */
 typedef struct pl_signal pl_signal;
 pl_status pl_signal_parse(const char *spec, pl_signal **out, pl_error *err);
 void pl_signal_free(pl_signal *sig);
-double pl_signal_eval(const pl_signal *sig, double t);
-/* Times in (t0, t1) where the signal or its slope jumps (integration stops); returns count. */
+double pl_signal_eval(const pl_signal *sig, double t); /* NULL means 0 */
+/* Times in (t0, t1) where the signal or its slope jumps (pulse end, step time, chirp end, table
+ * knots): the integrator stops and restarts there. Stores at most max (times may be NULL) and
+ * returns the number of such times. */
 int pl_signal_breaks(const pl_signal *sig, double t0, double t1, double *times, int max);
 
-/* Closed loop: u (ninputs values) from time, state (q, q') and outputs y. Return nonzero to
- * stop the run. */
+/* Closed loop: u (ninputs values, zeroed before the call) from time, state (q, q') in the
+ * paper's coordinates and outputs y; it is added to the signal inputs. Evaluated inside the
+ * right-hand side. Return nonzero to stop the run (PL_E_INTERRUPTED). */
 typedef int (*pl_control_fn)(double t, const double *q, const double *qdot, const double *y,
                              double *u, void *user);
 
-typedef enum pl_sim_method { PL_SIM_BDF = 0, PL_SIM_ADAMS = 1 } pl_sim_method;
+typedef enum pl_sim_method {
+    PL_SIM_BDF = 0,  /* BDF with Newton iterations on the structured Newton matrix (stiff) */
+    PL_SIM_ADAMS = 1 /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
+} pl_sim_method;
 
 typedef struct pl_sim_options {
     double t_end;        /* s */
     double dt_out;       /* output interval, s */
-    double rtol, atol;   /* integrator tolerances */
+    double rtol, atol;   /* integrator tolerances (atol in m, rad, m/s, rad/s; scaled by
+                            h_L/beta_L for the electrical coordinates of the full FEM) */
     pl_sim_method method;
     int linear;          /* 1: integrate the linearized system (no centripetal terms) */
     const pl_signal *const *inputs; /* ninputs signals (NULL entries mean 0); may be NULL */
     pl_control_fn controller;       /* adds to the signal inputs; may be NULL */
     void *controller_user;
     const double *q0, *qdot0;       /* initial state (ndof each); NULL means at rest */
-    int field_points;    /* deflection w(x) at this many equally spaced x per row (0: none) */
+    int field_points;    /* deflection w(x) at this many equally spaced x in [0, L] per row */
+    double max_tip;      /* m: |w(L)| beyond this stops the run as diverged (0: 10 L) */
+    long max_steps;      /* integrator steps allowed per output interval (0: 100000) */
     volatile int *stop;  /* set to nonzero (from a signal handler) to stop the run */
 } pl_sim_options;
 
@@ -297,21 +321,28 @@ typedef struct pl_sim_row {
     double t;
     const double *q, *qdot; /* ndof each */
     const double *y;        /* noutputs */
-    const double *u;        /* ninputs */
-    double energy;          /* J */
+    const double *u;        /* ninputs (signals plus controller) */
+    double energy;          /* kinetic (mechanical + magnetic) + potential, J */
     double tip_rate;        /* m/s */
-    const double *field;    /* field_points values of w(x), or NULL */
+    const double *field;    /* field_points values of w(x), m, or NULL */
 } pl_sim_row;
 typedef int (*pl_sim_sink)(const pl_sim_row *row, void *user); /* nonzero stops the run */
 
 typedef struct pl_sim_stats {
-    long steps, rhs_evals, jac_evals, lin_solves;
+    long steps, rhs_evals, jac_evals, lin_solves; /* jac_evals: Newton-matrix factorizations */
+    long nonlin_iters, err_test_fails;
     double t_reached;
-    double peak_tip, peak_tip_time; /* largest |w(L)|, m, and when, s */
-    double first_extremum_tip, first_extremum_time;
+    double peak_tip, peak_tip_time; /* largest |w(L)| over the run, m (signed value), and when, s */
+    double first_extremum_tip, first_extremum_time; /* first zero of the tip rate after t = 0 */
+    double final_theta;             /* rad */
+    double energy_initial, energy_final; /* J */
     double wall_seconds;
 } pl_sim_stats;
 
+/* Integrates from t = 0 to o->t_end. Rows go to sink (may be NULL) at 0, dt_out, 2 dt_out, ...
+ * and t_end. Extrema of w(L) are located by root finding on the tip rate, not on the output
+ * grid. On failure (PL_E_SOLVER, PL_E_NUMERIC with the time reached, PL_E_INTERRUPTED) the rows
+ * already delivered stay valid and stats holds the run so far. */
 pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
                       void *sink_user, pl_sim_stats *stats, pl_error *err);
 
@@ -330,10 +361,19 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
 /* ------------------------------------------------------------------------------------------ */
 
 typedef enum pl_export_format { PL_EXPORT_MAT = 0, PL_EXPORT_JSON = 1, PL_EXPORT_CSV = 2 } pl_export_format;
-/* Writes M, D, K, B, C (second order) and A, B, C, D (first order, x = [q; q']) with names and
- * units. Dense A is refused above max_dense_states (use the sparse second-order form). */
-pl_status pl_export(const pl_system *s, pl_export_format fmt, const char *path,
-                    int max_dense_states, pl_error *err);
+#define PL_EXPORT_MAX_DENSE 2000 /* default limit on the states of a dense first-order A */
+typedef struct pl_export_options {
+    pl_export_format format;
+    int max_dense_states;  /* dense A (2 ndof states) refused above this; <= 0: the default */
+    int second_order_only; /* 1: only Mq, Dq, Kq, Bq, Cq (sparse where large), any size */
+} pl_export_options;
+/* Writes the linearized model at rest: the second-order matrices Mq, Dq, Kq, Bq, Cq in the
+ * paper's coordinates q (FEM: Mq, Kq, Dq sparse; reduced FEM: also the augmented KM, KC, KE,
+ * sparse) and the first-order state space A, B, C, D with x = [q; q'], with the names and units
+ * of states, inputs and outputs. MAT5 (matio), JSON (one file) or CSV (a folder of files, one per
+ * matrix). The file appears atomically (nothing is left behind on failure). A dense A larger
+ * than max_dense_states is refused with PL_E_INVALID (use second_order_only). */
+pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *path, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Plots and report (plot.c, report.c)                                                         */

@@ -1,0 +1,53 @@
+/* Time simulation internals shared by sim.c and sim_linsol.c. */
+#ifndef PL_SIM_H
+#define PL_SIM_H
+
+#include "signal.h"
+#include "system.h"
+
+#include <sundials/sundials_linearsolver.h>
+#include <sundials/sundials_nonlinearsolver.h>
+#include <sundials/sundials_nvector.h>
+
+typedef struct pl_sim_ctx {
+    const pl_system *s;
+    const pl_sim_options *o;
+    pl_sim_stats *stats;
+    int nz, nd;            /* solver coordinates, dynamic coordinates */
+    double *mem;           /* one block for the work arrays below */
+    double *z, *zd, *f;    /* nz each: state in z, forces / accelerations */
+    double *work;          /* 4 nz */
+    double *u, *uc;        /* nu each: inputs, controller part */
+    double *q, *qd, *y;    /* paper's coordinates and outputs */
+    double *field;         /* field_points */
+    double *r1, *r2;       /* nz each, for the linear solver */
+    double seg_mid;        /* midpoint of the current integration segment (signal pieces) */
+    double phi_last;       /* hub term r^T G r at the last right-hand side */
+    long n_rhs, rows;
+    int fail_nan, fail_stop, fail_ctrl, fail_lu;
+    double fail_t;
+    char cvode_msg[256], lu_msg[PL_ERROR_LEN];
+
+    /* SUNDIALS objects */
+    SUNContext sunctx;
+    void *cvode;
+    N_Vector x, av;
+    SUNLinearSolver ls;
+    SUNNonlinearSolver nls;
+
+    /* structured Newton solver (sim_linsol.c) */
+    pl_bandlu lu;          /* S = M(phi_f) + gamma_f D + gamma_f^2 K, condensation built in */
+    int have_lu;
+    double gamma_f, phi_f; /* gamma and hub term of the current factor */
+    long conv_fails_seen;
+    double *W, *H;         /* modal damping (Woodbury): W = S^-1 U (nz x nr), H LU (nr x nr) */
+    int *Hpiv;
+    long n_factor, n_solve;
+} pl_sim_ctx;
+
+pl_status pl_sim_linsol_alloc(pl_sim_ctx *c, pl_error *err);
+void pl_sim_linsol_free(pl_sim_ctx *c);
+/* The matrix-embedded SUNLinearSolver that solves with I - gamma J through one band solve. */
+SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c);
+
+#endif

@@ -1,0 +1,158 @@
+/* The structured Newton solver for CVODE (a matrix-embedded SUNLinearSolver).
+ *
+ * CVODE's Newton iteration solves (I - gamma J) [dx; dv] = [r1; r2] for the state [z; z'], with
+ * J ~ [[0, I], [-M^-1 K, -M^-1 D]] (the centripetal terms and the variation of the hub term are
+ * left to the Newton iteration). Eliminating dx = r1 + gamma dv gives one solve of order nz:
+ *     (M + gamma D + gamma^2 K) dv = M r2 - gamma K r1,
+ * with M = M0 + phi e_hub e_hub^T, factored by pl_sys_factor as a band matrix (the condensed
+ * rows of the reduced FEM make it apply K_red without forming it), and the low-rank modal
+ * damping U diag(c) U^T added by the Woodbury identity. Cost O(nz) per solve.
+ *
+ * CVODE never calls setup for a matrix-embedded solver and does not rescale the correction, so
+ * the solve decides itself when to refactor (as CVODE's lsetup heuristics would): when gamma has
+ * moved by more than 30% from the factored one, after a convergence failure, or when the hub
+ * term changed by more than 1% of the hub inertia. Otherwise it solves with the old factor
+ * exactly and scales the BDF correction by 2/(1 + gamma/gamma_f), CVODE's own correction for a
+ * stale gamma. */
+#include "sim.h"
+
+#include <cvode/cvode.h>
+#include <lapacke.h>
+#include <math.h>
+#include <string.h>
+
+pl_status pl_sim_linsol_alloc(pl_sim_ctx *c, pl_error *err)
+{
+    int nr = c->s->nr;
+    if (nr <= 0) return PL_OK;
+    c->W = pl_dalloc((size_t)c->nz * (size_t)nr, err);
+    c->H = pl_dalloc((size_t)nr * (size_t)nr, err);
+    c->Hpiv = pl_calloc((size_t)nr, sizeof(int));
+    if (!c->W || !c->H || !c->Hpiv) {
+        pl_sim_linsol_free(c);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the modal damping (rank %d)", nr);
+    }
+    return PL_OK;
+}
+
+void pl_sim_linsol_free(pl_sim_ctx *c)
+{
+    pl_bandlu_free(&c->lu);
+    pl_free(c->W);
+    pl_free(c->H);
+    pl_free(c->Hpiv);
+    c->W = c->H = NULL;
+    c->Hpiv = NULL;
+}
+
+/* Factors S = M(phi) + gamma D + gamma^2 K and, with modal damping, W and H. */
+static int refactor(pl_sim_ctx *c, double gamma, double phi)
+{
+    const pl_system *s = c->s;
+    pl_error e = {0};
+    c->have_lu = 0;
+    if (pl_sys_factor(s, &c->lu, 1.0, gamma, gamma * gamma, phi, &e) != PL_OK) {
+        snprintf(c->lu_msg, sizeof c->lu_msg, "%s", e.message);
+        return 1;
+    }
+    int nr = s->nr, nz = c->nz;
+    if (nr > 0) {
+        memcpy(c->W, s->U, sizeof(double) * (size_t)nz * (size_t)nr);
+        pl_bandlu_solve(&c->lu, c->W, nr);
+        for (int j = 0; j < nr; j++)
+            for (int i = 0; i < nr; i++) {
+                const double *ui = &s->U[(size_t)i * (size_t)nz], *wj = &c->W[(size_t)j * (size_t)nz];
+                double d = 0.0;
+                for (int k = 0; k < nz; k++) d += ui[k] * wj[k];
+                if (i == j) d += 1.0 / (gamma * s->c[i]);
+                c->H[(size_t)j * (size_t)nr + (size_t)i] = d;
+            }
+        if (LAPACKE_dgetrf(LAPACK_COL_MAJOR, nr, nr, c->H, nr, c->Hpiv) != 0) {
+            snprintf(c->lu_msg, sizeof c->lu_msg, "the modal damping correction is singular");
+            return 1;
+        }
+    }
+    c->gamma_f = gamma;
+    c->phi_f = phi;
+    c->have_lu = 1;
+    c->n_factor++;
+    return 0;
+}
+
+static SUNLinearSolver_Type ls_type(SUNLinearSolver S)
+{
+    (void)S;
+    return SUNLINEARSOLVER_MATRIX_EMBEDDED;
+}
+
+static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, sunrealtype tol)
+{
+    (void)A;
+    (void)tol; /* a direct solve */
+    pl_sim_ctx *c = S->content;
+    const pl_system *s = c->s;
+    int nd = c->nd, nz = c->nz, nr = s->nr;
+    sunrealtype gamma = 0.0;
+    if (CVodeGetCurrentGamma(c->cvode, &gamma) != CV_SUCCESS || !(gamma > 0.0)) return SUNLS_ILL_INPUT;
+    long fails = 0;
+    CVodeGetNumNonlinSolvConvFails(c->cvode, &fails);
+    double hub = PL_BAND_AT(&s->M0, s->hub, s->hub);
+    int stale = !c->have_lu || fabs(gamma / c->gamma_f - 1.0) > 0.3 || fails > c->conv_fails_seen ||
+                fabs(c->phi_last - c->phi_f) > 0.01 * hub;
+    c->conv_fails_seen = fails;
+    if (stale && refactor(c, gamma, c->phi_last)) {
+        c->fail_lu = 1;
+        return SUNLS_PACKAGE_FAIL_REC;
+    }
+    double g = c->gamma_f, phi = c->phi_f;
+    const double *b = N_VGetArrayPointer(bv);
+    double *x = N_VGetArrayPointer(xv);
+    double *r1 = c->r1, *rhs = c->r2, *kr = c->work + nz;
+    /* K r1 = -force(r1 condensed, u = 0) */
+    memset(r1, 0, sizeof(double) * (size_t)nz);
+    for (int i = 0; i < nd; i++) r1[s->qz[i]] = b[i];
+    pl_sys_condense(s, r1, NULL, c->work);
+    pl_sys_force(s, r1, NULL, NULL, kr, c->work + 2 * nz);
+    /* M r2 = M0 r2 + phi e_hub e_hub^T r2 */
+    memset(c->work, 0, sizeof(double) * (size_t)nz);
+    for (int i = 0; i < nd; i++) c->work[s->qz[i]] = b[nd + i];
+    pl_band_gemv(&s->M0, c->work, rhs);
+    rhs[s->hub] += phi * c->work[s->hub];
+    for (int i = 0; i < nz; i++) rhs[i] += g * kr[i];
+    if (s->alg)
+        for (int i = 0; i < nz; i++)
+            if (s->alg[i]) rhs[i] = 0.0;
+    pl_bandlu_solve(&c->lu, rhs, 1);
+    if (nr > 0) { /* Woodbury: dv -= W H^-1 U^T dv */
+        double *t = c->work + 3 * nz;
+        for (int r = 0; r < nr; r++) {
+            const double *ur = &s->U[(size_t)r * (size_t)nz];
+            double d = 0.0;
+            for (int i = 0; i < nz; i++) d += ur[i] * rhs[i];
+            t[r] = d;
+        }
+        LAPACKE_dgetrs(LAPACK_COL_MAJOR, 'N', nr, 1, c->H, nr, c->Hpiv, t, nr);
+        for (int r = 0; r < nr; r++) {
+            const double *wr = &c->W[(size_t)r * (size_t)nz];
+            for (int i = 0; i < nz; i++) rhs[i] -= t[r] * wr[i];
+        }
+    }
+    double scale = c->o->method == PL_SIM_BDF ? 2.0 / (1.0 + gamma / g) : 1.0;
+    for (int i = 0; i < nd; i++) {
+        double dv = rhs[s->qz[i]];
+        x[nd + i] = scale * dv;
+        x[i] = scale * (b[i] + g * dv);
+    }
+    c->n_solve++;
+    return SUNLS_SUCCESS;
+}
+
+SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c)
+{
+    SUNLinearSolver S = SUNLinSolNewEmpty(c->sunctx);
+    if (!S) return NULL;
+    S->content = c;
+    S->ops->gettype = ls_type;
+    S->ops->solve = ls_solve;
+    return S;
+}
