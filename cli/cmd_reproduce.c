@@ -20,7 +20,7 @@ static void help(FILE *out)
 static void progress(const char *artefact, double seconds, void *user)
 {
     (void)user;
-    fprintf(stderr, "reproduce: %-70s %7.2f s\n", artefact, seconds);
+    fprintf(stderr, "reproduce: %-78s %7.2f s\n", artefact, seconds);
 }
 
 enum { OPT_QUICK = CLI_OPT_FIRST_FREE };

@@ -380,7 +380,16 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
         fprintf(f, "set style line %d lc rgb \"%s\" lw %.1f dt %d pt %d ps 1.3\n", i + 1, colours[i], widths[i],
                 dashes[i], i + 5);
     fputs("set border lw 1.2\nset tics out nomirror\nset border 3\n", f);
-    fprintf(f, "set key %s box opaque samplen 3 spacing 1.15\n", o->key ? o->key : "top right");
+    if (o->key && !strcmp(o->key, "below") && kind == PLOT_XY) {
+        /* Under the x label, in two columns, with the bottom margin made for it (gnuplot's own
+         * "below" placement lets a boxed key overlap the label). */
+        int rows = (ns + 1) / 2;
+        fprintf(f, "set bmargin %.1f\n", 3.6 + 1.4 * rows);
+        fputs("set key at screen 0.5, screen 0.015 center bottom horizontal maxcols 2 box opaque samplen 3 "
+              "spacing 1.15 width 1\n", f);
+    } else {
+        fprintf(f, "set key %s box opaque samplen 3 spacing 1.15\n", o->key ? o->key : "top right");
+    }
     if (o->has_vline) {
         fprintf(f, "set arrow 1 from first %.12g, graph 0 to first %.12g, graph 1 nohead lc rgb \"#444444\" lw 1.5 dt 2 front\n",
                 o->vline, o->vline);
