@@ -186,16 +186,17 @@ pl_status pl_signal_table_from_text(const char *name, const char *text, size_t l
         content++;
         const char *comma = memchr(ln, ',', ll);
         double t = 0.0, v = 0.0;
-        int ok = comma && !memchr(comma + 1, ',', ll - (size_t)(comma - ln) - 1);
+        size_t l1 = trim_len(ln, comma ? (size_t)(comma - ln) : ll);
+        int first_ok = parse_number(ln, l1, &t);
+        int ok = first_ok && comma && !memchr(comma + 1, ',', ll - (size_t)(comma - ln) - 1);
         if (ok) {
-            size_t l1 = trim_len(ln, (size_t)(comma - ln));
             const char *f2 = comma + 1;
             size_t l2 = ll - (size_t)(f2 - ln);
             while (l2 > 0 && (*f2 == ' ' || *f2 == '\t')) f2++, l2--;
-            ok = parse_number(ln, l1, &t) && parse_number(f2, l2, &v);
+            ok = parse_number(f2, l2, &v);
         }
         if (!ok) {
-            if (content == 1) continue; /* the header line, e.g. "t_s,tau_Nm" */
+            if (content == 1 && !first_ok) continue; /* the header line, e.g. "t_s,tau_Nm" */
             int shown = ll > 40 ? 40 : (int)ll;
             st = pl_fail(err, PL_E_INVALID,
                          "%s:%d: '%.*s%s': not a row t_s,value (allowed: two finite numbers "
