@@ -5,5 +5,3 @@
 #define PL_WEAK __attribute__((weak))
 #define PENDING(name) pl_fail(err, PL_E_INVALID, "%s: not available in this build", name)
 
-PL_WEAK pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s, pl_error *err)
-{ (void)p; (void)count; (void)omega_rad_s; return PENDING("pde"); }
