@@ -359,7 +359,7 @@ static void tables_match_eig(void **state)
     /* h12 = 1e12: -5036.29 as printed, and -261.198... where the paper printed -261.119. */
     cJSON *ev = cJSON_GetObjectItemCaseSensitive(cJSON_GetArrayItem(t3, 3), "eigenvalues");
     assert_true(fabs(cJSON_GetArrayItem(ev, 0)->valuedouble + 5036.29) <= 0.005);
-    assert_true(fabs(cJSON_GetArrayItem(ev, 1)->valuedouble + 261.198) <= 0.0005);
+    assert_true(fabs(cJSON_GetArrayItem(ev, 1)->valuedouble + 261.1987) <= 5e-5);
     cJSON_Delete(eig);
     cJSON_Delete(s);
 }
