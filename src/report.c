@@ -142,7 +142,10 @@ pl_status pl_report_figure_status(pl_report *r, const char *name, pl_status st, 
     if (st != PL_E_EXTERNAL) return pl_fail(err, st, "%s", perr->message);
     if (!r->plot_failed) r->plot_err = *perr;
     r->plot_failed = 1;
-    (void)name;
+    /* An image of an earlier run would no longer match the data beside it. */
+    char png[4400];
+    pl_report_path(r, name, png, sizeof png);
+    unlink(png);
     return PL_OK;
 }
 
