@@ -1,6 +1,6 @@
 /* Input signals u(t) for the time simulation: pulse, step, sine, linear chirp, piecewise-linear
  * table, zero. Strict parsing: every value must be a whole, finite number inside its range. */
-#include "signal.h"
+#include "input_signal.h"
 
 #include <errno.h>
 #include <math.h>

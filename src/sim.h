@@ -2,7 +2,7 @@
 #ifndef PL_SIM_H
 #define PL_SIM_H
 
-#include "signal.h"
+#include "input_signal.h"
 #include "system.h"
 
 #include <sundials/sundials_linearsolver.h>

@@ -7,7 +7,7 @@
  * matio, inih and cJSON does not go through the hook (their leaks are LeakSanitizer's job in
  * make check SANITIZE=1). */
 #include "support.h"
-#include "signal.h"
+#include "input_signal.h" /* src/signal.h was renamed: it shadowed <signal.h> */
 
 #include <math.h>
 #include <stdio.h>

@@ -2,7 +2,7 @@
  * and checks its status and that the message says what failed and where (row, time, frequency,
  * bracket). Regression tests for inputs that produced a wrong number are at the end. */
 #include "support.h"
-#include "signal.h"
+#include "input_signal.h" /* src/signal.h was renamed: it shadowed <signal.h> */
 #include "system.h"
 
 #include <math.h>

@@ -1,7 +1,7 @@
 /* Input signals (issue: simulation, item 2): every form, its breaks, and every malformed form. */
 #include "support.h"
 
-#include "signal.h"
+#include "input_signal.h"
 
 #include <math.h>
 #include <stdio.h>

@@ -7,7 +7,7 @@
  * overflow (pulse, step, tables; sine and chirp are amp sin(...) and may reach sin(inf)). */
 #define _GNU_SOURCE
 #include "fuzz_common.h"
-#include "signal.h"
+#include "input_signal.h" /* src/signal.h was renamed: it shadowed <signal.h> */
 
 #include <math.h>
 #include <sys/mman.h>

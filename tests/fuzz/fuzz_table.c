@@ -4,7 +4,7 @@
  * whose knots are the breaks (strictly increasing) and whose value is finite and between the
  * smallest and the largest tabulated values everywhere (piecewise linear interpolation). */
 #include "fuzz_common.h"
-#include "signal.h"
+#include "input_signal.h" /* src/signal.h was renamed: it shadowed <signal.h> */
 
 #include <math.h>
 

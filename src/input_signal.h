@@ -1,4 +1,4 @@
-/* Input signals u(t) (signal.c): private interface for the integrator and the fuzz harnesses. */
+/* Input signals u(t) (signal.c; not named signal.h, which would shadow <signal.h>): private interface for the integrator and the fuzz harnesses. */
 #ifndef PL_SIGNAL_H
 #define PL_SIGNAL_H
 
