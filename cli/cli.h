@@ -9,6 +9,9 @@
 #include <stdio.h>
 
 enum { CLI_OK = 0, CLI_RUNTIME = 1, CLI_USAGE = 2 };
+/* Returned by cli_setup_system after --dry-run printed the estimate: the command returns it
+ * at once (like an error), and main turns it into exit status 0. */
+enum { CLI_DONE = 3 };
 
 /* Prints "piezolink: MESSAGE" on stderr; returns code. */
 int cli_fail(int code, const char *fmt, ...) __attribute__((format(printf, 2, 3)));
@@ -20,13 +23,14 @@ int cli_status_code(pl_status s);
  * --magnetic. Long option ids: */
 enum {
     CLI_OPT_SET = 1000, CLI_OPT_MODEL, CLI_OPT_MODES, CLI_OPT_ELEMENTS, CLI_OPT_MAGNETIC,
-    CLI_OPT_JSON, CLI_OPT_FIRST_FREE = 1100
+    CLI_OPT_JSON, CLI_OPT_DRY_RUN, CLI_OPT_FIRST_FREE = 1100
 };
 #define CLI_COMMON_LONG_OPTIONS \
     {"config", required_argument, 0, 'c'}, {"set", required_argument, 0, CLI_OPT_SET}, \
     {"model", required_argument, 0, CLI_OPT_MODEL}, {"modes", required_argument, 0, CLI_OPT_MODES}, \
     {"elements", required_argument, 0, CLI_OPT_ELEMENTS}, \
     {"magnetic", required_argument, 0, CLI_OPT_MAGNETIC}, {"json", no_argument, 0, CLI_OPT_JSON}, \
+    {"dry-run", no_argument, 0, CLI_OPT_DRY_RUN}, \
     {"help", no_argument, 0, 'h'}
 
 #define CLI_MAX_SETS 256
@@ -37,6 +41,7 @@ typedef struct cli_setup {
     pl_model_options model;
     int modes_given, elements_given;
     int json;
+    int dry_run; /* --dry-run: cli_setup_system prints the size and memory, returns CLI_DONE */
 } cli_setup;
 
 void cli_setup_init(cli_setup *c, pl_model_kind default_kind, int default_size);
@@ -45,7 +50,9 @@ int cli_setup_option(cli_setup *c, int opt, const char *arg);
 /* Builds the parameters: defaults, then the file, then the overrides. Prints errors; returns an
  * exit status (0 ok). Prints the stability warning for cases 2 and 3. */
 int cli_setup_params(const cli_setup *c, pl_params *p);
-/* Builds the system of the chosen model. */
+/* Builds the system of the chosen model. With --dry-run it builds nothing: it prints
+ * "model M, N = SIZE modes|elements, ndof X, estimated memory Y MB" on stdout and returns
+ * CLI_DONE (a model refused as too large is an error naming the memory it would need). */
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out);
 
 /* One line for an option getopt_long rejected (opterr is 0: main sets it); returns 2. */
@@ -74,6 +81,7 @@ typedef struct cli_command {
 } cli_command;
 
 int cmd_params(int argc, char **argv);
+int cmd_simulate(int argc, char **argv);
 int cmd_modes(int argc, char **argv);
 int cmd_eig(int argc, char **argv);
 int cmd_bode(int argc, char **argv);

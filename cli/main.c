@@ -5,6 +5,7 @@
 
 static const cli_command commands[] = {
     {"params", "print the parameters and every derived quantity", cmd_params},
+    {"simulate", "nonlinear time response on CVODE (Figs. 4 and 5), CSV", cmd_simulate},
     {"modes", "natural frequencies of the linearized model (AMM, FEM, exact PDE)", cmd_modes},
     {"eig", "eigenvalues of the FEM stiffness K and K_red (Tables 2 and 3)", cmd_eig},
     {"bode", "frequency response of the linearized model (CSV, JSON)", cmd_bode},
@@ -36,7 +37,10 @@ int main(int argc, char **argv)
     }
     opterr = 0; /* commands report bad options in one line (cli_bad_option) */
     for (int i = 0; i < n_commands; i++)
-        if (!strcmp(argv[1], commands[i].name)) return commands[i].run(argc - 1, argv + 1);
+        if (!strcmp(argv[1], commands[i].name)) {
+            int rc = commands[i].run(argc - 1, argv + 1);
+            return rc == CLI_DONE ? CLI_OK : rc; /* --dry-run printed its estimate */
+        }
     cli_fail(CLI_USAGE, "unknown command '%s' (try piezolink --help)", argv[1]);
     return CLI_USAGE;
 }

@@ -346,6 +346,11 @@ typedef struct pl_sim_stats {
 pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
                       void *sink_user, pl_sim_stats *stats, pl_error *err);
 
+/* Static configuration under constant inputs u (ninputs values) with the hub pinned at
+ * theta = 0: K q = B u on the elastic rows (reduced FEM: K_red), solved with the band factor.
+ * q has ndof values. An initial deflection "the static shape under a tip force". */
+pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *q, pl_error *err);
+
 /* ------------------------------------------------------------------------------------------ */
 /* Frequency responses (freq.c)                                                                */
 /* ------------------------------------------------------------------------------------------ */

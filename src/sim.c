@@ -486,3 +486,40 @@ done:
     return st;
 #undef PL_CV
 }
+
+pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *q, pl_error *err)
+{
+    int nz = s->nz, k = s->k, hub = s->hub;
+    pl_bandlu lu = {0};
+    pl_status st = pl_bandlu_init(&lu, nz, k, err);
+    if (st) return st;
+    double *z = pl_dalloc((size_t)nz, err);
+    if (!z) {
+        pl_bandlu_free(&lu);
+        return PL_E_NOMEM;
+    }
+    /* K with the hub row and column replaced by the identity (theta = z_hub = 0); the condensed
+     * rows keep K, so the solve applies K_red for the reduced FEM. */
+    for (int j = 0; j < nz; j++)
+        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++)
+            PL_BANDLU_AT(&lu, i, j) = (i == hub || j == hub) ? (i == j ? 1.0 : 0.0) : PL_BAND_AT(&s->K, i, j);
+    st = pl_bandlu_factor(&lu, err);
+    if (st) {
+        pl_free(z);
+        pl_bandlu_free(&lu);
+        return pl_fail(err, PL_E_NUMERIC, "static deflection: the stiffness with the hub pinned is singular");
+    }
+    for (int i = 0; i < nz; i++) {
+        double b = 0.0;
+        for (int j = 0; u && j < s->nu; j++) b += s->B[(size_t)j * (size_t)nz + (size_t)i] * u[j];
+        z[i] = i == hub ? 0.0 : b;
+    }
+    pl_bandlu_solve(&lu, z, 1);
+    st = PL_OK;
+    for (int i = 0; i < nz; i++)
+        if (!isfinite(z[i])) st = pl_fail(err, PL_E_NUMERIC, "static deflection is not finite");
+    if (st == PL_OK) pl_sys_z_to_q(s, z, q);
+    pl_free(z);
+    pl_bandlu_free(&lu);
+    return st;
+}
