@@ -3,6 +3,7 @@
 #include "cli.h"
 
 #include <errno.h>
+#include <limits.h>
 #include <math.h>
 #include <stdarg.h>
 #include <stdlib.h>
@@ -129,7 +130,8 @@ int cli_setup_option(cli_setup *c, int opt, const char *arg)
         c->modes_given = 1;
         return 1;
     case CLI_OPT_ELEMENTS:
-        if (cli_parse_int("--elements", arg, 1, PL_MAX_ELEMENTS, &c->model.size)) return -1;
+        /* sizes beyond PL_MAX_ELEMENTS parse: the library refuses them with the memory needed */
+        if (cli_parse_int("--elements", arg, 1, INT_MAX, &c->model.size)) return -1;
         c->elements_given = 1;
         return 1;
     case CLI_OPT_MAGNETIC:
@@ -142,6 +144,9 @@ int cli_setup_option(cli_setup *c, int opt, const char *arg)
         return 1;
     case CLI_OPT_JSON:
         c->json = 1;
+        return 1;
+    case CLI_OPT_DRY_RUN:
+        c->dry_run = 1;
         return 1;
     default:
         return 0;
@@ -175,6 +180,19 @@ int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
     if ((c->model.kind == PL_MODEL_FEM || c->model.kind == PL_MODEL_FEM_FULL) && c->modes_given)
         return cli_fail(CLI_USAGE, "--modes: not for --model %s (use --elements N)", cli_model_name(c->model.kind));
     pl_error e = {0};
+    if (c->dry_run) {
+        double bytes = 0.0;
+        if (pl_system_estimate(p, &c->model, &bytes, &e)) return cli_report(&e);
+        /* coordinates q: theta and the modes (AMM); theta, v and phi at the N nodes (reduced
+         * FEM); and the N + 1 electrical d's (full FEM) */
+        long n = c->model.size;
+        long ndof = c->model.kind == PL_MODEL_AMM ? 1 + n
+                    : c->model.kind == PL_MODEL_FEM ? 1 + 2 * n : 2 + 3 * n;
+        printf("model %s, N = %ld %s, ndof %ld, estimated memory %.3f MB\n",
+               cli_model_name(c->model.kind), n, c->model.kind == PL_MODEL_AMM ? "modes" : "elements",
+               ndof, bytes / 1e6);
+        return fflush(stdout) == 0 ? CLI_DONE : cli_fail(CLI_RUNTIME, "standard output: write failed");
+    }
     if (pl_system_build(p, &c->model, out, &e)) return cli_report(&e);
     return CLI_OK;
 }
