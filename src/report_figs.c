@@ -70,13 +70,13 @@ static void peaks_json(pl_sbuf *j, const char *name, sim_curve *const *c, int n)
 {
     pl_sb_printf(j, ",\n  \"%s\": [", name);
     for (int i = 0; i < n; i++) {
-        pl_sb_printf(j, "%s\n    {\"model\": \"%s\", \"size\": %d, \"peak_tip\": ", i ? "," : "", kkey(c[i]->kind), c[i]->size);
+        pl_sb_printf(j, "%s\n    {\"model\": \"%s\", \"size\": %d, \"peak_tip_m\": ", i ? "," : "", kkey(c[i]->kind), c[i]->size);
         pl_sb_json_number(j, c[i]->stats.peak_tip);
-        pl_sb_printf(j, ", \"peak_tip_time\": ");
+        pl_sb_printf(j, ", \"peak_tip_time_s\": ");
         pl_sb_json_number(j, c[i]->stats.peak_tip_time);
-        pl_sb_printf(j, ", \"first_extremum_tip\": ");
+        pl_sb_printf(j, ", \"first_extremum_tip_m\": ");
         pl_sb_json_number(j, c[i]->stats.first_extremum_tip);
-        pl_sb_printf(j, ", \"first_extremum_time\": ");
+        pl_sb_printf(j, ", \"first_extremum_time_s\": ");
         pl_sb_json_number(j, c[i]->stats.first_extremum_time);
         pl_sb_printf(j, ", \"steps\": %ld}", c[i]->stats.steps);
     }

@@ -420,16 +420,17 @@ static void peaks_match_simulate(void **state)
         for (int i = 0; i < cJSON_GetArraySize(list); i++) {
             cJSON *e = cJSON_GetArrayItem(list, i);
             const char *model = cJSON_GetObjectItemCaseSensitive(e, "model")->valuestring;
-            char args[600];
-            snprintf(args, sizeof args, "simulate --model %s --%s %d %s --summary --json -o /dev/null", model,
-                     strcmp(model, "amm") ? "elements" : "modes", (int)num(e, "size"), opts);
+            char args[1200];
+            snprintf(args, sizeof args, "simulate --model %s --%s %d %s --summary --json -o '%s/sim.csv'", model,
+                     strcmp(model, "amm") ? "elements" : "modes", (int)num(e, "size"), opts, g_tmp);
             cJSON *j = cli_json(args);
-            assert_rel(num(e, "peak_tip"), num(j, "peak_tip"), 1e-12);
-            assert_rel(num(e, "first_extremum_tip"), num(j, "first_extremum_tip"), 1e-12);
-            assert_rel(num(e, "first_extremum_time"), num(j, "first_extremum_time"), 1e-12);
+            static const char *const keys[] = {"peak_tip_m", "peak_tip_time_s", "first_extremum_tip_m",
+                                               "first_extremum_time_s"};
+            for (int k = 0; k < 4; k++) assert_rel(num(e, keys[k]), num(j, keys[k]), 1e-12);
             /* The paper's scenario: the first swing is about 8.7 mm, near t = 0.124 s (NOTES.md). */
-            assert_true(fabs(num(e, "first_extremum_tip")) > 5e-3 && fabs(num(e, "first_extremum_tip")) < 12e-3);
-            assert_true(fabs(num(e, "first_extremum_time") - 0.124) < 0.01);
+            double first = fabs(num(e, "first_extremum_tip_m"));
+            assert_true(first > 5e-3 && first < 12e-3);
+            assert_true(fabs(num(e, "first_extremum_time_s") - 0.124) < 0.01);
             cJSON_Delete(j);
             checked++;
         }
