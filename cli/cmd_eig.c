@@ -6,13 +6,14 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { OPT_H12 = CLI_OPT_FIRST_FREE };
+enum { OPT_H12 = CLI_OPT_FIRST_FREE, OPT_PLOT };
 #define MAX_H12 64
 
 static void help(FILE *out)
 {
     fprintf(out,
-            "usage: piezolink eig [--elements N] [--h12 LIST] [--json] [-c FILE] [--set S.K=V ...]\n"
+            "usage: piezolink eig [--elements N] [--h12 LIST] [--json] [--plot FILE.png|.svg|.pdf]\n"
+            "                     [-c FILE] [--set S.K=V ...]\n"
             "Eigenvalues of the stiffness K of the full FEM (eq. 95, with the electrical DOFs) and of\n"
             "K_red = K^M - K^CT K^E^-1 K^C of the reduced FEM (eq. 96), in the paper's coordinates,\n"
             "for each coupling h12 (V/m) of LIST (default 1e9,1e10,1e11,1e12). The zero eigenvalue\n"
@@ -21,7 +22,10 @@ static void help(FILE *out)
             "Table 1 (the paper's case) the values of Tables 2 and 3 are printed beside them.\n"
             "  --elements N  number of elements (default 1; at most 666, a dense eigenproblem)\n"
             "  --h12 LIST    comma-separated couplings, V/m\n"
-            "  --json        JSON output\n");
+            "  --json        JSON output\n"
+            "  --plot FILE   also draw the stability map (lowest nonzero eigenvalue of K and K_red\n"
+            "                against h12, the critical h12 marked) over the range of LIST, or from\n"
+            "                h12_crit/100 to 1.25 h12_crit without --h12; FILE.csv and FILE.gp beside it\n");
 }
 
 /* Tables 2 and 3: the nonzero eigenvalues, ascending, with the unit of the last printed digit. */
@@ -131,7 +135,9 @@ static cJSON *json_set(const eig_set *e)
 int cmd_eig(int argc, char **argv)
 {
     static const struct option opts[] = {CLI_COMMON_LONG_OPTIONS, {"h12", required_argument, 0, OPT_H12},
-                                         {0, 0, 0, 0}};
+                                         {"plot", required_argument, 0, OPT_PLOT}, {0, 0, 0, 0}};
+    const char *plot = NULL;
+    int h12_given = 0;
     cli_setup c;
     cli_setup_init(&c, PL_MODEL_FEM, 1);
     double h12[MAX_H12] = {1e9, 1e10, 1e11, 1e12};
@@ -144,6 +150,11 @@ int cmd_eig(int argc, char **argv)
         }
         if (opt == OPT_H12) {
             if (cli_parse_list("--h12", optarg, -1e30, 1e30, h12, MAX_H12, &nh)) return CLI_USAGE;
+            h12_given = 1;
+            continue;
+        }
+        if (opt == OPT_PLOT) {
+            plot = optarg;
             continue;
         }
         if (opt == CLI_OPT_MODEL || opt == CLI_OPT_MODES || opt == CLI_OPT_MAGNETIC)
@@ -218,6 +229,24 @@ int cmd_eig(int argc, char **argv)
         }
         pl_free(full.v);
         pl_free(red.v);
+    }
+    if (plot) { /* the stability map (plot.c) */
+        double lo = d.h12_critical / 100.0, hi = 1.25 * d.h12_critical;
+        if (h12_given || !isfinite(d.h12_critical)) {
+            lo = INFINITY;
+            hi = 0.0;
+            for (int k = 0; k < nh; k++)
+                if (h12[k] > 0.0) {
+                    lo = fmin(lo, h12[k]);
+                    hi = fmax(hi, h12[k]);
+                }
+            if (!(hi > lo)) lo = 1e8, hi = 1e12;
+        }
+        pl_error err = {0};
+        if (pl_plot_stability_map(&p, N, lo, hi, 81, NULL, plot, &err)) {
+            cJSON_Delete(doc);
+            return cli_report(&err);
+        }
     }
     if (c.json) return cli_json_emit(doc);
     return fflush(stdout) == 0 ? CLI_OK : cli_fail(CLI_RUNTIME, "standard output: write failed");

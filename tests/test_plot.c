@@ -316,6 +316,80 @@ static void bad_requests(void **state)
     assert_int_equal(pl_plot_xy(&s, 1, NULL, "/nonexistent-dir/figure.png", &e), PL_E_IO);
 }
 
+/* The stability map: the reduced FEM curve for one element equals the closed form of the Schur
+ * complement, EI* (8 - sqrt 52) below the critical h12 (EI* (8 + sqrt 52) above), and the full
+ * K crosses zero at the same h12. Drawn through `piezolink eig --plot`. */
+static void stability_map_via_eig(void **state)
+{
+    (void)state;
+    char dir[256], args[600], png[400], csv[400], err[2048];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(png, sizeof png, "%s/stab.png", dir);
+    snprintf(csv, sizeof csv, "%s/stab.csv", dir);
+    snprintf(args, sizeof args, "eig --plot '%s'", png);
+    assert_int_equal(pl_test_cli(args, NULL, 0, err, sizeof err), 0);
+    assert_png_size(png, 1000, 700);
+    char *text = slurp(csv, NULL);
+    assert_non_null(text);
+    char *row = strchr(text, '\n') + 1;
+    int rows = 0, sign_changes = 0;
+    double prev_full = NAN;
+    pl_derived d;
+    pl_params p;
+    pl_params_default(&p);
+    pl_params_derive(&p, &d);
+    for (; *row; row = strchr(row, '\n') + 1, rows++) {
+        double h, full, red;
+        assert_int_equal(sscanf(row, "%lf,%lf,%lf", &h, &full, &red), 3);
+        double hL = 4e-7 * h, ei = d.c_L - hL * hL / d.beta_L;
+        assert_rel(red, ei * (ei > 0 ? 8 - sqrt(52.0) : 8 + sqrt(52.0)), 1e-9);
+        if (isfinite(prev_full) && (prev_full > 0) != (full > 0)) {
+            sign_changes++;
+            assert_true(h > d.h12_critical); /* the first point past the critical coupling */
+        }
+        prev_full = full;
+    }
+    assert_int_equal(rows, 81);
+    assert_int_equal(sign_changes, 1);
+    free(text);
+    pl_test_rmdir(dir);
+}
+
+/* Mode shapes: each curve scaled to max |w| = 1, zero at the clamped root. */
+static void mode_shapes_scaled(void **state)
+{
+    (void)state;
+    pl_params p;
+    pl_params_default(&p);
+    pl_model_options mo = {PL_MODEL_AMM, 6, PL_MAGNETIC_ELEMENT};
+    pl_system *s = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_system_build(&p, &mo, &s, &e), PL_OK);
+    char dir[256], svg[400], csv[400];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(svg, sizeof svg, "%s/shapes.svg", dir);
+    snprintf(csv, sizeof csv, "%s/shapes.csv", dir);
+    assert_int_equal(pl_plot_mode_shapes(s, 3, 101, NULL, svg, &e), PL_OK);
+    pl_system_free(s);
+    char *text = slurp(csv, NULL);
+    assert_non_null(text);
+    assert_non_null(strstr(text, "mode 1  3.386 Hz")); /* the comma of the label is blanked in the CSV header */
+    double big[3] = {0, 0, 0};
+    int rows = 0;
+    for (char *row = strchr(text, '\n') + 1; *row; row = strchr(row, '\n') + 1, rows++) {
+        double x, w[3];
+        assert_int_equal(sscanf(row, "%lf,%lf,%lf,%lf", &x, &w[0], &w[1], &w[2]), 4);
+        for (int k = 0; k < 3; k++) {
+            if (rows == 0) assert_true(fabs(w[k]) < 1e-12);
+            big[k] = fmax(big[k], fabs(w[k]));
+        }
+    }
+    assert_int_equal(rows, 101);
+    for (int k = 0; k < 3; k++) assert_rel(big[k], 1.0, 1e-12);
+    free(text);
+    pl_test_rmdir(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -325,6 +399,8 @@ int main(void)
         cmocka_unit_test(missing_gnuplot_keeps_data),
         cmocka_unit_test(failing_gnuplot_leaves_no_image),
         cmocka_unit_test(bad_requests),
+        cmocka_unit_test(stability_map_via_eig),
+        cmocka_unit_test(mode_shapes_scaled),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
