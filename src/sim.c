@@ -186,17 +186,17 @@ static pl_status emit_row(pl_sim_ctx *c, double t, const double *xv, pl_sim_sink
     c->stats->final_theta = c->q[0];
     c->stats->t_reached = t;
     c->rows++;
-    double lim = c->o->max_tip > 0.0 ? c->o->max_tip : 10.0 * s->params.length;
-    if (fabs(tip) > lim)
-        return pl_fail(err, PL_E_NUMERIC,
-                       "the response diverged: |w(L)| = %.6g m exceeds %.6g m at t = %.9g s", fabs(tip),
-                       lim, t);
-    if (sink) {
+    if (sink) { /* the row is delivered even when it shows the divergence: it is finite */
         pl_sim_row row = {t, c->q, c->qd, c->y, c->u, ek + ep, rate,
                           c->o->field_points > 0 ? c->field : NULL};
         if (sink(&row, su))
             return pl_fail(err, PL_E_INTERRUPTED, "stopped by the output sink at t = %.9g s", t);
     }
+    double lim = c->o->max_tip > 0.0 ? c->o->max_tip : 10.0 * s->params.length;
+    if (fabs(tip) > lim)
+        return pl_fail(err, PL_E_NUMERIC,
+                       "the response diverged: |w(L)| = %.6g m exceeds %.6g m at t = %.9g s", fabs(tip),
+                       lim, t);
     return PL_OK;
 }
 

@@ -1,0 +1,611 @@
+/* Time simulation (issue: simulation): linear limit against the modal solution, energy balance,
+ * full vs reduced FEM, AMM vs FEM, divergence, closed loop, damping, the static shape, the CLI. */
+#define _POSIX_C_SOURCE 200809L
+#include "support.h"
+
+#include <cjson/cJSON.h>
+#include <lapacke.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+/* Rows kept in memory: t, theta, omega, tip, tip rate, energy. */
+typedef struct series {
+    int n, cap, nq;
+    double last_q[64], last_qd[64]; /* the last row's state (nq <= 64) */
+    double *t, *theta, *omega, *tip, *rate, *energy;
+    int all_finite;
+} series;
+
+static int keep(const pl_sim_row *r, void *user)
+{
+    series *s = user;
+    if (s->n == s->cap) {
+        s->cap = s->cap ? 2 * s->cap : 4096;
+        double **a[] = {&s->t, &s->theta, &s->omega, &s->tip, &s->rate, &s->energy};
+        for (int i = 0; i < 6; i++) *a[i] = realloc(*a[i], sizeof(double) * (size_t)s->cap);
+    }
+    s->t[s->n] = r->t;
+    s->theta[s->n] = r->q[0];
+    s->omega[s->n] = r->qdot[0];
+    s->tip[s->n] = r->y[PL_OUT_TIP];
+    s->rate[s->n] = r->tip_rate;
+    s->energy[s->n] = r->energy;
+    if (!isfinite(r->t + r->q[0] + r->y[PL_OUT_TIP] + r->energy)) s->all_finite = 0;
+    for (int i = 0; i < s->nq && i < 64; i++) s->last_q[i] = r->q[i], s->last_qd[i] = r->qdot[i];
+    s->n++;
+    return 0;
+}
+
+static void series_free(series *s)
+{
+    free(s->t);
+    free(s->theta);
+    free(s->omega);
+    free(s->tip);
+    free(s->rate);
+    free(s->energy);
+    memset(s, 0, sizeof *s);
+}
+
+static pl_system *build(pl_model_kind kind, int size, double h12)
+{
+    pl_params p;
+    pl_params_default(&p);
+    if (h12 > 0) p.h12 = h12;
+    pl_model_options mo = {kind, size, PL_MAGNETIC_ELEMENT};
+    pl_system *s = NULL;
+    pl_error e = {0};
+    pl_status st = pl_system_build(&p, &mo, &s, &e);
+    if (st) print_error("build: %s\n", e.message);
+    assert_int_equal(st, PL_OK);
+    return s;
+}
+
+/* Runs the torque input `spec` on s; returns the status and fills the series and stats. */
+static pl_status run(const pl_system *s, const char *spec, pl_sim_options *o, series *out,
+                     pl_sim_stats *st, pl_error *e)
+{
+    pl_signal *tau = NULL;
+    assert_int_equal(pl_signal_parse(spec, &tau, e), PL_OK);
+    const pl_signal *in[PL_MAX_PATCHES + 2] = {0};
+    in[PL_IN_TORQUE] = tau;
+    o->inputs = in;
+    memset(out, 0, sizeof *out);
+    out->all_finite = 1;
+    out->nq = pl_system_ndof(s);
+    pl_status r = pl_simulate(s, o, keep, out, st, e);
+    o->inputs = NULL;
+    pl_signal_free(tau);
+    return r;
+}
+
+static double max_abs(const double *v, int n)
+{
+    double m = 0.0;
+    for (int i = 0; i < n; i++)
+        if (fabs(v[i]) > m) m = fabs(v[i]);
+    return m;
+}
+
+/* Linear limit: a torque pulse of 1e-4 N m (the centripetal terms are 1e-8 of the response)
+ * integrated nonlinearly equals the modal superposition of the linearized model, computed here
+ * from the dense M, K (LAPACKE_dsygvd) and exact for a pulse:
+ *   rigid: eta = f t^2/2 (t < T), f T (t - T/2) after; elastic: eta = f/w^2 (1 - cos w t),
+ *   then f/w^2 (cos w (t - T) - cos w t). */
+static void linear_limit_one(pl_model_kind kind, int size)
+{
+    pl_system *s = build(kind, size, 0);
+    int n = pl_system_ndof(s), nu = pl_system_ninputs(s), ny = pl_system_noutputs(s);
+    double *M = calloc((size_t)n * n, sizeof(double)), *K = calloc((size_t)n * n, sizeof(double));
+    double *B = calloc((size_t)n * nu, sizeof(double)), *C = calloc((size_t)ny * n, sizeof(double));
+    double *w = calloc((size_t)n, sizeof(double));
+    pl_error e = {0};
+    assert_int_equal(pl_system_dense(s, 1000, M, NULL, K, B, C, &e), PL_OK);
+    assert_int_equal(LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'U', n, K, n, M, n, w), 0);
+    /* K now holds the M-normalized mode shapes */
+    const double amp = 1e-4, T = 0.1;
+    double *f = calloc((size_t)n, sizeof(double)), *ct = calloc((size_t)n, sizeof(double));
+    for (int i = 0; i < n; i++) {
+        double fi = 0.0, ci = 0.0;
+        for (int j = 0; j < n; j++) {
+            fi += K[(size_t)i * n + j] * B[j] * amp;       /* phi_i^T b tau */
+            ci += C[(size_t)j * ny + PL_OUT_TIP] * K[(size_t)i * n + j]; /* C_tip phi_i */
+        }
+        f[i] = fi;
+        ct[i] = ci;
+    }
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-11;
+    o.atol = 1e-16;
+    series r;
+    pl_sim_stats st;
+    char spec[64];
+    snprintf(spec, sizeof spec, "pulse:%g,%g", amp, T);
+    assert_int_equal(run(s, spec, &o, &r, &st, &e), PL_OK);
+    assert_int_equal(r.n, 2001);
+    double *ref = calloc((size_t)r.n, sizeof(double));
+    for (int k = 0; k < r.n; k++) {
+        double t = r.t[k], y = 0.0;
+        for (int i = 0; i < n; i++) {
+            double eta;
+            if (fabs(w[i]) < 1e-9 * w[n - 1]) /* the rigid mode: it does not move the tip */
+                eta = t < T ? 0.5 * f[i] * t * t : f[i] * T * (t - 0.5 * T);
+            else {
+                double om = sqrt(w[i]);
+                eta = t < T ? f[i] / w[i] * (1.0 - cos(om * t)) : f[i] / w[i] * (cos(om * (t - T)) - cos(om * t));
+            }
+            y += ct[i] * eta;
+        }
+        ref[k] = y;
+    }
+    double peak = max_abs(ref, r.n), dmax = 0.0;
+    for (int k = 0; k < r.n; k++) dmax = fmax(dmax, fabs(r.tip[k] - ref[k]));
+    print_message("linear limit (%s %d): peak %.6e m, max difference %.3e of the peak\n",
+                  kind == PL_MODEL_AMM ? "amm" : "fem", size, peak, dmax / peak);
+    assert_true(peak > 5e-6);
+    assert_true(dmax <= 1e-6 * peak);
+    free(ref);
+    series_free(&r);
+    free(M), free(K), free(B), free(C), free(w), free(f), free(ct);
+    pl_system_free(s);
+}
+
+static void linear_limit(void **state)
+{
+    (void)state;
+    linear_limit_one(PL_MODEL_AMM, 4);
+    linear_limit_one(PL_MODEL_FEM, 4);
+}
+
+/* Energy: constant after the pulse (drift < 1e-6), and E(T) = work of the torque. The torque is
+ * constant while it acts, so int tau omega dt = tau (theta(T) - theta(0)) exactly. */
+static void energy_one(pl_model_kind kind, int size)
+{
+    pl_system *s = build(kind, size, 0);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-10;
+    o.atol = 1e-13;
+    series r;
+    pl_sim_stats st;
+    pl_error e = {0};
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
+    int k0 = 100; /* t = 0.1 s */
+    assert_true(fabs(r.t[k0] - 0.1) < 1e-12);
+    double e0 = r.energy[k0], drift = 0.0;
+    for (int k = k0; k < r.n; k++) drift = fmax(drift, fabs(r.energy[k] - e0));
+    double work = 0.1 * (r.theta[k0] - r.theta[0]);
+    print_message("energy (%s %d): E(0.1) = %.12e J, work = %.12e J, drift %.3e, steps %ld\n",
+                  kind == PL_MODEL_AMM ? "amm" : "fem", size, e0, work, drift / e0, st.steps);
+    assert_true(r.energy[0] == 0.0);
+    assert_true(drift <= 1e-6 * e0);
+    assert_rel(e0, work, 1e-6);
+    /* while it acts: E(t) equals the work tau theta(t) at every row */
+    for (int k = 1; k <= k0; k++) assert_rel(r.energy[k], 0.1 * r.theta[k], 1e-6);
+    series_free(&r);
+    pl_system_free(s);
+}
+
+static void energy_balance(void **state)
+{
+    (void)state;
+    energy_one(PL_MODEL_AMM, 4);
+    energy_one(PL_MODEL_FEM, 8);
+}
+
+/* Full vs reduced FEM (8 elements): the electrical dynamics do not show in the tip. */
+static void full_vs_reduced(void **state)
+{
+    (void)state;
+    pl_system *sr = build(PL_MODEL_FEM, 8, 0), *sf = build(PL_MODEL_FEM_FULL, 8, 0);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-9;
+    o.atol = 1e-12;
+    series a, b;
+    pl_sim_stats sa, sb;
+    pl_error e = {0};
+    assert_int_equal(run(sr, "pulse:0.1,0.1", &o, &a, &sa, &e), PL_OK);
+    pl_status st = run(sf, "pulse:0.1,0.1", &o, &b, &sb, &e);
+    if (st) print_error("full FEM: %s\n", e.message);
+    assert_int_equal(st, PL_OK);
+    assert_int_equal(a.n, b.n);
+    double peak = max_abs(a.tip, a.n), d = 0.0;
+    for (int k = 0; k < a.n; k++) d = fmax(d, fabs(a.tip[k] - b.tip[k]));
+    print_message("full vs reduced FEM (8): peak %.9e m, max difference %.3e of the peak; steps %ld / %ld\n",
+                  peak, d / peak, sa.steps, sb.steps);
+    assert_true(d <= 1e-6 * peak);
+    assert_rel(sb.first_extremum_time, sa.first_extremum_time, 1e-6);
+    series_free(&a);
+    series_free(&b);
+    pl_system_free(sr);
+    pl_system_free(sf);
+}
+
+/* AMM (4 modes) vs reduced FEM (16 elements): peak and first extremum within 1%; the first
+ * extremum near 0.124 s (NOTES). */
+static void amm_vs_fem(void **state)
+{
+    (void)state;
+    pl_system *sa = build(PL_MODEL_AMM, 4, 0), *sf = build(PL_MODEL_FEM, 16, 0);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-7;
+    o.atol = 1e-10;
+    series a, b;
+    pl_sim_stats ta, tb;
+    pl_error e = {0};
+    assert_int_equal(run(sa, "pulse:0.1,0.1", &o, &a, &ta, &e), PL_OK);
+    assert_int_equal(run(sf, "pulse:0.1,0.1", &o, &b, &tb, &e), PL_OK);
+    print_message("AMM 4: peak %.8e at %.5f s, first %.8e at %.6f; FEM 16: peak %.8e at %.5f, first %.8e at %.6f\n",
+                  ta.peak_tip, ta.peak_tip_time, ta.first_extremum_tip, ta.first_extremum_time, tb.peak_tip,
+                  tb.peak_tip_time, tb.first_extremum_tip, tb.first_extremum_time);
+    assert_rel(fabs(ta.peak_tip), fabs(tb.peak_tip), 0.01);
+    assert_rel(ta.first_extremum_tip, tb.first_extremum_tip, 0.01);
+    assert_true(fabs(ta.first_extremum_time - 0.124) < 0.002);
+    assert_true(fabs(tb.first_extremum_time - 0.124) < 0.002);
+    /* the root-found extremum is an extremum of the rows too */
+    for (int k = 0; k < a.n; k++) assert_true(fabs(a.tip[k]) <= fabs(ta.peak_tip) * (1.0 + 1e-9));
+    series_free(&a);
+    series_free(&b);
+    pl_system_free(sa);
+    pl_system_free(sf);
+}
+
+/* Unstable parameters (h12 = 1e11 > critical 8.2e10, EI* = -1.09 N m^2): a clean error with the
+ * time, finite rows up to it, in bounded time (the divergence limit of 10 L stops it). */
+static void unstable_one(pl_model_kind kind, int size, double h12, int min_rows)
+{
+    pl_system *s = build(kind, size, h12);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    series r;
+    pl_sim_stats st;
+    pl_error e = {0};
+    pl_status res = run(s, "pulse:0.1,0.1", &o, &r, &st, &e);
+    print_message("unstable: status %d '%s', rows %d, t_reached %.6g\n", (int)res, e.message, r.n, st.t_reached);
+    assert_true(res == PL_E_NUMERIC || res == PL_E_SOLVER);
+    assert_non_null(strstr(e.message, "t = "));
+    assert_true(r.n >= min_rows);
+    assert_true(r.all_finite);
+    assert_true(st.t_reached < 2.0);
+    assert_true(fabs(r.tip[r.n - 1]) > 10.0); /* the last row shows the divergence */
+    assert_true(fabs(r.t[r.n - 1] - st.t_reached) < 1e-12);
+    series_free(&r);
+    pl_system_free(s);
+}
+
+static void unstable_stops(void **state)
+{
+    (void)state;
+    unstable_one(PL_MODEL_AMM, 2, 1e11, 20);
+    unstable_one(PL_MODEL_FEM, 4, 1e12, 2); /* fast divergence: within the first rows */
+}
+
+/* Closed loop through the API: PD on theta (with strain feedback) drives theta to THETA_REF and
+ * the tip vibration decays. */
+typedef struct pd {
+    double kp, kd, ref, ks;
+    long calls;
+} pd;
+
+static int pd_law(double t, const double *q, const double *qdot, const double *y, double *u, void *user)
+{
+    (void)t;
+    pd *c = user;
+    c->calls++;
+    u[PL_IN_TORQUE] = c->kp * (c->ref - q[0]) - c->kd * qdot[0] - c->ks * y[PL_OUT_STRAIN];
+    return 0;
+}
+
+static void closed_loop(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    pd c = {2.0, 0.6, 0.5, 0.0, 0};
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.t_end = 20.0;
+    o.dt_out = 0.01;
+    o.rtol = 1e-8;
+    o.controller = pd_law;
+    o.controller_user = &c;
+    series r;
+    pl_sim_stats st;
+    pl_error e = {0};
+    assert_int_equal(run(s, "0", &o, &r, &st, &e), PL_OK);
+    double early = 0.0, late = 0.0;
+    for (int k = 0; k < r.n; k++) {
+        if (r.t[k] <= 2.0) early = fmax(early, fabs(r.tip[k]));
+        if (r.t[k] >= 18.0) late = fmax(late, fabs(r.tip[k]));
+    }
+    print_message("closed loop: theta(20) = %.8f rad, tip early %.3e, late %.3e m, %ld controller calls\n",
+                  st.final_theta, early, late, c.calls);
+    assert_true(c.calls >= st.rhs_evals);
+    assert_true(fabs(st.final_theta - 0.5) < 1e-3);
+    assert_true(early > 1e-3);
+    assert_true(late < 0.01 * early);
+    series_free(&r);
+    /* a controller that asks to stop ends the run with PL_E_INTERRUPTED */
+    pl_system_free(s);
+}
+
+/* Modal damping: a single elastic mode, started alone, decays as exp(-zeta w t) with the damped
+ * frequency w sqrt(1 - zeta^2); stiffness-proportional damping gives zeta_i = beta w_i / 2. */
+static void damping_one(double beta, double zeta)
+{
+    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    pl_error e = {0};
+    assert_int_equal(pl_system_set_damping(s, beta, zeta, zeta > 0 ? 4 : 0, &e), PL_OK);
+    int n = pl_system_ndof(s);
+    pl_mode_result mr;
+    assert_int_equal(pl_modes(s, 2, 1, &mr, &e), PL_OK);
+    double w = mr.omega_rad_s[1], z = zeta > 0 ? zeta : 0.5 * beta * w;
+    double *q0 = calloc((size_t)n, sizeof(double)), y[8];
+    pl_system_outputs(s, &mr.shapes[n], y);
+    for (int i = 0; i < n; i++) q0[i] = 1e-3 / y[PL_OUT_TIP] * mr.shapes[n + i]; /* tip 1 mm */
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.linear = 1;
+    o.rtol = 1e-10;
+    o.atol = 1e-15;
+    o.q0 = q0;
+    series r;
+    pl_sim_stats st;
+    assert_int_equal(run(s, "0", &o, &r, &st, &e), PL_OK);
+    double wd = w * sqrt(1.0 - z * z), d = 0.0;
+    for (int k = 0; k < r.n; k++) {
+        double t = r.t[k];
+        double ref = 1e-3 * exp(-z * w * t) * (cos(wd * t) + z / sqrt(1.0 - z * z) * sin(wd * t));
+        d = fmax(d, fabs(r.tip[k] - ref));
+    }
+    print_message("damping beta %g zeta %g: w1 = %.6f rad/s, zeta1 = %.5f, max error %.3e m (of 1e-3)\n", beta,
+                  zeta, w, z, d);
+    assert_true(d <= 1e-8);
+    assert_true(fabs(r.tip[r.n - 1]) < 1e-3 * exp(-z * w * 2.0) * 1.01 + 1e-9);
+    free(q0);
+    series_free(&r);
+    pl_mode_result_free(&mr);
+    pl_system_free(s);
+}
+
+static void damping(void **state)
+{
+    (void)state;
+    damping_one(0.0, 0.02);
+    damping_one(1e-3, 0.0);
+    /* bad damping requests */
+    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    pl_error e = {0};
+    assert_int_equal(pl_system_set_damping(s, -1.0, 0, 0, &e), PL_E_INVALID);
+    assert_int_equal(pl_system_set_damping(s, 0.0, 0.1, 0, &e), PL_E_INVALID);
+    assert_int_equal(pl_system_set_damping(s, 0.0, 0.1, 9, &e), PL_E_INVALID);
+    pl_system_free(s);
+}
+
+/* Damped reduced FEM: Woodbury path of the Newton solver and beta K_red; the energy decays
+ * monotonically after the pulse, and the rigid rotation keeps its momentum (never damped). */
+static void damped_fem(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_FEM, 8, 0);
+    pl_error e = {0};
+    assert_int_equal(pl_system_set_damping(s, 1e-4, 0.05, 3, &e), PL_OK);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-9;
+    o.atol = 1e-12;
+    series r;
+    pl_sim_stats st;
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
+    for (int k = 101; k < r.n; k++) assert_true(r.energy[k] <= r.energy[k - 1] * (1.0 + 1e-12));
+    /* the momentum of theta, p = (M(q) q')_theta, obeys p' = tau (D never acts on the rigid
+     * rotation): p = tau T after the pulse; M0 only (the hub term phi is ~3e-5 of J here) */
+    int n = pl_system_ndof(s);
+    double *mq = calloc((size_t)n, sizeof(double));
+    assert_int_equal(pl_system_mass_apply(s, r.last_qd, mq, &e), PL_OK);
+    print_message("damped FEM: p_theta(2) = %.9e, tau T = 0.01, energy %.6e -> %.6e J\n", mq[0],
+                  r.energy[100], r.energy[r.n - 1]);
+    assert_rel(mq[0], 0.01, 1e-4);
+    free(mq);
+    assert_true(r.energy[r.n - 1] < r.energy[100]);
+    series_free(&r);
+    pl_system_free(s);
+}
+
+/* Static shape under a tip force, hub pinned: F L^3 / (3 EI) for h12 = 0 (cubic Hermite
+ * elements are exact for a tip load). */
+static void static_shape(void **state)
+{
+    (void)state;
+    pl_params p;
+    pl_params_default(&p);
+    p.h12 = 0.0;
+    pl_model_options mo = {PL_MODEL_FEM, 6, PL_MAGNETIC_ELEMENT};
+    pl_system *s = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_system_build(&p, &mo, &s, &e), PL_OK);
+    int n = pl_system_ndof(s), nu = pl_system_ninputs(s);
+    double *q = calloc((size_t)n, sizeof(double)), *u = calloc((size_t)nu, sizeof(double)), y[8];
+    u[pl_system_input_tipforce(s)] = 0.02;
+    assert_int_equal(pl_sim_static_deflection(s, u, q, &e), PL_OK);
+    pl_system_outputs(s, q, y);
+    pl_derived d;
+    pl_params_derive(&p, &d);
+    assert_true(q[0] == 0.0);
+    assert_rel(y[PL_OUT_TIP], 0.02 * pow(p.length, 3) / (3.0 * d.c_L), 1e-10);
+    free(q);
+    free(u);
+    pl_system_free(s);
+}
+
+/* Adams (fixed point) agrees with BDF on the non-stiff AMM. */
+static void adams_matches_bdf(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 3, 0);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-10;
+    o.atol = 1e-13;
+    series a, b;
+    pl_sim_stats sa, sb;
+    pl_error e = {0};
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &a, &sa, &e), PL_OK);
+    o.method = PL_SIM_ADAMS;
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &b, &sb, &e), PL_OK);
+    double peak = max_abs(a.tip, a.n), d = 0.0;
+    for (int k = 0; k < a.n; k++) d = fmax(d, fabs(a.tip[k] - b.tip[k]));
+    assert_true(d <= 1e-6 * peak);
+    assert_true(sb.lin_solves == 0 && sa.lin_solves > 0);
+    series_free(&a);
+    series_free(&b);
+    pl_system_free(s);
+}
+
+/* Every input form drives the system; a step and a table equal to the same step agree. */
+static void input_forms(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 2, 0);
+    char dir[256], path[300], spec[340];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/step.csv", dir);
+    /* a ramp from 0 to 0.05 N m over 0.2 s, then constant */
+    assert_int_equal(pl_test_write_file(path, "t_s,tau_Nm\n0,0\n0.2,0.05\n"), 0);
+    snprintf(spec, sizeof spec, "table:%s", path);
+    const char *specs[] = {"step:0.05,0.3", "sine:0.05,2", "chirp:0.05,1,20,0.5", spec, "0"};
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.t_end = 0.6;
+    for (int i = 0; i < 5; i++) {
+        series r;
+        pl_sim_stats st;
+        pl_error e = {0};
+        assert_int_equal(run(s, specs[i], &o, &r, &st, &e), PL_OK);
+        assert_int_equal(r.n, 601);
+        if (i == 0) assert_true(r.theta[300] == 0.0 && r.theta[600] > 0.0);
+        if (i == 3) {
+            /* the work of the torque equals the energy: int tau omega dt by the trapezoid rule */
+            double wsum = 0.0;
+            for (int k = 1; k < r.n; k++) {
+                double t0 = r.t[k - 1], t1 = r.t[k];
+                double u0 = t0 < 0.2 ? 0.25 * t0 : 0.05, u1 = t1 < 0.2 ? 0.25 * t1 : 0.05;
+                wsum += 0.5 * (t1 - t0) * (u0 * r.omega[k - 1] + u1 * r.omega[k]);
+            }
+            assert_rel(r.energy[r.n - 1], wsum, 1e-5);
+        }
+        if (i == 4) assert_true(max_abs(r.tip, r.n) == 0.0);
+        else assert_true(max_abs(r.tip, r.n) > 1e-5);
+        series_free(&r);
+    }
+    pl_test_rmdir(dir);
+    pl_system_free(s);
+}
+
+/* The CLI: CSV header and rows, summary, JSON, bad input, divergence with a valid partial CSV. */
+static int count_lines(const char *path, int *fields_ok, double *last_t)
+{
+    FILE *f = fopen(path, "r");
+    if (!f) return -1;
+    char line[8192];
+    int n = 0, nf0 = -1;
+    *fields_ok = 1;
+    while (fgets(line, sizeof line, f)) {
+        int nf = 1;
+        for (char *c = line; *c; c++) nf += *c == ',';
+        if (nf0 < 0) nf0 = nf;
+        else if (nf != nf0 || line[strlen(line) - 1] != '\n') *fields_ok = 0;
+        if (n > 0) *last_t = strtod(line, NULL);
+        n++;
+    }
+    fclose(f);
+    return n;
+}
+
+static void cli(void **state)
+{
+    (void)state;
+    static char out[1 << 16], errb[4096];
+    char dir[256], path[300], cmd[1024];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/sim.csv", dir);
+    snprintf(cmd, sizeof cmd, "simulate --t-end 0.2 --field-points 3 -o %s --summary", path);
+    assert_int_equal(pl_test_cli(cmd, out, sizeof out, errb, sizeof errb), 0);
+    assert_non_null(strstr(out, "peak_tip_m"));
+    assert_non_null(strstr(out, "first_extremum_tip_m"));
+    FILE *f = fopen(path, "r");
+    assert_non_null(f);
+    char head[1024];
+    assert_non_null(fgets(head, sizeof head, f));
+    fclose(f);
+    assert_string_equal(head, "t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,V1_V,"
+                              "V2_V,V3_V,V4_V,F_tip_N,w_x0.000_m,w_x0.500_m,w_x1.000_m\n");
+    int ok;
+    double last = 0;
+    assert_int_equal(count_lines(path, &ok, &last), 202);
+    assert_true(ok && fabs(last - 0.2) < 1e-12);
+
+    /* JSON: numbers equal the API's */
+    assert_int_equal(pl_test_cli("simulate --model fem --elements 4 --t-end 0.3 --json", out, sizeof out, errb,
+                                 sizeof errb), 0);
+    cJSON *doc = cJSON_Parse(out);
+    assert_non_null(doc);
+    double first = cJSON_GetObjectItem(doc, "first_extremum_time_s")->valuedouble;
+    assert_true(fabs(first - 0.124) < 0.002);
+    assert_string_equal(cJSON_GetObjectItem(doc, "status")->valuestring, "ok");
+    assert_true(cJSON_GetObjectItem(doc, "steps")->valuedouble > 10);
+    cJSON_Delete(doc);
+
+    /* bad input: exit 2, one line naming the option, the value and what is allowed */
+    assert_int_equal(pl_test_cli("simulate --torque pulse:abc", out, sizeof out, errb, sizeof errb), 2);
+    assert_non_null(strstr(errb, "--torque = pulse:abc: AMP is not a number (allowed: pulse:AMP,DURATION"));
+    assert_int_equal(pl_test_cli("simulate --voltage 9=step:1", out, sizeof out, errb, sizeof errb), 2);
+    assert_non_null(strstr(errb, "no patch 9"));
+    assert_int_equal(pl_test_cli("simulate --voltage 1=sine:1", out, sizeof out, errb, sizeof errb), 2);
+    assert_non_null(strstr(errb, "--voltage = 1=sine:1: FREQ_HZ is missing"));
+    assert_int_equal(pl_test_cli("simulate --method rk4", out, sizeof out, errb, sizeof errb), 2);
+    assert_int_equal(pl_test_cli("simulate --controller pd:1,2", out, sizeof out, errb, sizeof errb), 2);
+    assert_int_equal(pl_test_cli("simulate --damping-zeta 0.1", out, sizeof out, errb, sizeof errb), 2);
+    assert_int_equal(pl_test_cli("simulate --rtol 0", out, sizeof out, errb, sizeof errb), 2);
+    assert_int_equal(pl_test_cli("simulate --tipforce table:/nonexistent.csv", out, sizeof out, errb, sizeof errb), 2);
+
+    /* divergence: exit 1, the reason and the time, and a CSV whose rows are all complete */
+    snprintf(cmd, sizeof cmd, "simulate --modes 2 --set piezo.h12=1e11 -o %s", path);
+    assert_int_equal(pl_test_cli(cmd, out, sizeof out, errb, sizeof errb), 1);
+    assert_non_null(strstr(errb, "diverged"));
+    assert_non_null(strstr(errb, "rows up to t = "));
+    int nl = count_lines(path, &ok, &last);
+    assert_true(nl >= 20 && ok && last < 2.0);
+
+    /* closed loop, initial shapes and damping through the CLI */
+    assert_int_equal(pl_test_cli("simulate --torque 0 --controller pd:2,0.6,0.5 --t-end 20 --dt-out 0.1 --json",
+                                 out, sizeof out, errb, sizeof errb), 0);
+    doc = cJSON_Parse(out);
+    assert_non_null(doc);
+    assert_true(fabs(cJSON_GetObjectItem(doc, "final_theta_rad")->valuedouble - 0.5) < 1e-3);
+    cJSON_Delete(doc);
+    assert_int_equal(pl_test_cli("simulate --torque 0 --mode-init 1=0.001 --t-end 0.01 --json", out, sizeof out,
+                                 errb, sizeof errb), 0);
+    doc = cJSON_Parse(out);
+    assert_rel(cJSON_GetObjectItem(doc, "peak_tip_m")->valuedouble, 0.001, 1e-9);
+    cJSON_Delete(doc);
+    assert_int_equal(pl_test_cli("simulate --torque 0 --tip-static 0.01 --t-end 0.01 --damping-zeta 0.02 "
+                                 "--damping-modes 2 --summary",
+                                 out, sizeof out, errb, sizeof errb), 0);
+    pl_test_rmdir(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(linear_limit),   cmocka_unit_test(energy_balance), cmocka_unit_test(full_vs_reduced),
+        cmocka_unit_test(amm_vs_fem),     cmocka_unit_test(unstable_stops), cmocka_unit_test(closed_loop),
+        cmocka_unit_test(damping),        cmocka_unit_test(damped_fem),     cmocka_unit_test(static_shape),
+        cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
