@@ -1,0 +1,216 @@
+/* Output files (issue 8, item 7): written to a temporary file in the same folder and renamed
+ * into place, so a refused, failed or killed run never leaves a truncated file where a good one
+ * stood, and leaves no temporary behind when it fails cleanly. The simulation's streaming CSV
+ * is the documented exception: a failed run keeps its completed rows. */
+#define _POSIX_C_SOURCE 200809L
+#include "support.h"
+#include "outfile.h"
+
+#include <dirent.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <sys/wait.h>
+
+static const char GOOD[] = "a good file from an earlier run\n";
+
+static void read_text(const char *path, char *buf, size_t len)
+{
+    buf[0] = '\0';
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    size_t n = fread(buf, 1, len - 1, f);
+    buf[n] = '\0';
+    fclose(f);
+}
+
+/* Entries of a folder (without . and ..). */
+static int entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    assert_non_null(d);
+    int n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
+    closedir(d);
+    return n;
+}
+
+/* Runs the CLI under /bin/sh with a shell prefix (ulimit, trap); returns the exit status, or
+ * 128 + signal if it was killed. */
+static int run_shell(const char *prefix, const char *args, char *err, size_t err_len)
+{
+    char dir[256], cmd[4096], ep[300];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(ep, sizeof ep, "%s/err", dir);
+    snprintf(cmd, sizeof cmd, "%s exec %s %s >/dev/null 2>%s </dev/null", prefix, PL_CLI, args, ep);
+    int rc = system(cmd);
+    err[0] = '\0';
+    FILE *f = fopen(ep, "rb");
+    if (f) {
+        size_t n = fread(err, 1, err_len - 1, f);
+        err[n] = '\0';
+        fclose(f);
+    }
+    pl_test_rmdir(dir);
+    if (WIFEXITED(rc)) return WEXITSTATUS(rc);
+    return WIFSIGNALED(rc) ? 128 + WTERMSIG(rc) : -1;
+}
+
+static void outfile_abort_and_commit(void **state)
+{
+    (void)state;
+    char dir[256], path[320], buf[256];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/out.csv", dir);
+    assert_int_equal(pl_test_write_file(path, GOOD), 0);
+    pl_outfile f;
+    pl_error e = {0};
+    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
+    fputs("half a fi", f.fp);
+    assert_int_equal(entries(dir), 2); /* the temporary sits beside the target */
+    pl_outfile_abort(&f);
+    read_text(path, buf, sizeof buf);
+    assert_string_equal(buf, GOOD);
+    assert_int_equal(entries(dir), 1);
+    /* a commit replaces the file in one step */
+    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
+    fputs("new\n", f.fp);
+    assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
+    read_text(path, buf, sizeof buf);
+    assert_string_equal(buf, "new\n");
+    assert_int_equal(entries(dir), 1);
+    /* a folder that does not exist: an I/O error naming the path, nothing created */
+    char bad[400];
+    snprintf(bad, sizeof bad, "%s/missing/out.csv", dir);
+    assert_int_equal(pl_outfile_open(&f, bad, &e), PL_E_IO);
+    assert_non_null(strstr(e.message, bad));
+    pl_test_rmdir(dir);
+}
+
+static void export_refused_leaves_nothing(void **state)
+{
+    (void)state;
+    char dir[256], path[320], args[800], out[4096], err[4096], buf[256];
+    pl_test_tmpdir(dir, sizeof dir);
+    const char *formats[3] = {"json", "mat", "csv"};
+    for (int k = 0; k < 3; k++) {
+        /* over an existing good file: refused (dense A of 2 x 2401 states above --max-dense 100) */
+        snprintf(path, sizeof path, "%s/model.%s", dir, formats[k]);
+        if (k < 2) assert_int_equal(pl_test_write_file(path, GOOD), 0);
+        snprintf(args, sizeof args, "export --model fem --elements 1200 --format %s --max-dense 100 -o %s",
+                 formats[k], path);
+        int rc = pl_test_cli(args, out, sizeof out, err, sizeof err);
+        assert_int_not_equal(rc, 0);
+        assert_non_null(strstr(err, "100")); /* the limit it broke */
+        if (k < 2) {
+            read_text(path, buf, sizeof buf);
+            assert_string_equal(buf, GOOD); /* untouched */
+        } else {
+            assert_false(pl_test_file_exists(path)); /* no half-written folder */
+        }
+        assert_int_equal(entries(dir), k < 2 ? k + 1 : 2); /* no temporary left */
+    }
+    /* the library call itself */
+    pl_params p;
+    pl_params_default(&p);
+    pl_model_options mo = {PL_MODEL_FEM, 60, PL_MAGNETIC_ELEMENT};
+    pl_system *s = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_system_build(&p, &mo, &s, &e), PL_OK);
+    snprintf(path, sizeof path, "%s/lib.json", dir);
+    pl_export_options eo = {PL_EXPORT_JSON, 10, 0};
+    assert_int_not_equal(pl_export(s, &eo, path, &e), PL_OK);
+    assert_false(pl_test_file_exists(path));
+    pl_system_free(s);
+    assert_int_equal(entries(dir), 2);
+    pl_test_rmdir(dir);
+}
+
+static void bode_write_failure_midway(void **state)
+{
+    (void)state;
+    char dir[256], path[320], args[800], err[4096], buf[256];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/bode.csv", dir);
+    assert_int_equal(pl_test_write_file(path, GOOD), 0);
+    /* 20000 points (about 2 MB of CSV) under a 64-block file size limit: writes fail with
+     * EFBIG part way (SIGXFSZ ignored), the commit sees the error and removes the temporary */
+    snprintf(args, sizeof args, "bode --model fem --elements 6 --input torque --output tip --points 20000 -o %s",
+             path);
+    int rc = run_shell("trap '' XFSZ; ulimit -f 64;", args, err, sizeof err);
+    assert_int_equal(rc, 2); /* PL_E_IO: a write error */
+    assert_non_null(strstr(err, path));
+    read_text(path, buf, sizeof buf);
+    assert_string_equal(buf, GOOD);
+    assert_int_equal(entries(dir), 1);
+    /* killed part way (SIGXFSZ's default action): the good file still stands whole */
+    rc = run_shell("ulimit -f 64;", args, err, sizeof err);
+    assert_int_equal(rc, 128 + 25); /* SIGXFSZ */
+    read_text(path, buf, sizeof buf);
+    assert_string_equal(buf, GOOD);
+    /* and without a limit the same command replaces it */
+    rc = run_shell("", args, err, sizeof err);
+    assert_int_equal(rc, 0);
+    read_text(path, buf, sizeof buf);
+    assert_non_null(strstr(buf, "f_Hz,mag_dB,phase_deg,re,im\n"));
+    pl_test_rmdir(dir);
+}
+
+static void simulate_failure_keeps_complete_rows(void **state)
+{
+    (void)state;
+    char dir[256], path[320], args[800], out[256], err[4096];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/sim.csv", dir);
+    /* h12 at 1.05 times critical (stability case 2): the tip passes 10 L and the run stops */
+    snprintf(args, sizeof args, "simulate --model fem --elements 6 --set piezo.h12=8.6e10 --t-end 20 -o %s",
+             path);
+    int rc = pl_test_cli(args, out, sizeof out, err, sizeof err);
+    assert_int_equal(rc, 1);
+    const char *at = strstr(err, "t = ");
+    assert_non_null(at);
+    double t_fail = strtod(at + 4, NULL);
+    assert_true(t_fail > 0.0 && t_fail < 20.0);
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    char *text = malloc(64 << 20);
+    assert_non_null(text);
+    size_t n = fread(text, 1, (64 << 20) - 1, f);
+    fclose(f);
+    text[n] = '\0';
+    assert_true(n > 0 && text[n - 1] == '\n'); /* no half row at the end */
+    /* every row after the header is complete: as many fields as the header, increasing
+     * times, the last one at or before the failure */
+    char *save = NULL, *line = strtok_r(text, "\n", &save);
+    assert_non_null(strstr(line, "t_s,"));
+    int fields = 1;
+    for (char *c = line; *c; c++) fields += *c == ',';
+    double prev = -1.0;
+    long rows = 0;
+    while ((line = strtok_r(NULL, "\n", &save))) {
+        int k = 1;
+        for (char *c = line; *c; c++) k += *c == ',';
+        assert_int_equal(k, fields);
+        double t = strtod(line, NULL);
+        assert_true(t > prev);
+        prev = t;
+        rows++;
+    }
+    assert_true(rows >= 2);
+    assert_true(prev <= t_fail + 1e-12);
+    free(text);
+    pl_test_rmdir(dir);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(outfile_abort_and_commit),
+        cmocka_unit_test(export_refused_leaves_nothing),
+        cmocka_unit_test(bode_write_failure_midway),
+        cmocka_unit_test(simulate_failure_keeps_complete_rows),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
