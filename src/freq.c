@@ -1,0 +1,576 @@
+/* Frequency responses of the linearized system at rest (issue 6, item 1).
+ *
+ * At each frequency omega (rad/s) we solve F(omega) x = b u with
+ *     F = K + j omega D - omega^2 M0,   D = beta_K K_red + U diag(c) U^T,
+ * and take y = C x. The solve runs in the paper's (relative) coordinates r = T z, because the
+ * solver coordinates z lose the rigid rotation and the tip deflection to cancellation: in z a
+ * rigid rotation has absolute displacements x_j, K z_rigid = 0 only up to eps |K| |z_rigid|, and
+ * at 0.1 Hz that rounding is as large as the inertia term omega^2 M z_rigid for a fine mesh.
+ * In r the operator is banded except the hub row and column (DESIGN.md):
+ *     F_r = [[s_hh, s_row], [s_col, S_bb]],
+ * S_bb = the z band without the hub (T leaves it unchanged; condensed rows hold K, which gives
+ * K_red by condensation), s_col = F_z z_rigid, s_hh = z_rigid^T F_z z_rigid. The stiffness part
+ * of s_col is exactly zero (a rigid rotation stores no energy); it is set to zero when K z_rigid
+ * is at rounding level, so that s_hh = -omega^2 J_total holds to the last bit at low frequency.
+ * One band LU of S_bb (diagonally scaled) per frequency plus the scalar Schur complement
+ * sigma = s_hh - s_row S_bb^-1 s_col: O(N k^2). Modal damping (rank nr) is added by Woodbury.
+ * The residual of F_r x = b is checked with band products; one step of iterative refinement is
+ * taken when the scaled backward error exceeds 1e-8. An undamped resonance shows as sigma
+ * cancelling to rounding level (or a zero pivot): that point is reported singular (NaN).
+ * If S_bb itself has a zero pivot (an exact clamped-beam frequency), the whole z band is
+ * factored instead (pl_sys_zfactor). At high frequencies (see use_z) the z band is solved directly.
+ */
+#include "system.h"
+
+#include <float.h>
+#include <lapacke.h>
+#include <math.h>
+#include <string.h>
+
+#define FR_REFINE_TOL 1e-8   /* scaled backward error that triggers refinement / failure */
+#define FR_SINGULAR_TOL 1e-13 /* |sigma| / (terms) below this: exact undamped resonance */
+#define FR_RIGID_TOL 1e-9     /* |K z_rigid| / (|K| |z_rigid|) below this: rigid rotation is free */
+
+typedef double complex cplx;
+
+typedef struct fr_ws {
+    const pl_system *s;
+    int nz, ne, ke, nr;  /* coordinates, elastic block order (nz - 1), its half bandwidth */
+    double *zr;          /* nz: the rigid rotation in z (e_hub - t) */
+    double *m, *kap;     /* nz: M~ z_rigid (M0 with condensed rows/cols removed), K z_rigid */
+    double J, kap_hh;    /* z_rigid^T M~ z_rigid (J_total), z_rigid^T K z_rigid */
+    long double *mL, JL; /* the same in extended precision, for the residual */
+    double *Ur;          /* nz x nr: modal damping vectors in r (condensed rows 0) */
+    double *br, *cr;     /* nz: input column and output row in r */
+    double *sc;          /* nz: diagonal scaling of the r-space rows (bordered path, residual) */
+    double *scz;         /* nz: diagonal scaling of the z band (z path) */
+    pl_zbandlu lu, zlu;
+    /* per frequency */
+    double kabs, mmax;   /* size of the terms of K z_rigid that cancel; max |M~ z_rigid| */
+    double omega;
+    cplx g;              /* 1 + j omega beta_K */
+    int path;            /* 0: bordered r solve, 1: z solve (S_bb singular) */
+    cplx s_hh, sigma;
+    cplx *s_col, *ys;    /* ne: hub column (elastic rows), S_bb^-1 s_col */
+    cplx *Y;             /* nz x nr: F0^-1 U_r */
+    cplx *W;             /* nr x nr: I + j omega diag(c) U_r^T Y, LU factored */
+    lapack_int *wpiv;
+    cplx *x, *r, *t1, *t2; /* nz vectors; t2 has ne * (2 + nr) for the batched solve */
+} fr_ws;
+
+static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
+
+/* Entry (i, j) of the z operator, i, j != hub (as pl_sys_zfactor builds it). */
+static cplx entry(const fr_ws *w, int i, int j)
+{
+    const pl_system *s = w->s;
+    double kij = PL_BAND_AT(&s->K, i, j);
+    if (is_alg(s, i)) return kij;
+    if (is_alg(s, j)) return w->g * kij;
+    return -w->omega * w->omega * PL_BAND_AT(&s->M0, i, j) + w->g * kij;
+}
+
+static void ws_free(fr_ws *w)
+{
+    pl_zbandlu_free(&w->lu);
+    pl_zbandlu_free(&w->zlu);
+    void *a[] = {w->zr, w->m, w->kap, w->Ur, w->br, w->cr, w->sc, w->s_col, w->ys, w->Y, w->W,
+                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mL};
+    for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
+    memset(w, 0, sizeof *w);
+}
+
+/* Frequency-independent set-up: rigid vector, hub border, r-space input/output and damping. */
+static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl_error *err)
+{
+    memset(w, 0, sizeof *w);
+    int nz = s->nz, h = s->hub;
+    w->s = s;
+    w->nz = nz;
+    w->ne = nz - 1;
+    w->ke = s->k < w->ne - 1 ? s->k : (w->ne > 1 ? w->ne - 1 : 0);
+    w->nr = s->nr;
+    size_t n = (size_t)nz, nr = (size_t)w->nr, ne = (size_t)w->ne;
+    w->zr = pl_dalloc(n, err);
+    w->m = pl_dalloc(n, err);
+    w->mL = pl_calloc(n, sizeof(long double));
+    w->kap = pl_dalloc(n, err);
+    w->br = pl_dalloc(n, err);
+    w->cr = pl_dalloc(n, err);
+    w->sc = pl_dalloc(n, err);
+    w->scz = pl_dalloc(n, err);
+    w->Ur = nr ? pl_dalloc(n * nr, err) : NULL;
+    w->s_col = pl_calloc(ne + 1, sizeof(cplx));
+    w->ys = pl_calloc(ne + 1, sizeof(cplx));
+    w->Y = nr ? pl_calloc(n * nr, sizeof(cplx)) : NULL;
+    w->W = nr ? pl_calloc(nr * nr, sizeof(cplx)) : NULL;
+    w->wpiv = nr ? pl_calloc(nr, sizeof(lapack_int)) : NULL;
+    w->x = pl_calloc(n, sizeof(cplx));
+    w->r = pl_calloc(n, sizeof(cplx));
+    w->t1 = pl_calloc(n, sizeof(cplx));
+    w->t2 = pl_calloc((ne + 1) * (2 + nr) + n, sizeof(cplx));
+    int ok = w->zr && w->m && w->mL && w->kap && w->br && w->cr && w->sc && w->scz && (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
+             w->s_col && w->ys && w->x && w->r && w->t1 && w->t2;
+    if (ok && w->ne > 0 && pl_zbandlu_init(&w->lu, w->ne, w->ke, err) != PL_OK) ok = 0;
+    if (!ok) {
+        ws_free(w);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
+    }
+    /* rigid rotation in z: theta = 1, every displacement x_j, every rotation 1 (z = T^-1 e_hub) */
+    for (int i = 0; i < nz; i++) w->zr[i] = (i == h ? 1.0 : 0.0) - (s->t ? s->t[i] : 0.0);
+    for (int i = 0; i < nz; i++)
+        if (is_alg(s, i)) w->zr[i] = 0.0;
+    /* m = M~ z_rigid, kap = K z_rigid and the size |K| |z_rigid| of the terms that cancel */
+    double kmax = 0.0, kabs = 0.0;
+    for (int i = 0; i < nz; i++) {
+        double ki = 0.0, ka = 0.0;
+        long double mi = 0.0L;
+        int j0 = i - s->k < 0 ? 0 : i - s->k, j1 = i + s->k >= nz ? nz - 1 : i + s->k;
+        for (int j = j0; j <= j1; j++) {
+            double kij = PL_BAND_AT(&s->K, i, j);
+            ki += kij * w->zr[j];
+            ka += fabs(kij * w->zr[j]);
+            if (!is_alg(s, i) && !is_alg(s, j)) mi += (long double)PL_BAND_AT(&s->M0, i, j) * w->zr[j];
+        }
+        w->mL[i] = mi;
+        w->m[i] = (double)mi;
+        w->kap[i] = ki;
+        if (fabs(ki) > kmax) kmax = fabs(ki);
+        if (ka > kabs) kabs = ka;
+    }
+    if (kmax <= FR_RIGID_TOL * kabs) memset(w->kap, 0, sizeof(double) * n); /* exact: no strain */
+    w->kabs = kabs;
+    w->mmax = 0.0;
+    for (int i = 0; i < nz; i++) w->mmax = fmax(w->mmax, fabs(w->m[i]));
+    w->J = 0.0;
+    w->kap_hh = 0.0;
+    w->JL = 0.0L;
+    for (int i = 0; i < nz; i++) w->JL += w->zr[i] * w->mL[i];
+    w->J = (double)w->JL;
+    for (int i = 0; i < nz; i++) {
+        w->kap_hh += w->zr[i] * w->kap[i];
+    }
+    /* r-space input b_r = T^-T b_z (hub: z_rigid . b), output c_r = C T^-1 (hub: C z_rigid);
+     * condensed rows of B carry the voltage load (kept), condensed columns of C do not enter. */
+    const double *b = &s->B[(size_t)input * n];
+    const double *c = &s->C[(size_t)output * n];
+    double bh = 0.0, ch = 0.0;
+    for (int i = 0; i < nz; i++) {
+        bh += w->zr[i] * b[i];
+        if (!is_alg(s, i)) ch += c[i] * w->zr[i];
+        w->br[i] = b[i];
+        w->cr[i] = is_alg(s, i) ? 0.0 : c[i];
+    }
+    w->br[h] = bh;
+    w->cr[h] = ch;
+    for (int q = 0; q < w->nr; q++) {
+        const double *u = &s->U[(size_t)q * n];
+        double *ur = &w->Ur[(size_t)q * n];
+        double uh = 0.0;
+        for (int i = 0; i < nz; i++) {
+            ur[i] = is_alg(s, i) ? 0.0 : u[i];
+            uh += w->zr[i] * ur[i];
+        }
+        ur[h] = uh;
+    }
+    return PL_OK;
+}
+
+/* Elastic-block index e (0..ne-1) <-> z index (the hub is z index s->hub). */
+static int ez(const fr_ws *w, int e) { return e < w->s->hub ? e : e + 1; }
+
+static cplx hub_col(const fr_ws *w, int i) /* s_col at z index i != hub */
+{
+    if (is_alg(w->s, i)) return w->kap[i];
+    return -w->omega * w->omega * w->m[i] + w->g * w->kap[i];
+}
+static cplx hub_row(const fr_ws *w, int j) /* s_row at z index j != hub (F symmetric) */
+{
+    if (is_alg(w->s, j)) return w->g * w->kap[j];
+    return -w->omega * w->omega * w->m[j] + w->g * w->kap[j];
+}
+
+/* Base solve F0 x = v in r-space (F0 = F without modal damping), vectors of nz, in place. */
+static void base_solve(fr_ws *w, cplx *v)
+{
+    const pl_system *s = w->s;
+    int nz = w->nz, h = s->hub, ne = w->ne;
+    if (w->path == 0) {
+        cplx *zb = w->t1;
+        for (int e = 0; e < ne; e++) zb[e] = w->sc[ez(w, e)] * v[ez(w, e)];
+        if (ne > 0) pl_zbandlu_solve(&w->lu, zb, 1);
+        cplx acc = v[h];
+        for (int e = 0; e < ne; e++) {
+            zb[e] *= w->sc[ez(w, e)];
+            acc -= hub_row(w, ez(w, e)) * zb[e];
+        }
+        cplx xh = acc / w->sigma;
+        v[h] = xh;
+        for (int e = 0; e < ne; e++) v[ez(w, e)] = zb[e] - w->ys[e] * xh;
+        return;
+    }
+    /* z path: x_z = S_z^-1 T^T v, x_r = T x_z */
+    cplx th = v[h];
+    if (s->t)
+        for (int j = 0; j < nz; j++) th += s->t[j] * v[j];
+    v[h] = th;
+    for (int j = 0; j < nz; j++) v[j] *= w->scz[j];
+    pl_zbandlu_solve(&w->zlu, v, 1);
+    for (int j = 0; j < nz; j++) v[j] *= w->scz[j];
+    if (s->t)
+        for (int j = 0; j < nz; j++)
+            if (j != h) v[j] += s->t[j] * v[h];
+}
+
+/* Full solve with modal damping by Woodbury: x = x0 - Y W^-1 (j omega c o U_r^T x0). */
+static void full_solve(fr_ws *w, cplx *v)
+{
+    base_solve(w, v);
+    if (w->nr == 0) return;
+    int nz = w->nz, nr = w->nr;
+    cplx *eta = w->t2;
+    for (int q = 0; q < nr; q++) {
+        const double *u = &w->Ur[(size_t)q * (size_t)nz];
+        cplx a = 0.0;
+        for (int i = 0; i < nz; i++) a += u[i] * v[i];
+        eta[q] = I * w->omega * w->s->c[q] * a;
+    }
+    LAPACKE_zgetrs(LAPACK_COL_MAJOR, 'N', nr, 1, (lapack_complex_double *)w->W, nr, w->wpiv,
+                   (lapack_complex_double *)eta, nr);
+    for (int q = 0; q < nr; q++) {
+        const cplx *y = &w->Y[(size_t)q * (size_t)nz];
+        for (int i = 0; i < nz; i++) v[i] -= y[i] * eta[q];
+    }
+}
+
+/* r = v - F x (r-space) in extended precision, with K x and M x formed separately from the
+ * stored (exact) matrix entries, so that refinement improves the forward error and not only the
+ * backward error; returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
+typedef long double complex lcplx;
+static double residual(fr_ws *w, const cplx *v, const cplx *x, cplx *r)
+{
+    const pl_system *s = w->s;
+    int nz = w->nz, h = s->hub, k = s->k;
+    long double om2 = (long double)w->omega * (long double)w->omega;
+    lcplx g = 1.0L + I * (long double)w->omega * (long double)s->beta_K;
+    double num = 0.0, den = 0.0;
+    lcplx xh = x[h];
+    for (int i = 0; i < nz; i++) {
+        lcplx kx = 0.0L, mx = 0.0L;
+        double mag = 0.0;
+        if (i == h) { /* hub row: z_rigid^T F (symmetric: M~ z_rigid, K z_rigid) */
+            mx = w->JL * xh;
+            kx = (long double)w->kap_hh * xh;
+            for (int j = 0; j < nz; j++) {
+                if (j == h) continue;
+                if (!is_alg(s, j)) mx += w->mL[j] * (lcplx)x[j];
+                kx += (long double)w->kap[j] * (lcplx)x[j]; /* g K for every column of the hub row */
+                mag += (om2 * fabsl(w->mL[j]) + cabsl(g) * fabs(w->kap[j])) * cabs(x[j]);
+            }
+            mag += (om2 * fabsl(w->JL) + cabsl(g) * fabs(w->kap_hh)) * cabs(x[h]);
+            r[i] = (cplx)((lcplx)v[i] - (g * kx - om2 * mx));
+        } else {
+            int alg_i = is_alg(s, i);
+            if (!alg_i) mx = w->mL[i] * xh;
+            kx = (long double)w->kap[i] * xh;
+            mag = (alg_i ? fabs(w->kap[i]) : om2 * fabsl(w->mL[i]) + cabsl(g) * fabs(w->kap[i])) * cabs(x[h]);
+            int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
+            lcplx kalg = 0.0L;
+            for (int j = j0; j <= j1; j++) {
+                if (j == h) continue;
+                long double kij = PL_BAND_AT(&s->K, i, j);
+                if (is_alg(s, j) && !alg_i) kalg += kij * (lcplx)x[j];
+                else kx += kij * (lcplx)x[j];
+                if (!alg_i && !is_alg(s, j)) mx += (long double)PL_BAND_AT(&s->M0, i, j) * (lcplx)x[j];
+                mag += cabs(entry(w, i, j)) * cabs(x[j]);
+            }
+            /* dynamic row: g (K x) - w^2 (M x); condensed row: K x (its columns unscaled) */
+            lcplx acc = alg_i ? kx : g * (kx + kalg) - om2 * mx;
+            r[i] = (cplx)((lcplx)v[i] - acc);
+        }
+        double si = w->sc[i];
+        if (si * (mag + cabs(v[i])) > den) den = si * (mag + cabs(v[i]));
+    }
+    for (int q = 0; q < w->nr; q++) { /* - j omega U_r c U_r^T x */
+        const double *u = &w->Ur[(size_t)q * (size_t)nz];
+        lcplx a = 0.0L;
+        for (int i = 0; i < nz; i++) a += (long double)u[i] * (lcplx)x[i];
+        a *= I * (long double)w->omega * (long double)s->c[q];
+        for (int i = 0; i < nz; i++) r[i] = (cplx)((lcplx)r[i] - a * (long double)u[i]);
+    }
+    for (int i = 0; i < nz; i++)
+        if (w->sc[i] * cabs(r[i]) > num) num = w->sc[i] * cabs(r[i]);
+    if (!(den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
+    return num / den;
+}
+
+static double safe_scale(double d) { return d > 0.0 && isfinite(d) ? 1.0 / sqrt(d) : 1.0; }
+
+/* Factors at one frequency. *singular = 1 for an exact undamped resonance. */
+static pl_status prepare(fr_ws *w, double omega, int *singular, pl_error *err)
+{
+    const pl_system *s = w->s;
+    int nz = w->nz, h = s->hub, ne = w->ne, ke = w->ke;
+    double om2 = omega * omega;
+    w->omega = omega;
+    w->g = 1.0 + I * omega * s->beta_K;
+    *singular = 0;
+    double ag = cabs(w->g);
+    for (int i = 0; i < nz; i++) {
+        double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
+        double d = is_alg(s, i) ? kd : fmax(ag * kd, om2 * md);
+        if (i == h) d = fmax(om2 * fabs(w->J), ag * fabs(w->kap_hh));
+        w->sc[i] = safe_scale(d);
+    }
+    w->s_hh = -om2 * w->J + w->g * w->kap_hh;
+    w->path = 0;
+    pl_status st = PL_OK;
+    if (ne > 0) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
+        size_t ld = (size_t)(3 * ke + 1);
+        for (int f = 0; f < ne; f++) {
+            int j = ez(w, f);
+            for (int e = f - ke < 0 ? 0 : f - ke; e <= f + ke && e < ne; e++) {
+                int i = ez(w, e);
+                w->lu.ab[(size_t)(2 * ke + e - f) + ld * (size_t)f] = entry(w, i, j) * w->sc[i] * w->sc[j];
+            }
+        }
+        pl_error e2 = {0};
+        st = pl_zbandlu_factor(&w->lu, &e2);
+    }
+    if (st == PL_OK) {
+        cplx *y = w->ys;
+        for (int e = 0; e < ne; e++) {
+            w->s_col[e] = hub_col(w, ez(w, e));
+            y[e] = w->sc[ez(w, e)] * w->s_col[e];
+        }
+        if (ne > 0) pl_zbandlu_solve(&w->lu, y, 1);
+        cplx acc = 0.0;
+        double mag = cabs(w->s_hh);
+        for (int e = 0; e < ne; e++) {
+            y[e] *= w->sc[ez(w, e)];
+            cplx t = hub_row(w, ez(w, e)) * y[e];
+            acc += t;
+            mag += cabs(t);
+        }
+        w->sigma = w->s_hh - acc;
+        if (!(cabs(w->sigma) > FR_SINGULAR_TOL * mag) || !isfinite(cabs(w->sigma))) {
+            if (w->nr == 0) {
+                *singular = 1;
+                return PL_OK;
+            }
+            if (w->sigma == 0.0) w->sigma = DBL_EPSILON * mag; /* the residual check judges */
+        }
+    } else { /* exact clamped-beam frequency: factor the whole z band */
+        w->path = 1;
+        for (int i = 0; i < nz; i++) {
+            double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
+            w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
+        }
+        pl_error e2 = {0};
+        if (pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, &e2) != PL_OK) {
+            if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
+            if (w->nr == 0) {
+                *singular = 1;
+                return PL_OK;
+            }
+            return pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz: singular system",
+                           omega / (2.0 * PL_PI));
+        }
+    }
+    if (w->nr > 0) { /* Y = F0^-1 U_r, W = I + j omega diag(c) U_r^T Y */
+        int nr = w->nr;
+        for (int q = 0; q < nr; q++) {
+            cplx *y = &w->Y[(size_t)q * (size_t)nz];
+            const double *u = &w->Ur[(size_t)q * (size_t)nz];
+            for (int i = 0; i < nz; i++) y[i] = u[i];
+            base_solve(w, y);
+        }
+        for (int a = 0; a < nr; a++)
+            for (int b = 0; b < nr; b++) {
+                const double *u = &w->Ur[(size_t)a * (size_t)nz];
+                const cplx *y = &w->Y[(size_t)b * (size_t)nz];
+                cplx d = 0.0;
+                for (int i = 0; i < nz; i++) d += u[i] * y[i];
+                w->W[(size_t)a + (size_t)nr * (size_t)b] = (a == b ? 1.0 : 0.0) + I * omega * s->c[a] * d;
+            }
+        lapack_int info = LAPACKE_zgetrf(LAPACK_COL_MAJOR, nr, nr, (lapack_complex_double *)w->W, nr, w->wpiv);
+        if (info != 0)
+            return pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz: singular modal damping correction",
+                           omega / (2.0 * PL_PI));
+    }
+    return PL_OK;
+}
+
+static int all_finite(const cplx *x, int n)
+{
+    for (int i = 0; i < n; i++)
+        if (!isfinite(creal(x[i])) || !isfinite(cimag(x[i]))) return 0;
+    return 1;
+}
+
+/* High frequencies: where omega^2 M z_rigid dwarfs the rounding eps |K| |z_rigid| of the rigid
+ * cancellation, the z band is solved directly (pl_sys_zfactor). There the bordered form would
+ * lose the hub's reaction to a remote load (an evanescent, tiny theta computed as a difference),
+ * while in z it is an ordinary band unknown. Undamped or beta_K only (modal damping stays in r).
+ * Refined with the z residual in extended precision. *y = C x_z; *singular for a zero pivot. */
+static int use_z(const fr_ws *w, double omega)
+{
+    return w->s->t && w->nr == 0 && DBL_EPSILON * w->kabs <= 1e-14 * omega * omega * w->mmax;
+}
+
+static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omega, cplx *y,
+                         int *singular, pl_error *err)
+{
+    const pl_system *s = w->s;
+    int nz = w->nz, k = s->k;
+    double om2 = omega * omega;
+    cplx g = 1.0 + I * omega * s->beta_K;
+    *singular = 0;
+    for (int i = 0; i < nz; i++) {
+        double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
+        w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(cabs(g) * kd, om2 * md));
+    }
+    pl_error e2 = {0};
+    if (pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, &e2) != PL_OK) {
+        if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
+        *singular = 1;
+        return PL_OK;
+    }
+    cplx *x = w->x, *r = w->r;
+    for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i];
+    pl_zbandlu_solve(&w->zlu, x, 1);
+    for (int i = 0; i < nz; i++) x[i] *= w->scz[i];
+    long double L2 = (long double)omega * (long double)omega;
+    long double complex gl = 1.0L + I * (long double)omega * (long double)s->beta_K;
+    double eta = 0.0;
+    for (int it = 0; it < 4; it++) {
+        double num = 0.0, den = 0.0;
+        for (int i = 0; i < nz; i++) { /* r = b - S_z x, K and M products kept apart */
+            long double complex kx = 0.0L, ka = 0.0L, mx = 0.0L;
+            double mag = cabs((cplx)b[i]);
+            for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
+                long double kij = PL_BAND_AT(&s->K, i, j);
+                if (is_alg(s, j)) ka += kij * (long double complex)x[j];
+                else kx += kij * (long double complex)x[j];
+                if (!is_alg(s, i) && !is_alg(s, j)) mx += (long double)PL_BAND_AT(&s->M0, i, j) * (long double complex)x[j];
+                mag += (fabs((double)kij) * cabs(g) + om2 * fabs(PL_BAND_AT(&s->M0, i, j))) * cabs(x[j]);
+            }
+            long double complex acc = is_alg(s, i) ? kx + ka : gl * (kx + ka) - L2 * mx;
+            r[i] = (cplx)((long double)b[i] - acc);
+            num = fmax(num, w->scz[i] * cabs(r[i]));
+            den = fmax(den, w->scz[i] * mag);
+        }
+        eta = den > 0.0 ? num / den : 0.0;
+        if (it == 3 || num == 0.0) break;
+        for (int i = 0; i < nz; i++) r[i] *= w->scz[i];
+        pl_zbandlu_solve(&w->zlu, r, 1);
+        double dn = 0.0, xn = 0.0;
+        cplx dy = 0.0, yy = 0.0;
+        for (int i = 0; i < nz; i++) {
+            r[i] *= w->scz[i];
+            x[i] += r[i];
+            dn = fmax(dn, cabs(r[i]) / w->scz[i]);
+            xn = fmax(xn, cabs(x[i]) / w->scz[i]);
+            if (!is_alg(s, i)) {
+                dy += c[i] * r[i];
+                yy += c[i] * x[i];
+            }
+        }
+        if (dn <= 4.0 * DBL_EPSILON * xn && cabs(dy) <= 4.0 * DBL_EPSILON * cabs(yy)) break;
+    }
+    if (!all_finite(x, nz)) {
+        *singular = 1;
+        return PL_OK;
+    }
+    if (!(eta <= FR_REFINE_TOL))
+        return pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz: relative residual %.2g after refinement",
+                       omega / (2.0 * PL_PI), eta);
+    cplx acc = 0.0;
+    for (int i = 0; i < nz; i++)
+        if (!is_alg(s, i)) acc += c[i] * x[i];
+    *y = acc;
+    return PL_OK;
+}
+
+pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
+                      double *re, double *im, int *singular, pl_error *err)
+{
+    if (!s) return pl_fail(err, PL_E_INVALID, "frequency response: no system");
+    if (input < 0 || input >= s->nu)
+        return pl_fail(err, PL_E_INVALID, "input = %d: out of range (allowed: 0 to %d)", input, s->nu - 1);
+    if (output < 0 || output >= s->ny)
+        return pl_fail(err, PL_E_INVALID, "output = %d: out of range (allowed: 0 to %d)", output, s->ny - 1);
+    if (n < 0) return pl_fail(err, PL_E_INVALID, "frequency count = %d: negative", n);
+    for (int i = 0; i < n; i++)
+        if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
+            return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
+    fr_ws w;
+    pl_status st = ws_init(&w, s, input, output, err);
+    if (st) return st;
+    int nz = w.nz;
+    for (int p = 0; p < n; p++) {
+        double omega = 2.0 * PL_PI * f_hz[p];
+        int sing = 0;
+        if (use_z(&w, omega)) {
+            cplx y = 0.0;
+            st = solve_z(&w, &s->B[(size_t)input * (size_t)nz], &s->C[(size_t)output * (size_t)nz], omega, &y,
+                         &sing, err);
+            if (st) break;
+            if (singular) singular[p] = sing;
+            re[p] = sing ? NAN : creal(y);
+            im[p] = sing ? NAN : cimag(y);
+            continue;
+        }
+        st = prepare(&w, omega, &sing, err);
+        if (st) break;
+        cplx *v = w.r, *x = w.x;
+        if (!sing) {
+            for (int i = 0; i < nz; i++) x[i] = w.br[i];
+            full_solve(&w, x);
+            if (!all_finite(x, nz)) sing = 1;
+        }
+        if (!sing) {
+            for (int i = 0; i < nz; i++) v[i] = w.br[i];
+            cplx *r = w.t2 + (size_t)(w.ne + 1) * (size_t)(2 + w.nr);
+            /* iterative refinement with the extended-precision residual: at most 4 steps,
+             * until the correction is at the rounding level of x and of the output (a tiny
+             * output, such as the hub's reaction to a self-equilibrated patch load, is
+             * controlled on its own) */
+            double eta = residual(&w, v, x, r);
+            for (int it = 0; it < 4 && eta > 0.0; it++) {
+                full_solve(&w, r);
+                double dn = 0.0, xn = 0.0;
+                cplx dy = 0.0, y = 0.0;
+                for (int i = 0; i < nz; i++) {
+                    x[i] += r[i];
+                    dn = fmax(dn, cabs(r[i]) / w.sc[i]);
+                    xn = fmax(xn, cabs(x[i]) / w.sc[i]);
+                    dy += w.cr[i] * r[i];
+                    y += w.cr[i] * x[i];
+                }
+                eta = residual(&w, v, x, r);
+                if (dn <= 4.0 * DBL_EPSILON * xn && cabs(dy) <= 4.0 * DBL_EPSILON * cabs(y)) break;
+            }
+            if (!(eta <= FR_REFINE_TOL)) {
+                if (w.nr == 0 && !all_finite(x, nz)) sing = 1;
+                else {
+                    st = pl_fail(err, PL_E_NUMERIC,
+                                 "frequency response at f = %.9g Hz: relative residual %.2g after refinement",
+                                 f_hz[p], eta);
+                    break;
+                }
+            }
+        }
+        if (singular) singular[p] = sing;
+        if (sing) {
+            re[p] = im[p] = NAN;
+            continue;
+        }
+        cplx y = 0.0;
+        for (int i = 0; i < nz; i++) y += w.cr[i] * x[i];
+        re[p] = creal(y);
+        im[p] = cimag(y);
+    }
+    ws_free(&w);
+    return st;
+}
