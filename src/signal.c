@@ -305,8 +305,9 @@ double pl_signal_eval_piece(const pl_signal *sig, double t, double mid)
         int i = table_interval(sig, mid);
         if (i < 0) return sig->v[0];
         if (i >= sig->n - 1) return sig->v[sig->n - 1];
+        /* (1 - a) v_i + a v_i+1: exact at the knots, no overflow of v_i+1 - v_i */
         double a = (t - sig->t[i]) / (sig->t[i + 1] - sig->t[i]);
-        return sig->v[i] + a * (sig->v[i + 1] - sig->v[i]);
+        return (1.0 - a) * sig->v[i] + a * sig->v[i + 1];
     }
     }
     return 0.0;

@@ -261,6 +261,8 @@ static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error 
         return pl_fail(err, PL_E_INTERRUPTED, "interrupted at t = %.9g s", c->fail_t);
     if (c->fail_ctrl)
         return pl_fail(err, PL_E_INTERRUPTED, "stopped by the controller at t = %.9g s", c->fail_t);
+    if (c->fail_nomem)
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the Newton matrix at t = %.9g s", (double)tc);
     if (c->fail_nan)
         return pl_fail(err, PL_E_NUMERIC, "the state became NaN or Inf at t = %.9g s", c->fail_t);
     if (c->fail_lu)

@@ -24,7 +24,7 @@ typedef struct pl_sim_ctx {
     double seg_mid;        /* midpoint of the current integration segment (signal pieces) */
     double phi_last;       /* hub term r^T G r at the last right-hand side */
     long n_rhs, rows;
-    int fail_nan, fail_stop, fail_ctrl, fail_lu;
+    int fail_nan, fail_stop, fail_ctrl, fail_lu, fail_nomem;
     double fail_t;
     char cvode_msg[256], lu_msg[PL_ERROR_LEN];
 

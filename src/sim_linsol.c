@@ -45,15 +45,18 @@ void pl_sim_linsol_free(pl_sim_ctx *c)
     c->Hpiv = NULL;
 }
 
-/* Factors S = M(phi) + gamma D + gamma^2 K and, with modal damping, W and H. */
-static int refactor(pl_sim_ctx *c, double gamma, double phi)
+/* Factors S = M(phi) + gamma D + gamma^2 K and, with modal damping, W and H. Returns the
+ * status: PL_E_NOMEM (unrecoverable) or PL_E_NUMERIC for a singular matrix (CVODE retries with
+ * a smaller step). */
+static pl_status refactor(pl_sim_ctx *c, double gamma, double phi)
 {
     const pl_system *s = c->s;
     pl_error e = {0};
     c->have_lu = 0;
-    if (pl_sys_factor(s, &c->lu, 1.0, gamma, gamma * gamma, phi, &e) != PL_OK) {
+    pl_status st = pl_sys_factor(s, &c->lu, 1.0, gamma, gamma * gamma, phi, &e);
+    if (st != PL_OK) {
         snprintf(c->lu_msg, sizeof c->lu_msg, "%s", e.message);
-        return 1;
+        return st == PL_E_NOMEM ? st : PL_E_NUMERIC;
     }
     int nr = s->nr, nz = c->nz;
     if (nr > 0) {
@@ -69,14 +72,15 @@ static int refactor(pl_sim_ctx *c, double gamma, double phi)
             }
         if (LAPACKE_dgetrf(LAPACK_COL_MAJOR, nr, nr, c->H, nr, c->Hpiv) != 0) {
             snprintf(c->lu_msg, sizeof c->lu_msg, "the modal damping correction is singular");
-            return 1;
+            return PL_E_NUMERIC;
         }
     }
     c->gamma_f = gamma;
     c->phi_f = phi;
     c->have_lu = 1;
+    c->fail_lu = 0;
     c->n_factor++;
-    return 0;
+    return PL_OK;
 }
 
 static SUNLinearSolver_Type ls_type(SUNLinearSolver S)
@@ -100,9 +104,16 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
     int stale = !c->have_lu || fabs(gamma / c->gamma_f - 1.0) > 0.3 || fails > c->conv_fails_seen ||
                 fabs(c->phi_last - c->phi_f) > 0.01 * hub;
     c->conv_fails_seen = fails;
-    if (stale && refactor(c, gamma, c->phi_last)) {
-        c->fail_lu = 1;
-        return SUNLS_PACKAGE_FAIL_REC;
+    if (stale) {
+        pl_status st = refactor(c, gamma, c->phi_last);
+        if (st == PL_E_NOMEM) {
+            c->fail_nomem = 1;
+            return SUNLS_MEM_FAIL; /* unrecoverable: CVODE stops */
+        }
+        if (st != PL_OK) {
+            c->fail_lu = 1;
+            return SUNLS_PACKAGE_FAIL_REC; /* CVODE retries with a smaller step */
+        }
     }
     double g = c->gamma_f, phi = c->phi_f;
     const double *b = N_VGetArrayPointer(bv);
