@@ -84,16 +84,20 @@ static double mdot(const modes_ctx *c, const double *x, const double *y)
     return (double)sum;
 }
 
-/* M-orthogonalizes x against the m M-orthonormal columns of V (twice) and normalizes it;
- * returns the norm before normalization. */
+/* M-orthogonalizes x against the m M-orthonormal columns of V (classical Gram-Schmidt, twice:
+ * one product with M0 per pass) and normalizes it; returns the norm before normalization. */
 static double m_orthonormalize(const modes_ctx *c, double *x, const double *V, int m)
 {
     size_t nz = (size_t)c->nz;
-    for (int pass = 0; pass < 2; pass++)
+    for (int pass = 0; pass < 2 && m > 0; pass++) {
+        mass_z(c, x, c->w2);
         for (int j = 0; j < m; j++) {
-            double a = mdot(c, &V[(size_t)j * nz], x);
-            for (size_t i = 0; i < nz; i++) x[i] -= a * V[(size_t)j * nz + i];
+            const double *v = &V[(size_t)j * nz];
+            long double a = 0.0L;
+            for (size_t i = 0; i < nz; i++) a += (long double)v[i] * c->w2[i];
+            for (size_t i = 0; i < nz; i++) x[i] -= (double)a * v[i];
         }
+    }
     double nrm = sqrt(fmax(mdot(c, x, x), 0.0));
     if (nrm > 0.0)
         for (size_t i = 0; i < nz; i++) x[i] /= nrm;
@@ -102,17 +106,44 @@ static double m_orthonormalize(const modes_ctx *c, double *x, const double *V, i
 
 /* Factors K - sigma M0, moving sigma slightly if it hits an eigenvalue exactly. */
 static pl_status factor_shift(const pl_system *s, pl_bandlu *lu, double sigma, double scale,
-                              pl_error *err)
+                              double *used, pl_error *err)
 {
     pl_status st = PL_OK;
     double rel = 0.0;
     for (int attempt = 0; attempt < 6; attempt++) {
-        st = pl_sys_factor(s, lu, -(sigma + rel * (fabs(sigma) + scale)), 0.0, 1.0, 0.0, NULL);
+        *used = sigma + rel * (fabs(sigma) + scale);
+        st = pl_sys_factor(s, lu, -*used, 0.0, 1.0, 0.0, NULL);
         if (st == PL_OK) return PL_OK;
         if (st == PL_E_NOMEM) return pl_fail(err, st, "modes: out of memory for the band factor");
         rel = rel == 0.0 ? 1e-9 : 10.0 * rel;
     }
     return pl_fail(err, PL_E_NUMERIC, "modes: K - sigma M0 is singular at sigma = %.17g", sigma);
+}
+
+/* Solves S x = b for the factored S = K - shift M0 of pl_sys_factor (condensed rows: K), with
+ * two steps of iterative refinement whose residuals are summed in long double from the stored
+ * band entries: the plain LU solve loses about 1e-16 N^4 (relative) on the smooth low modes of
+ * an N-element FEM, the refined one keeps the accuracy of the stored matrices. r: nz work. */
+static void solve_refined(const pl_system *s, const pl_bandlu *lu, double shift, const double *b,
+                          double *x, double *r)
+{
+    int nz = s->nz, k = s->k;
+    memcpy(x, b, sizeof(double) * (size_t)nz);
+    pl_bandlu_solve(lu, x, 1);
+    for (int step = 0; step < 2; step++) {
+        for (int i = 0; i < nz; i++) {
+            long double acc = b[i];
+            int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
+            for (int j = j0; j <= j1; j++) {
+                long double a = PL_BAND_AT(&s->K, i, j);
+                if (!is_alg(s, i) && !is_alg(s, j)) a -= (long double)shift * PL_BAND_AT(&s->M0, i, j);
+                acc -= a * x[j];
+            }
+            r[i] = (double)acc;
+        }
+        pl_bandlu_solve(lu, r, 1);
+        for (int i = 0; i < nz; i++) x[i] += r[i];
+    }
 }
 
 /* The hub is free when K e_theta vanishes in the paper's coordinates. */
@@ -209,12 +240,12 @@ static pl_status subspace(const modes_ctx *c, int want, double sigma, double sca
     int nfree = s->nq - nlock;
     int p = want + (want > 8 ? want : 8);
     if (p > nfree) p = nfree;
-    double *Y = pl_dalloc(nz * (size_t)p * 2 + (size_t)p * p + 3 * (size_t)p + nz, err);
+    double *Y = pl_dalloc(nz * (size_t)p * 2 + (size_t)p * p + 3 * (size_t)p + 2 * nz, err);
     if (!Y) return PL_E_NOMEM;
     double *Z = Y + nz * p, *H = Z + nz * p, *mu = H + (size_t)p * p;
-    double *old = mu + p, *tmp = old + 2 * (size_t)p;
+    double *old = mu + p, *tmp = old + 2 * (size_t)p, *res = tmp + nz, shift = sigma;
     pl_bandlu lu = {0};
-    pl_status st = factor_shift(s, &lu, sigma, scale, err);
+    pl_status st = factor_shift(s, &lu, sigma, scale, &shift, err);
     if (st) {
         pl_free(Y);
         return st;
@@ -234,11 +265,12 @@ static pl_status subspace(const modes_ctx *c, int want, double sigma, double sca
     }
     for (int j = 0; j < p; j++) old[j] = NAN;
     int converged = 0;
+    double best_change = INFINITY;
     for (int it = 0; it < 500 && !converged && !st && !lost; it++) {
         for (int j = 0; j < p; j++) { /* Z = (K - sigma M)^-1 M Y */
             double *z = &Z[(size_t)j * nz];
-            mass_z(c, &Y[(size_t)j * nz], z);
-            pl_bandlu_solve(&lu, z, 1);
+            mass_z(c, &Y[(size_t)j * nz], tmp);
+            solve_refined(s, &lu, shift, tmp, z, res);
             zero_alg(s, z);
         }
         for (int j = 0; j < p; j++) { /* H = Y^T M Z, symmetrized */
@@ -273,14 +305,20 @@ static pl_status subspace(const modes_ctx *c, int want, double sigma, double sca
                 const double *zi = &Z[(size_t)i * nz];
                 for (size_t r = 0; r < nz; r++) y[r] += a * zi[r];
             }
-            tmp[j] = sigma + 1.0 / mu[best]; /* Ritz value lambda */
+            tmp[j] = shift + 1.0 / mu[best]; /* Ritz value lambda */
             mu[best] = NAN;
         }
-        converged = 1;
+        /* converged when the wanted Ritz values settle to 1e-9, or when their change stops
+         * falling (round-off of the solves, about 1e-16 N^4 relative for an N-element FEM,
+         * has been reached; the refinement below goes further) */
+        double change = 0.0;
         for (int j = 0; j < p; j++) {
-            if (j < want && !(fabs(tmp[j] - old[j]) <= 1e-7 * fabs(tmp[j] - sigma))) converged = 0;
+            if (j < want) change = fmax(change, fabs(tmp[j] - old[j]) / fabs(tmp[j] - sigma));
             old[j] = tmp[j];
         }
+        if (it == 0 || !(change == change)) change = INFINITY;
+        converged = change <= 1e-10 || (it >= 10 && change >= 0.5 * best_change);
+        if (change < best_change) best_change = change;
         for (int j = 0; j < p && !lost; j++) {
             double *y = &Y[(size_t)j * nz];
             m_orthonormalize(c, y, V, nlock);
@@ -309,15 +347,15 @@ static pl_status refine(const modes_ctx *c, int want, double scale, double *V, i
     const pl_system *s = c->s;
     size_t nz = (size_t)c->nz;
     pl_bandlu lu = {0};
-    double *y = pl_dalloc(nz * 2, err);
+    double *y = pl_dalloc(nz * 3, err);
     if (!y) return PL_E_NOMEM;
-    double *b = y + nz;
+    double *b = y + nz, *res = b + nz, shift = 0.0;
     for (int j = 0; j < want; j++) {
         double *v = &V[(size_t)(nlock + j) * nz];
         memcpy(v, &X[(size_t)j * nz], sizeof(double) * nz);
         m_orthonormalize(c, v, V, nlock + j);
         double l = rayleigh(c, v);
-        pl_status st = factor_shift(s, &lu, l, scale, err);
+        pl_status st = factor_shift(s, &lu, l, scale, &shift, err);
         if (st) {
             pl_bandlu_free(&lu);
             pl_free(y);
@@ -325,8 +363,7 @@ static pl_status refine(const modes_ctx *c, int want, double scale, double *V, i
         }
         for (int it = 0; it < 3; it++) {
             mass_z(c, v, b);
-            memcpy(y, b, sizeof(double) * nz);
-            pl_bandlu_solve(&lu, y, 1);
+            solve_refined(s, &lu, shift, b, y, res);
             zero_alg(s, y);
             if (m_orthonormalize(c, y, V, nlock + j) == 0.0) break;
             memcpy(v, y, sizeof(double) * nz);
