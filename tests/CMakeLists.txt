@@ -12,3 +12,9 @@ foreach(src ${PL_TESTS})
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" TIMEOUT 600)
 endforeach()
+
+# Interop (issue 6): Octave (+ control) and python3 + scipy read an exported .mat and check it
+# against piezolink modes, bode and simulate, and run examples/octave and examples/python.
+# Exit 77 (skipped, with "SKIPPED: ..." in the log) when neither tool is installed.
+add_test(NAME interop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run.sh $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
+set_tests_properties(interop PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
