@@ -9,6 +9,9 @@ JOBS     ?= $(shell nproc)
 ifeq ($(SANITIZE),1)
   BUILD := build-sanitize
   CMAKE_FLAGS += -DPL_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
+  # LeakSanitizer on, every ASan/UBSan report fatal (also in the CLI runs the tests start)
+  TEST_ENV := ASAN_OPTIONS=detect_leaks=1 \
+              UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 endif
 ifeq ($(WERROR),1)
   CMAKE_FLAGS += -DPL_WERROR=ON
@@ -31,7 +34,7 @@ demo: deps build
 	OPENBLAS_NUM_THREADS=1 scripts/demo $(BUILD)/piezolink
 
 check: deps build
-	cd $(BUILD) && OPENBLAS_NUM_THREADS=1 ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && OPENBLAS_NUM_THREADS=1 $(TEST_ENV) ctest --output-on-failure -j $(JOBS)
 
 bench: deps build
 	OPENBLAS_NUM_THREADS=1 bench/run $(BUILD)

@@ -84,6 +84,7 @@ static long every_failure(const char *what, scenario_fn fn, void *ctx)
         assert_int_equal(g_count.live, 0);
         assert_true(null_out);
     }
+    print_message("%s: each of its %ld allocations failed in turn\n", what, total);
     return total;
 }
 

@@ -2,6 +2,7 @@
  * every seed of tests/fuzz/corpus/<harness>/ and a fixed set of deterministic mutations of it
  * (bit flips, byte changes, insertions, deletions, splices of two seeds) go through the same
  * contract checks as under libFuzzer; a broken contract aborts the harness and fails the test.
+ * The CLI's number parsers (cli/common.c) are compiled in for fuzz_cli_numbers.
  * Longer, coverage-guided runs: make fuzz FUZZ_SECONDS=N. */
 #define _GNU_SOURCE
 #include "support.h"
@@ -23,6 +24,11 @@
 #define LLVMFuzzerTestOneInput fuzz_table_one
 #include "fuzz/fuzz_table.c"
 #undef LLVMFuzzerTestOneInput
+#define LLVMFuzzerTestOneInput fuzz_cli_numbers_one
+#include "fuzz/fuzz_cli_numbers.c"
+#undef LLVMFuzzerTestOneInput
+/* the CLI's parsers are not in the library: compile them in */
+#include "../cli/common.c"
 
 typedef int (*harness_fn)(const uint8_t *data, size_t size);
 
@@ -162,6 +168,11 @@ static void config_corpus(void **state) { (void)state; run_harness("fuzz_config"
 static void set_corpus(void **state) { (void)state; run_harness("fuzz_set", fuzz_set_one); }
 static void signal_corpus(void **state) { (void)state; run_harness("fuzz_signal", fuzz_signal_one); }
 static void table_corpus(void **state) { (void)state; run_harness("fuzz_table", fuzz_table_one); }
+static void cli_numbers_corpus(void **state)
+{
+    (void)state;
+    run_harness("fuzz_cli_numbers", fuzz_cli_numbers_one);
+}
 
 int main(void)
 {
@@ -170,6 +181,7 @@ int main(void)
         cmocka_unit_test(set_corpus),
         cmocka_unit_test(signal_corpus),
         cmocka_unit_test(table_corpus),
+        cmocka_unit_test(cli_numbers_corpus),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

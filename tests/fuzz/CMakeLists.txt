@@ -19,6 +19,7 @@ get_filename_component(PL_ROOT ${CMAKE_CURRENT_SOURCE_DIR}/../.. ABSOLUTE)
 
 set(PL_FUZZ_SAN -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer)
 add_compile_options(-Wall -Wextra -Wpedantic -Werror ${PL_FUZZ_SAN} -fsanitize=fuzzer-no-link)
+add_compile_options(-include ${CMAKE_CURRENT_SOURCE_DIR}/clang_compat.h)
 add_link_options(${PL_FUZZ_SAN})
 
 find_package(PkgConfig REQUIRED)
