@@ -275,15 +275,32 @@ static double residual(fr_ws *w, const cplx *v, const cplx *x, cplx *r)
             kx = (long double)w->kap[i] * xh;
             mag = (alg_i ? fabs(w->kap[i]) : om2 * fabsl(w->mL[i]) + cabsl(g) * fabs(w->kap[i])) * cabs(x[h]);
             int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
-            lcplx kalg = 0.0L;
+            /* real long double accumulators (K, M real): re/im parts apart, cheap */
+            long double kr = 0.0L, ki = 0.0L, ar = 0.0L, ai = 0.0L, mr = 0.0L, mi = 0.0L;
+            double kabs = 0.0, mabs = 0.0;
             for (int j = j0; j <= j1; j++) {
                 if (j == h) continue;
-                long double kij = PL_BAND_AT(&s->K, i, j);
-                if (is_alg(s, j) && !alg_i) kalg += kij * (lcplx)x[j];
-                else kx += kij * (lcplx)x[j];
-                if (!alg_i && !is_alg(s, j)) mx += (long double)PL_BAND_AT(&s->M0, i, j) * (lcplx)x[j];
-                mag += cabs(entry(w, i, j)) * cabs(x[j]);
+                double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
+                double kij = PL_BAND_AT(&s->K, i, j);
+                if (is_alg(s, j) && !alg_i) {
+                    ar += (long double)kij * xr;
+                    ai += (long double)kij * xi;
+                } else {
+                    kr += (long double)kij * xr;
+                    ki += (long double)kij * xi;
+                }
+                kabs += fabs(kij) * xa;
+                if (!alg_i && !is_alg(s, j)) {
+                    double mij = PL_BAND_AT(&s->M0, i, j);
+                    mr += (long double)mij * xr;
+                    mi += (long double)mij * xi;
+                    mabs += fabs(mij) * xa;
+                }
             }
+            kx += kr + I * ki;
+            mx += mr + I * mi;
+            lcplx kalg = ar + I * ai;
+            mag += alg_i ? kabs : cabsl(g) * kabs + om2 * mabs;
             /* dynamic row: g (K x) - w^2 (M x); condensed row: K x (its columns unscaled) */
             lcplx acc = alg_i ? kx : g * (kx + kalg) - om2 * mx;
             r[i] = (cplx)((lcplx)v[i] - acc);
@@ -446,16 +463,24 @@ static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omeg
     for (int it = 0; it < 4; it++) {
         double num = 0.0, den = 0.0;
         for (int i = 0; i < nz; i++) { /* r = b - S_z x, K and M products kept apart */
-            long double complex kx = 0.0L, ka = 0.0L, mx = 0.0L;
-            double mag = cabs((cplx)b[i]);
+            long double kr = 0.0L, kim = 0.0L, mr = 0.0L, mim = 0.0L;
+            double kabs = 0.0, mabs = 0.0;
             for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
-                long double kij = PL_BAND_AT(&s->K, i, j);
-                if (is_alg(s, j)) ka += kij * (long double complex)x[j];
-                else kx += kij * (long double complex)x[j];
-                if (!is_alg(s, i) && !is_alg(s, j)) mx += (long double)PL_BAND_AT(&s->M0, i, j) * (long double complex)x[j];
-                mag += (fabs((double)kij) * cabs(g) + om2 * fabs(PL_BAND_AT(&s->M0, i, j))) * cabs(x[j]);
+                double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
+                double kij = PL_BAND_AT(&s->K, i, j);
+                kr += (long double)kij * xr;
+                kim += (long double)kij * xi;
+                kabs += fabs(kij) * xa;
+                if (!is_alg(s, i) && !is_alg(s, j)) {
+                    double mij = PL_BAND_AT(&s->M0, i, j);
+                    mr += (long double)mij * xr;
+                    mim += (long double)mij * xi;
+                    mabs += fabs(mij) * xa;
+                }
             }
-            long double complex acc = is_alg(s, i) ? kx + ka : gl * (kx + ka) - L2 * mx;
+            long double complex kx = kr + I * kim, mx = mr + I * mim;
+            double mag = fabs(b[i]) + (is_alg(s, i) ? kabs : cabs(g) * kabs + om2 * mabs);
+            long double complex acc = is_alg(s, i) ? kx : gl * kx - L2 * mx;
             r[i] = (cplx)((long double)b[i] - acc);
             num = fmax(num, w->scz[i] * cabs(r[i]));
             den = fmax(den, w->scz[i] * mag);
@@ -532,12 +557,12 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
         if (!sing) {
             for (int i = 0; i < nz; i++) v[i] = w.br[i];
             cplx *r = w.t2 + (size_t)(w.ne + 1) * (size_t)(2 + w.nr);
-            /* iterative refinement with the extended-precision residual: at most 4 steps,
+            /* iterative refinement with the extended-precision residual: at most 2 steps,
              * until the correction is at the rounding level of x and of the output (a tiny
              * output, such as the hub's reaction to a self-equilibrated patch load, is
              * controlled on its own) */
             double eta = residual(&w, v, x, r);
-            for (int it = 0; it < 4 && eta > 0.0; it++) {
+            for (int it = 0; it < 2 && eta > 0.0; it++) {
                 full_solve(&w, r);
                 double dn = 0.0, xn = 0.0;
                 cplx dy = 0.0, y = 0.0;
