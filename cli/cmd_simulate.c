@@ -13,14 +13,17 @@ static void help(FILE *out)
     fprintf(out,
             "usage: piezolink simulate [--model amm|fem|fem-full] [--modes N | --elements N]\n"
             "         [--torque SPEC] [--voltage K=SPEC ...] [--tipforce SPEC] [--t-end T] [--dt-out DT]\n"
-            "         [--rtol R] [--atol A] [--method bdf|adams] [--linear] [--theta0 RAD] [--omega0 RAD_S]\n"
+            "         [--rtol R] [--atol A] [--max-order Q] [--rate-scale S] [--method bdf|adams]\n"
+            "         [--linear] [--theta0 RAD] [--omega0 RAD_S]\n"
             "         [--mode-init K=TIP_M] [--tip-static F_N] [--damping-beta S] [--damping-zeta Z\n"
             "         --damping-modes N] [--controller pd:KP,KD,THETA_REF[,KSTRAIN]] [--field-points K]\n"
             "         [--summary] [--json] [-o FILE] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
             "Integrates M(q) q'' + g(q, q') + D q' + K q = B u from t = 0 (BDF + structured Newton by\n"
             "default). Defaults: the paper's Figs. 4/5 scenario: --model amm --modes 4 (fem: 8\n"
             "elements), --torque pulse:0.1,0.1, no voltage, --t-end 2, --dt-out 0.001, --rtol 1e-8,\n"
-            "--atol 1e-10, from rest, no damping.\n"
+            "--atol 1e-10 (m, rad; rates: atol * rate-scale, 1e3 1/s), BDF order <= 2 for the FEM\n"
+            "(A-stable: its undamped high modes would make orders 3-5 unstable) and <= 5 for the AMM,\n"
+            "from rest, no damping.\n"
             "SPEC: 0 | pulse:AMP,DURATION | step:AMP[,T0] | sine:AMP,FREQ_HZ[,PHASE_rad] |\n"
             "      chirp:AMP,F0,F1,DURATION | table:FILE.csv (rows t_s,value, piecewise linear)\n"
             "--voltage K=SPEC: voltage (V) on patch K (1-based); --tipforce: transverse force (N) at x = L.\n"
@@ -35,7 +38,7 @@ static void help(FILE *out)
 }
 
 enum {
-    OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL,
+    OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD, OPT_RATESCALE,
     OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_DBETA, OPT_DZETA,
     OPT_DMODES, OPT_CONTROLLER, OPT_FIELD, OPT_SUMMARY
 };
@@ -119,6 +122,8 @@ int cmd_simulate(int argc, char **argv)
         {"dt-out", required_argument, 0, OPT_DTOUT},
         {"rtol", required_argument, 0, OPT_RTOL},
         {"atol", required_argument, 0, OPT_ATOL},
+        {"max-order", required_argument, 0, OPT_MAXORD},
+        {"rate-scale", required_argument, 0, OPT_RATESCALE},
         {"method", required_argument, 0, OPT_METHOD},
         {"linear", no_argument, 0, OPT_LINEAR},
         {"theta0", required_argument, 0, OPT_THETA0},
@@ -164,6 +169,8 @@ int cmd_simulate(int argc, char **argv)
             break;
         case OPT_TEND: if (cli_parse_double("--t-end", optarg, 1e-12, 1e9, &o.t_end)) return CLI_USAGE; break;
         case OPT_DTOUT: if (cli_parse_double("--dt-out", optarg, 1e-12, 1e9, &o.dt_out)) return CLI_USAGE; break;
+        case OPT_MAXORD: if (cli_parse_int("--max-order", optarg, 1, 12, &o.max_order)) return CLI_USAGE; break;
+        case OPT_RATESCALE: if (cli_parse_double("--rate-scale", optarg, 1e-12, 1e12, &o.rate_scale)) return CLI_USAGE; break;
         case OPT_RTOL: if (cli_parse_double("--rtol", optarg, 1e-15, 0.1, &o.rtol)) return CLI_USAGE; break;
         case OPT_ATOL: if (cli_parse_double("--atol", optarg, 1e-30, 1.0, &o.atol)) return CLI_USAGE; break;
         case OPT_METHOD:

@@ -300,8 +300,11 @@ typedef enum pl_sim_method {
 typedef struct pl_sim_options {
     double t_end;        /* s */
     double dt_out;       /* output interval, s */
-    double rtol, atol;   /* integrator tolerances (atol in m, rad, m/s, rad/s; scaled by
-                            h_L/beta_L for the electrical coordinates of the full FEM) */
+    double rtol, atol;   /* integrator tolerances (atol in m and rad; scaled by h_L/beta_L for
+                            the electrical coordinates of the full FEM) */
+    double rate_scale;   /* 1/s: the rates' absolute tolerance is atol * rate_scale (0: 1e3) */
+    int max_order;       /* largest BDF order (1-5; 0: 2 for the FEM, whose undamped high modes
+                            make orders 3-5 unstable, and 5 for the AMM); Adams: 1-12 (0: 12) */
     pl_sim_method method;
     int linear;          /* 1: integrate the linearized system (no centripetal terms) */
     const pl_signal *const *inputs; /* ninputs signals (NULL entries mean 0); may be NULL */

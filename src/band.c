@@ -1,4 +1,6 @@
-/* Banded storage, products and LU factorizations (LAPACK dgbtrf/zgbtrf). Cost O(n k^2). */
+/* Banded storage, products and LU factorizations (LAPACK dgbtrf/zgbtrf). Cost O(n k^2).
+ * The LAPACKE _work entry points skip the NaN scan of the whole band on every call (inputs
+ * are checked where they are built); that scan was a tenth of a simulation step. */
 #include "band.h"
 
 #include <lapacke.h>
@@ -85,7 +87,7 @@ void pl_bandlu_zero(pl_bandlu *f)
 
 pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err)
 {
-    lapack_int info = LAPACKE_dgbtrf(LAPACK_COL_MAJOR, f->n, f->n, f->k, f->k, f->ab,
+    lapack_int info = LAPACKE_dgbtrf_work(LAPACK_COL_MAJOR, f->n, f->n, f->k, f->k, f->ab,
                                      3 * f->k + 1, f->ipiv);
     if (info > 0)
         return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", (int)info, f->n);
@@ -95,7 +97,7 @@ pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err)
 
 void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs)
 {
-    LAPACKE_dgbtrs(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs, f->ab, 3 * f->k + 1, f->ipiv,
+    LAPACKE_dgbtrs_work(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs, f->ab, 3 * f->k + 1, f->ipiv,
                    b, f->n);
 }
 
@@ -128,7 +130,7 @@ void pl_zbandlu_zero(pl_zbandlu *f)
 
 pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
 {
-    lapack_int info = LAPACKE_zgbtrf(LAPACK_COL_MAJOR, f->n, f->n, f->k, f->k,
+    lapack_int info = LAPACKE_zgbtrf_work(LAPACK_COL_MAJOR, f->n, f->n, f->k, f->k,
                                      (lapack_complex_double *)f->ab, 3 * f->k + 1, f->ipiv);
     if (info > 0)
         return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", (int)info, f->n);
@@ -138,7 +140,7 @@ pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
 
 void pl_zbandlu_solve(const pl_zbandlu *f, double complex *b, int nrhs)
 {
-    LAPACKE_zgbtrs(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs,
+    LAPACKE_zgbtrs_work(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs,
                    (const lapack_complex_double *)f->ab, 3 * f->k + 1, f->ipiv,
                    (lapack_complex_double *)b, f->n);
 }

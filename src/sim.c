@@ -24,6 +24,7 @@ void pl_sim_options_default(pl_sim_options *o)
     o->dt_out = 1e-3;
     o->rtol = 1e-8;
     o->atol = 1e-10;
+    o->rate_scale = 1e3;
     o->method = PL_SIM_BDF;
 }
 
@@ -224,6 +225,11 @@ static pl_status check_options(const pl_system *s, const pl_sim_options *o, pl_e
     if (o->field_points < 0 || o->field_points > 100000)
         return pl_fail(err, PL_E_INVALID, "field_points = %d: out of range (allowed: 0 to 100000)",
                        o->field_points);
+    if (o->max_order < 0 || o->max_order > (o->method == PL_SIM_ADAMS ? 12 : 5))
+        return pl_fail(err, PL_E_INVALID, "max_order = %d: out of range (allowed: 0 = automatic, 1 to %d)",
+                       o->max_order, o->method == PL_SIM_ADAMS ? 12 : 5);
+    if (!(o->rate_scale >= 0.0 && isfinite(o->rate_scale)))
+        return pl_fail(err, PL_E_INVALID, "rate_scale = %g: out of range (allowed: >= 0 1/s, finite)", o->rate_scale);
     if (!(o->max_tip >= 0.0) || o->max_steps < 0)
         return pl_fail(err, PL_E_INVALID, "max_tip and max_steps must be >= 0");
     int nq = s->nq;
@@ -242,14 +248,14 @@ static pl_status check_options(const pl_system *s, const pl_sim_options *o, pl_e
  * chase noise (measured on the 8-element full FEM: 20000 refactorizations and a stall at the end
  * of the pulse with the scaled rate tolerance, 72000 steps like the reduced model with this one). */
 #define PL_ELEC_RATE_FACTOR 1e3
-static void fill_atol(const pl_sim_ctx *c, double atol, double *a)
+static void fill_atol(const pl_sim_ctx *c, double atol, double rate_scale, double *a)
 {
     const pl_system *s = c->s;
     double es = s->d.h_L > 0.0 ? s->d.h_L / s->d.beta_L : 1.0 / s->d.beta_L;
     for (int i = 0; i < c->nd; i++) {
         double v = s->dof_elec[s->qz[i]] ? atol * es : atol;
         a[i] = v;
-        a[c->nd + i] = s->dof_elec[s->qz[i]] ? atol * PL_ELEC_RATE_FACTOR : atol;
+        a[c->nd + i] = s->dof_elec[s->qz[i]] ? atol * PL_ELEC_RATE_FACTOR : atol * rate_scale;
     }
 }
 
@@ -380,7 +386,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
         pl_sys_q_to_z(s, o->qdot0, c.zd);
         for (int i = 0; i < nd; i++) xv[nd + i] = c.zd[s->qz[i]];
     }
-    fill_atol(&c, o->atol, N_VGetArrayPointer(c.av));
+    fill_atol(&c, o->atol, o->rate_scale > 0.0 ? o->rate_scale : 1e3, N_VGetArrayPointer(c.av));
 
     c.cvode = CVodeCreate(o->method == PL_SIM_ADAMS ? CV_ADAMS : CV_BDF, c.sunctx);
     if (!c.cvode) {
@@ -403,6 +409,14 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
     PL_CV(CVodeSVtolerances(c.cvode, o->rtol, c.av), "CVodeSVtolerances");
     PL_CV(CVodeSetMaxNumSteps(c.cvode, o->max_steps > 0 ? o->max_steps : 100000), "CVodeSetMaxNumSteps");
     PL_CV(CVodeSetMaxHnilWarns(c.cvode, -1), "CVodeSetMaxHnilWarns");
+    /* BDF orders 3-5 are unstable near the imaginary axis, where the undamped high modes of
+     * a fine FEM mesh sit: they would hold the step to h ~ 1/omega_max. Orders 1-2 are A-stable. */
+    {
+        int fem = s->opt.kind != PL_MODEL_AMM;
+        int qmax = o->max_order > 0 ? o->max_order : (o->method == PL_SIM_ADAMS ? 12 : (fem ? 2 : 5));
+        PL_CV(CVodeSetMaxOrd(c.cvode, qmax), "CVodeSetMaxOrd");
+    }
+
     PL_CV(CVodeRootInit(c.cvode, 1, tip_rate_root), "CVodeRootInit");
     if (o->method == PL_SIM_ADAMS) {
         c.nls = SUNNonlinSol_FixedPoint(c.x, 0, c.sunctx);
