@@ -25,8 +25,9 @@ typedef enum pl_status {
     PL_E_INVALID,      /* a parameter, option or input is out of its allowed range */
     PL_E_NOMEM,        /* an allocation failed, or the model would not fit in memory */
     PL_E_IO,           /* a file could not be read or written */
-    PL_E_NUMERIC,      /* singular matrix, NaN/Inf, a root finder that did not converge */
-    PL_E_SOLVER,       /* the time integrator failed (a diverging open loop, say) */
+    PL_E_NUMERIC,      /* singular matrix, NaN/Inf, a root finder that did not converge, a
+                          simulated state that diverged */
+    PL_E_SOLVER,       /* the time integrator failed (error test or Newton failures, too much work) */
     PL_E_INTERRUPTED,  /* stopped by the caller (pl_sim_options.stop flag) */
     PL_E_EXTERNAL      /* an outside program (gnuplot) is missing or failed */
 } pl_status;
@@ -360,7 +361,8 @@ pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *
 
 /* G(j 2 pi f) from input j to output k of the linearized system at rest, at n frequencies (Hz),
  * by a structured O(n) solve per frequency. singular[i] is set to 1 where the point is an
- * undamped resonance (the value is then NaN). singular may be NULL. */
+ * undamped resonance (the value is then NaN). singular may be NULL: a singular point then
+ * makes the call return PL_E_NUMERIC naming its frequency (every point is still computed). */
 pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                       double *re, double *im, int *singular, pl_error *err);
 

@@ -62,15 +62,18 @@ pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err)
      * has exactly one solution; the clamped-pinned root cp_i lies in (i pi, i pi + pi/2), where
      * sin v - tanh v cos v is monotone. A tip mass lowers every root, but not below the next
      * lower clamped-pinned one (interlacing of constrained eigenvalues), so root i of (46) is the
-     * single root in (cp_{i-1}, cf_i], cp_0 = 0. Each bracket is scanned to prove it holds
-     * exactly one sign change: no root is missed or repeated. */
+     * single root in (cp_{i-1}, cf_i], cp_0 = 0, and the next root lies above cp_i. The scan
+     * runs over (cp_{i-1}, cp_i), whose ends are never roots for r > 0 (there eq. 46 reduces to
+     * 1/cosh v + cos v != 0), so a root at cf_i - 1e-300 is not lost to rounding. Each bracket
+     * is scanned to prove it holds exactly one sign change: no root is missed or repeated. */
     double cp_prev = 0.0;
     for (int i = 1; i <= n; i++) {
         double cf = bisect(freq_eq, 0.0, (i - 1) * PL_PI, i * PL_PI);
+        double cp = bisect(pinned_eq, 0.0, i * PL_PI, i * PL_PI + 0.5 * PL_PI);
         if (mass_ratio == 0.0) {
             v[i - 1] = cf;
         } else {
-            double lo = cp_prev, hi = cf;
+            double lo = cp_prev, hi = cp;
             const int scan = 64;
             int changes = 0;
             double a = lo, ra = lo, rb = hi;
@@ -92,7 +95,7 @@ pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err)
                                changes, i, lo, hi, mass_ratio);
             v[i - 1] = bisect(freq_eq, mass_ratio, ra, rb);
         }
-        cp_prev = bisect(pinned_eq, 0.0, i * PL_PI, i * PL_PI + 0.5 * PL_PI);
+        cp_prev = cp;
     }
     return PL_OK;
 }

@@ -532,7 +532,7 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
     fr_ws w;
     pl_status st = ws_init(&w, s, input, output, err);
     if (st) return st;
-    int nz = w.nz;
+    int nz = w.nz, first_sing = -1;
     for (int p = 0; p < n; p++) {
         double omega = 2.0 * PL_PI * f_hz[p];
         int sing = 0;
@@ -542,6 +542,7 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
                          &sing, err);
             if (st) break;
             if (singular) singular[p] = sing;
+            if (sing && first_sing < 0) first_sing = p;
             re[p] = sing ? NAN : creal(y);
             im[p] = sing ? NAN : cimag(y);
             continue;
@@ -587,6 +588,7 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
             }
         }
         if (singular) singular[p] = sing;
+        if (sing && first_sing < 0) first_sing = p;
         if (sing) {
             re[p] = im[p] = NAN;
             continue;
@@ -597,5 +599,9 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
         im[p] = cimag(y);
     }
     ws_free(&w);
+    if (!st && !singular && first_sing >= 0) /* no flag array to report it in: never a silent NaN */
+        st = pl_fail(err, PL_E_NUMERIC,
+                     "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
+                     f_hz[first_sing]);
     return st;
 }

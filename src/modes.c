@@ -146,7 +146,8 @@ static void solve_refined(const pl_system *s, const pl_bandlu *lu, double shift,
     }
 }
 
-/* The hub is free when K e_theta vanishes in the paper's coordinates. */
+/* The hub is free when K e_theta vanishes in the paper's coordinates: 1 free (rigid mode in
+ * `rigid`), 0 clamped, -1 out of memory. */
 static int rigid_hub(const modes_ctx *c, double *rigid)
 {
     const pl_system *s = c->s;
@@ -162,7 +163,7 @@ static int rigid_hub(const modes_ctx *c, double *rigid)
             kmax = fmax(kmax, fabs(PL_BAND_AT(&s->K, i, j)));
     }
     double *zz = pl_dalloc((size_t)nz * 2, NULL);
-    if (!zz) return 0;
+    if (!zz) return -1; /* out of memory: the caller fails, never guesses a clamped hub */
     memcpy(zz, z, sizeof(double) * (size_t)nz);
     pl_sys_condense(s, zz, NULL, zz + nz);
     pl_sys_force(s, zz, NULL, NULL, f, zz + nz); /* -K z */
@@ -399,6 +400,10 @@ pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_resul
     c.w1 = lam + count;
     c.w2 = c.w1 + nz;
     int deflate = rigid_hub(&c, V);
+    if (deflate < 0) {
+        pl_free(V);
+        return pl_fail(err, PL_E_NOMEM, "modes: out of memory testing for the rigid mode");
+    }
     int want = count - deflate;
     double scale = lambda_scale(s);
     /* stable case: all lambda >= 0, shift below; unstable: lambda <= 0 (mechanical), above */

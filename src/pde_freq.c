@@ -253,7 +253,7 @@ static pl_status setup_frequency(pde_ws *w, double omega, pl_error *err)
     int p = w->p;
     double complex o2 = omega * omega;
     w->omega = omega;
-    w->k2 = csqrt(CMPLX(w->rho * omega * omega / w->EI, 0.0));
+    w->k2 = csqrt((double complex)(w->rho * omega * omega / w->EI));
     w->s2 = w->EI * w->k2;
     memset(w->B, 0, sizeof w->B);
     w->B[0][1] = w->k2;

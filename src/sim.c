@@ -103,6 +103,13 @@ static int rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
     for (int i = 0; i < nd; i++) {
         dv[i] = xv[nd + i];
         dv[nd + i] = c->f[c->s->qz[i]];
+        if (!isfinite(dv[nd + i])) {
+            /* a NaN input or controller: recoverable, so CVODE shrinks the step and the
+             * failure is located where the NaN appears, not at a trial point beyond it */
+            c->fail_nan = 1;
+            c->fail_t = t;
+            return 1;
+        }
     }
     return 0;
 }
@@ -270,7 +277,7 @@ static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error 
     if (c->fail_nomem)
         return pl_fail(err, PL_E_NOMEM, "out of memory for the Newton matrix at t = %.9g s", (double)tc);
     if (c->fail_nan)
-        return pl_fail(err, PL_E_NUMERIC, "the state became NaN or Inf at t = %.9g s", c->fail_t);
+        return pl_fail(err, PL_E_NUMERIC, "the state or its rate became NaN or Inf at t = %.9g s", c->fail_t);
     if (c->fail_lu)
         return pl_fail(err, PL_E_SOLVER, "the Newton matrix is singular at t = %.9g s: %s", (double)tc,
                        c->lu_msg);
