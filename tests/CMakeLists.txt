@@ -18,3 +18,7 @@ endforeach()
 # Exit 77 (skipped, with "SKIPPED: ..." in the log) when neither tool is installed.
 add_test(NAME interop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run.sh $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
 set_tests_properties(interop PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
+# The C examples, built against the INSTALLED library (pkg-config and find_package) and run.
+add_test(NAME examples COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/examples.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+set_tests_properties(examples PROPERTIES TIMEOUT 300 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")

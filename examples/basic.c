@@ -1,0 +1,36 @@
+/* The piezolink C API in a few lines: the paper's robot (Table 1), its assumed-modes model,
+ * the first natural frequencies and one point of the torque-to-tip frequency response.
+ * Build against the installed library:  cc basic.c $(pkg-config --cflags --libs piezolink) */
+#include <piezolink.h>
+
+#include <math.h>
+#include <stdio.h>
+
+int main(void)
+{
+    pl_params p;
+    pl_params_default(&p); /* Table 1 */
+    pl_error err = {0};
+    pl_model_options model = {PL_MODEL_AMM, 8, PL_MAGNETIC_ELEMENT};
+    pl_system *sys = NULL;
+    if (pl_system_build(&p, &model, &sys, &err) != PL_OK) {
+        fprintf(stderr, "basic: %s\n", err.message);
+        return 1;
+    }
+    pl_mode_result modes;
+    if (pl_modes(sys, 4, 0, &modes, &err) != PL_OK) {
+        fprintf(stderr, "basic: %s\n", err.message);
+        pl_system_free(sys);
+        return 1;
+    }
+    for (int i = 0; i < modes.count; i++) printf("mode %d: %.6f Hz\n", i, modes.freq_hz[i]);
+    double f = 1.0, re, im; /* Hz */
+    pl_status st = pl_freqresp(sys, PL_IN_TORQUE, PL_OUT_TIP, &f, 1, &re, &im, NULL, &err);
+    if (st == PL_OK) printf("torque -> tip at %g Hz: %.6g m/(N m)\n", f, hypot(re, im));
+    else fprintf(stderr, "basic: %s\n", err.message);
+    /* the first elastic mode of the hub-beam system is 3.386 Hz (NOTES.md) */
+    int ok = st == PL_OK && modes.count == 4 && fabs(modes.freq_hz[1] - 3.386) < 5e-3;
+    pl_mode_result_free(&modes);
+    pl_system_free(sys);
+    return ok ? 0 : 1;
+}

@@ -1,0 +1,29 @@
+#!/bin/sh
+# make check: install piezolink into a temporary prefix, then build the C examples against the
+# INSTALLED library through pkg-config (and a CMake find_package consumer), and run them.
+#   tests/examples.sh BUILD_DIR SOURCE_DIR
+set -eu
+build=$1
+src=$2
+tmp=$(mktemp -d)
+trap 'rm -rf "$tmp"' EXIT
+cmake --install "$build" --prefix "$tmp/prefix" >/dev/null
+pc=$(find "$tmp/prefix" -name piezolink.pc | head -n 1)
+[ -n "$pc" ] || { echo "piezolink.pc was not installed"; exit 1; }
+cp -r "$src/examples" "$tmp/examples"
+libdir=$(dirname "$(dirname "$pc")")
+PKG_CONFIG_PATH=$(dirname "$pc") LD_LIBRARY_PATH=$libdir make -s -C "$tmp/examples" run
+# the CMake package: find_package(piezolink) -> piezolink::piezolink
+mkdir -p "$tmp/cm"
+cat > "$tmp/cm/CMakeLists.txt" <<'CM'
+cmake_minimum_required(VERSION 3.20)
+project(consumer C)
+find_package(piezolink REQUIRED)
+add_executable(basic basic.c)
+target_link_libraries(basic PRIVATE piezolink::piezolink m)
+CM
+cp "$src/examples/basic.c" "$tmp/cm/"
+cmake -S "$tmp/cm" -B "$tmp/cm/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" >/dev/null
+cmake --build "$tmp/cm/build" >/dev/null
+LD_LIBRARY_PATH=$libdir "$tmp/cm/build/basic" >/dev/null
+echo "examples: built against the installed library (pkg-config and find_package) and ran"
