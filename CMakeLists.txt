@@ -73,6 +73,8 @@ install(TARGETS piezolink_static piezolink_shared EXPORT piezolinkTargets
   INCLUDES DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
 install(TARGETS piezolink RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 install(FILES include/piezolink.h DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+# The .pc finds its prefix from its own location, so an installed tree can be moved.
+file(RELATIVE_PATH PL_PC_TO_PREFIX ${CMAKE_INSTALL_FULL_LIBDIR}/pkgconfig ${CMAKE_INSTALL_PREFIX})
 configure_file(cmake/piezolink.pc.in ${PROJECT_BINARY_DIR}/piezolink.pc @ONLY)
 install(FILES ${PROJECT_BINARY_DIR}/piezolink.pc DESTINATION ${CMAKE_INSTALL_LIBDIR}/pkgconfig)
 include(CMakePackageConfigHelpers)
