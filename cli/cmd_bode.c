@@ -1,9 +1,13 @@
 /* piezolink bode: frequency response of the linearized system at rest (issue 6, item 2). */
+#define _XOPEN_SOURCE 700 /* realpath */
 #include "cli.h"
 
+#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
 
 #include "outfile.h"
 
@@ -15,17 +19,116 @@ static void help(FILE *out)
             "usage: piezolink bode --model amm|fem|fem-full|pde [--modes N | --elements N]\n"
             "         --input torque|patch:K|tipforce --output theta|tip|strain|charge:K\n"
             "         [--fmin 0.1] [--fmax 1e13] [--points 400] [--damping-beta B] [--with-mu]\n"
-            "         [-o FILE] [--json] [--summary] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
+            "         [-o FILE] [--json] [--summary] [--plot FILE.png|.svg|.pdf] [-c FILE]\n"
+            "         [--set SECTION.KEY=VALUE ...]\n"
             "Frequency response G(j 2 pi f) of the model linearized at rest, at log-spaced f (Hz).\n"
             "CSV columns f_Hz,mag_dB,phase_deg,re,im (phase unwrapped, continuous); an exact undamped\n"
             "resonance is written as nan (with a note on stderr). --summary lists the resonance\n"
             "(|G| maxima) and anti-resonance (minima) frequencies, refined by a parabola in log f.\n"
             "Defaults: 10 modes (amm), 10 elements (fem, fem-full). charge:K is the full FEM's patch\n"
-            "charge. --damping-beta B adds D = B K (s). --with-mu: the PDE with mu_L (pde only).\n");
+            "charge. --damping-beta B adds D = B K (s). --with-mu: the PDE with mu_L (pde only).\n"
+            "--plot FILE also draws the Bode diagram with gnuplot (magnitude in dB over the phase in\n"
+            "deg, log frequency axis, 1000 x 800 px; resonances written as nan leave a gap), with\n"
+            "FILE.csv and FILE.gp (its data and script) beside it; exit 1 if gnuplot is missing or\n"
+            "fails (the CSV and script are kept, the response is still written).\n");
 }
 
 enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_BETA,
-       OPT_SUMMARY, OPT_WITH_MU };
+       OPT_SUMMARY, OPT_WITH_MU, OPT_PLOT };
+
+/* --plot FILE: the extension chooses the format. */
+static int check_plot_path(const char *path)
+{
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (dot && (!slash || dot > slash) &&
+        (!strcasecmp(dot, ".png") || !strcasecmp(dot, ".svg") || !strcasecmp(dot, ".pdf")))
+        return 0;
+    return cli_fail(CLI_USAGE, "--plot = %s: unknown format (allowed: FILE.png, FILE.svg, FILE.pdf)", path);
+}
+
+/* path with its folder resolved (realpath), so that "./a.csv" and "a.csv" compare equal; the
+ * name as given when the folder does not exist. */
+static void canonical_path(const char *path, char *buf, size_t len)
+{
+    const char *slash = strrchr(path, '/');
+    char dir[4096], real[PATH_MAX];
+    if (!slash) snprintf(dir, sizeof dir, ".");
+    else snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
+    if (realpath(dir, real)) snprintf(buf, len, "%s/%s", real, slash ? slash + 1 : path);
+    else snprintf(buf, len, "%s", path);
+}
+
+/* -o must not be one of the files --plot writes (FILE.png, FILE.csv, FILE.gp): the figure's data
+ * would replace the command's output. Compared by resolved name and, for existing files, by inode. */
+static int check_plot_clash(const char *plot, const char *out)
+{
+    if (!plot || !out || !strcmp(out, "-")) return 0;
+    size_t stem = (size_t)(strrchr(plot, '.') - plot);
+    struct stat so, sp;
+    int have_out = stat(out, &so) == 0;
+    char cout[PATH_MAX + 4096], cname[PATH_MAX + 4096];
+    canonical_path(out, cout, sizeof cout);
+    static const char *const ext[] = {NULL, ".csv", ".gp"};
+    for (int i = 0; i < 3; i++) {
+        char name[4096];
+        if (ext[i]) snprintf(name, sizeof name, "%.*s%s", (int)stem, plot, ext[i]);
+        else snprintf(name, sizeof name, "%s", plot);
+        canonical_path(name, cname, sizeof cname);
+        if (!strcmp(cname, cout) || (have_out && stat(name, &sp) == 0 && sp.st_dev == so.st_dev && sp.st_ino == so.st_ino))
+            return cli_fail(CLI_USAGE, "-o %s: --plot = %s writes %s (its %s); choose another name for one of them", out,
+                            plot, name, i == 0 ? "image" : i == 1 ? "data" : "script");
+    }
+    return 0;
+}
+
+/* Symbol (gnuplot enhanced text) and SI unit of an input or output named as on the command line. */
+static void signal_name(const char *v, int is_input, char *sym, size_t len, const char **unit)
+{
+    const char *s;
+    if (is_input) {
+        if (!strcmp(v, "torque")) s = "tau", *unit = "N m";
+        else if (!strcmp(v, "tipforce")) s = "F_{tip}", *unit = "N";
+        else s = "V", *unit = "V"; /* patch:K */
+    } else {
+        if (!strcmp(v, "theta")) s = "theta", *unit = "rad";
+        else if (!strcmp(v, "tip")) s = "w(L)", *unit = "m";
+        else if (!strcmp(v, "strain")) s = "root strain", *unit = "";
+        else s = "Q", *unit = "C"; /* charge:K */
+    }
+    const char *colon = strchr(v, ':'); /* patch:K, charge:K: K as a subscript */
+    if (colon) snprintf(sym, len, "%s_{%s}", s, colon + 1);
+    else snprintf(sym, len, "%s", s);
+}
+
+/* --plot: the Bode diagram of the computed response (plot.c, two aligned panels). */
+static int draw_bode(const char *plot, const cli_setup *c, const pl_system *s, const char *in_s, const char *out_s,
+                     int with_mu, const double *f, const double *db, const double *ph, int n)
+{
+    char label[96], title[200], ylabel[160], isym[32], osym[32];
+    const char *iu, *ou;
+    signal_name(in_s, 1, isym, sizeof isym, &iu);
+    signal_name(out_s, 0, osym, sizeof osym, &ou);
+    const char *model = cli_model_name(c->model.kind);
+    if (s) {
+        int size = pl_system_size(s);
+        snprintf(label, sizeof label, "%s, %d %s", model, size, c->model.kind == PL_MODEL_AMM ? "modes" : "elements");
+    } else {
+        snprintf(label, sizeof label, "%s, exact%s", model, with_mu ? ", with mu_L" : "");
+    }
+    snprintf(title, sizeof title, "Frequency response %s -> %s, %s", in_s, out_s, label);
+    int paren = strchr(iu, ' ') != NULL; /* rad/(N m) */
+    snprintf(ylabel, sizeof ylabel, "|%s/%s| (dB re 1%s%s/%s%s%s)", osym, isym, *ou ? " " : "", ou, paren ? "(" : "", iu,
+             paren ? ")" : "");
+    pl_plot_series ps = {label, f, db, ph, n, 0};
+    pl_plot_options po;
+    pl_plot_options_default(&po);
+    po.title = title;
+    po.xlabel = "frequency f (Hz)";
+    po.ylabel = ylabel;
+    po.height = 800; /* two panels */
+    pl_error e = {0};
+    return pl_plot_bode(&ps, 1, &po, plot, &e) ? cli_report(&e) : CLI_OK;
+}
 
 /* Input index as pl_system numbers them (torque, patches 1..p, tip force). */
 static int parse_input(const char *v, int n_patches, int *out)
@@ -98,12 +201,13 @@ int cmd_bode(int argc, char **argv)
         {"fmin", required_argument, 0, OPT_FMIN},     {"fmax", required_argument, 0, OPT_FMAX},
         {"points", required_argument, 0, OPT_POINTS}, {"damping-beta", required_argument, 0, OPT_BETA},
         {"summary", no_argument, 0, OPT_SUMMARY},     {"with-mu", no_argument, 0, OPT_WITH_MU},
+        {"plot", required_argument, 0, OPT_PLOT},
         {0, 0, 0, 0}};
     cli_setup c;
     cli_setup_init(&c, PL_MODEL_AMM, 10);
-    const char *in_s = NULL, *out_s = NULL, *path = NULL;
+    const char *in_s = NULL, *out_s = NULL, *path = NULL, *plot = NULL;
     double fmin = 0.1, fmax = 1e13, beta = 0.0;
-    int points = 400, summary = 0, with_mu = 0;
+    int points = 400, summary = 0, with_mu = 0, plot_rc = CLI_OK;
     int opt;
     optind = 1;
     while ((opt = getopt_long(argc, argv, "c:o:h", opts, NULL)) != -1) {
@@ -121,6 +225,10 @@ int cmd_bode(int argc, char **argv)
         case OPT_BETA: if (cli_parse_double("--damping-beta", optarg, 0.0, 1e6, &beta)) return CLI_USAGE; break;
         case OPT_SUMMARY: summary = 1; break;
         case OPT_WITH_MU: with_mu = 1; break;
+        case OPT_PLOT:
+            if (check_plot_path(optarg)) return CLI_USAGE;
+            plot = optarg;
+            break;
         default: help(stderr); return CLI_USAGE;
         }
     }
@@ -134,6 +242,7 @@ int cmd_bode(int argc, char **argv)
         return cli_fail(CLI_USAGE, "--modes/--elements: not for --model pde (the exact PDE has no size)");
     if (pde && beta != 0.0) return cli_fail(CLI_USAGE, "--damping-beta: not for --model pde (undamped)");
     if (!pde && with_mu) return cli_fail(CLI_USAGE, "--with-mu: only for --model pde");
+    if (check_plot_clash(plot, path)) return CLI_USAGE;
 
     pl_params p;
     int rc = cli_setup_params(&c, &p);
@@ -207,6 +316,8 @@ int cmd_bode(int argc, char **argv)
         have = 1;
     }
     int nres = extrema(f, db, sing, points, 1, res, points), nanti = extrema(f, db, sing, points, 0, anti, points);
+    /* The figure first; a missing gnuplot still lets the response be written (exit 1 at the end). */
+    if (plot) plot_rc = draw_bode(plot, &c, s, in_s, out_s, with_mu, f, db, ph, points);
 
     if (c.json) {
         cJSON *doc = cJSON_CreateObject();
@@ -277,6 +388,7 @@ int cmd_bode(int argc, char **argv)
     }
     rc = CLI_OK;
 done:
+    if (rc == CLI_OK) rc = plot_rc;
     free(f);
     free(re);
     free(im);

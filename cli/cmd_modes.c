@@ -3,15 +3,17 @@
 
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
 
-enum { OPT_COUNT = CLI_OPT_FIRST_FREE };
+enum { OPT_COUNT = CLI_OPT_FIRST_FREE, OPT_PLOT };
+#define PLOT_MAX_SHAPES 8 /* distinct line styles of plot.c (they repeat after 8) */
 
 static void help(FILE *out)
 {
     fprintf(out,
             "usage: piezolink modes [--model amm|fem|fem-full|pde] [--modes N | --elements N]\n"
-            "                       [--count K] [--magnetic element|root] [--json] [-c FILE]\n"
-            "                       [--set SECTION.KEY=VALUE ...]\n"
+            "                       [--count K] [--magnetic element|root] [--json]\n"
+            "                       [--plot FILE.png|.svg|.pdf] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
             "Prints the first K natural frequencies (Hz and rad/s) of the model linearized at rest\n"
             "(K x = omega^2 M0 x), the rigid rotation of the free hub first (omega = 0).\n"
             "  --model     amm (assumed modes, default), fem (reduced FEM), fem-full (FEM with the\n"
@@ -19,9 +21,23 @@ static void help(FILE *out)
             "  --modes N   AMM modes (1 to %d, default 10)\n"
             "  --elements N  FEM elements (default 16)\n"
             "  --count K   frequencies to print (default 5, capped to the number of coordinates)\n"
+            "  --plot FILE also draw the shapes w(x) of the listed elastic modes (at most %d, each\n"
+            "              scaled to max |w| = 1, against x in m) with gnuplot; FILE.csv and FILE.gp\n"
+            "              beside it; exit 1 if gnuplot is missing or fails (CSV and script kept).\n"
+            "              Elastic mode k of the plot is line k + 1 of the table. Not for --model pde.\n"
             "In stability case 2 (h12 above critical) elastic modes diverge: they are listed as\n"
             "'divergent' with a negative omega, the divergence rate in 1/s.\n",
-            PL_MAX_MODES);
+            PL_MAX_MODES, PLOT_MAX_SHAPES);
+}
+
+/* --plot FILE: the extension chooses the format. */
+static int check_plot_path(const char *path)
+{
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (dot && (!slash || dot > slash) &&
+        (!strcasecmp(dot, ".png") || !strcasecmp(dot, ".svg") || !strcasecmp(dot, ".pdf")))
+        return 0;
+    return cli_fail(CLI_USAGE, "--plot = %s: unknown format (allowed: FILE.png, FILE.svg, FILE.pdf)", path);
 }
 
 static const char *kind_of(const pl_mode_result *r, int j, int is_rigid)
@@ -35,9 +51,11 @@ int cmd_modes(int argc, char **argv)
 {
     static const struct option opts[] = {CLI_COMMON_LONG_OPTIONS,
                                          {"count", required_argument, 0, OPT_COUNT},
+                                         {"plot", required_argument, 0, OPT_PLOT},
                                          {0, 0, 0, 0}};
     cli_setup c;
     cli_setup_init(&c, PL_MODEL_AMM, 10);
+    const char *plot = NULL;
     int count = 5, count_given = 0, opt;
     optind = 1;
     while ((opt = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
@@ -48,6 +66,11 @@ int cmd_modes(int argc, char **argv)
         if (opt == OPT_COUNT) {
             if (cli_parse_int("--count", optarg, 1, 1000000, &count)) return CLI_USAGE;
             count_given = 1;
+            continue;
+        }
+        if (opt == OPT_PLOT) {
+            if (check_plot_path(optarg)) return CLI_USAGE;
+            plot = optarg;
             continue;
         }
         int r = cli_setup_option(&c, opt, optarg);
@@ -63,6 +86,9 @@ int cmd_modes(int argc, char **argv)
     if (kind == PL_MODEL_PDE && (c.modes_given || c.elements_given))
         return cli_fail(CLI_USAGE, "%s: not for --model pde (the exact model has no size)",
                         c.modes_given ? "--modes" : "--elements");
+    if (kind == PL_MODEL_PDE && plot)
+        return cli_fail(CLI_USAGE, "--plot = %s: not for --model pde (the exact frequencies come without mode "
+                                   "shapes; allowed: --model amm, fem, fem-full)", plot);
     pl_params p;
     int rc = cli_setup_params(&c, &p);
     if (rc) return rc;
@@ -130,6 +156,27 @@ int cmd_modes(int argc, char **argv)
                    omega[j] < 0.0 ? "divergent (rate 1/s)" : k);
         }
         rc = fflush(stdout) == 0 ? CLI_OK : cli_fail(CLI_RUNTIME, "standard output: write failed");
+    }
+    if (plot && rc == CLI_OK) { /* the shapes of the listed elastic modes (plot.c) */
+        int elastic = 0;
+        for (int j = 0; j < count; j++)
+            if (omega[j] > 0.0 && !res.is_electrical[j]) elastic++;
+        if (elastic == 0) {
+            rc = cli_fail(CLI_USAGE, "--plot = %s: the listed modes include no elastic mode (use --count 2 or more)", plot);
+        } else {
+            if (elastic > PLOT_MAX_SHAPES) {
+                fprintf(stderr, "piezolink: note: --plot = %s: drawing the first %d of the %d listed elastic modes\n",
+                        plot, PLOT_MAX_SHAPES, elastic);
+                elastic = PLOT_MAX_SHAPES;
+            }
+            char title[160];
+            snprintf(title, sizeof title, "Elastic mode shapes, model %s (%d %s), linearized at rest", model, size,
+                     kind == PL_MODEL_AMM ? "modes" : "elements");
+            pl_plot_options po;
+            pl_plot_options_default(&po);
+            po.title = title;
+            if (pl_plot_mode_shapes(s, elastic, 201, &po, plot, &e)) rc = cli_report(&e);
+        }
     }
     if (kind == PL_MODEL_PDE) free(omega);
     pl_mode_result_free(&res);

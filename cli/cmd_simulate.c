@@ -1,11 +1,14 @@
 /* piezolink simulate: nonlinear time response on CVODE, streamed as CSV. */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* realpath */
 #include "cli.h"
 
+#include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
+#include <strings.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 static void help(FILE *out)
@@ -17,7 +20,8 @@ static void help(FILE *out)
             "         [--linear] [--theta0 RAD] [--omega0 RAD_S]\n"
             "         [--mode-init K=TIP_M] [--tip-static F_N] [--damping-beta S] [--damping-zeta Z\n"
             "         --damping-modes N] [--controller pd:KP,KD,THETA_REF[,KSTRAIN]] [--field-points K]\n"
-            "         [--summary] [--json] [-o FILE] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
+            "         [--summary] [--json] [-o FILE] [--plot FILE.png|.svg|.pdf] [-c FILE]\n"
+            "         [--set SECTION.KEY=VALUE ...]\n"
             "Integrates M(q) q'' + g(q, q') + D q' + K q = B u from t = 0 (BDF + structured Newton by\n"
             "default). Defaults: the paper's Figs. 4/5 scenario: --model amm --modes 4 (fem: 8\n"
             "elements), --torque pulse:0.1,0.1, no voltage, --t-end 2, --dt-out 0.001, --rtol 1e-8,\n"
@@ -33,14 +37,17 @@ static void help(FILE *out)
             "Output: CSV t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,\n"
             "V1_V,...,F_tip_N[,w_x..._m] to FILE (streamed, rows flushed as computed) or stdout;\n"
             "--summary / --json print peak and first extremum of the tip deflection, final theta,\n"
-            "integrator counts and wall time. Exit: 0 ok, 1 integrator failure (the rows so far stay\n"
-            "valid), 2 bad input, 130 interrupted (SIGINT).\n");
+            "integrator counts and wall time. --plot FILE also draws the tip deflection w(L, t) (m)\n"
+            "against t (s) with gnuplot (the rows computed, also after a failure), with FILE.csv and FILE.gp\n"
+            "(its data and script) beside it. Exit: 0 ok, 1 integrator failure (the rows so far stay\n"
+            "valid) or gnuplot missing or failing (FILE.csv and FILE.gp kept), 2 bad input,\n"
+            "130 interrupted (SIGINT).\n");
 }
 
 enum {
     OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD, OPT_RATESCALE,
     OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_DBETA, OPT_DZETA,
-    OPT_DMODES, OPT_CONTROLLER, OPT_FIELD, OPT_SUMMARY
+    OPT_DMODES, OPT_CONTROLLER, OPT_FIELD, OPT_SUMMARY, OPT_PLOT
 };
 
 static volatile int g_stop;
@@ -68,11 +75,80 @@ typedef struct sink_ctx {
     FILE *fp;
     int nu, fp_points, write_ok, progress;
     double t_end, last_progress, L;
+    /* --plot: t (s) and tip deflection (m) of every row, grown by doubling */
+    int plot, n_plot, cap_plot, plot_oom;
+    double *t_plot, *tip_plot;
 } sink_ctx;
+
+/* Keeps one row for --plot; out of memory stops the collecting, not the simulation. */
+static void plot_keep(sink_ctx *c, const pl_sim_row *r)
+{
+    if (!c->plot || c->plot_oom) return;
+    if (c->n_plot == c->cap_plot) {
+        int cap = c->cap_plot == 0 ? 1024 : c->cap_plot <= INT_MAX / 2 ? 2 * c->cap_plot : 0;
+        double *t = cap ? realloc(c->t_plot, (size_t)cap * sizeof(double)) : NULL;
+        if (t) c->t_plot = t;
+        double *w = t ? realloc(c->tip_plot, (size_t)cap * sizeof(double)) : NULL;
+        if (w) c->tip_plot = w;
+        if (!t || !w) {
+            c->plot_oom = 1;
+            return;
+        }
+        c->cap_plot = cap;
+    }
+    c->t_plot[c->n_plot] = r->t;
+    c->tip_plot[c->n_plot++] = r->y[PL_OUT_TIP];
+}
+
+/* --plot FILE: the extension chooses the format. */
+static int check_plot_path(const char *path)
+{
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (dot && (!slash || dot > slash) &&
+        (!strcasecmp(dot, ".png") || !strcasecmp(dot, ".svg") || !strcasecmp(dot, ".pdf")))
+        return 0;
+    return cli_fail(CLI_USAGE, "--plot = %s: unknown format (allowed: FILE.png, FILE.svg, FILE.pdf)", path);
+}
+
+/* path with its folder resolved (realpath), so that "./a.csv" and "a.csv" compare equal; the
+ * name as given when the folder does not exist. */
+static void canonical_path(const char *path, char *buf, size_t len)
+{
+    const char *slash = strrchr(path, '/');
+    char dir[4096], real[PATH_MAX];
+    if (!slash) snprintf(dir, sizeof dir, ".");
+    else snprintf(dir, sizeof dir, "%.*s", slash == path ? 1 : (int)(slash - path), path);
+    if (realpath(dir, real)) snprintf(buf, len, "%s/%s", real, slash ? slash + 1 : path);
+    else snprintf(buf, len, "%s", path);
+}
+
+/* -o must not be one of the files --plot writes (FILE.png, FILE.csv, FILE.gp): the figure's data
+ * would replace the command's output. Compared by resolved name and, for existing files, by inode. */
+static int check_plot_clash(const char *plot, const char *out)
+{
+    if (!plot || !out || !strcmp(out, "-")) return 0;
+    size_t stem = (size_t)(strrchr(plot, '.') - plot);
+    struct stat so, sp;
+    int have_out = stat(out, &so) == 0;
+    char cout[PATH_MAX + 4096], cname[PATH_MAX + 4096];
+    canonical_path(out, cout, sizeof cout);
+    static const char *const ext[] = {NULL, ".csv", ".gp"};
+    for (int i = 0; i < 3; i++) {
+        char name[4096];
+        if (ext[i]) snprintf(name, sizeof name, "%.*s%s", (int)stem, plot, ext[i]);
+        else snprintf(name, sizeof name, "%s", plot);
+        canonical_path(name, cname, sizeof cname);
+        if (!strcmp(cname, cout) || (have_out && stat(name, &sp) == 0 && sp.st_dev == so.st_dev && sp.st_ino == so.st_ino))
+            return cli_fail(CLI_USAGE, "-o %s: --plot = %s writes %s (its %s); choose another name for one of them", out,
+                            plot, name, i == 0 ? "image" : i == 1 ? "data" : "script");
+    }
+    return 0;
+}
 
 static int csv_sink(const pl_sim_row *r, void *user)
 {
     sink_ctx *c = user;
+    plot_keep(c, r);
     if (c->fp) {
         int bad = fprintf(c->fp, "%.15g,%.15g,%.15g,%.15g,%.15g,%.15g,%.15g", r->t, r->q[0], r->qdot[0],
                           r->y[PL_OUT_TIP], r->tip_rate, r->y[PL_OUT_STRAIN], r->energy) < 0;
@@ -137,12 +213,13 @@ int cmd_simulate(int argc, char **argv)
         {"field-points", required_argument, 0, OPT_FIELD},
         {"summary", no_argument, 0, OPT_SUMMARY},
         {"output", required_argument, 0, 'o'},
+        {"plot", required_argument, 0, OPT_PLOT},
         {0, 0, 0, 0}};
     cli_setup c;
     cli_setup_init(&c, PL_MODEL_AMM, 4);
     pl_sim_options o;
     pl_sim_options_default(&o);
-    const char *torque = "pulse:0.1,0.1", *tipforce = NULL, *out_path = NULL;
+    const char *torque = "pulse:0.1,0.1", *tipforce = NULL, *out_path = NULL, *plot = NULL;
     const char *volt_spec[MAX_INPUTS] = {0};
     int volt_k[MAX_INPUTS], n_volt = 0, summary = 0, have_ctrl = 0, mode_k = 0, have_static = 0;
     double theta0 = 0.0, omega0 = 0.0, mode_amp = 0.0, tip_static = 0.0, dbeta = 0.0, dzeta = 0.0;
@@ -203,6 +280,10 @@ int cmd_simulate(int argc, char **argv)
             break;
         case OPT_FIELD: if (cli_parse_int("--field-points", optarg, 0, 10000, &o.field_points)) return CLI_USAGE; break;
         case OPT_SUMMARY: summary = 1; break;
+        case OPT_PLOT:
+            if (check_plot_path(optarg)) return CLI_USAGE;
+            plot = optarg;
+            break;
         default: help(stderr); return CLI_USAGE;
         }
     }
@@ -211,6 +292,7 @@ int cmd_simulate(int argc, char **argv)
         return cli_fail(CLI_USAGE, "--model = pde: the exact PDE is frequency-domain only (allowed: amm, fem, fem-full)");
     if (c.model.kind != PL_MODEL_AMM && !c.elements_given) c.model.size = 8;
     if (mode_k && have_static) return cli_fail(CLI_USAGE, "--mode-init and --tip-static: give one initial shape");
+    if (check_plot_clash(plot, out_path)) return CLI_USAGE;
 
     pl_params p;
     int rc = cli_setup_params(&c, &p);
@@ -320,7 +402,8 @@ int cmd_simulate(int argc, char **argv)
         fputc('\n', fp);
         fflush(fp);
     }
-    sink_ctx sc = {fp, nu, o.field_points, 1, isatty(STDERR_FILENO), o.t_end, -1.0, p.length};
+    sink_ctx sc = {fp, nu, o.field_points, 1, isatty(STDERR_FILENO), o.t_end, -1.0, p.length,
+                   plot != NULL, 0, 0, 0, NULL, NULL};
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sigint;
@@ -336,6 +419,8 @@ int cmd_simulate(int argc, char **argv)
     }
     if (!sc.write_ok) {
         code = cli_fail(CLI_RUNTIME, "%s: write failed", out_path ? out_path : "standard output");
+        free(sc.t_plot);
+        free(sc.tip_plot);
         goto out;
     }
     if (r != PL_OK) {
@@ -377,6 +462,33 @@ int cmd_simulate(int argc, char **argv)
                "lin_solves            %ld\nwall_s                %.4f\n",
                st.steps, st.rhs_evals, st.jac_evals, st.lin_solves, st.wall_seconds);
     }
+    if (plot) { /* after the rows and the summary: a missing gnuplot changes only the exit status */
+        int pc = CLI_OK;
+        if (sc.plot_oom) pc = cli_fail(CLI_RUNTIME, "--plot = %s: out of memory keeping %d rows", plot, sc.n_plot);
+        else if (sc.n_plot == 0) pc = cli_fail(CLI_RUNTIME, "--plot = %s: no rows to draw", plot);
+        else {
+            char label[96], title[160];
+            snprintf(label, sizeof label, "%s, %d %s%s", cli_model_name(c.model.kind), c.model.size,
+                     c.model.kind == PL_MODEL_AMM ? "modes" : "elements", o.linear ? ", linearized" : "");
+            snprintf(title, sizeof title, "Tip deflection, model %s (%d %s)%s", cli_model_name(c.model.kind),
+                     c.model.size, c.model.kind == PL_MODEL_AMM ? "modes" : "elements",
+                     o.linear ? ", linearized equations" : "");
+            pl_plot_series ps = {label, sc.t_plot, sc.tip_plot, NULL, sc.n_plot, 0};
+            pl_plot_options po;
+            pl_plot_options_default(&po);
+            po.title = title;
+            po.xlabel = "time t (s)";
+            po.ylabel = "tip deflection w(L, t) (m)";
+            po.has_hline = 1; /* the rest position */
+            po.hline = 0.0;
+            po.key = "outside top center horizontal"; /* the curve fills the frame up to +-peak */
+            pl_error pe = {0};
+            if (pl_plot_xy(&ps, 1, &po, plot, &pe)) pc = cli_report(&pe);
+        }
+        if (code == CLI_OK) code = pc;
+    }
+    free(sc.t_plot);
+    free(sc.tip_plot);
 out:
     if (fp && fp != stdout) fclose(fp);
     for (int j = 0; j < MAX_INPUTS; j++) pl_signal_free(sig[j]);
