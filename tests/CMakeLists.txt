@@ -21,4 +21,8 @@ set_tests_properties(interop PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONM
 
 # The C examples, built against the INSTALLED library (pkg-config and find_package) and run.
 add_test(NAME examples COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/examples.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
-set_tests_properties(examples PROPERTIES TIMEOUT 300 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+if(PL_SANITIZE)
+  set(PL_EXAMPLE_CFLAGS "-fsanitize=address,undefined -fno-sanitize-recover=all")
+endif()
+set_tests_properties(examples PROPERTIES TIMEOUT 300
+  ENVIRONMENT "OPENBLAS_NUM_THREADS=1;PL_EXAMPLE_CFLAGS=${PL_EXAMPLE_CFLAGS}")

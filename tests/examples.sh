@@ -12,7 +12,10 @@ pc=$(find "$tmp/prefix" -name piezolink.pc | head -n 1)
 [ -n "$pc" ] || { echo "piezolink.pc was not installed"; exit 1; }
 cp -r "$src/examples" "$tmp/examples"
 libdir=$(dirname "$(dirname "$pc")")
-PKG_CONFIG_PATH=$(dirname "$pc") LD_LIBRARY_PATH=$libdir make -s -C "$tmp/examples" run
+# a sanitizer build installs an instrumented library: the examples need the same flags
+extra=${PL_EXAMPLE_CFLAGS:-}
+PKG_CONFIG_PATH=$(dirname "$pc") LD_LIBRARY_PATH=$libdir \
+  make -s -C "$tmp/examples" run CFLAGS="-O2 -std=c17 -Wall -Wextra -Wpedantic $extra"
 # the CMake package: find_package(piezolink) -> piezolink::piezolink
 mkdir -p "$tmp/cm"
 cat > "$tmp/cm/CMakeLists.txt" <<'CM'
@@ -23,7 +26,7 @@ add_executable(basic basic.c)
 target_link_libraries(basic PRIVATE piezolink::piezolink m)
 CM
 cp "$src/examples/basic.c" "$tmp/cm/"
-cmake -S "$tmp/cm" -B "$tmp/cm/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" >/dev/null
+cmake -S "$tmp/cm" -B "$tmp/cm/build" -DCMAKE_PREFIX_PATH="$tmp/prefix" -DCMAKE_C_FLAGS="$extra" >/dev/null
 cmake --build "$tmp/cm/build" >/dev/null
 LD_LIBRARY_PATH=$libdir "$tmp/cm/build/basic" >/dev/null
 echo "examples: built against the installed library (pkg-config and find_package) and ran"
