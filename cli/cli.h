@@ -55,6 +55,11 @@ int cli_setup_params(const cli_setup *c, pl_params *p);
  * CLI_DONE (a model refused as too large is an error naming the memory it would need). */
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out);
 
+/* --plot FILE: the extension must be .png, .svg or .pdf (else prints and returns 2); and -o OUT
+ * must not be one of the files it writes (FILE.png, FILE.csv, FILE.gp). 0 when fine. */
+int cli_check_plot_path(const char *path);
+int cli_check_plot_clash(const char *plot, const char *out);
+
 /* One line for an option getopt_long rejected (opterr is 0: main sets it); returns 2. */
 int cli_bad_option(const char *cmd, int argc, char **argv);
 

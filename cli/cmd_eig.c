@@ -154,6 +154,7 @@ int cmd_eig(int argc, char **argv)
             continue;
         }
         if (opt == OPT_PLOT) {
+            if (cli_check_plot_path(optarg)) return CLI_USAGE;
             plot = optarg;
             continue;
         }

@@ -30,15 +30,6 @@ static void help(FILE *out)
             PL_MAX_MODES, PLOT_MAX_SHAPES);
 }
 
-/* --plot FILE: the extension chooses the format. */
-static int check_plot_path(const char *path)
-{
-    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
-    if (dot && (!slash || dot > slash) &&
-        (!strcasecmp(dot, ".png") || !strcasecmp(dot, ".svg") || !strcasecmp(dot, ".pdf")))
-        return 0;
-    return cli_fail(CLI_USAGE, "--plot = %s: unknown format (allowed: FILE.png, FILE.svg, FILE.pdf)", path);
-}
 
 static const char *kind_of(const pl_mode_result *r, int j, int is_rigid)
 {
@@ -69,7 +60,7 @@ int cmd_modes(int argc, char **argv)
             continue;
         }
         if (opt == OPT_PLOT) {
-            if (check_plot_path(optarg)) return CLI_USAGE;
+            if (cli_check_plot_path(optarg)) return CLI_USAGE;
             plot = optarg;
             continue;
         }
