@@ -64,6 +64,7 @@ if(PL_BUILD_TESTS)
   enable_testing()
   add_subdirectory(tests)
 endif()
+add_subdirectory(bench)
 
 # Installation: library, header, pkg-config file and CMake package.
 install(TARGETS piezolink_static piezolink_shared EXPORT piezolinkTargets
