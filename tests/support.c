@@ -1,6 +1,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -73,4 +74,65 @@ int pl_test_write_file(const char *path, const char *text)
     int bad = fputs(text, f) < 0;
     bad |= fclose(f) != 0;
     return bad ? -1 : 0;
+}
+
+char *pl_test_read_file(const char *path, size_t *len)
+{
+    FILE *f = fopen(path, "rb");
+    if (!f) return NULL;
+    fseek(f, 0, SEEK_END);
+    long n = ftell(f);
+    fseek(f, 0, SEEK_SET);
+    char *buf = malloc((size_t)n + 1);
+    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
+        free(buf);
+        buf = NULL;
+    }
+    fclose(f);
+    if (buf) buf[n] = '\0';
+    if (len) *len = (size_t)n;
+    return buf;
+}
+
+int pl_test_count_entries(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d) return -1;
+    int n = 0;
+    for (struct dirent *e; (e = readdir(d));)
+        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
+    closedir(d);
+    return n;
+}
+
+/* The cmocka checks report the caller's file and line. The width and height are the IHDR's
+ * big-endian bytes 16-23. */
+void pl_test_assert_png_size(const char *path, unsigned w, unsigned h, const char *file, int line)
+{
+    size_t n = 0;
+    unsigned char *b = (unsigned char *)pl_test_read_file(path, &n);
+    _assert_true(cast_ptr_to_largest_integral_type(b), "b", file, line);
+    _assert_true(n > 33, "n > 33", file, line);
+    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+    _assert_memory_equal(b, sig, 8, file, line);
+    _assert_memory_equal(b + 12, "IHDR", 4, file, line);
+    unsigned pw = (unsigned)b[16] << 24 | (unsigned)b[17] << 16 | (unsigned)b[18] << 8 | b[19];
+    unsigned ph = (unsigned)b[20] << 24 | (unsigned)b[21] << 16 | (unsigned)b[22] << 8 | b[23];
+    free(b);
+    _assert_int_equal(pw, w, file, line);
+    _assert_int_equal(ph, h, file, line);
+}
+
+int pl_test_png_colours(const char *path)
+{
+    char cmd[1200], out[64] = "";
+    snprintf(cmd, sizeof cmd,
+             "/usr/bin/python3 -c \"import sys\ntry:\n from PIL import Image\nexcept ImportError:\n print(-1); sys.exit()\n"
+             "print(len(Image.open(sys.argv[1]).convert('RGB').getcolors(1 << 24)))\" '%s' 2>/dev/null",
+             path);
+    FILE *p = popen(cmd, "r");
+    if (!p) return -1;
+    if (!fgets(out, sizeof out, p)) out[0] = '\0';
+    pclose(p);
+    return out[0] ? atoi(out) : -1;
 }

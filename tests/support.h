@@ -26,5 +26,16 @@ void pl_test_rmdir(const char *path);
 int pl_test_file_exists(const char *path);
 /* Writes text into a file; returns 0 on success. */
 int pl_test_write_file(const char *path, const char *text);
+/* The whole file as a NUL-terminated malloc'd buffer (free it), its size in *len (may be NULL);
+ * NULL when it cannot be read. */
+char *pl_test_read_file(const char *path, size_t *len);
+/* Entries in a folder other than . and ..; -1 when it cannot be opened. */
+int pl_test_count_entries(const char *dir);
+
+/* Fails the test unless path is a PNG (signature, IHDR) of width w and height h pixels. */
+#define assert_png_size(path, w, h) pl_test_assert_png_size((path), (w), (h), __FILE__, __LINE__)
+void pl_test_assert_png_size(const char *path, unsigned w, unsigned h, const char *file, int line);
+/* Distinct colours in a PNG, decoded by Debian's python3-pil; -1 when that is not installed. */
+int pl_test_png_colours(const char *path);
 
 #endif

@@ -6,7 +6,6 @@
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
-#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -20,24 +19,6 @@
 static char g_tmp[256];
 static char g_out[1 << 16], g_err[8192];
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) buf[n] = '\0';
-    if (len) *len = (size_t)n;
-    return buf;
-}
-
 /* Runs the CLI in the folder dir with an environment prefix ("" or "PATH=..."); stdout and
  * stderr into g_out and g_err. Returns the exit status. */
 static int run(const char *dir, const char *env, const char *args)
@@ -48,7 +29,7 @@ static int run(const char *dir, const char *env, const char *args)
     snprintf(cmd, sizeof cmd, "cd '%s' && /usr/bin/env OPENBLAS_NUM_THREADS=1 %s %s %s >'%s' 2>'%s' </dev/null", dir, env,
              PL_CLI, args, of, ef);
     int rc = system(cmd);
-    char *o = slurp(of, NULL), *e = slurp(ef, NULL);
+    char *o = pl_test_read_file(of, NULL), *e = pl_test_read_file(ef, NULL);
     snprintf(g_out, sizeof g_out, "%s", o ? o : "");
     snprintf(g_err, sizeof g_err, "%s", e ? e : "");
     free(o);
@@ -68,17 +49,6 @@ static void fresh_dir(const char *name, char *dir, size_t len)
     assert_int_equal(system(cmd), 0);
 }
 
-static int count_files(const char *dir)
-{
-    DIR *d = opendir(dir);
-    int n = 0;
-    if (!d) return -1;
-    for (struct dirent *e; (e = readdir(d));)
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
-    closedir(d);
-    return n;
-}
-
 static char *file_in(const char *dir, const char *name)
 {
     static char path[4][800];
@@ -88,41 +58,9 @@ static char *file_in(const char *dir, const char *name)
     return path[k];
 }
 
-/* PNG signature and the IHDR width and height (big-endian, bytes 16-23). */
-static void assert_png_size(const char *path, unsigned w, unsigned h)
-{
-    size_t n = 0;
-    unsigned char *b = (unsigned char *)slurp(path, &n);
-    assert_non_null(b);
-    assert_true(n > 33);
-    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    assert_memory_equal(b, sig, 8);
-    assert_memory_equal(b + 12, "IHDR", 4);
-    unsigned pw = (unsigned)b[16] << 24 | (unsigned)b[17] << 16 | (unsigned)b[18] << 8 | b[19];
-    unsigned ph = (unsigned)b[20] << 24 | (unsigned)b[21] << 16 | (unsigned)b[22] << 8 | b[23];
-    assert_int_equal(pw, w);
-    assert_int_equal(ph, h);
-    free(b);
-}
-
-/* Distinct colours in a PNG, decoded by Debian's python3-pil; -1 when that is not installed. */
-static int png_colours(const char *path)
-{
-    char cmd[1200], out[64] = "";
-    snprintf(cmd, sizeof cmd,
-             "/usr/bin/python3 -c \"import sys\ntry:\n from PIL import Image\nexcept ImportError:\n print(-1); sys.exit()\n"
-             "print(len(Image.open(sys.argv[1]).convert('RGB').getcolors(1 << 24)))\" '%s' 2>/dev/null",
-             path);
-    FILE *p = popen(cmd, "r");
-    if (!p) return -1;
-    if (!fgets(out, sizeof out, p)) out[0] = '\0';
-    pclose(p);
-    return out[0] ? atoi(out) : -1;
-}
-
 static void assert_not_blank(const char *png)
 {
-    int c = png_colours(png);
+    int c = pl_test_png_colours(png);
     if (c < 0) fprintf(stderr, "note: python3-pil missing, %s checked for size only\n", png);
     else assert_true(c > 8); /* curve, text, grid, antialiasing */
 }
@@ -131,7 +69,7 @@ static void assert_not_blank(const char *png)
  * v[row * maxcol + col]; returns the number of rows. *header gets the first line. */
 static int read_csv(const char *path, char *header, size_t hlen, double *v, int maxcol, int maxrow, int *ncol)
 {
-    char *text = slurp(path, NULL);
+    char *text = pl_test_read_file(path, NULL);
     assert_non_null(text);
     char *save = NULL, *line = strtok_r(text, "\n", &save);
     assert_non_null(line);
@@ -204,7 +142,7 @@ static void simulate_plot(void **state)
     double sum_tip = strtod(fe + strlen("first_extremum_tip_m"), NULL);
     assert_true(fabs(lo - sum_tip) <= 1e-3 * fabs(sum_tip)); /* rows every 1 ms, the extremum between */
 
-    char *gp = slurp(file_in(dir, "tip.gp"), NULL);
+    char *gp = pl_test_read_file(file_in(dir, "tip.gp"), NULL);
     assert_non_null(gp);
     assert_non_null(strstr(gp, "set terminal pngcairo size 1000,700"));
     assert_non_null(strstr(gp, "\"tip.csv\" using 1:2"));
@@ -212,7 +150,7 @@ static void simulate_plot(void **state)
     assert_non_null(strstr(gp, "set ylabel \"tip deflection w(L, t) (m)\""));
     assert_non_null(strstr(gp, "title \"amm, 4 modes\""));
     free(gp);
-    assert_int_equal(count_files(dir), 4); /* rows.csv, tip.png, tip.csv, tip.gp: no temporary */
+    assert_int_equal(pl_test_count_entries(dir), 4); /* rows.csv, tip.png, tip.csv, tip.gp: no temporary */
 }
 
 /* bode --plot: the figure's columns are the command's f_Hz, mag_dB, phase_deg; at 0.01 Hz torque
@@ -253,7 +191,7 @@ static void bode_plot(void **state)
     assert_true(fabs(fig[1] - 20.0 * log10(1.0 / (d.J_total * w * w))) < 1e-3); /* dB; elastic part ~(f/3.4 Hz)^2 */
     assert_true(fabs(fig[2] + 180.0) < 1e-3);                                   /* -1/(J w^2): -180 deg */
 
-    char *gp = slurp(file_in(dir, "bode.gp"), NULL);
+    char *gp = pl_test_read_file(file_in(dir, "bode.gp"), NULL);
     assert_non_null(gp);
     assert_non_null(strstr(gp, "set terminal pngcairo size 1000,800"));
     assert_non_null(strstr(gp, "set multiplot"));
@@ -269,11 +207,11 @@ static void bode_plot(void **state)
     assert_int_equal(run(dir, "", "bode --model fem --elements 4 --input patch:1 --output strain --points 50 --fmax 1e4 "
                                   "--summary --plot v.pdf"),
                      0);
-    char *pdf = slurp(file_in(dir, "v.pdf"), NULL);
+    char *pdf = pl_test_read_file(file_in(dir, "v.pdf"), NULL);
     assert_non_null(pdf);
     assert_memory_equal(pdf, "%PDF", 4);
     free(pdf);
-    gp = slurp(file_in(dir, "v.gp"), NULL);
+    gp = pl_test_read_file(file_in(dir, "v.gp"), NULL);
     assert_non_null(gp);
     assert_non_null(strstr(gp, "set terminal pdfcairo"));
     assert_non_null(strstr(gp, "set ylabel \"|root strain/V_{1}| (dB re 1/V)\""));
@@ -321,7 +259,7 @@ static void modes_plot(void **state)
         assert_true(fabs(v[k]) < 1e-12); /* w(0) = 0: the beam is clamped to the hub */
         assert_int_equal(changes, k - 1);
     }
-    char *gp = slurp(file_in(dir, "shapes.gp"), NULL);
+    char *gp = pl_test_read_file(file_in(dir, "shapes.gp"), NULL);
     assert_non_null(gp);
     assert_non_null(strstr(gp, "set xlabel \"position along the beam x (m)\""));
     assert_non_null(strstr(gp, "Elastic mode shapes, model fem (16 elements)"));
@@ -335,7 +273,7 @@ static void modes_plot(void **state)
     assert_int_equal(electrical, 4);
     n = read_csv(file_in(dir, "full.csv"), h, sizeof h, v, MAXC, MAXR, &nc);
     assert_int_equal(nc, 7);
-    char *svg = slurp(file_in(dir, "full.svg"), NULL);
+    char *svg = pl_test_read_file(file_in(dir, "full.svg"), NULL);
     assert_non_null(svg);
     assert_non_null(strstr(svg, "<svg"));
     assert_non_null(strstr(svg, "width=\"1000\""));
@@ -381,7 +319,7 @@ static void bad_extension(void **state)
         assert_non_null(strstr(g_err, "unknown format (allowed: FILE.png, FILE.svg, FILE.pdf)\n"));
         assert_ptr_equal(strchr(g_err, '\n'), g_err + strlen(g_err) - 1); /* one line */
         assert_string_equal(g_out, "");
-        assert_int_equal(count_files(dir), 0);
+        assert_int_equal(pl_test_count_entries(dir), 0);
     }
 }
 
@@ -401,7 +339,7 @@ static void refused_combinations(void **state)
     /* --count 1 lists the rigid rotation only: nothing to draw. */
     assert_int_equal(run(dir, "", "modes --count 1 --plot rigid.png"), 2);
     assert_non_null(strstr(g_err, "--plot = rigid.png: the listed modes include no elastic mode"));
-    assert_int_equal(count_files(dir), 0);
+    assert_int_equal(pl_test_count_entries(dir), 0);
 }
 
 /* A PATH without gnuplot: exit 1, the documented message, the CSV and script kept, no image,
@@ -441,7 +379,7 @@ static void missing_gnuplot(void **state)
     assert_int_equal(read_csv(file_in(dir, "rows.csv"), h, sizeof h, v, MAXC, MAXR, &nc), 51);
     assert_int_equal(read_csv(file_in(dir, "g.csv"), h, sizeof h, v, MAXC, MAXR, &nc), 40);
     assert_non_null(strstr(g_out, "# natural frequencies, model fem (8 elements"));
-    assert_int_equal(count_files(dir), 8); /* rows.csv, g.csv and three .csv + .gp pairs */
+    assert_int_equal(pl_test_count_entries(dir), 8); /* rows.csv, g.csv and three .csv + .gp pairs */
 
     char cmd[800];
     snprintf(cmd, sizeof cmd, "cd '%s' && gnuplot bode.gp 2>/dev/null", dir);

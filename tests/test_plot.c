@@ -3,7 +3,6 @@
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
-#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -11,67 +10,6 @@
 #include <sys/stat.h>
 
 #define PI 3.14159265358979323846
-
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) buf[n] = '\0';
-    if (len) *len = (size_t)n;
-    return buf;
-}
-
-/* PNG signature and the IHDR width and height (big-endian, bytes 16-23). */
-static void assert_png_size(const char *path, unsigned w, unsigned h)
-{
-    size_t n = 0;
-    unsigned char *b = (unsigned char *)slurp(path, &n);
-    assert_non_null(b);
-    assert_true(n > 33);
-    static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-    assert_memory_equal(b, sig, 8);
-    assert_memory_equal(b + 12, "IHDR", 4);
-    unsigned pw = (unsigned)b[16] << 24 | (unsigned)b[17] << 16 | (unsigned)b[18] << 8 | b[19];
-    unsigned ph = (unsigned)b[20] << 24 | (unsigned)b[21] << 16 | (unsigned)b[22] << 8 | b[23];
-    assert_int_equal(pw, w);
-    assert_int_equal(ph, h);
-    free(b);
-}
-
-/* Distinct colours in a PNG, decoded by Debian's python3-pil; -1 when that is not installed. */
-static int png_colours(const char *path)
-{
-    char cmd[1200], out[64] = "";
-    snprintf(cmd, sizeof cmd,
-             "/usr/bin/python3 -c \"import sys\ntry:\n from PIL import Image\nexcept ImportError:\n print(-1); sys.exit()\n"
-             "print(len(Image.open(sys.argv[1]).convert('RGB').getcolors(1 << 24)))\" '%s' 2>/dev/null",
-             path);
-    FILE *p = popen(cmd, "r");
-    if (!p) return -1;
-    if (!fgets(out, sizeof out, p)) out[0] = '\0';
-    pclose(p);
-    return out[0] ? atoi(out) : -1;
-}
-
-static int count_files(const char *dir)
-{
-    DIR *d = opendir(dir);
-    int n = 0;
-    if (!d) return -1;
-    for (struct dirent *e; (e = readdir(d));)
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
-    closedir(d);
-    return n;
-}
 
 #define NPT 200
 static double X[NPT], Y1[NPT], Y2[NPT];
@@ -105,12 +43,12 @@ static void xy_png_with_csv_and_script(void **state)
     pl_error e = {0};
     assert_int_equal(pl_plot_xy(s, 2, &o, png, &e), PL_OK);
     assert_png_size(png, 640, 480);
-    int colours = png_colours(png);
+    int colours = pl_test_png_colours(png);
     if (colours < 0) fprintf(stderr, "note: python3-pil missing, PNG checked for size only\n");
     else assert_true(colours > 8); /* two coloured curves, text and grid, antialiased */
 
     /* The CSV has a header naming the curves, then x, y1, y2 per row with the exact values. */
-    char *text = slurp(csv, NULL);
+    char *text = pl_test_read_file(csv, NULL);
     assert_non_null(text);
     assert_non_null(strstr(text, "time t (s),decaying  3 Hz,cosine  1 Hz\n"));
     char *row = strchr(text, '\n') + 1;
@@ -125,7 +63,7 @@ static void xy_png_with_csv_and_script(void **state)
     assert_int_equal(*row, '\0');
     free(text);
     /* The script is readable and names its terminal, size, data and the labels. */
-    text = slurp(gp, NULL);
+    text = pl_test_read_file(gp, NULL);
     assert_non_null(text);
     assert_non_null(strstr(text, "pngcairo size 640,480"));
     assert_non_null(strstr(text, "\"time.csv\" using 1:2"));
@@ -134,7 +72,7 @@ static void xy_png_with_csv_and_script(void **state)
     assert_non_null(strstr(text, "title \"decaying, 3 Hz\" noenhanced"));
     free(text);
     /* Only the figure, its data and its script: no temporaries left. */
-    assert_int_equal(count_files(dir), 3);
+    assert_int_equal(pl_test_count_entries(dir), 3);
 
     /* Restyling: the user edits the script and reruns gnuplot in the folder. */
     char cmd[1200];
@@ -163,7 +101,7 @@ static void curves_on_different_grids(void **state)
     pl_error e = {0};
     assert_int_equal(pl_plot_xy(s, 2, &o, png, &e), PL_OK);
     assert_png_size(png, 1000, 700);
-    char *text = slurp(csv, NULL);
+    char *text = pl_test_read_file(csv, NULL);
     assert_non_null(text);
     /* One column pair per curve; the shorter one padded with empty fields. */
     assert_non_null(strstr(text, "FEM N,FEM y,AMM N,AMM y\n1,0.1,2,0.03\n"));
@@ -218,13 +156,13 @@ static void bode_svg_and_pdf(void **state)
     o.ylabel = "|G| (dB re 1 m/N)";
     pl_error e = {0};
     assert_int_equal(pl_plot_bode(&s, 1, &o, svg, &e), PL_OK);
-    char *text = slurp(svg, NULL);
+    char *text = pl_test_read_file(svg, NULL);
     assert_non_null(text);
     assert_non_null(strstr(text, "<svg"));
     assert_non_null(strstr(text, "width=\"800\""));
     assert_non_null(strstr(text, "</svg>"));
     free(text);
-    text = slurp(gp, NULL);
+    text = pl_test_read_file(gp, NULL);
     assert_non_null(text);
     /* Two panels with the same left margin, log frequency axis, magnitude and phase columns. */
     assert_non_null(strstr(text, "set multiplot"));
@@ -236,7 +174,7 @@ static void bode_svg_and_pdf(void **state)
     assert_non_null(strstr(text, "set xlabel \"frequency f (Hz)\""));
     free(text);
     assert_int_equal(pl_plot_bode(&s, 1, &o, pdf, &e), PL_OK);
-    text = slurp(pdf, NULL);
+    text = pl_test_read_file(pdf, NULL);
     assert_non_null(text);
     assert_memory_equal(text, "%PDF", 4);
     free(text);
@@ -269,7 +207,7 @@ static void missing_gnuplot_keeps_data(void **state)
     assert_true(pl_test_file_exists(csv));
     assert_true(pl_test_file_exists(gp));
     assert_false(pl_test_file_exists(png));
-    assert_int_equal(count_files(dir), 2);
+    assert_int_equal(pl_test_count_entries(dir), 2);
     pl_test_rmdir(dir);
     pl_test_rmdir(empty);
 }
@@ -289,7 +227,7 @@ static void failing_gnuplot_leaves_no_image(void **state)
     assert_int_equal(pl_plot_xy(&s, 1, &o, png, &e), PL_E_EXTERNAL);
     assert_non_null(strstr(e.message, "exit status 1"));
     assert_false(pl_test_file_exists(png));
-    assert_int_equal(count_files(dir), 2); /* CSV and script, no temporary image */
+    assert_int_equal(pl_test_count_entries(dir), 2); /* CSV and script, no temporary image */
     /* A broken script: gnuplot's own complaint is passed on. */
     o.gnuplot = NULL;
     double neg[NPT];
@@ -329,7 +267,7 @@ static void stability_map_via_eig(void **state)
     snprintf(args, sizeof args, "eig --plot '%s'", png);
     assert_int_equal(pl_test_cli(args, NULL, 0, err, sizeof err), 0);
     assert_png_size(png, 1000, 700);
-    char *text = slurp(csv, NULL);
+    char *text = pl_test_read_file(csv, NULL);
     assert_non_null(text);
     char *row = strchr(text, '\n') + 1;
     int rows = 0, sign_changes = 0;
@@ -371,7 +309,7 @@ static void mode_shapes_scaled(void **state)
     snprintf(csv, sizeof csv, "%s/shapes.csv", dir);
     assert_int_equal(pl_plot_mode_shapes(s, 3, 101, NULL, svg, &e), PL_OK);
     pl_system_free(s);
-    char *text = slurp(csv, NULL);
+    char *text = pl_test_read_file(csv, NULL);
     assert_non_null(text);
     assert_non_null(strstr(text, "mode 1  3.386 Hz")); /* the comma of the label is blanked in the CSV header */
     double big[3] = {0, 0, 0};

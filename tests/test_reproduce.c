@@ -20,24 +20,6 @@ static char g_tmp[256], g_dir[400];
 static char g_stderr[16384];
 static int g_rc;
 
-static char *slurp(const char *path, size_t *len)
-{
-    FILE *f = fopen(path, "rb");
-    if (!f) return NULL;
-    fseek(f, 0, SEEK_END);
-    long n = ftell(f);
-    fseek(f, 0, SEEK_SET);
-    char *buf = malloc((size_t)n + 1);
-    if (buf && fread(buf, 1, (size_t)n, f) != (size_t)n) {
-        free(buf);
-        buf = NULL;
-    }
-    fclose(f);
-    if (buf) buf[n] = '\0';
-    if (len) *len = (size_t)n;
-    return buf;
-}
-
 static char *report_file(const char *name)
 {
     static char path[800];
@@ -52,7 +34,7 @@ static int run_env(const char *env, const char *args, char *errbuf, size_t len)
     snprintf(ef, sizeof ef, "%s/stderr.txt", g_tmp);
     snprintf(cmd, sizeof cmd, "/usr/bin/env %s %s %s >/dev/null 2>'%s' </dev/null", env, PL_CLI, args, ef);
     int rc = system(cmd);
-    char *t = slurp(ef, NULL);
+    char *t = pl_test_read_file(ef, NULL);
     snprintf(errbuf, len, "%s", t ? t : "");
     free(t);
     unlink(ef);
@@ -212,7 +194,7 @@ static int check_references(const char *html, int *images)
 static void index_html_well_formed(void **state)
 {
     (void)state;
-    char *html = slurp(report_file("index.html"), NULL);
+    char *html = pl_test_read_file(report_file("index.html"), NULL);
     assert_non_null(html);
     char why[200];
     const char *bad = tag_balance(html, why, sizeof why);
@@ -240,40 +222,15 @@ static void index_html_well_formed(void **state)
 /* PNGs                                                                                        */
 /* ------------------------------------------------------------------------------------------ */
 
-static int png_colours(const char *path)
-{
-    char cmd[1200], out[64] = "";
-    snprintf(cmd, sizeof cmd,
-             "/usr/bin/python3 -c \"import sys\ntry:\n from PIL import Image\nexcept ImportError:\n print(-1); sys.exit()\n"
-             "print(len(Image.open(sys.argv[1]).convert('RGB').getcolors(1 << 24)))\" '%s' 2>/dev/null",
-             path);
-    FILE *p = popen(cmd, "r");
-    if (!p) return -1;
-    if (!fgets(out, sizeof out, p)) out[0] = '\0';
-    pclose(p);
-    return out[0] ? atoi(out) : -1;
-}
-
 static void pngs_valid_and_not_blank(void **state)
 {
     (void)state;
     for (int i = 0; i < NFIG; i++) {
         char name[64];
         snprintf(name, sizeof name, "%s.png", figures[i]);
-        size_t n = 0;
-        unsigned char *b = (unsigned char *)slurp(report_file(name), &n);
-        assert_non_null(b);
-        assert_true(n > 33);
-        static const unsigned char sig[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-        assert_memory_equal(b, sig, 8);
-        assert_memory_equal(b + 12, "IHDR", 4);
-        unsigned w = (unsigned)b[16] << 24 | (unsigned)b[17] << 16 | (unsigned)b[18] << 8 | b[19];
-        unsigned h = (unsigned)b[20] << 24 | (unsigned)b[21] << 16 | (unsigned)b[22] << 8 | b[23];
         int bode = !strncmp(name, "fig", 3) && name[3] >= '6' && name[3] <= '9';
-        assert_int_equal(w, 1000);
-        assert_int_equal(h, bode ? 800 : 700);
-        free(b);
-        int colours = png_colours(report_file(name));
+        assert_png_size(report_file(name), 1000, bode ? 800 : 700);
+        int colours = pl_test_png_colours(report_file(name));
         if (colours < 0) {
             fprintf(stderr, "note: python3-pil missing: %s checked for signature and size only\n", name);
             continue;
@@ -288,7 +245,7 @@ static void pngs_valid_and_not_blank(void **state)
 
 static cJSON *summary(void)
 {
-    char *text = slurp(report_file("summary.json"), NULL);
+    char *text = pl_test_read_file(report_file("summary.json"), NULL);
     assert_non_null(text);
     cJSON *j = cJSON_Parse(text);
     free(text);
@@ -465,7 +422,7 @@ static void missing_gnuplot(void **state)
     }
     /* The page is still written, says so, and points at no missing image. */
     snprintf(path, sizeof path, "%s/index.html", dir);
-    char *html = slurp(path, NULL);
+    char *html = pl_test_read_file(path, NULL);
     assert_non_null(html);
     assert_non_null(strstr(html, "Figure not drawn"));
     assert_null(strstr(html, "<img"));
@@ -476,17 +433,6 @@ static void missing_gnuplot(void **state)
     assert_int_equal(system(cmd), 0);
     snprintf(path, sizeof path, "%s/fig4.png", dir);
     assert_true(pl_test_file_exists(path));
-}
-
-static int count_entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    if (!d) return -1;
-    int n = 0;
-    for (struct dirent *e; (e = readdir(d));)
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
-    closedir(d);
-    return n;
 }
 
 static void unwritable_folder(void **state)
@@ -502,7 +448,7 @@ static void unwritable_folder(void **state)
     assert_int_equal(rc, 2);
     assert_non_null(strstr(err, "output folder"));
     assert_non_null(strstr(err, "cannot create it"));
-    assert_int_equal(count_entries(base), 1); /* nothing created */
+    assert_int_equal(pl_test_count_entries(base), 1); /* nothing created */
     /* An existing folder that cannot be written (procfs refuses new files, also to root). */
     rc = run_env("OPENBLAS_NUM_THREADS=1", "reproduce --quick -o /proc/self", err, sizeof err);
     assert_int_equal(rc, 2);
@@ -516,7 +462,7 @@ static void unwritable_folder(void **state)
         rc = run_env("OPENBLAS_NUM_THREADS=1", args, err, sizeof err);
         assert_int_equal(rc, 2);
         assert_non_null(strstr(err, "not writable"));
-        assert_int_equal(count_entries(ro), 0);
+        assert_int_equal(pl_test_count_entries(ro), 0);
         chmod(ro, 0755);
     }
     /* A file where the folder should be. */
