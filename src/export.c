@@ -566,6 +566,21 @@ static int is_dir(const char *dir)
     return stat(dir, &sb) == 0 && S_ISDIR(sb.st_mode);
 }
 
+/* Removes from folder dir the files write_csv writes there (<name>.csv per item, names.csv,
+ * info.txt), and no others; dir is at most 3900 characters plus a mkdtemp suffix. */
+static void unlink_csv_files(const ex_doc *d, const char *dir)
+{
+    char file[4200];
+    for (int i = 0; i < d->n; i++) {
+        snprintf(file, sizeof file, "%s/%s.csv", dir, d->it[i].name);
+        unlink(file);
+    }
+    snprintf(file, sizeof file, "%s/names.csv", dir);
+    unlink(file);
+    snprintf(file, sizeof file, "%s/info.txt", dir);
+    unlink(file);
+}
+
 static pl_status write_csv(const ex_doc *d, const char *path, pl_error *err)
 {
     size_t len = strlen(path);
@@ -615,27 +630,13 @@ static pl_status write_csv(const ex_doc *d, const char *path, pl_error *err)
     }
     /* replace an existing folder of a previous export (only files we write) */
     if (!st && is_dir(path)) {
-        for (int i = 0; i < d->n; i++) {
-            snprintf(file, sizeof file, "%s/%s.csv", path, d->it[i].name);
-            unlink(file);
-        }
-        snprintf(file, sizeof file, "%s/names.csv", path);
-        unlink(file);
-        snprintf(file, sizeof file, "%s/info.txt", path);
-        unlink(file);
+        unlink_csv_files(d, path);
         if (rmdir(path) != 0)
             st = pl_fail(err, PL_E_IO, "%s: exists and holds other files (choose another folder)", path);
     }
     if (!st && rename(tmp, path) != 0) st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
     if (st) { /* remove the temporary folder */
-        for (int i = 0; i < d->n; i++) {
-            snprintf(file, sizeof file, "%s/%s.csv", tmp, d->it[i].name);
-            unlink(file);
-        }
-        snprintf(file, sizeof file, "%s/names.csv", tmp);
-        unlink(file);
-        snprintf(file, sizeof file, "%s/info.txt", tmp);
-        unlink(file);
+        unlink_csv_files(d, tmp);
         rmdir(tmp);
     }
     return st;
