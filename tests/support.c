@@ -21,6 +21,22 @@ void pl_test_assert_rel(double a, double b, double tol, double floor, const char
     }
 }
 
+pl_system *pl_test_build_at(const pl_params *p, pl_model_kind kind, int size, const char *file, int line)
+{
+    pl_params defaults;
+    if (!p) {
+        pl_params_default(&defaults);
+        p = &defaults;
+    }
+    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
+    pl_system *s = NULL;
+    pl_error e = {0};
+    pl_status st = pl_system_build(p, &o, &s, &e);
+    if (st != PL_OK) print_error("build: %s\n", e.message);
+    _assert_int_equal(st, PL_OK, file, line);
+    return s;
+}
+
 static void slurp(const char *path, char *buf, size_t len)
 {
     if (!buf || len == 0) return;

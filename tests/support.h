@@ -16,6 +16,12 @@
 void pl_test_assert_rel(double a, double b, double tol, double floor, const char *what,
                         const char *file, int line);
 
+/* Builds the system of the parameters p (NULL: the Table 1 defaults) as model kind of the given
+ * size, magnetic field integrated element-wise; fails the test at the caller's line, printing the
+ * library's message, when the build does not return PL_OK. */
+#define pl_test_build(p, kind, size) pl_test_build_at((p), (kind), (size), __FILE__, __LINE__)
+pl_system *pl_test_build_at(const pl_params *p, pl_model_kind kind, int size, const char *file, int line);
+
 /* Runs the piezolink CLI with the shell command line `args` (appended to its path); stdout and
  * stderr are captured into the given buffers (may be NULL). Returns the exit status. */
 int pl_test_cli(const char *args, char *out, size_t out_len, char *errbuf, size_t err_len);

@@ -138,17 +138,6 @@ typedef struct sys_ctx {
     const char *path;
 } sys_ctx;
 
-static pl_system *build(pl_model_kind kind, int size)
-{
-    pl_params p;
-    pl_params_default(&p);
-    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_OK);
-    return s;
-}
-
 static pl_status do_simulate(void *ctx, pl_error *err, int *null_out)
 {
     sys_ctx *c = ctx;
@@ -166,7 +155,7 @@ static pl_status do_simulate(void *ctx, pl_error *err, int *null_out)
 static void simulate_every_failure(pl_model_kind kind, int size, const char *what)
 {
     sys_ctx c = {0};
-    c.s = build(kind, size);
+    c.s = pl_test_build(NULL, kind, size);
     pl_signal *tau = NULL;
     pl_error e = {0};
     assert_int_equal(pl_signal_parse("pulse:0.5,0.01", &tau, &e), PL_OK);
@@ -206,7 +195,7 @@ static void freqresp_every_failure_damped(int damped)
                                 "freqresp FEM full 4 damped"}};
     for (int m = 0; m < 3; m++) {
         sys_ctx c = {0};
-        c.s = build(kinds[m], 4);
+        c.s = pl_test_build(NULL, kinds[m], 4);
         double f[5] = {0.1, 1.0, 3.3, 10.0, 100.0};
         memcpy(c.f, f, sizeof f);
         if (damped) { /* modal damping: the Woodbury path allocates more */
@@ -248,10 +237,10 @@ static void modes_every_failure(void **state)
 {
     (void)state;
     sys_ctx c = {0};
-    c.s = build(PL_MODEL_FEM_FULL, 4);
+    c.s = pl_test_build(NULL, PL_MODEL_FEM_FULL, 4);
     every_failure("modes FEM full 4", do_modes, &c);
     pl_system_free(c.s);
-    c.s = build(PL_MODEL_AMM, 4);
+    c.s = pl_test_build(NULL, PL_MODEL_AMM, 4);
     every_failure("modes AMM 4", do_modes, &c);
     pl_system_free(c.s);
 }
@@ -269,7 +258,7 @@ static void damping_every_failure(void **state)
 {
     (void)state;
     sys_ctx c = {0};
-    c.s = build(PL_MODEL_FEM, 4);
+    c.s = pl_test_build(NULL, PL_MODEL_FEM, 4);
     every_failure("modal damping FEM 4", do_damping, &c);
     pl_system_free(c.s);
 }
@@ -365,7 +354,7 @@ static void export_every_failure(void **state)
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/m.json", dir);
     sys_ctx c = {0};
-    c.s = build(PL_MODEL_FEM, 4);
+    c.s = pl_test_build(NULL, PL_MODEL_FEM, 4);
     c.path = path;
     every_failure("export JSON FEM 4", do_export, &c);
     pl_system_free(c.s);

@@ -9,17 +9,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static pl_system *build(pl_model_kind kind, int size)
-{
-    pl_params p;
-    pl_params_default(&p);
-    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    if (pl_system_build(&p, &o, &s, &e) != PL_OK) fail_msg("build: %s", e.message);
-    return s;
-}
-
 /* Reads a real matrix (dense or sparse) into a dense column-major array of rows x cols. */
 static double *mat_read(mat_t *mat, const char *name, int rows, int cols)
 {
@@ -54,7 +43,7 @@ static void assert_matrix(const char *what, const double *a, const double *b, in
 
 static void check_mat(pl_model_kind kind, int size)
 {
-    pl_system *s = build(kind, size);
+    pl_system *s = pl_test_build(NULL, kind, size);
     int n = pl_system_ndof(s), nu = pl_system_ninputs(s), ny = pl_system_noutputs(s);
     char dir[256], path[320];
     pl_test_tmpdir(dir, sizeof dir);
@@ -178,7 +167,7 @@ static void mat_roundtrip(void **state)
 static void json_and_csv(void **state)
 {
     (void)state;
-    pl_system *s = build(PL_MODEL_FEM_FULL, 4);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM_FULL, 4);
     int n = pl_system_ndof(s);
     char dir[256], path[320];
     pl_test_tmpdir(dir, sizeof dir);
@@ -231,7 +220,7 @@ static void refusals(void **state)
     char dir[256], path[320];
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/big.mat", dir);
-    pl_system *s = build(PL_MODEL_FEM_FULL, 400); /* 1202 coordinates, 2404 states */
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM_FULL, 400); /* 1202 coordinates, 2404 states */
     pl_export_options o = {PL_EXPORT_MAT, 0, 0};
     pl_error e = {0};
     assert_int_equal(pl_export(s, &o, path, &e), PL_E_INVALID);
@@ -252,7 +241,7 @@ static void refusals(void **state)
     Mat_Close(mat);
     pl_system_free(s);
     /* unwritable path: error, and nothing left behind */
-    s = build(PL_MODEL_AMM, 3);
+    s = pl_test_build(NULL, PL_MODEL_AMM, 3);
     o.second_order_only = 0;
     assert_int_equal(pl_export(s, &o, "/nonexistent-folder/x.mat", &e), PL_E_IO);
     assert_false(pl_test_file_exists("/nonexistent-folder/x.mat"));

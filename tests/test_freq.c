@@ -10,17 +10,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static pl_system *build(pl_model_kind kind, int size)
-{
-    pl_params p;
-    pl_params_default(&p);
-    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    if (pl_system_build(&p, &o, &s, &e) != PL_OK) fail_msg("build: %s", e.message);
-    return s;
-}
-
 static double complex G1(const pl_system *s, int in, int out, double f)
 {
     double re, im;
@@ -220,7 +209,7 @@ static void structured_equals_dense(void **state)
     logspace(1e-1, 1e13, nf, f);
     pl_model_kind kinds[3] = {PL_MODEL_FEM, PL_MODEL_FEM_FULL, PL_MODEL_AMM};
     for (int m = 0; m < 3; m++) {
-        pl_system *s = build(kinds[m], 20);
+        pl_system *s = pl_test_build(NULL, kinds[m], 20);
         dense_ref r;
         dense_init(&r, s);
         double worst_q = 0.0, worst_aug = 0.0;
@@ -267,7 +256,7 @@ static void rigid_body_limit(void **state)
     (void)state;
     pl_model_kind kinds[3] = {PL_MODEL_AMM, PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     for (int m = 0; m < 3; m++) {
-        pl_system *s = build(kinds[m], 10);
+        pl_system *s = pl_test_build(NULL, kinds[m], 10);
         double J = s->d.J_total, e1 = 0, e2 = 0;
         for (int k = 0; k < 2; k++) {
             double f = k ? 0.01 : 0.1, w = 2 * PL_PI * f;
@@ -294,7 +283,7 @@ static void rigid_body_limit(void **state)
 static void models_agree(void **state)
 {
     (void)state;
-    pl_system *a = build(PL_MODEL_AMM, 5), *r = build(PL_MODEL_FEM, 10), *u = build(PL_MODEL_FEM_FULL, 10);
+    pl_system *a = pl_test_build(NULL, PL_MODEL_AMM, 5), *r = pl_test_build(NULL, PL_MODEL_FEM, 10), *u = pl_test_build(NULL, PL_MODEL_FEM_FULL, 10);
     pl_mode_result mr;
     pl_error e = {0};
     assert_int_equal(pl_modes(a, 3, 0, &mr, &e), PL_OK);
@@ -331,10 +320,10 @@ static void models_agree(void **state)
     pl_system_free(r);
     pl_system_free(u);
     /* convergence: FEM N = 4, 8, 16 against the AMM with 30 modes, torque -> tip at 1 and 8 Hz */
-    pl_system *ref = build(PL_MODEL_AMM, 30);
+    pl_system *ref = pl_test_build(NULL, PL_MODEL_AMM, 30);
     double prev = INFINITY;
     for (int N = 4; N <= 16; N *= 2) {
-        pl_system *sN = build(PL_MODEL_FEM, N);
+        pl_system *sN = pl_test_build(NULL, PL_MODEL_FEM, N);
         double err = 0.0;
         for (int k = 0; k < 2; k++) {
             double fk = k ? 8.0 : 1.0;
@@ -356,7 +345,7 @@ static void models_agree(void **state)
 static void full_vs_reduced(void **state)
 {
     (void)state;
-    pl_system *r = build(PL_MODEL_FEM, 10), *u = build(PL_MODEL_FEM_FULL, 10);
+    pl_system *r = pl_test_build(NULL, PL_MODEL_FEM, 10), *u = pl_test_build(NULL, PL_MODEL_FEM_FULL, 10);
     enum { NF = 3000 };
     double *f = malloc(sizeof(double) * NF), *re = malloc(sizeof(double) * NF), *im = malloc(sizeof(double) * NF);
     int *sg = malloc(sizeof(int) * NF);
@@ -410,7 +399,7 @@ static void collocated_interlacing(void **state)
     (void)state;
     pl_model_kind kinds[2] = {PL_MODEL_AMM, PL_MODEL_FEM};
     for (int m = 0; m < 2; m++) {
-        pl_system *s = build(kinds[m], 10);
+        pl_system *s = pl_test_build(NULL, kinds[m], 10);
         pl_mode_result mr;
         pl_error e = {0};
         assert_int_equal(pl_modes(s, 5, 0, &mr, &e), PL_OK);
@@ -457,7 +446,7 @@ static void collocated_interlacing(void **state)
 static void singular_resonance(void **state)
 {
     (void)state;
-    pl_system *s = build(PL_MODEL_AMM, 1);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 1);
     dense_ref r;
     dense_init(&r, s);
     double J = r.M[0], mm = r.M[1], m11 = r.M[3], k11 = r.K[3];
@@ -490,7 +479,7 @@ static void damped_equals_dense(void **state)
     (void)state;
     pl_model_kind kinds[2] = {PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     for (int m = 0; m < 2; m++) {
-        pl_system *s = build(kinds[m], 12);
+        pl_system *s = pl_test_build(NULL, kinds[m], 12);
         s->beta_K = 1e-4;
         /* two modal damping vectors (orthogonal to nothing in particular: the algebra is checked) */
         s->nr = 2;
@@ -526,7 +515,7 @@ static void bode_cli(void **state)
                                  out, sizeof out, err, sizeof err),
                      0);
     assert_non_null(strstr(out, "f_Hz,mag_dB,phase_deg,re,im\n"));
-    pl_system *s = build(PL_MODEL_FEM, 10);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 10);
     double db;
     char *l = strchr(out, '\n') + 1;
     assert_int_equal(sscanf(l, "%*[^,],%lf", &db), 1);

@@ -42,18 +42,9 @@ static void exact_omegas(const pl_params *p, int n, double *omega)
     }
 }
 
-static pl_system *build(const pl_params *p, pl_model_kind kind, int size)
-{
-    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    assert_int_equal(pl_system_build(p, &o, &s, &e), PL_OK);
-    return s;
-}
-
 static void modes_of(const pl_params *p, pl_model_kind kind, int size, int count, double *omega)
 {
-    pl_system *s = build(p, kind, size);
+    pl_system *s = pl_test_build(p, kind, size);
     pl_mode_result r;
     pl_error e = {0};
     assert_int_equal(pl_modes(s, count, 0, &r, &e), PL_OK);
@@ -151,7 +142,7 @@ static void amm_shapes(void **state)
         pl_derived d;
         pl_params_derive(&p, &d);
         const int nm = 12, n = nm + 1;
-        pl_system *s = build(&p, PL_MODEL_AMM, nm);
+        pl_system *s = pl_test_build(&p, PL_MODEL_AMM, nm);
         pl_mode_result r;
         pl_error e = {0};
         assert_int_equal(pl_modes(s, n, 1, &r, &e), PL_OK);
@@ -210,7 +201,7 @@ static void stiffness_eigs(void **state)
     pl_params_default(&p);
     pl_derived d;
     pl_params_derive(&p, &d);
-    pl_system *s = build(&p, PL_MODEL_AMM, 6);
+    pl_system *s = pl_test_build(&p, PL_MODEL_AMM, 6);
     double *vals = NULL, v[6];
     int n = 0;
     pl_error e = {0};
@@ -227,7 +218,7 @@ static void stiffness_eigs(void **state)
     assert_non_null(strstr(e.message, "count = 8"));
     pl_system_free(s);
     /* refused above 2000 coordinates (reduced FEM, 1000 elements: 2001) */
-    s = build(&p, PL_MODEL_FEM, 1000);
+    s = pl_test_build(&p, PL_MODEL_FEM, 1000);
     assert_int_equal(pl_stiffness_eigenvalues(s, &vals, &n, &e), PL_E_INVALID);
     assert_null(vals);
     assert_non_null(strstr(e.message, "2000"));
@@ -271,7 +262,7 @@ static void fem_full_electrical(void **state)
     pl_params p;
     pl_params_default(&p);
     const int N = 4;
-    pl_system *s = build(&p, PL_MODEL_FEM_FULL, N);
+    pl_system *s = pl_test_build(&p, PL_MODEL_FEM_FULL, N);
     int n = pl_system_ndof(s);
     assert_int_equal(n, 3 * N + 2);
     pl_mode_result r;

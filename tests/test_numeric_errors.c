@@ -10,24 +10,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static pl_system *build(const pl_params *p, pl_model_kind kind, int size)
-{
-    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    pl_status st = pl_system_build(p, &o, &s, &e);
-    if (st) print_error("%s\n", e.message);
-    assert_int_equal(st, PL_OK);
-    return s;
-}
-
-static pl_system *build_default(pl_model_kind kind, int size)
-{
-    pl_params p;
-    pl_params_default(&p);
-    return build(&p, kind, size);
-}
-
 /* The time "t = T s" quoted in a message (-1 if none). */
 static double message_time(const char *msg)
 {
@@ -43,7 +25,7 @@ static void singular_band_factor(void **state)
     /* S = 0 M + 0 K on the dynamic rows is the zero matrix: dgbtrf meets a zero pivot at once */
     pl_model_kind kinds[3] = {PL_MODEL_AMM, PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     for (int m = 0; m < 3; m++) {
-        pl_system *s = build_default(kinds[m], 4);
+        pl_system *s = pl_test_build(NULL, kinds[m], 4);
         pl_bandlu lu = {0};
         pl_error e = {0};
         assert_int_equal(pl_sys_factor(s, &lu, 0.0, 0.0, 0.0, 0.0, &e), PL_E_NUMERIC);
@@ -62,7 +44,7 @@ static void singular_band_factor(void **state)
     }
     /* AMM: the stiffness has an exact zero row for theta (free hub), so K alone is singular at
      * the hub row */
-    pl_system *s = build_default(PL_MODEL_AMM, 4);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 4);
     pl_bandlu lu = {0};
     pl_error e = {0};
     assert_int_equal(pl_sys_factor(s, &lu, 0.0, 0.0, 1.0, 0.0, &e), PL_E_NUMERIC);
@@ -76,7 +58,7 @@ static void singular_band_factor(void **state)
 static void singular_complex_band_factor(void **state)
 {
     (void)state;
-    pl_system *s = build_default(PL_MODEL_FEM_FULL, 3);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM_FULL, 3);
     pl_zbandlu lu = {0};
     pl_error e = {0};
     assert_int_equal(pl_sys_zfactor(s, &lu, 0.0, 0.0, 0.0, NULL, &e), PL_E_NUMERIC);
@@ -92,7 +74,7 @@ static void freqresp_at_resonance(void **state)
     (void)state;
     pl_model_kind kinds[3] = {PL_MODEL_AMM, PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     for (int m = 0; m < 3; m++) {
-        pl_system *s = build_default(kinds[m], 4);
+        pl_system *s = pl_test_build(NULL, kinds[m], 4);
         pl_mode_result r;
         pl_error e = {0};
         assert_int_equal(pl_modes(s, 3, 0, &r, &e), PL_OK);
@@ -136,7 +118,7 @@ static void freqresp_at_resonance(void **state)
 static void integrator_too_much_work(void **state)
 {
     (void)state;
-    pl_system *s = build_default(PL_MODEL_FEM, 4);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 4);
     pl_signal *tau = NULL;
     pl_error e = {0};
     assert_int_equal(pl_signal_parse("pulse:1,0.01", &tau, &e), PL_OK);
@@ -168,7 +150,7 @@ static void diverging_open_loop(void **state)
     p.h12 = 12.0 * d.h12_critical;
     pl_params_derive(&p, &d);
     assert_int_equal(d.stability_case, 2);
-    pl_system *s = build(&p, PL_MODEL_FEM, 8);
+    pl_system *s = pl_test_build(&p, PL_MODEL_FEM, 8);
     pl_signal *tau = NULL;
     pl_error e = {0};
     assert_int_equal(pl_signal_parse("pulse:0.1,0.01", &tau, &e), PL_OK);
@@ -192,7 +174,7 @@ static void diverging_open_loop(void **state)
     pl_params_default(&p);
     pl_params_derive(&p, &d);
     p.h12 = 1.05 * d.h12_critical;
-    s = build(&p, PL_MODEL_FEM, 8);
+    s = pl_test_build(&p, PL_MODEL_FEM, 8);
     assert_int_equal(pl_signal_parse("pulse:0.1,0.01", &tau, &e), PL_OK);
     in[0] = tau;
     o.max_tip = 0.05; /* m */
@@ -220,7 +202,7 @@ static int nan_controller(double t, const double *q, const double *qdot, const d
 static void nan_in_the_state(void **state)
 {
     (void)state;
-    pl_system *s = build_default(PL_MODEL_FEM, 4);
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 4);
     pl_sim_options o;
     pl_sim_options_default(&o);
     o.t_end = 0.02;
@@ -279,7 +261,7 @@ static void modes_degenerate_stiffness(void **state)
     pl_derived d;
     pl_params_derive(&p, &d);
     p.h12 = d.h12_critical;
-    pl_system *s = build(&p, PL_MODEL_FEM, 4);
+    pl_system *s = pl_test_build(&p, PL_MODEL_FEM, 4);
     pl_mode_result r;
     pl_error e = {0};
     pl_status st = pl_modes(s, 3, 0, &r, &e);
@@ -335,7 +317,7 @@ static void amm_tiny_tip_mass(void **state)
     pl_params p;
     pl_params_default(&p);
     p.tip_mass = 1e-18; /* kg */
-    pl_system *s = build(&p, PL_MODEL_AMM, 4);
+    pl_system *s = pl_test_build(&p, PL_MODEL_AMM, 4);
     pl_system_free(s);
 }
 
