@@ -27,10 +27,7 @@ static pl_system *build(double tip_mass, double mu33, int n)
     pl_params_default(&p);
     p.tip_mass = tip_mass;
     if (mu33 > 0.0) p.mu33 = mu33;
-    pl_model_options o = {PL_MODEL_AMM, n, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_OK);
+    pl_system *s = pl_test_build(&p, PL_MODEL_AMM, n);
     assert_non_null(s);
     return s;
 }
@@ -388,10 +385,8 @@ static void unstable_case(void **state)
     pl_params p;
     pl_params_default(&p);
     p.h12 = 1e11;
-    pl_model_options o = {PL_MODEL_AMM, 4, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
+    pl_system *s = pl_test_build(&p, PL_MODEL_AMM, 4);
     pl_error e = {0};
-    assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_OK);
     double v[4];
     assert_int_equal(pl_amm_roots(0.0, 4, v, &e), PL_OK);
     assert_true(s->d.EI_eff < 0.0);

@@ -54,13 +54,7 @@ static pl_system *build(pl_model_kind kind, int size, double h12)
     pl_params p;
     pl_params_default(&p);
     if (h12 > 0) p.h12 = h12;
-    pl_model_options mo = {kind, size, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    pl_status st = pl_system_build(&p, &mo, &s, &e);
-    if (st) print_error("build: %s\n", e.message);
-    assert_int_equal(st, PL_OK);
-    return s;
+    return pl_test_build(&p, kind, size);
 }
 
 /* Runs the torque input `spec` on s; returns the status and fills the series and stats. */
@@ -424,10 +418,8 @@ static void static_shape(void **state)
     pl_params p;
     pl_params_default(&p);
     p.h12 = 0.0;
-    pl_model_options mo = {PL_MODEL_FEM, 6, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
+    pl_system *s = pl_test_build(&p, PL_MODEL_FEM, 6);
     pl_error e = {0};
-    assert_int_equal(pl_system_build(&p, &mo, &s, &e), PL_OK);
     int n = pl_system_ndof(s), nu = pl_system_ninputs(s);
     double *q = calloc((size_t)n, sizeof(double)), *u = calloc((size_t)nu, sizeof(double)), y[8];
     u[pl_system_input_tipforce(s)] = 0.02;
