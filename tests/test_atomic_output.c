@@ -113,12 +113,8 @@ static void export_refused_leaves_nothing(void **state)
         assert_int_equal(entries(dir), k < 2 ? k + 1 : 2); /* no temporary left */
     }
     /* the library call itself */
-    pl_params p;
-    pl_params_default(&p);
-    pl_model_options mo = {PL_MODEL_FEM, 60, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 60);
     pl_error e = {0};
-    assert_int_equal(pl_system_build(&p, &mo, &s, &e), PL_OK);
     snprintf(path, sizeof path, "%s/lib.json", dir);
     pl_export_options eo = {PL_EXPORT_JSON, 10, 0};
     assert_int_not_equal(pl_export(s, &eo, path, &e), PL_OK);

@@ -96,13 +96,7 @@ static pl_system *build(pl_model_kind kind, int N, double h12, double m3)
     pl_params_default(&p);
     p.h12 = h12;
     p.tip_mass = m3;
-    pl_model_options o = {kind, N, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
-    pl_error e = {0};
-    pl_status st = pl_system_build(&p, &o, &s, &e);
-    if (st) print_error("build: %s\n", e.message);
-    assert_int_equal(st, PL_OK);
-    return s;
+    return pl_test_build(&p, kind, N);
 }
 
 /* Sorted eigenvalues of a dense symmetric matrix (copied). */

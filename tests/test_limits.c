@@ -232,12 +232,7 @@ static void dry_run_prints_the_estimate(void **state)
     pl_model_kind kinds[3] = {PL_MODEL_AMM, PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     const char *cmds[4] = {"modes", "bode --input torque --output tip", "simulate", "export --format json -o -"};
     for (int m = 0; m < 3; m++) {
-        pl_params p;
-        pl_params_default(&p);
-        pl_model_options o = {kinds[m], 4, PL_MAGNETIC_ELEMENT};
-        pl_system *s = NULL;
-        pl_error e = {0};
-        assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_OK);
+        pl_system *s = pl_test_build(NULL, kinds[m], 4);
         int ndof = pl_system_ndof(s);
         pl_system_free(s);
         double est = estimate(kinds[m], 4, PL_MAGNETIC_ELEMENT);

@@ -297,12 +297,8 @@ static void stability_map_via_eig(void **state)
 static void mode_shapes_scaled(void **state)
 {
     (void)state;
-    pl_params p;
-    pl_params_default(&p);
-    pl_model_options mo = {PL_MODEL_AMM, 6, PL_MAGNETIC_ELEMENT};
-    pl_system *s = NULL;
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 6);
     pl_error e = {0};
-    assert_int_equal(pl_system_build(&p, &mo, &s, &e), PL_OK);
     char dir[256], svg[400], csv[400];
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(svg, sizeof svg, "%s/shapes.svg", dir);
