@@ -48,18 +48,26 @@ static void slurp(const char *path, char *buf, size_t len)
     fclose(f);
 }
 
-int pl_test_cli(const char *args, char *out, size_t out_len, char *errbuf, size_t err_len)
+int pl_test_cli_env(const char *dir, const char *env, const char *args, char *out, size_t out_len, char *errbuf,
+                    size_t err_len)
 {
-    char dir[256], cmd[8192], o[300], e[300];
-    pl_test_tmpdir(dir, sizeof dir);
-    snprintf(o, sizeof o, "%s/out", dir);
-    snprintf(e, sizeof e, "%s/err", dir);
-    snprintf(cmd, sizeof cmd, "%s %s >%s 2>%s </dev/null", PL_CLI, args, o, e);
+    char tmp[256], cmd[8192], o[300], e[300], cd[700] = "", envcmd[1200] = "";
+    pl_test_tmpdir(tmp, sizeof tmp);
+    snprintf(o, sizeof o, "%s/out", tmp);
+    snprintf(e, sizeof e, "%s/err", tmp);
+    if (dir) snprintf(cd, sizeof cd, "cd '%s' && ", dir);
+    if (env && *env) snprintf(envcmd, sizeof envcmd, "/usr/bin/env %s ", env);
+    snprintf(cmd, sizeof cmd, "%s%s%s %s >'%s' 2>'%s' </dev/null", cd, envcmd, PL_CLI, args, o, e);
     int rc = system(cmd);
     slurp(o, out, out_len);
     slurp(e, errbuf, err_len);
-    pl_test_rmdir(dir);
+    pl_test_rmdir(tmp);
     return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+}
+
+int pl_test_cli(const char *args, char *out, size_t out_len, char *errbuf, size_t err_len)
+{
+    return pl_test_cli_env(NULL, NULL, args, out, out_len, errbuf, err_len);
 }
 
 void pl_test_tmpdir(char *path, size_t len)

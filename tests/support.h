@@ -25,6 +25,10 @@ pl_system *pl_test_build_at(const pl_params *p, pl_model_kind kind, int size, co
 /* Runs the piezolink CLI with the shell command line `args` (appended to its path); stdout and
  * stderr are captured into the given buffers (may be NULL). Returns the exit status. */
 int pl_test_cli(const char *args, char *out, size_t out_len, char *errbuf, size_t err_len);
+/* The same, run in the folder dir (NULL: this one) through /usr/bin/env with the environment
+ * assignments env (NULL or "": none), e.g. "PATH=/x OPENBLAS_NUM_THREADS=1". */
+int pl_test_cli_env(const char *dir, const char *env, const char *args, char *out, size_t out_len, char *errbuf,
+                    size_t err_len);
 
 /* A fresh temporary folder (removed by pl_test_rmdir). */
 void pl_test_tmpdir(char *path, size_t len);

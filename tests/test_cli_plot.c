@@ -10,8 +10,6 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #define PI 3.14159265358979323846
 #define GNUPLOT_MISSING "gnuplot not found on PATH: install gnuplot-nox (scripts/install-deps); the data ("
@@ -23,20 +21,9 @@ static char g_out[1 << 16], g_err[8192];
  * stderr into g_out and g_err. Returns the exit status. */
 static int run(const char *dir, const char *env, const char *args)
 {
-    char cmd[4096], of[600], ef[600];
-    snprintf(of, sizeof of, "%s/stdout.txt", g_tmp);
-    snprintf(ef, sizeof ef, "%s/stderr.txt", g_tmp);
-    snprintf(cmd, sizeof cmd, "cd '%s' && /usr/bin/env OPENBLAS_NUM_THREADS=1 %s %s %s >'%s' 2>'%s' </dev/null", dir, env,
-             PL_CLI, args, of, ef);
-    int rc = system(cmd);
-    char *o = pl_test_read_file(of, NULL), *e = pl_test_read_file(ef, NULL);
-    snprintf(g_out, sizeof g_out, "%s", o ? o : "");
-    snprintf(g_err, sizeof g_err, "%s", e ? e : "");
-    free(o);
-    free(e);
-    unlink(of);
-    unlink(ef);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    char full[760];
+    snprintf(full, sizeof full, "OPENBLAS_NUM_THREADS=1 %s", env);
+    return pl_test_cli_env(dir, full, args, g_out, sizeof g_out, g_err, sizeof g_err);
 }
 
 /* A fresh folder for one test inside g_tmp. */

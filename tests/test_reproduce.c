@@ -13,7 +13,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sys/stat.h>
-#include <sys/wait.h>
 #include <unistd.h>
 
 static char g_tmp[256], g_dir[400];
@@ -30,15 +29,7 @@ static char *report_file(const char *name)
 /* Runs the CLI with an environment prefix (e.g. "PATH=/x"), stderr into errbuf. */
 static int run_env(const char *env, const char *args, char *errbuf, size_t len)
 {
-    char cmd[4096], ef[600];
-    snprintf(ef, sizeof ef, "%s/stderr.txt", g_tmp);
-    snprintf(cmd, sizeof cmd, "/usr/bin/env %s %s %s >/dev/null 2>'%s' </dev/null", env, PL_CLI, args, ef);
-    int rc = system(cmd);
-    char *t = pl_test_read_file(ef, NULL);
-    snprintf(errbuf, len, "%s", t ? t : "");
-    free(t);
-    unlink(ef);
-    return WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    return pl_test_cli_env(NULL, env, args, NULL, 0, errbuf, len);
 }
 
 static int setup(void **state)
