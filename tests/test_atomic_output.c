@@ -6,7 +6,6 @@
 #include "support.h"
 #include "outfile.h"
 
-#include <dirent.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -22,19 +21,6 @@ static void read_text(const char *path, char *buf, size_t len)
     size_t n = fread(buf, 1, len - 1, f);
     buf[n] = '\0';
     fclose(f);
-}
-
-/* Entries of a folder (without . and ..). */
-static int entries(const char *dir)
-{
-    DIR *d = opendir(dir);
-    assert_non_null(d);
-    int n = 0;
-    struct dirent *e;
-    while ((e = readdir(d)))
-        if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) n++;
-    closedir(d);
-    return n;
 }
 
 /* Runs the CLI under /bin/sh with a shell prefix (ulimit, trap); returns the exit status, or
@@ -69,18 +55,18 @@ static void outfile_abort_and_commit(void **state)
     pl_error e = {0};
     assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
     fputs("half a fi", f.fp);
-    assert_int_equal(entries(dir), 2); /* the temporary sits beside the target */
+    assert_int_equal(pl_test_count_entries(dir), 2); /* the temporary sits beside the target */
     pl_outfile_abort(&f);
     read_text(path, buf, sizeof buf);
     assert_string_equal(buf, GOOD);
-    assert_int_equal(entries(dir), 1);
+    assert_int_equal(pl_test_count_entries(dir), 1);
     /* a commit replaces the file in one step */
     assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
     fputs("new\n", f.fp);
     assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
     read_text(path, buf, sizeof buf);
     assert_string_equal(buf, "new\n");
-    assert_int_equal(entries(dir), 1);
+    assert_int_equal(pl_test_count_entries(dir), 1);
     /* a folder that does not exist: an I/O error naming the path, nothing created */
     char bad[400];
     snprintf(bad, sizeof bad, "%s/missing/out.csv", dir);
@@ -110,7 +96,7 @@ static void export_refused_leaves_nothing(void **state)
         } else {
             assert_false(pl_test_file_exists(path)); /* no half-written folder */
         }
-        assert_int_equal(entries(dir), k < 2 ? k + 1 : 2); /* no temporary left */
+        assert_int_equal(pl_test_count_entries(dir), k < 2 ? k + 1 : 2); /* no temporary left */
     }
     /* the library call itself */
     pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 60);
@@ -120,7 +106,7 @@ static void export_refused_leaves_nothing(void **state)
     assert_int_not_equal(pl_export(s, &eo, path, &e), PL_OK);
     assert_false(pl_test_file_exists(path));
     pl_system_free(s);
-    assert_int_equal(entries(dir), 2);
+    assert_int_equal(pl_test_count_entries(dir), 2);
     pl_test_rmdir(dir);
 }
 
@@ -140,7 +126,7 @@ static void bode_write_failure_midway(void **state)
     assert_non_null(strstr(err, path));
     read_text(path, buf, sizeof buf);
     assert_string_equal(buf, GOOD);
-    assert_int_equal(entries(dir), 1);
+    assert_int_equal(pl_test_count_entries(dir), 1);
     /* killed part way (SIGXFSZ's default action): the good file still stands whole */
     rc = run_shell("ulimit -f 64;", args, err, sizeof err);
     assert_int_equal(rc, 128 + 25); /* SIGXFSZ */
