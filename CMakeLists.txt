@@ -30,12 +30,15 @@ pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
-# The library: every file in src/ is one concept (see README, Architecture).
-file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*.c)
+# The library: src/<layer>/, one concept per file (see README, Architecture).
+file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*/*.c)
+# Private headers of the layers (core, models, solvers, output), for the library, CLI and tests.
+set(PL_PRIVATE_INCLUDES ${PROJECT_SOURCE_DIR}/src/core ${PROJECT_SOURCE_DIR}/src/models
+    ${PROJECT_SOURCE_DIR}/src/solvers ${PROJECT_SOURCE_DIR}/src/output)
 add_library(pl_objects OBJECT ${PL_SOURCES})
 target_include_directories(pl_objects PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
-  PRIVATE ${PROJECT_SOURCE_DIR}/src)
+  PRIVATE ${PL_PRIVATE_INCLUDES})
 target_compile_definitions(pl_objects PRIVATE PL_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(pl_objects PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
   PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
@@ -56,7 +59,7 @@ add_library(piezolink::piezolink ALIAS piezolink_shared)
 # The command-line tool: argument parsing and printing only.
 file(GLOB PL_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(piezolink ${PL_CLI_SOURCES})
-target_include_directories(piezolink PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PROJECT_SOURCE_DIR}/src)
+target_include_directories(piezolink PRIVATE ${PROJECT_SOURCE_DIR}/cli ${PL_PRIVATE_INCLUDES})
 target_compile_definitions(piezolink PRIVATE PL_VERSION_STRING="${PROJECT_VERSION}")
 target_link_libraries(piezolink PRIVATE pl_objects)
 
