@@ -100,7 +100,7 @@ void pl_params_derive(const pl_params *p, pl_derived *d);
 /* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
 /* ------------------------------------------------------------------------------------------ */
 
-/* Reads FILE (format: docs/config.md) over the values already in *p; keys not in the file keep
+/* Reads FILE (format: README, "Parameter files") over the values already in *p; keys not in the file keep
  * their values. If the file has any [patch.N] (N = 1..32, gaps allowed) or [patches] count,
  * its patches, in increasing N, replace those in *p. Errors (PL_E_INVALID) read
  * "FILE:LINE: section.key = value: why (allowed: ...)"; an unreadable file is PL_E_IO
