@@ -627,7 +627,7 @@ pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err)
     st = pl_outfile_open(&f, path, err);
     if (st) return st;
     FILE *o = f.fp;
-    fprintf(o, "; piezolink %s parameter file (SI units; README, "Parameter files")\n", pl_version());
+    fprintf(o, "; piezolink %s parameter file (SI units; README, Parameter files)\n", pl_version());
     int prev = -1;
     for (int k = 0; k < N_KEYS; k++) {
         if ((int)keys[k].sec != prev) {
