@@ -9,6 +9,7 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <sys/wait.h>
 
 static const char GOOD[] = "a good file from an earlier run\n";
@@ -72,6 +73,36 @@ static void outfile_abort_and_commit(void **state)
     snprintf(bad, sizeof bad, "%s/missing/out.csv", dir);
     assert_int_equal(pl_outfile_open(&f, bad, &e), PL_E_IO);
     assert_non_null(strstr(e.message, bad));
+    pl_test_rmdir(dir);
+}
+
+/* Renamed outputs have an ordinary file's permissions (0666 less the umask), not mkstemp's 0600. */
+static void outputs_have_ordinary_permissions(void **state)
+{
+    (void)state;
+    char dir[256], path[400], folder[400];
+    pl_test_tmpdir(dir, sizeof dir);
+    mode_t old = umask(022);
+    snprintf(path, sizeof path, "%s/a.csv", dir);
+    pl_outfile f;
+    pl_error e = {0};
+    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
+    fputs("x\n", f.fp);
+    assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
+    struct stat st;
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal(st.st_mode & 0777, 0644);
+    snprintf(folder, sizeof folder, "%s/dXXXXXX", dir);
+    assert_int_equal(pl_temp_dir(folder), 0);
+    assert_int_equal(stat(folder, &st), 0);
+    assert_int_equal(st.st_mode & 0777, 0755);
+    umask(077);
+    snprintf(path, sizeof path, "%s/b.csv", dir);
+    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
+    assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
+    assert_int_equal(stat(path, &st), 0);
+    assert_int_equal(st.st_mode & 0777, 0600);
+    umask(old);
     pl_test_rmdir(dir);
 }
 
@@ -190,6 +221,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(outfile_abort_and_commit),
+        cmocka_unit_test(outputs_have_ordinary_permissions),
         cmocka_unit_test(export_refused_leaves_nothing),
         cmocka_unit_test(bode_write_failure_midway),
         cmocka_unit_test(simulate_failure_keeps_complete_rows),

@@ -3,9 +3,49 @@
 #include "outfile.h"
 
 #include <errno.h>
+#include <fcntl.h>
 #include <stdlib.h>
 #include <string.h>
+#include <sys/stat.h>
 #include <unistd.h>
+
+int pl_temp_file(char *tmpl)
+{
+    char save[4352];
+    size_t n = strlen(tmpl);
+    if (n >= sizeof save) {
+        errno = ENAMETOOLONG;
+        return -1;
+    }
+    memcpy(save, tmpl, n + 1);
+    for (int attempt = 0; attempt < 100; attempt++) {
+        memcpy(tmpl, save, n + 1);
+        int fd = mkstemp(tmpl); /* a unique name ... */
+        if (fd < 0) break;
+        close(fd);
+        unlink(tmpl); /* ... recreated exclusively with the umask's permissions */
+        fd = open(tmpl, O_WRONLY | O_CREAT | O_EXCL, 0666);
+        if (fd >= 0 || errno != EEXIST) return fd;
+    }
+    return -1;
+}
+
+int pl_temp_dir(char *tmpl)
+{
+    if (!mkdtemp(tmpl)) return -1;
+    mode_t mask = 0;
+    struct stat st;
+    /* the umask is not readable without changing it: take it from a fresh probe file */
+    char probe[4200];
+    snprintf(probe, sizeof probe, "%s/.permXXXXXX", tmpl);
+    int fd = pl_temp_file(probe);
+    if (fd >= 0) {
+        if (fstat(fd, &st) == 0) mask = (mode_t)(~st.st_mode & 0666);
+        close(fd);
+        unlink(probe);
+    }
+    return chmod(tmpl, (mode_t)(0777 & ~mask)) == 0 ? 0 : -1;
+}
 
 pl_status pl_outfile_open(pl_outfile *f, const char *path, pl_error *err)
 {
@@ -20,7 +60,7 @@ pl_status pl_outfile_open(pl_outfile *f, const char *path, pl_error *err)
         return pl_fail(err, PL_E_INVALID, "output path is too long (allowed: < %zu characters)", sizeof f->path);
     strcpy(f->path, path);
     snprintf(f->tmp, sizeof f->tmp, "%s.tmpXXXXXX", path);
-    int fd = mkstemp(f->tmp);
+    int fd = pl_temp_file(f->tmp);
     if (fd < 0)
         return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
     f->fp = fdopen(fd, "w");

@@ -12,6 +12,13 @@ typedef struct pl_outfile {
     char tmp[4160];
 } pl_outfile;
 
+/* Creates the temporary file named by tmpl (ending in XXXXXX) like mkstemp, but with the
+ * permissions of an ordinary new file (0666 less the umask) instead of mkstemp's 0600, so the
+ * renamed result reads like any other output. Returns the descriptor or -1 (errno set). */
+int pl_temp_file(char *tmpl);
+/* The same for a folder (0777 less the umask; mkdtemp's is 0700). Returns 0 or -1. */
+int pl_temp_dir(char *tmpl);
+
 /* Opens a temporary beside `path` ("-" means stdout, written directly). */
 pl_status pl_outfile_open(pl_outfile *f, const char *path, pl_error *err);
 /* Flushes, closes and renames into place; PL_E_IO if any write failed. */

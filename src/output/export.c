@@ -449,7 +449,7 @@ static pl_status write_mat(const ex_doc *d, const char *path, pl_error *err)
     char *tmp = pl_malloc(len + 16);
     if (!tmp) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
     snprintf(tmp, len + 16, "%s.tmpXXXXXX", path);
-    int fd = mkstemp(tmp);
+    int fd = pl_temp_file(tmp);
     if (fd < 0) {
         pl_status st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
         pl_free(tmp);
@@ -587,7 +587,7 @@ static pl_status write_csv(const ex_doc *d, const char *path, pl_error *err)
     if (len == 0 || len > 3900) return pl_fail(err, PL_E_INVALID, "export: bad output folder name");
     char tmp[4096], file[4200];
     snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
-    if (!mkdtemp(tmp)) return pl_fail(err, PL_E_IO, "%s: cannot create the folder: %s", path, strerror(errno));
+    if (pl_temp_dir(tmp) != 0) return pl_fail(err, PL_E_IO, "%s: cannot create the folder: %s", path, strerror(errno));
     pl_status st = PL_OK;
     FILE *names = NULL;
     for (int i = 0; i < d->n && !st; i++) {

@@ -490,7 +490,7 @@ static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *
     /* gnuplot writes a temporary beside the figure; renamed into place once it succeeded. */
     char tmp[4160];
     snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
-    int fd = mkstemp(tmp);
+    int fd = pl_temp_file(tmp);
     if (fd < 0) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
     close(fd);
     const char *tmp_name = strrchr(tmp, '/') ? strrchr(tmp, '/') + 1 : tmp;
