@@ -2,7 +2,8 @@
  * it). A measurement program, not a test: it asserts nothing.
  *
  *   pl_bench sim  --model amm|fem|fem-full --size N [--linear] [--rtol R] [--atol A]
- *                 [--t-end T] [--dt-out DT] [--rate-scale S] [--max-order Q] [--tip-out FILE]
+ *                 [--t-end T] [--dt-out DT] [--rate-scale S] [--max-order Q] [--budget S]
+ *                 [--tip-out FILE]
  *       the paper's scenario (torque pulse 0.1 N m for 0.1 s, from rest): wall time of
  *       pl_simulate (model build excluded, timed separately), steps, time per step, peak |tip|;
  *       --tip-out writes "t_s,tip_m" rows at dt_out for the comparison with the peers.
@@ -20,8 +21,18 @@
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <signal.h>
 #include <sys/resource.h>
 #include <time.h>
+#include <unistd.h>
+
+/* --budget: the run is stopped through pl_sim_options.stop when the wall time is spent. */
+static volatile int g_stop = 0;
+static void on_alarm(int sig)
+{
+    (void)sig;
+    g_stop = 1;
+}
 
 static double now(void)
 {
@@ -65,6 +76,7 @@ int main(int argc, char **argv)
     pl_sim_options so;
     pl_sim_options_default(&so);
     double fmin = 0.1, fmax = 1e4;
+    int budget = 0;
     for (int i = 2; i < argc; i++) {
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--linear")) {
@@ -79,6 +91,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--atol")) so.atol = atof(v);
         else if (!strcmp(a, "--t-end")) so.t_end = atof(v);
         else if (!strcmp(a, "--rate-scale")) so.rate_scale = atof(v);
+        else if (!strcmp(a, "--budget")) budget = atoi(v);
         else if (!strcmp(a, "--max-order")) so.max_order = atoi(v);
         else if (!strcmp(a, "--dt-out")) so.dt_out = atof(v);
         else if (!strcmp(a, "--tip-out")) tip_out = v;
@@ -118,18 +131,24 @@ int main(int argc, char **argv)
         if (tip_out && !(ts.f = fopen(tip_out, "w"))) return die(tip_out, NULL);
         if (ts.f) fprintf(ts.f, "t_s,tip_m\n");
         pl_sim_stats st;
+        if (budget > 0) {
+            so.stop = &g_stop;
+            signal(SIGALRM, on_alarm);
+            alarm((unsigned)budget);
+        }
         t0 = now();
         pl_status r = pl_simulate(s, &so, sink_tip, &ts, &st, &e);
         double wall = now() - t0;
         if (ts.f) fclose(ts.f);
-        if (r) rc = die("simulate", &e);
+        int stopped = r == PL_E_INTERRUPTED && g_stop;
+        if (r && !stopped) rc = die("simulate", &e);
         printf("{\"kind\":\"sim\",\"model\":\"%s\",\"size\":%d,\"ndof\":%d,\"linear\":%d,"
                "\"rtol\":%.3g,\"atol\":%.3g,\"build_s\":%.9g,\"wall_s\":%.9g,\"steps\":%ld,"
                "\"rhs\":%ld,\"factorizations\":%ld,\"lin_solves\":%ld,\"per_step_s\":%.9g,"
-               "\"peak_tip\":%.17g,\"t_reached\":%.17g,\"maxrss_kb\":%ld,\"ok\":%d}\n",
+               "\"peak_tip\":%.17g,\"t_reached\":%.17g,\"maxrss_kb\":%ld,\"finished\":%d,\"ok\":%d}\n",
                model, size, pl_system_ndof(s), linear, so.rtol, so.atol, build_s, wall, st.steps,
                st.rhs_evals, st.jac_evals, st.lin_solves, st.steps > 0 ? wall / (double)st.steps : 0.0,
-               st.peak_tip, st.t_reached, maxrss_kb(), r == PL_OK);
+               st.peak_tip, st.t_reached, maxrss_kb(), r == PL_OK, r == PL_OK || stopped);
         free(inputs);
         pl_signal_free(torque);
     } else {
