@@ -95,10 +95,31 @@ pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err)
     return PL_OK;
 }
 
+/* Forward and back substitution with dgbtrf's factor (its layout and pivots), written out: for
+ * the narrow bands here (k = 5) dgbtrs spends most of its time in one BLAS call per column. */
 void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs)
 {
-    LAPACKE_dgbtrs_work(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs, f->ab, 3 * f->k + 1, f->ipiv,
-                   b, f->n);
+    const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;
+    for (int c = 0; c < nrhs; c++, b += n) {
+        for (int j = 0; j < n - 1; j++) { /* L, with the row interchanges */
+            int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
+            if (l != j) {
+                double t = b[l];
+                b[l] = b[j];
+                b[j] = t;
+            }
+            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
+            double bj = b[j];
+            for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];
+        }
+        for (int j = n - 1; j >= 0; j--) { /* U, half bandwidth 2k */
+            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
+            double bj = b[j] / col[0];
+            b[j] = bj;
+            int i0 = j - kd > 0 ? j - kd : 0;
+            for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];
+        }
+    }
 }
 
 pl_status pl_zbandlu_init(pl_zbandlu *f, int n, int k, pl_error *err)
@@ -140,7 +161,25 @@ pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
 
 void pl_zbandlu_solve(const pl_zbandlu *f, double complex *b, int nrhs)
 {
-    LAPACKE_zgbtrs_work(LAPACK_COL_MAJOR, 'N', f->n, f->k, f->k, nrhs,
-                   (const lapack_complex_double *)f->ab, 3 * f->k + 1, f->ipiv,
-                   (lapack_complex_double *)b, f->n);
+    const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;
+    for (int c = 0; c < nrhs; c++, b += n) {
+        for (int j = 0; j < n - 1; j++) {
+            int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
+            if (l != j) {
+                double complex t = b[l];
+                b[l] = b[j];
+                b[j] = t;
+            }
+            const double complex *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
+            double complex bj = b[j];
+            for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];
+        }
+        for (int j = n - 1; j >= 0; j--) {
+            const double complex *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
+            double complex bj = b[j] / col[0];
+            b[j] = bj;
+            int i0 = j - kd > 0 ? j - kd : 0;
+            for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];
+        }
+    }
 }
