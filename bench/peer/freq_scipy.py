@@ -19,7 +19,8 @@ import time
 
 import numpy as np
 
-from plmodel import Model
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+from plmodel import Model  # noqa: E402
 
 
 def spread_order(n):

@@ -27,7 +27,8 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.integrate import BDF, Radau
 
-from plmodel import Model
+sys.dont_write_bytecode = True  # no __pycache__ in the source tree
+from plmodel import Model  # noqa: E402
 
 
 def main():
