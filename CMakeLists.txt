@@ -24,7 +24,7 @@ endif()
 
 include(GNUInstallDirs)
 find_package(PkgConfig REQUIRED)
-find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+find_package(SUNDIALS REQUIRED COMPONENTS cvode arkode nvecserial)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke lapack blas)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
@@ -40,7 +40,7 @@ target_include_directories(pl_objects PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
   PRIVATE ${PL_PRIVATE_INCLUDES})
 target_compile_definitions(pl_objects PRIVATE PL_VERSION_STRING="${PROJECT_VERSION}")
-target_link_libraries(pl_objects PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
+target_link_libraries(pl_objects PUBLIC SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
   PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
 
 add_library(piezolink_static STATIC $<TARGET_OBJECTS:pl_objects>)
@@ -50,7 +50,7 @@ foreach(t piezolink_static piezolink_shared)
   target_include_directories(${t} PUBLIC
     $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
     $<INSTALL_INTERFACE:${CMAKE_INSTALL_INCLUDEDIR}>)
-  target_link_libraries(${t} PRIVATE SUNDIALS::cvode SUNDIALS::nvecserial
+  target_link_libraries(${t} PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
     PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
 endforeach()
 set_target_properties(piezolink_shared PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})

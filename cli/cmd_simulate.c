@@ -1,4 +1,4 @@
-/* piezolink simulate: nonlinear time response on CVODE, streamed as CSV. */
+/* piezolink simulate: nonlinear time response on SUNDIALS (ARKODE ESDIRK or CVODE), streamed as CSV. */
 #define _XOPEN_SOURCE 700 /* realpath */
 #include "cli.h"
 
@@ -16,18 +16,19 @@ static void help(FILE *out)
     fprintf(out,
             "usage: piezolink simulate [--model amm|fem|fem-full] [--modes N | --elements N]\n"
             "         [--torque SPEC] [--voltage K=SPEC ...] [--tipforce SPEC] [--t-end T] [--dt-out DT]\n"
-            "         [--rtol R] [--atol A] [--max-order Q] [--rate-scale S] [--method bdf|adams]\n"
+            "         [--rtol R] [--atol A] [--max-order Q] [--rate-scale S] [--method esdirk|bdf|adams]\n"
             "         [--linear] [--theta0 RAD] [--omega0 RAD_S]\n"
             "         [--mode-init K=TIP_M] [--tip-static F_N] [--damping-beta S] [--damping-zeta Z\n"
             "         --damping-modes N] [--controller pd:KP,KD,THETA_REF[,KSTRAIN]] [--field-points K]\n"
             "         [--summary] [--json] [-o FILE] [--plot FILE.png|.svg|.pdf] [-c FILE]\n"
             "         [--set SECTION.KEY=VALUE ...]\n"
-            "Integrates M(q) q'' + g(q, q') + D q' + K q = B u from t = 0 (BDF + structured Newton by\n"
-            "default). Defaults: the paper's Figs. 4/5 scenario: --model amm --modes 4 (fem: 8\n"
-            "elements), --torque pulse:0.1,0.1, no voltage, --t-end 2, --dt-out 0.001, --rtol 1e-8,\n"
-            "--atol 1e-10 (m, rad; rates: atol * rate-scale, 1e3 1/s), BDF order <= 2 for the FEM\n"
-            "(A-stable: its undamped high modes would make orders 3-5 unstable) and <= 5 for the AMM,\n"
-            "from rest, no damping.\n"
+            "Integrates M(q) q'' + g(q, q') + D q' + K q = B u from t = 0 (L-stable 4th-order ESDIRK +\n"
+            "structured Newton by default; bdf: CVODE BDF, adams: non-stiff AMM only). Defaults: the\n"
+            "paper's Figs. 4/5 scenario: --model amm --modes 4 (fem: 8 elements), --torque\n"
+            "pulse:0.1,0.1, no voltage, --t-end 2, --dt-out 0.001, --rtol 1e-8, --atol 1e-10 (m, rad;\n"
+            "rates: atol * rate-scale, 1e3 1/s), from rest, no damping. --max-order (bdf, adams only):\n"
+            "BDF order <= 2 for the FEM (A-stable: its undamped high modes make orders 3-5 unstable),\n"
+            "<= 5 for the AMM; Adams <= 12.\n"
             "SPEC: 0 | pulse:AMP,DURATION | step:AMP[,T0] | sine:AMP,FREQ_HZ[,PHASE_rad] |\n"
             "      chirp:AMP,F0,F1,DURATION | table:FILE.csv (rows t_s,value, piecewise linear)\n"
             "--voltage K=SPEC: voltage (V) on patch K (1-based); --tipforce: transverse force (N) at x = L.\n"
@@ -211,7 +212,8 @@ int cmd_simulate(int argc, char **argv)
         case OPT_METHOD:
             if (!strcmp(optarg, "bdf")) o.method = PL_SIM_BDF;
             else if (!strcmp(optarg, "adams")) o.method = PL_SIM_ADAMS;
-            else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: bdf, adams)", optarg);
+            else if (!strcmp(optarg, "esdirk")) o.method = PL_SIM_ESDIRK;
+            else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams)", optarg);
             break;
         case OPT_LINEAR: o.linear = 1; break;
         case OPT_THETA0: if (cli_parse_double("--theta0", optarg, -1e6, 1e6, &theta0)) return CLI_USAGE; break;

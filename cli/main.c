@@ -5,7 +5,7 @@
 
 static const cli_command commands[] = {
     {"params", "print the parameters and every derived quantity", cmd_params},
-    {"simulate", "nonlinear time response on CVODE (Figs. 4 and 5), CSV", cmd_simulate},
+    {"simulate", "nonlinear time response (Figs. 4 and 5), CSV", cmd_simulate},
     {"modes", "natural frequencies of the linearized model (AMM, FEM, exact PDE)", cmd_modes},
     {"eig", "eigenvalues of the FEM stiffness K and K_red (Tables 2 and 3)", cmd_eig},
     {"bode", "frequency response of the linearized model (CSV, JSON)", cmd_bode},

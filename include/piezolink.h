@@ -295,7 +295,8 @@ typedef int (*pl_control_fn)(double t, const double *q, const double *qdot, cons
 
 typedef enum pl_sim_method {
     PL_SIM_BDF = 0,  /* BDF with Newton iterations on the structured Newton matrix (stiff) */
-    PL_SIM_ADAMS = 1 /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
+    PL_SIM_ADAMS = 1, /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
+    PL_SIM_ESDIRK = 2 /* ARKODE's L-stable 5th-order ESDIRK (7 stages), same Newton matrix */
 } pl_sim_method;
 
 typedef struct pl_sim_options {
@@ -304,8 +305,9 @@ typedef struct pl_sim_options {
     double rtol, atol;   /* integrator tolerances (atol in m and rad; scaled by h_L/beta_L for
                             the electrical coordinates of the full FEM) */
     double rate_scale;   /* 1/s: the rates' absolute tolerance is atol * rate_scale (0: 1e3) */
-    int max_order;       /* largest BDF order (1-5; 0: 2 for the FEM, whose undamped high modes
-                            make orders 3-5 unstable, and 5 for the AMM); Adams: 1-12 (0: 12) */
+    int max_order;       /* BDF: largest order (1-5; 0: 2 for the FEM, whose undamped high modes
+                            make orders 3-5 unstable, and 5 for the AMM); Adams: 1-12 (0: 12);
+                            ESDIRK: must be 0 (one fixed method) */
     pl_sim_method method;
     int linear;          /* 1: integrate the linearized system (no centripetal terms) */
     const pl_signal *const *inputs; /* ninputs signals (NULL entries mean 0); may be NULL */
@@ -318,7 +320,8 @@ typedef struct pl_sim_options {
     volatile int *stop;  /* set to nonzero (from a signal handler) to stop the run */
 } pl_sim_options;
 
-void pl_sim_options_default(pl_sim_options *o); /* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, BDF */
+/* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, ESDIRK */
+void pl_sim_options_default(pl_sim_options *o);
 
 /* One output row, handed to the sink as soon as it is computed. */
 typedef struct pl_sim_row {

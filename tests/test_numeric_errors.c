@@ -134,7 +134,7 @@ static void integrator_too_much_work(void **state)
     assert_int_equal(e.status, PL_E_SOLVER);
     double t = message_time(e.message);
     assert_true(t > 0.0 && t < o.dt_out); /* where it stopped: inside the first interval */
-    assert_non_null(strstr(e.message, "CV_TOO_MUCH_WORK"));
+    assert_non_null(strstr(e.message, "TOO_MUCH_WORK")); /* ARK_ or CV_, by the integrator */
     pl_signal_free(tau);
     pl_system_free(s);
 }

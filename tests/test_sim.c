@@ -380,22 +380,28 @@ static void damping(void **state)
     pl_system_free(s);
 }
 
-/* Damped reduced FEM: Woodbury path of the Newton solver and beta K_red; the energy decays
- * monotonically after the pulse, and the rigid rotation keeps its momentum (never damped). */
-static void damped_fem(void **state)
+/* Damped reduced FEM: Woodbury path of the Newton solver and beta K_red; the energy decays after
+ * the pulse, and the rigid rotation keeps its momentum (never damped). BDF2 is G-stable, so its
+ * energy decays monotonically to round-off; the ESDIRK is A-stable but not algebraically stable:
+ * its energy may rise by the local error (rtol) from one row to the next, no more. */
+static void damped_fem_one(pl_sim_method method, double rise)
 {
-    (void)state;
     pl_system *s = build(PL_MODEL_FEM, 8, 0);
     pl_error e = {0};
     assert_int_equal(pl_system_set_damping(s, 1e-4, 0.05, 3, &e), PL_OK);
     pl_sim_options o;
     pl_sim_options_default(&o);
+    o.method = method;
     o.rtol = 1e-9;
     o.atol = 1e-12;
     series r;
     pl_sim_stats st;
     assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
-    for (int k = 101; k < r.n; k++) assert_true(r.energy[k] <= r.energy[k - 1] * (1.0 + 1e-12));
+    double worst = 0.0;
+    for (int k = 101; k < r.n; k++) worst = fmax(worst, r.energy[k] / r.energy[k - 1] - 1.0);
+    print_message("damped FEM (%s): largest energy rise per row %.3g (allowed %.3g)\n",
+                  method == PL_SIM_BDF ? "bdf" : "esdirk", worst, rise);
+    assert_true(worst <= rise);
     /* the momentum of theta, p = (M(q) q')_theta, obeys p' = tau (D never acts on the rigid
      * rotation): p = tau T after the pulse; M0 only (the hub term phi is ~3e-5 of J here) */
     int n = pl_system_ndof(s);
@@ -408,6 +414,13 @@ static void damped_fem(void **state)
     assert_true(r.energy[r.n - 1] < r.energy[100]);
     series_free(&r);
     pl_system_free(s);
+}
+
+static void damped_fem(void **state)
+{
+    (void)state;
+    damped_fem_one(PL_SIM_BDF, 1e-12);
+    damped_fem_one(PL_SIM_ESDIRK, 1e-8);
 }
 
 /* Static shape under a tip force, hub pinned: F L^3 / (3 EI) for h12 = 0 (cubic Hermite
@@ -431,6 +444,66 @@ static void static_shape(void **state)
     assert_rel(y[PL_OUT_TIP], 0.02 * pow(p.length, 3) / (3.0 * d.c_L), 1e-10);
     free(q);
     free(u);
+    pl_system_free(s);
+}
+
+/* Global accuracy of the integrators on the paper's scenario (linearized reduced FEM, N = 10,
+ * 2 s, rtol 1e-8): each against an ESDIRK run at rtol 1e-12 / atol 1e-14. The 4th-order ESDIRK
+ * keeps its global error near 1e-6 of the peak; BDF2's grows to ~1e-4 over the 36 periods of
+ * the first mode (the reason ESDIRK is the default), and it must converge as rtol shrinks. */
+static double tip_error(const series *a, const series *ref)
+{
+    assert_int_equal(a->n, ref->n);
+    double d = 0.0, pk = 0.0;
+    for (int k = 0; k < a->n; k++) {
+        d = fmax(d, fabs(a->tip[k] - ref->tip[k]));
+        pk = fmax(pk, fabs(ref->tip[k]));
+    }
+    return d / pk;
+}
+
+static void integrator_accuracy(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_FEM, 10, 0);
+    pl_error e = {0};
+    pl_sim_stats st;
+    pl_sim_options o;
+    series ref, r;
+    pl_sim_options_default(&o);
+    o.linear = 1;
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &ref, &st, &e), PL_OK);
+    struct { pl_sim_method m; double rtol, atol, limit; const char *name; } cases[] = {
+        {PL_SIM_ESDIRK, 1e-8, 1e-10, 1e-5, "esdirk"},
+        {PL_SIM_ESDIRK, 1e-10, 1e-12, 1e-7, "esdirk"},
+        {PL_SIM_BDF, 1e-8, 1e-10, 3e-4, "bdf"},
+        {PL_SIM_BDF, 1e-10, 1e-12, 3e-6, "bdf"},
+    };
+    long steps_esdirk = 0, steps_bdf = 0;
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        pl_sim_options_default(&o);
+        o.linear = 1;
+        o.method = cases[i].m;
+        o.rtol = cases[i].rtol;
+        o.atol = cases[i].atol;
+        assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
+        double err = tip_error(&r, &ref);
+        print_message("%s rtol %g: %ld steps, error %.3g of the peak (allowed %g)\n", cases[i].name,
+                      cases[i].rtol, st.steps, err, cases[i].limit);
+        assert_true(err <= cases[i].limit);
+        if (i == 0) steps_esdirk = st.steps;
+        if (i == 2) steps_bdf = st.steps;
+        series_free(&r);
+    }
+    assert_true(steps_esdirk < steps_bdf); /* more accurate and fewer steps */
+    /* max_order belongs to the multistep methods */
+    pl_sim_options_default(&o);
+    o.max_order = 3;
+    assert_int_equal(pl_simulate(s, &o, NULL, NULL, NULL, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "max_order = 3"));
+    series_free(&ref);
     pl_system_free(s);
 }
 
@@ -597,7 +670,7 @@ int main(void)
         cmocka_unit_test(linear_limit),   cmocka_unit_test(energy_balance), cmocka_unit_test(full_vs_reduced),
         cmocka_unit_test(amm_vs_fem),     cmocka_unit_test(unstable_stops), cmocka_unit_test(closed_loop),
         cmocka_unit_test(damping),        cmocka_unit_test(damped_fem),     cmocka_unit_test(static_shape),
-        cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
+        cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(integrator_accuracy), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -125,7 +125,7 @@ static pl_status sim_figure(pl_report *r, const char *name, const char *title, s
 pl_status pl_report_fig45(pl_report *r, pl_error *err)
 {
     pl_sim_options so;
-    pl_sim_options_default(&so); /* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, BDF */
+    pl_sim_options_default(&so); /* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, ESDIRK */
     if (r->quick) {
         so.dt_out = 2e-3;
         so.rtol = 1e-6;
@@ -172,7 +172,7 @@ pl_status pl_report_fig45(pl_report *r, pl_error *err)
         pl_sbuf *h = &r->html;
         pl_sb_printf(h, "<h2 id=\"fig4\">Fig. 4: tip deflection with different numbers of assumed modes</h2>\n");
         pl_sb_printf(h, "<p>No voltage; a torque of 0.1 N m on the hub for 0.1 s, from rest; the nonlinear equations "
-                        "of motion (eq. 76) integrated by CVODE (BDF, rtol %g, atol %g), rows every %g s over %g s.</p>\n",
+                        "of motion (eq. 76) integrated by ARKODE (L-stable 4th-order ESDIRK, rtol %g, atol %g), rows every %g s over %g s.</p>\n",
                      so.rtol, so.atol, so.dt_out, so.t_end);
         pl_report_html_figure(r, "fig4.png", "Fig. 4: tip deflection w(L, t) of the AMM with 1, 2, 3 and 4 modes. The "
                                              "responses close up as modes are added (the paper's observation).", 1000, 700);

@@ -1,5 +1,5 @@
-/* Nonlinear time simulation of the common system on SUNDIALS CVODE (BDF + Newton, or Adams +
- * fixed point). The state is x = [z_d; z_d'] with z_d the dynamic solver coordinates (system.h):
+/* Nonlinear time simulation of the common system on SUNDIALS (sim_integrator.c: ARKODE ESDIRK
+ * or CVODE BDF with Newton iterations, or CVODE Adams with fixed-point iterations). The state is x = [z_d; z_d'] with z_d the dynamic solver coordinates (system.h):
  * the condensed electrical coordinates of the reduced FEM are solved for inside the right-hand
  * side, never integrated. The Newton matrix I - gamma J, J ~ [[0, I], [-M^-1 K, -M^-1 D]], is
  * solved exactly by one band solve with M + gamma D + gamma^2 K (sim_linsol), so a step costs
@@ -14,7 +14,6 @@
 #include <stdlib.h>
 #include <string.h>
 #include <sundials/sundials_context.h>
-#include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 #include <time.h>
 
 void pl_sim_options_default(pl_sim_options *o)
@@ -25,7 +24,7 @@ void pl_sim_options_default(pl_sim_options *o)
     o->rtol = 1e-8;
     o->atol = 1e-10;
     o->rate_scale = 1e3;
-    o->method = PL_SIM_BDF;
+    o->method = PL_SIM_ESDIRK;
 }
 
 static double now_seconds(void)
@@ -227,11 +226,16 @@ static pl_status check_options(const pl_system *s, const pl_sim_options *o, pl_e
         return pl_fail(err, PL_E_INVALID, "rtol = %g: out of range (allowed: 0 < rtol < 1)", o->rtol);
     if (!(o->atol > 0.0 && isfinite(o->atol)))
         return pl_fail(err, PL_E_INVALID, "atol = %g: out of range (allowed: > 0, finite)", o->atol);
-    if (o->method != PL_SIM_BDF && o->method != PL_SIM_ADAMS)
-        return pl_fail(err, PL_E_INVALID, "method = %d: unknown (allowed: bdf, adams)", (int)o->method);
+    if (o->method != PL_SIM_BDF && o->method != PL_SIM_ADAMS && o->method != PL_SIM_ESDIRK)
+        return pl_fail(err, PL_E_INVALID, "method = %d: unknown (allowed: bdf, adams, esdirk)",
+                       (int)o->method);
     if (o->field_points < 0 || o->field_points > 100000)
         return pl_fail(err, PL_E_INVALID, "field_points = %d: out of range (allowed: 0 to 100000)",
                        o->field_points);
+    if (o->method == PL_SIM_ESDIRK && o->max_order != 0)
+        return pl_fail(err, PL_E_INVALID,
+                       "max_order = %d: applies to the bdf and adams methods only (allowed with esdirk: 0)",
+                       o->max_order);
     if (o->max_order < 0 || o->max_order > (o->method == PL_SIM_ADAMS ? 12 : 5))
         return pl_fail(err, PL_E_INVALID, "max_order = %d: out of range (allowed: 0 = automatic, 1 to %d)",
                        o->max_order, o->method == PL_SIM_ADAMS ? 12 : 5);
@@ -268,8 +272,7 @@ static void fill_atol(const pl_sim_ctx *c, double atol, double rate_scale, doubl
 
 static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error *err)
 {
-    sunrealtype tc = 0.0;
-    if (c->cvode) CVodeGetCurrentTime(c->cvode, &tc);
+    double tc = pl_integ_time(c);
     if (c->fail_stop)
         return pl_fail(err, PL_E_INTERRUPTED, "interrupted at t = %.9g s", c->fail_t);
     if (c->fail_ctrl)
@@ -281,26 +284,28 @@ static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error 
     if (c->fail_lu)
         return pl_fail(err, PL_E_SOLVER, "the Newton matrix is singular at t = %.9g s: %s", (double)tc,
                        c->lu_msg);
-    char *name = CVodeGetReturnFlagName(flag);
-    pl_status st = pl_fail(err, PL_E_SOLVER, "%s failed at t = %.9g s (%s%s%s)", what, (double)tc,
-                           name ? name : "CVODE error", c->cvode_msg[0] ? ": " : "", c->cvode_msg);
-    free(name);
-    return st;
+    char name[64];
+    if (flag == -100) return pl_fail(err, PL_E_NOMEM, "out of memory for the integrator (%s)", what);
+    pl_integ_flag_name(c, flag, name, sizeof name);
+    return pl_fail(err, PL_E_SOLVER, "%s failed at t = %.9g s (%s%s%s)", what, tc, name,
+                   c->cvode_msg[0] ? ": " : "", c->cvode_msg);
 }
 
-/* Adds CVODE's counters of the current segment to the totals (they restart at CVodeReInit). */
+/* Adds the integrator's counters of the current segment to the totals (they restart at a
+ * re-initialization). */
 static void collect_counters(pl_sim_ctx *c)
 {
-    long v = 0;
-    if (CVodeGetNumSteps(c->cvode, &v) == CV_SUCCESS) c->stats->steps += v;
-    if (CVodeGetNumNonlinSolvIters(c->cvode, &v) == CV_SUCCESS) c->stats->nonlin_iters += v;
-    if (CVodeGetNumErrTestFails(c->cvode, &v) == CV_SUCCESS) c->stats->err_test_fails += v;
+    long steps, iters, fails;
+    pl_integ_counters(c, &steps, &iters, &fails);
+    c->stats->steps += steps;
+    c->stats->nonlin_iters += iters;
+    c->stats->err_test_fails += fails;
     c->conv_fails_seen = 0;
 }
 
 static void ctx_free(pl_sim_ctx *c)
 {
-    if (c->cvode) CVodeFree(&c->cvode);
+    pl_integ_free(c);
     if (c->ls) SUNLinSolFreeEmpty(c->ls);
     if (c->nls) SUNNonlinSolFree(c->nls);
     if (c->x) N_VDestroy(c->x);
@@ -395,13 +400,6 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
     }
     fill_atol(&c, o->atol, o->rate_scale > 0.0 ? o->rate_scale : 1e3, N_VGetArrayPointer(c.av));
 
-    c.cvode = CVodeCreate(o->method == PL_SIM_ADAMS ? CV_ADAMS : CV_BDF, c.sunctx);
-    if (!c.cvode) {
-        pl_free(breaks);
-        ctx_free(&c);
-        return pl_fail(err, PL_E_NOMEM, "CVODE could not be created");
-    }
-    CVodeSetErrHandlerFn(c.cvode, err_handler, &c);
     c.seg_mid = 0.5 * breaks[0];
 #define PL_CV(call, what)                                        \
     do {                                                         \
@@ -411,34 +409,15 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
             goto done;                                           \
         }                                                        \
     } while (0)
-    PL_CV(CVodeInit(c.cvode, rhs, 0.0, c.x), "CVodeInit");
-    PL_CV(CVodeSetUserData(c.cvode, &c), "CVodeSetUserData");
-    PL_CV(CVodeSVtolerances(c.cvode, o->rtol, c.av), "CVodeSVtolerances");
-    PL_CV(CVodeSetMaxNumSteps(c.cvode, o->max_steps > 0 ? o->max_steps : 100000), "CVodeSetMaxNumSteps");
-    PL_CV(CVodeSetMaxHnilWarns(c.cvode, -1), "CVodeSetMaxHnilWarns");
-    /* BDF orders 3-5 are unstable near the imaginary axis, where the undamped high modes of
-     * a fine FEM mesh sit: they would hold the step to h ~ 1/omega_max. Orders 1-2 are A-stable. */
     {
+        /* BDF orders 3-5 are unstable near the imaginary axis, where the undamped high modes
+         * of a fine FEM mesh sit: they would hold the step to h ~ 1/omega_max. Orders 1-2 are
+         * A-stable. */
         int fem = s->opt.kind != PL_MODEL_AMM;
         int qmax = o->max_order > 0 ? o->max_order : (o->method == PL_SIM_ADAMS ? 12 : (fem ? 2 : 5));
-        PL_CV(CVodeSetMaxOrd(c.cvode, qmax), "CVodeSetMaxOrd");
-    }
-
-    PL_CV(CVodeRootInit(c.cvode, 1, tip_rate_root), "CVodeRootInit");
-    if (o->method == PL_SIM_ADAMS) {
-        c.nls = SUNNonlinSol_FixedPoint(c.x, 0, c.sunctx);
-        if (!c.nls) {
-            st = pl_fail(err, PL_E_NOMEM, "the fixed-point solver could not be created");
-            goto done;
-        }
-        PL_CV(CVodeSetNonlinearSolver(c.cvode, c.nls), "CVodeSetNonlinearSolver");
-    } else {
-        c.ls = pl_sim_linsol_new(&c);
-        if (!c.ls) {
-            st = pl_fail(err, PL_E_NOMEM, "the linear solver could not be created");
-            goto done;
-        }
-        PL_CV(CVodeSetLinearSolver(c.cvode, c.ls, NULL), "CVodeSetLinearSolver");
+        PL_CV(pl_integ_create(&c, rhs, tip_rate_root, err_handler, c.av, qmax,
+                              o->max_steps > 0 ? o->max_steps : 100000),
+              "the integrator set-up");
     }
 
     st = emit_row(&c, 0.0, xv, sink, sink_user, err);
@@ -454,26 +433,26 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
             c.seg_mid = 0.5 * (t + b);
             if (seg > 0) {
                 collect_counters(&c);
-                PL_CV(CVodeReInit(c.cvode, t, c.x), "CVodeReInit");
+                PL_CV(pl_integ_reinit(&c, t, rhs), "the restart at an input break");
             }
-            PL_CV(CVodeSetStopTime(c.cvode, b), "CVodeSetStopTime");
+            PL_CV(pl_integ_set_stop(&c, b), "the stop time");
             for (;;) {
                 double tk = kout <= n_out ? (double)kout * o->dt_out : o->t_end;
                 int row = 1;
                 if (tk > b + tol_b) tk = b, row = 0; /* reach the break, no row there */
                 else if (tk >= b - tol_b) tk = b;
-                sunrealtype tret = t;
+                double tret = t;
                 while (tret < tk) {
                     if (o->stop && *o->stop) {
                         st = pl_fail(err, PL_E_INTERRUPTED, "interrupted at t = %.9g s", (double)tret);
                         goto done;
                     }
-                    flag = CVode(c.cvode, tk, c.x, &tret, CV_NORMAL);
+                    flag = pl_integ_advance(&c, tk, &tret);
                     if (flag < 0) {
                         st = cvode_fail(&c, flag, "the integrator", err);
                         goto done;
                     }
-                    if (flag == CV_ROOT_RETURN) {
+                    if (flag == 2) {
                         double tip, rate;
                         tip_of(&c, xv, &tip, &rate);
                         if (first_root && tret > 0.0) {
@@ -483,7 +462,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
                         }
                         track_peak(&c, tret, tip);
                     }
-                    if (flag == CV_TSTOP_RETURN) tret = tk; /* exactly at the break */
+                    if (flag == 1) tret = tk; /* exactly at the break */
                 }
                 t = tk;
                 if (row) {
@@ -498,7 +477,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
     }
     st = PL_OK;
 done:
-    if (c.cvode) collect_counters(&c);
+    if (c.integ) collect_counters(&c);
     stats->rhs_evals = c.n_rhs;
     stats->jac_evals = c.n_factor;
     stats->lin_solves = c.n_solve;

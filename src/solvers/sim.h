@@ -5,6 +5,7 @@
 #include "input_signal.h"
 #include "system.h"
 
+#include <cvode/cvode.h>
 #include <sundials/sundials_linearsolver.h>
 #include <sundials/sundials_nonlinearsolver.h>
 #include <sundials/sundials_nvector.h>
@@ -30,13 +31,13 @@ typedef struct pl_sim_ctx {
 
     /* SUNDIALS objects */
     SUNContext sunctx;
-    void *cvode;
+    void *integ;           /* CVODE or ARKStep memory (sim_integrator.c) */
     N_Vector x, av;
     SUNLinearSolver ls;
     SUNNonlinearSolver nls;
 
     /* structured Newton solver (sim_linsol.c) */
-    pl_bandlu lu;          /* S = M(phi_f) + gamma_f D + gamma_f^2 K, condensation built in */
+    pl_bandlu lu;        /* S = M(phi_f) + gamma_f D + gamma_f^2 K, condensation built in */
     int have_lu;
     double gamma_f, phi_f; /* gamma and hub term of the current factor */
     long conv_fails_seen;
@@ -49,5 +50,19 @@ pl_status pl_sim_linsol_alloc(pl_sim_ctx *c, pl_error *err);
 void pl_sim_linsol_free(pl_sim_ctx *c);
 /* The matrix-embedded SUNLinearSolver that solves with I - gamma J through one band solve. */
 SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c);
+
+/* The integrator (sim_integrator.c): CVODE for BDF/Adams, ARKStep for ESDIRK. Flags are the
+ * packages' own (0 success, 1 stop time reached, 2 root, < 0 failure; -100 out of memory). */
+int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh, N_Vector atol,
+                    int max_order, long max_steps);
+void pl_integ_free(pl_sim_ctx *c);
+int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs);
+int pl_integ_set_stop(pl_sim_ctx *c, double t);
+int pl_integ_advance(pl_sim_ctx *c, double tout, double *tret);
+double pl_integ_time(const pl_sim_ctx *c);
+int pl_integ_gamma(const pl_sim_ctx *c, double *gamma);
+long pl_integ_conv_fails(const pl_sim_ctx *c);
+void pl_integ_counters(const pl_sim_ctx *c, long *steps, long *nonlin_iters, long *err_fails);
+void pl_integ_flag_name(const pl_sim_ctx *c, int flag, char *buf, size_t len);
 
 #endif

@@ -16,7 +16,6 @@
  * stale gamma. */
 #include "sim.h"
 
-#include <cvode/cvode.h>
 #include <lapacke.h>
 #include <math.h>
 #include <string.h>
@@ -96,12 +95,13 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
     pl_sim_ctx *c = S->content;
     const pl_system *s = c->s;
     int nd = c->nd, nz = c->nz, nr = s->nr;
-    sunrealtype gamma = 0.0;
-    if (CVodeGetCurrentGamma(c->cvode, &gamma) != CV_SUCCESS || !(gamma > 0.0)) return SUNLS_ILL_INPUT;
-    long fails = 0;
-    CVodeGetNumNonlinSolvConvFails(c->cvode, &fails);
+    double gamma = 0.0;
+    if (pl_integ_gamma(c, &gamma) != 0 || !(gamma > 0.0)) return SUNLS_ILL_INPUT;
+    long fails = pl_integ_conv_fails(c);
     double hub = PL_BAND_AT(&s->M0, s->hub, s->hub);
-    int stale = !c->have_lu || fabs(gamma / c->gamma_f - 1.0) > 0.3 || fails > c->conv_fails_seen ||
+    /* ESDIRK: exact factor (one per step, shared by the stages); BDF: CVODE's 30% rule */
+    double tol_g = c->o->method == PL_SIM_ESDIRK ? 1e-12 : 0.3;
+    int stale = !c->have_lu || fabs(gamma / c->gamma_f - 1.0) > tol_g || fails > c->conv_fails_seen ||
                 fabs(c->phi_last - c->phi_f) > 0.01 * hub;
     c->conv_fails_seen = fails;
     if (stale) {
