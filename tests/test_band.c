@@ -1,4 +1,5 @@
-/* Band storage and factors: products and solves against dense LAPACK on random band systems. */
+/* Band storage and factors: symmetric band products, Cholesky, real and complex LU solves
+ * against dense LAPACK on random band systems. */
 #include "support.h"
 #include "band.h"
 
@@ -13,17 +14,73 @@ static double rnd(unsigned *s)
     return ((*s >> 8) & 0xffff) / 32768.0 - 1.0;
 }
 
-/* A random band matrix (not diagonally dominant, so that pivoting is exercised). */
-static void fill(pl_band *a, double *dense, unsigned *seed)
+/* A random general band matrix in the LU factor's layout (not diagonally dominant, so that
+ * pivoting is exercised), and its dense copy. */
+static void fill_lu(pl_bandlu *f, double *dense, unsigned *seed)
 {
-    int n = a->n, k = a->k;
+    int n = f->n, k = f->k;
     memset(dense, 0, sizeof(double) * (size_t)n * (size_t)n);
     for (int j = 0; j < n; j++)
         for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < n; i++) {
             double v = rnd(seed);
-            PL_BAND_AT(a, i, j) = v;
+            PL_BANDLU_AT(f, i, j) = v;
             dense[(size_t)i + (size_t)n * (size_t)j] = v;
         }
+}
+
+/* A random symmetric band matrix (lower triangle written, PL_BAND_AT of the upper must read it
+ * back), shifted by `shift` on the diagonal, and its dense copy. */
+static void fill_sym(pl_band *a, double *dense, double shift, unsigned *seed)
+{
+    int n = a->n, k = a->k;
+    memset(dense, 0, sizeof(double) * (size_t)n * (size_t)n);
+    for (int j = 0; j < n; j++)
+        for (int i = j; i <= j + k && i < n; i++) {
+            double v = rnd(seed) + (i == j ? shift : 0.0);
+            PL_BAND_AT(a, i, j) = v;
+            dense[(size_t)i + (size_t)n * (size_t)j] = dense[(size_t)j + (size_t)n * (size_t)i] = v;
+        }
+}
+
+static void symmetric_products_match_dense(void **state)
+{
+    (void)state;
+    unsigned seed = 3;
+    int sizes[][2] = {{1, 0}, {2, 1}, {7, 5}, {40, 5}, {33, 32}};
+    for (size_t c = 0; c < sizeof sizes / sizeof sizes[0]; c++) {
+        int n = sizes[c][0], k = sizes[c][1];
+        pl_band a;
+        assert_int_equal(pl_band_init(&a, n, k, NULL), PL_OK);
+        assert_int_equal((int)pl_band_size(&a), (k + 1) * n);
+        double *dense = malloc(sizeof(double) * (size_t)n * (size_t)n), *x = malloc(sizeof(double) * (size_t)n),
+               *y = malloc(sizeof(double) * (size_t)n), *ax = malloc(sizeof(double) * (size_t)n);
+        fill_sym(&a, dense, 0.0, &seed);
+        for (int i = 0; i < n; i++) x[i] = rnd(&seed), y[i] = rnd(&seed);
+        for (int i = 0; i < n; i++)
+            for (int j = 0; j < n; j++) {
+                double d = dense[(size_t)i + (size_t)n * (size_t)j];
+                assert_true(pl_band_get(&a, i, j) == d); /* both triangles, 0 outside */
+            }
+        /* assembly of both triangles adds once */
+        if (n > 1) {
+            double before = PL_BAND_AT(&a, 1, 0);
+            pl_band_add(&a, 1, 0, 0.5);
+            pl_band_add(&a, 0, 1, 0.5);
+            assert_true(PL_BAND_AT(&a, 0, 1) == before + 0.5);
+            PL_BAND_AT(&a, 1, 0) = before;
+        }
+        pl_band_gemv(&a, x, ax);
+        double xay = 0.0;
+        for (int i = 0; i < n; i++) {
+            double s = 0.0;
+            for (int j = 0; j < n; j++) s += dense[(size_t)i + (size_t)n * (size_t)j] * x[j];
+            assert_rel_floor(ax[i], s, 1e-13, 1.0);
+            xay += y[i] * s;
+        }
+        assert_rel_floor(pl_band_dot(&a, y, x), xay, 1e-13, 1.0);
+        free(dense), free(x), free(y), free(ax);
+        pl_band_free(&a);
+    }
 }
 
 static void real_solve_matches_dense(void **state)
@@ -33,33 +90,60 @@ static void real_solve_matches_dense(void **state)
     int sizes[][2] = {{1, 0}, {2, 1}, {7, 5}, {40, 5}, {60, 3}, {33, 32}};
     for (size_t c = 0; c < sizeof sizes / sizeof sizes[0]; c++) {
         int n = sizes[c][0], k = sizes[c][1];
-        pl_band a;
         pl_bandlu lu;
-        assert_int_equal(pl_band_init(&a, n, k, NULL), PL_OK);
         assert_int_equal(pl_bandlu_init(&lu, n, k, NULL), PL_OK);
         double *dense = malloc(sizeof(double) * (size_t)n * (size_t)n), *x = malloc(sizeof(double) * 2 * (size_t)n),
-               *y = malloc(sizeof(double) * 2 * (size_t)n), *ax = malloc(sizeof(double) * (size_t)n);
+               *y = malloc(sizeof(double) * 2 * (size_t)n);
         int *piv = malloc(sizeof(int) * (size_t)n);
-        fill(&a, dense, &seed);
+        fill_lu(&lu, dense, &seed);
         for (int i = 0; i < 2 * n; i++) x[i] = y[i] = rnd(&seed);
-        /* product against the dense one */
-        pl_band_gemv(&a, x, ax);
-        for (int i = 0; i < n; i++) {
-            double s = 0.0;
-            for (int j = 0; j < n; j++) s += dense[(size_t)i + (size_t)n * (size_t)j] * x[j];
-            assert_rel_floor(ax[i], s, 1e-13, 1.0);
-        }
-        for (int j = 0; j < n; j++)
-            for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < n; i++)
-                PL_BANDLU_AT(&lu, i, j) = PL_BAND_AT(&a, i, j);
         assert_int_equal(pl_bandlu_factor(&lu, NULL), PL_OK);
         pl_bandlu_solve(&lu, x, 2); /* two right-hand sides */
         assert_int_equal(LAPACKE_dgesv(LAPACK_COL_MAJOR, n, 2, dense, n, piv, y, n), 0);
         for (int i = 0; i < 2 * n; i++) assert_rel_floor(x[i], y[i], 1e-9, 1.0);
-        free(dense), free(x), free(y), free(ax), free(piv);
-        pl_band_free(&a);
+        free(dense), free(x), free(y), free(piv);
         pl_bandlu_free(&lu);
     }
+}
+
+/* Band Cholesky against dense LAPACK (dposv) on random positive definite band systems; a
+ * matrix that is not positive definite is reported. */
+static void cholesky_solve_matches_dense(void **state)
+{
+    (void)state;
+    unsigned seed = 5;
+    int sizes[][2] = {{1, 0}, {2, 1}, {7, 5}, {40, 5}, {300, 5}, {60, 3}, {33, 32}};
+    for (size_t c = 0; c < sizeof sizes / sizeof sizes[0]; c++) {
+        int n = sizes[c][0], k = sizes[c][1];
+        pl_band a;
+        pl_bandchol f;
+        assert_int_equal(pl_band_init(&a, n, k, NULL), PL_OK);
+        assert_int_equal(pl_bandchol_init(&f, n, k, NULL), PL_OK);
+        double *dense = malloc(sizeof(double) * (size_t)n * (size_t)n), *x = malloc(sizeof(double) * 3 * (size_t)n),
+               *y = malloc(sizeof(double) * 3 * (size_t)n);
+        /* diagonal shift 2k + 1.5 > the off-diagonal row sums: positive definite, yet not by far */
+        fill_sym(&a, dense, 2.0 * k + 1.5, &seed);
+        memcpy(f.ab, a.a, sizeof(double) * pl_band_size(&a)); /* the same layout */
+        for (int i = 0; i < 3 * n; i++) x[i] = y[i] = rnd(&seed);
+        assert_int_equal(pl_bandchol_factor(&f, NULL), PL_OK);
+        pl_bandchol_solve(&f, x, 3);
+        assert_int_equal(LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', n, 3, dense, n, y, n), 0);
+        for (int i = 0; i < 3 * n; i++) assert_rel_floor(x[i], y[i], 1e-12, 1.0);
+        free(dense), free(x), free(y);
+        pl_band_free(&a);
+        pl_bandchol_free(&f);
+    }
+    pl_bandchol f;
+    assert_int_equal(pl_bandchol_init(&f, 3, 1, NULL), PL_OK);
+    memset(f.ab, 0, sizeof(double) * 6);
+    PL_BANDCHOL_AT(&f, 0, 0) = 1.0;
+    PL_BANDCHOL_AT(&f, 1, 0) = 2.0; /* minor 2: 1 - 4 < 0 */
+    PL_BANDCHOL_AT(&f, 1, 1) = 1.0;
+    PL_BANDCHOL_AT(&f, 2, 2) = 1.0;
+    pl_error e = {0};
+    assert_int_equal(pl_bandchol_factor(&f, &e), PL_E_NUMERIC);
+    assert_non_null(strstr(e.message, "not positive definite"));
+    pl_bandchol_free(&f);
 }
 
 static void complex_solve_matches_dense(void **state)
@@ -109,7 +193,9 @@ static void singular_band_is_reported(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(symmetric_products_match_dense),
         cmocka_unit_test(real_solve_matches_dense),
+        cmocka_unit_test(cholesky_solve_matches_dense),
         cmocka_unit_test(complex_solve_matches_dense),
         cmocka_unit_test(singular_band_is_reported),
     };

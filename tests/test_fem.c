@@ -133,7 +133,7 @@ static int band_cholesky(const pl_band *A, const unsigned char *keep)
 
 static double band_asymmetry(const pl_band *A)
 {
-    double worst = 0, big = maxabs(A->a, (2 * A->k + 1) * A->n);
+    double worst = 0, big = maxabs(A->a, (int)pl_band_size(A));
     for (int j = 0; j < A->n; j++)
         for (int i = j + 1; i <= j + A->k && i < A->n; i++)
             worst = fmax(worst, fabs(PL_BAND_AT(A, i, j) - PL_BAND_AT(A, j, i)));
@@ -296,7 +296,7 @@ static void symmetric_definite(void **state)
                 z[3 * n] = 1.0;
             }
             pl_band_gemv(&s->K, z, f);
-            double big = maxabs(s->K.a, (2 * s->K.k + 1) * nz);
+            double big = maxabs(s->K.a, (int)pl_band_size(&s->K));
             for (int i = 0; i < nz; i++)
                 if (!elec[i]) assert_true(fabs(f[i]) <= 1e-12 * big);
             free(z);

@@ -1,4 +1,5 @@
-/* Banded storage, products and LU factorizations (LAPACK dgbtrf/zgbtrf). Cost O(n k^2).
+/* Symmetric band storage and products, band Cholesky (dpbtrf) and LU (dgbtrf/zgbtrf)
+ * factorizations. Cost O(n k^2).
  * The LAPACKE _work entry points skip the NaN scan of the whole band on every call (inputs
  * are checked where they are built); that scan was a tenth of a simulation step. */
 #include "band.h"
@@ -10,7 +11,7 @@ pl_status pl_band_init(pl_band *b, int n, int k, pl_error *err)
 {
     b->n = n;
     b->k = k;
-    b->a = pl_dalloc((size_t)(2 * k + 1) * (size_t)n, err);
+    b->a = pl_dalloc((size_t)(k + 1) * (size_t)n, err);
     return b->a ? PL_OK : PL_E_NOMEM;
 }
 
@@ -20,6 +21,8 @@ void pl_band_free(pl_band *b)
     pl_free(b->a);
     b->a = NULL;
 }
+
+size_t pl_band_size(const pl_band *b) { return (size_t)(b->k + 1) * (size_t)b->n; }
 
 int pl_band_inside(const pl_band *b, int i, int j)
 {
@@ -31,16 +34,25 @@ double pl_band_get(const pl_band *b, int i, int j)
     return pl_band_inside(b, i, j) ? PL_BAND_AT(b, i, j) : 0.0;
 }
 
-void pl_band_add(pl_band *b, int i, int j, double v) { PL_BAND_AT(b, i, j) += v; }
+void pl_band_add(pl_band *b, int i, int j, double v)
+{
+    if (i >= j) PL_BAND_AT(b, i, j) += v;
+}
 
+/* Column j of the lower triangle serves row j (its transpose) and column j below the diagonal. */
 void pl_band_gemv(const pl_band *b, const double *x, double *y)
 {
     int n = b->n, k = b->k;
     for (int i = 0; i < n; i++) y[i] = 0.0;
     for (int j = 0; j < n; j++) {
-        int i0 = j - k < 0 ? 0 : j - k, i1 = j + k >= n ? n - 1 : j + k;
-        const double *col = &b->a[(size_t)(2 * k + 1) * (size_t)j + (size_t)(k - j)];
-        for (int i = i0; i <= i1; i++) y[i] += col[i] * x[j];
+        int m = j + k >= n ? n - 1 - j : k;
+        const double *col = &b->a[(size_t)(k + 1) * (size_t)j];
+        double xj = x[j], yj = col[0] * xj;
+        for (int l = 1; l <= m; l++) {
+            y[j + l] += col[l] * xj;
+            yj += col[l] * x[j + l];
+        }
+        y[j] += yj;
     }
 }
 
@@ -49,13 +61,62 @@ double pl_band_dot(const pl_band *b, const double *x, const double *y)
     int n = b->n, k = b->k;
     double s = 0.0;
     for (int j = 0; j < n; j++) {
-        int i0 = j - k < 0 ? 0 : j - k, i1 = j + k >= n ? n - 1 : j + k;
-        const double *col = &b->a[(size_t)(2 * k + 1) * (size_t)j + (size_t)(k - j)];
-        double c = 0.0;
-        for (int i = i0; i <= i1; i++) c += x[i] * col[i];
-        s += c * y[j];
+        int m = j + k >= n ? n - 1 - j : k;
+        const double *col = &b->a[(size_t)(k + 1) * (size_t)j];
+        double c = col[0] * x[j] * y[j];
+        for (int l = 1; l <= m; l++) c += col[l] * (x[j + l] * y[j] + x[j] * y[j + l]);
+        s += c;
     }
     return s;
+}
+
+pl_status pl_bandchol_init(pl_bandchol *f, int n, int k, pl_error *err)
+{
+    f->n = n;
+    f->k = k;
+    f->ab = pl_dalloc((size_t)(k + 1) * (size_t)n, err);
+    if (!f->ab) return pl_fail(err, PL_E_NOMEM, "out of memory for a band factor of order %d", n);
+    return PL_OK;
+}
+
+void pl_bandchol_free(pl_bandchol *f)
+{
+    if (!f) return;
+    pl_free(f->ab);
+    f->ab = NULL;
+}
+
+pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
+{
+    lapack_int info = LAPACKE_dpbtrf_work(LAPACK_COL_MAJOR, 'L', f->n, f->k, f->ab, f->k + 1);
+    if (info > 0)
+        return pl_fail(err, PL_E_NUMERIC, "matrix not positive definite: leading minor %d of %d",
+                       (int)info, f->n);
+    if (info < 0) return pl_fail(err, PL_E_NUMERIC, "dpbtrf: bad argument %d", (int)-info);
+    return PL_OK;
+}
+
+/* L y = b by columns, then L^T x = y by rows of L^T (columns of L): both sweeps read the factor
+ * column by column, (k+1) doubles each (dpbtrs would make one BLAS call per column). */
+void pl_bandchol_solve(const pl_bandchol *f, double *b, int nrhs)
+{
+    const int n = f->n, k = f->k, ld = k + 1;
+    for (int c = 0; c < nrhs; c++, b += n) {
+        for (int j = 0; j < n; j++) {
+            int m = j + k >= n ? n - 1 - j : k;
+            const double *col = &f->ab[(size_t)ld * (size_t)j];
+            double bj = b[j] / col[0];
+            b[j] = bj;
+            for (int l = 1; l <= m; l++) b[j + l] -= bj * col[l];
+        }
+        for (int j = n - 1; j >= 0; j--) {
+            int m = j + k >= n ? n - 1 - j : k;
+            const double *col = &f->ab[(size_t)ld * (size_t)j];
+            double t = b[j];
+            for (int l = 1; l <= m; l++) t -= col[l] * b[j + l];
+            b[j] = t / col[0];
+        }
+    }
 }
 
 pl_status pl_bandlu_init(pl_bandlu *f, int n, int k, pl_error *err)
@@ -115,6 +176,31 @@ void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs)
         for (int j = n - 1; j >= 0; j--) { /* U, half bandwidth 2k */
             const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
             double bj = b[j] / col[0];
+            b[j] = bj;
+            int i0 = j - kd > 0 ? j - kd : 0;
+            for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];
+        }
+    }
+}
+
+void pl_bandlu_solve_complex(const pl_bandlu *f, double complex *b, int nrhs)
+{
+    const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;
+    for (int c = 0; c < nrhs; c++, b += n) {
+        for (int j = 0; j < n - 1; j++) {
+            int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
+            if (l != j) {
+                double complex t = b[l];
+                b[l] = b[j];
+                b[j] = t;
+            }
+            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
+            double complex bj = b[j];
+            for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];
+        }
+        for (int j = n - 1; j >= 0; j--) {
+            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
+            double complex bj = b[j] / col[0];
             b[j] = bj;
             int i0 = j - kd > 0 ? j - kd : 0;
             for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];

@@ -5,21 +5,45 @@
 #include "internal.h"
 #include <complex.h>
 
+/* Symmetric band matrix: only the lower triangle is stored, in LAPACK's 'L' band layout (the
+ * layout dpbtrf takes), (k+1) x n doubles instead of (2k+1) x n. PL_BAND_AT(B, i, j) reads or
+ * writes entry (i, j) of either triangle (both name the same stored value). */
 typedef struct pl_band {
     int n, k;  /* order, half bandwidth */
-    double *a; /* (2k+1) x n: entry (i, j), |i-j| <= k, at a[(k + i - j) + (2k+1) j] */
+    double *a; /* (k+1) x n: entry (i, j), 0 <= i-j <= k, at a[(i - j) + (k+1) j] */
 } pl_band;
 
-#define PL_BAND_AT(B, i, j) \
-    ((B)->a[(size_t)((B)->k + (i) - (j)) + (size_t)(2 * (B)->k + 1) * (size_t)(j)])
+static inline size_t pl_band_index(int k, int i, int j)
+{
+    return i >= j ? (size_t)(i - j) + (size_t)(k + 1) * (size_t)j
+                  : (size_t)(j - i) + (size_t)(k + 1) * (size_t)i;
+}
+#define PL_BAND_AT(B, i, j) ((B)->a[pl_band_index((B)->k, (i), (j))])
 
 pl_status pl_band_init(pl_band *b, int n, int k, pl_error *err);
 void pl_band_free(pl_band *b);
+size_t pl_band_size(const pl_band *b); /* stored doubles, (k+1) n */
 int pl_band_inside(const pl_band *b, int i, int j);
 double pl_band_get(const pl_band *b, int i, int j); /* 0 outside the band */
-void pl_band_add(pl_band *b, int i, int j, double v); /* i, j must lie inside the band */
+/* Adds v to entry (i, j), i, j inside the band, for assembly of both triangles of a symmetric
+ * matrix: the add to the lower triangle (i >= j) is kept, the mirrored one (i < j) dropped. */
+void pl_band_add(pl_band *b, int i, int j, double v);
 void pl_band_gemv(const pl_band *b, const double *x, double *y); /* y = A x */
 double pl_band_dot(const pl_band *b, const double *x, const double *y); /* x^T A y */
+
+/* Band Cholesky factor A = L L^T (dpbtrf, lower) of a symmetric positive definite band matrix. */
+typedef struct pl_bandchol {
+    int n, k;
+    double *ab; /* (k+1) x n, the pl_band layout: A's lower triangle before, L after factoring */
+} pl_bandchol;
+
+pl_status pl_bandchol_init(pl_bandchol *f, int n, int k, pl_error *err);
+void pl_bandchol_free(pl_bandchol *f);
+#define PL_BANDCHOL_AT(F, i, j) ((F)->ab[(size_t)((i) - (j)) + (size_t)((F)->k + 1) * (size_t)(j)]) /* i >= j */
+/* Factors in place; PL_E_NUMERIC with the failing minor's index when not positive definite. */
+pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err);
+/* Solves A X = B for nrhs columns of length n stored one after another. */
+void pl_bandchol_solve(const pl_bandchol *f, double *b, int nrhs);
 
 /* Real LU factor (dgbtrf) of a band matrix of half bandwidth k. */
 typedef struct pl_bandlu {
@@ -37,6 +61,9 @@ void pl_bandlu_zero(pl_bandlu *f);
 pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err);
 /* Solves A X = B for nrhs columns of length n stored one after another. */
 void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs);
+
+/* The same with complex right-hand sides (a real matrix): real and imaginary parts in one sweep. */
+void pl_bandlu_solve_complex(const pl_bandlu *f, double complex *b, int nrhs);
 
 /* Complex LU factor (zgbtrf). */
 typedef struct pl_zbandlu {

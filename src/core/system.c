@@ -61,7 +61,7 @@ void pl_system_free(pl_system *s)
     pl_band_free(&s->M0);
     pl_band_free(&s->K);
     pl_band_free(&s->G);
-    pl_bandlu_free(&s->mass_lu);
+    pl_bandchol_free(&s->mass_chol);
     pl_bandlu_free(&s->cond_lu);
     void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_name,
                       s->dof_unit, s->dof_elec, s->in_name, s->in_unit, s->out_name, s->out_unit};
@@ -80,19 +80,19 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
         if (is_alg(s, i)) s->n_alg++;
         else s->qz[s->nq++] = i;
     }
-    pl_status st = pl_bandlu_init(&s->mass_lu, nz, k, err);
+    pl_status st = pl_bandchol_init(&s->mass_chol, nz, k, err);
     if (st) return st;
     for (int j = 0; j < nz; j++)
-        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
+        for (int i = j; i <= j + k && i < nz; i++) {
             double v = (is_alg(s, i) || is_alg(s, j)) ? (i == j ? 1.0 : 0.0) : PL_BAND_AT(&s->M0, i, j);
-            PL_BANDLU_AT(&s->mass_lu, i, j) = v;
+            PL_BANDCHOL_AT(&s->mass_chol, i, j) = v;
         }
-    st = pl_bandlu_factor(&s->mass_lu, err);
-    if (st) return pl_fail(err, PL_E_NUMERIC, "the mass matrix is singular: %s", err ? err->message : "");
+    st = pl_bandchol_factor(&s->mass_chol, err);
+    if (st) return pl_fail(err, PL_E_NUMERIC, "the mass matrix is not positive definite: %s", err ? err->message : "");
     s->mass_inv_hub = pl_dalloc((size_t)nz, err);
     if (!s->mass_inv_hub) return PL_E_NOMEM;
     s->mass_inv_hub[s->hub] = 1.0;
-    pl_bandlu_solve(&s->mass_lu, s->mass_inv_hub, 1);
+    pl_bandchol_solve(&s->mass_chol, s->mass_inv_hub, 1);
     if (s->n_alg > 0) {
         st = pl_bandlu_init(&s->cond_lu, nz, k, err);
         if (st) return st;
@@ -231,7 +231,7 @@ void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zd
 
 void pl_sys_mass_solve(const pl_system *s, double phi, double *f)
 {
-    pl_bandlu_solve(&s->mass_lu, f, 1);
+    pl_bandchol_solve(&s->mass_chol, f, 1);
     if (phi != 0.0) { /* Sherman-Morrison for M0 + phi e e^T */
         const double *m = s->mass_inv_hub;
         double c = phi * f[s->hub] / (1.0 + phi * m[s->hub]);
@@ -261,6 +261,27 @@ pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double 
         }
     PL_BANDLU_AT(lu, s->hub, s->hub) += alpha * phi;
     return pl_bandlu_factor(lu, err);
+}
+
+pl_status pl_sys_factor_spd(const pl_system *s, pl_bandchol *f, double alpha, double beta,
+                            double gamma, double phi, pl_error *err)
+{
+    int nz = s->nz, k = s->k;
+    if (f->ab == NULL || f->n != nz || f->k != k) {
+        pl_bandchol_free(f);
+        pl_status st = pl_bandchol_init(f, nz, k, err);
+        if (st) return st;
+    }
+    double g = gamma + beta * s->beta_K;
+    for (int j = 0; j < nz; j++)
+        for (int i = j; i <= j + k && i < nz; i++) {
+            double v;
+            if (is_alg(s, i) || is_alg(s, j)) v = g != 0.0 ? g * PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
+            else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
+            PL_BANDCHOL_AT(f, i, j) = v;
+        }
+    PL_BANDCHOL_AT(f, s->hub, s->hub) += alpha * phi;
+    return pl_bandchol_factor(f, err);
 }
 
 pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alpha,

@@ -29,14 +29,14 @@ struct pl_system {
     int n_alg;
     int nq;                  /* public (dynamic) coordinates */
     int *qz;                 /* nq: z index of q[i] */
-    pl_band M0, K, G;        /* M0, K in z; G (w^T G w of eq. 70/N_11) in r */
+    pl_band M0, K, G;        /* symmetric: M0, K in z; G (w^T G w of eq. 70/N_11) in r */
     double beta_K;           /* stiffness-proportional damping D = beta_K K (K condensed), s */
     int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
     double *U, *c;
     int nu, ny;
     double *B;               /* nz x nu, column-major, z coordinates */
     double *C;               /* ny x nz, row-major, acting on z */
-    pl_bandlu mass_lu;       /* M0, condensed rows and columns replaced by identity */
+    pl_bandchol mass_chol;   /* Cholesky of M0, condensed rows and columns replaced by identity */
     pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
     double *mass_inv_hub;    /* M0^-1 e_hub, for the hub term (Sherman-Morrison) */
     char (*dof_name)[PL_NAME_LEN], (*dof_unit)[PL_NAME_LEN];
@@ -81,6 +81,12 @@ void pl_sys_mass_solve(const pl_system *s, double phi, double *f);
  * D = beta_K K_red. Modal damping (rank nr) is not in S: add it by Woodbury. */
 pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
                         double gamma, double phi, pl_error *err);
+/* The same S with the condensed rows scaled by g = gamma + beta beta_K (identity rows and columns
+ * when g == 0), which makes it symmetric, and positive definite for alpha > 0 (M positive
+ * definite, K_red positive semidefinite, K^E positive definite), as band Cholesky. The solution
+ * of S x = [b; 0] is that of pl_sys_factor's S. PL_E_NUMERIC when not positive definite. */
+pl_status pl_sys_factor_spd(const pl_system *s, pl_bandchol *f, double alpha, double beta,
+                            double gamma, double phi, pl_error *err);
 pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alpha,
                          double complex beta, double complex gamma, const double *scale,
                          pl_error *err);

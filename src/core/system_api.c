@@ -208,9 +208,9 @@ pl_status pl_system_energy(const pl_system *s, const double *q, const double *qd
                            const double *u, double *kinetic, double *potential, pl_error *err)
 {
     size_t nz = (size_t)s->nz;
-    double *z = pl_dalloc(6 * nz, err);
+    double *z = pl_dalloc(3 * nz, err); /* z, zdot, and one work vector (condensation, r) */
     if (!z) return PL_E_NOMEM;
-    double *zd = z + nz, *f = zd + nz, *w = f + nz;
+    double *zd = z + nz, *w = zd + nz;
     pl_sys_q_to_z(s, q, z);
     pl_sys_q_to_z(s, qdot, zd);
     pl_sys_condense(s, z, u, w);

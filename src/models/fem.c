@@ -94,8 +94,9 @@ double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
     double N = o->size, nz = 2.0 + 3.0 * N;
     double k = root_field(o) ? 3.0 * N : 5.0;
     double nu = 2.0 + n_patches, ny = 3.0 + (o->kind == PL_MODEL_FEM_FULL ? n_patches : 0);
-    double bands = 3.0 * (2.0 * k + 1.0) * nz * 8.0;                 /* M0, K, G */
-    double factors = (o->kind == PL_MODEL_FEM ? 2.0 : 1.0) * ((3.0 * k + 1.0) * 8.0 + 4.0) * nz;
+    double bands = 3.0 * (k + 1.0) * nz * 8.0; /* M0, K, G (symmetric, lower triangle) */
+    double factors = (k + 1.0) * 8.0 * nz;     /* Cholesky of the mass */
+    if (o->kind == PL_MODEL_FEM) factors += ((3.0 * k + 1.0) * 8.0 + 4.0) * nz; /* LU of the K^E rows */
     double vectors = nz * (8.0 * (nu + ny + 2.0) + 1.0 + 1.0 + 4.0 + 2.0 * 16.0);
     return bands + factors + vectors + 4096.0;
 }

@@ -12,7 +12,7 @@
  * K_red by condensation), s_col = F_z z_rigid, s_hh = z_rigid^T F_z z_rigid. The stiffness part
  * of s_col is exactly zero (a rigid rotation stores no energy); it is set to zero when K z_rigid
  * is at rounding level, so that s_hh = -omega^2 J_total holds to the last bit at low frequency.
- * One band LU of S_bb (diagonally scaled) per frequency plus the scalar Schur complement
+ * One band LU of S_bb (diagonally scaled; real when beta_K = 0) per frequency plus the scalar Schur complement
  * sigma = s_hh - s_row S_bb^-1 s_col: O(N k^2). Modal damping (rank nr) is added by Woodbury.
  * The residual of F_r x = b is checked with band products; one step of iterative refinement is
  * taken when the scaled backward error exceeds 1e-8. An undamped resonance shows as sigma
@@ -44,18 +44,22 @@ typedef struct fr_ws {
     double *br, *cr;     /* nz: input column and output row in r */
     double *sc;          /* nz: diagonal scaling of the r-space rows (bordered path, residual) */
     double *scz;         /* nz: diagonal scaling of the z band (z path) */
-    pl_zbandlu lu, zlu;
+    int real;            /* beta_K == 0: F0 = K - omega^2 M0 is real, so are its factors */
+    pl_zbandlu lu, zlu;  /* complex factors of S_bb and of the z band (beta_K != 0) */
+    pl_bandlu rlu, rzlu; /* real ones (beta_K == 0), half the memory; of the S_bb and the z factor
+                          * only the one in use is kept */
     /* per frequency */
     double kabs, mmax;   /* size of the terms of K z_rigid that cancel; max |M~ z_rigid| */
     double omega;
     cplx g;              /* 1 + j omega beta_K */
     int path;            /* 0: bordered r solve, 1: z solve (S_bb singular) */
     cplx s_hh, sigma;
-    cplx *s_col, *ys;    /* ne: hub column (elastic rows), S_bb^-1 s_col */
+    cplx *ys;            /* ne: S_bb^-1 s_col (s_col: the hub column's elastic rows) */
     cplx *Y;             /* nz x nr: F0^-1 U_r */
     cplx *W;             /* nr x nr: I + j omega diag(c) U_r^T Y, LU factored */
     lapack_int *wpiv;
-    cplx *x, *r, *t1, *t2; /* nz vectors; t2 has ne * (2 + nr) for the batched solve */
+    cplx *x, *r, *t1;    /* nz vectors: solution, residual (or right-hand side), scratch */
+    cplx *t2;            /* nr: Woodbury coefficients */
 } fr_ws;
 
 static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
@@ -74,10 +78,59 @@ static void ws_free(fr_ws *w)
 {
     pl_zbandlu_free(&w->lu);
     pl_zbandlu_free(&w->zlu);
-    void *a[] = {w->zr, w->m, w->kap, w->Ur, w->br, w->cr, w->sc, w->s_col, w->ys, w->Y, w->W,
+    pl_bandlu_free(&w->rlu);
+    pl_bandlu_free(&w->rzlu);
+    void *a[] = {w->zr, w->m, w->kap, w->Ur, w->br, w->cr, w->sc, w->ys, w->Y, w->W,
                  w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mL};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(w, 0, sizeof *w);
+}
+
+/* The factor of S_bb, allocated if needed; the z band's factor is freed (one at a time). */
+static pl_status e_alloc(fr_ws *w, pl_error *err)
+{
+    if (w->real) {
+        pl_bandlu_free(&w->rzlu);
+        return w->rlu.ab ? PL_OK : pl_bandlu_init(&w->rlu, w->ne, w->ke, err);
+    }
+    pl_zbandlu_free(&w->zlu);
+    return w->lu.ab ? PL_OK : pl_zbandlu_init(&w->lu, w->ne, w->ke, err);
+}
+
+static void e_solve(const fr_ws *w, cplx *v)
+{
+    if (w->real) pl_bandlu_solve_complex(&w->rlu, v, 1);
+    else pl_zbandlu_solve(&w->lu, v, 1);
+}
+
+/* The z band scaled by scz, as pl_sys_zfactor builds it, factored; the S_bb factor is freed. */
+static pl_status z_factor(fr_ws *w, double om2, double omega, pl_error *err)
+{
+    const pl_system *s = w->s;
+    if (!w->real) {
+        pl_zbandlu_free(&w->lu);
+        return pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, err);
+    }
+    pl_bandlu_free(&w->rlu);
+    int nz = w->nz, k = s->k;
+    if (!w->rzlu.ab) {
+        pl_status st = pl_bandlu_init(&w->rzlu, nz, k, err);
+        if (st) return st;
+    }
+    for (int j = 0; j < nz; j++)
+        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
+            double v = PL_BAND_AT(&s->K, i, j); /* g = 1 */
+            if (!is_alg(s, i) && !is_alg(s, j)) v = -om2 * PL_BAND_AT(&s->M0, i, j) + v;
+            v *= w->scz[i] * w->scz[j];
+            PL_BANDLU_AT(&w->rzlu, i, j) = v;
+        }
+    return pl_bandlu_factor(&w->rzlu, err);
+}
+
+static void z_solve(const fr_ws *w, cplx *v)
+{
+    if (w->real) pl_bandlu_solve_complex(&w->rzlu, v, 1);
+    else pl_zbandlu_solve(&w->zlu, v, 1);
 }
 
 /* Frequency-independent set-up: rigid vector, hub border, r-space input/output and damping. */
@@ -100,7 +153,6 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     w->sc = pl_dalloc(n, err);
     w->scz = pl_dalloc(n, err);
     w->Ur = nr ? pl_dalloc(n * nr, err) : NULL;
-    w->s_col = pl_calloc(ne + 1, sizeof(cplx));
     w->ys = pl_calloc(ne + 1, sizeof(cplx));
     w->Y = nr ? pl_calloc(n * nr, sizeof(cplx)) : NULL;
     w->W = nr ? pl_calloc(nr * nr, sizeof(cplx)) : NULL;
@@ -108,10 +160,11 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     w->x = pl_calloc(n, sizeof(cplx));
     w->r = pl_calloc(n, sizeof(cplx));
     w->t1 = pl_calloc(n, sizeof(cplx));
-    w->t2 = pl_calloc((ne + 1) * (2 + nr) + n, sizeof(cplx));
+    w->t2 = nr ? pl_calloc(nr, sizeof(cplx)) : NULL;
     int ok = w->zr && w->m && w->mL && w->kap && w->br && w->cr && w->sc && w->scz && (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
-             w->s_col && w->ys && w->x && w->r && w->t1 && w->t2;
-    if (ok && w->ne > 0 && pl_zbandlu_init(&w->lu, w->ne, w->ke, err) != PL_OK) ok = 0;
+             w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
+    w->real = s->beta_K == 0.0;
+    if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
     if (!ok) {
         ws_free(w);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
@@ -198,7 +251,7 @@ static void base_solve(fr_ws *w, cplx *v)
     if (w->path == 0) {
         cplx *zb = w->t1;
         for (int e = 0; e < ne; e++) zb[e] = w->sc[ez(w, e)] * v[ez(w, e)];
-        if (ne > 0) pl_zbandlu_solve(&w->lu, zb, 1);
+        if (ne > 0) e_solve(w, zb);
         cplx acc = v[h];
         for (int e = 0; e < ne; e++) {
             zb[e] *= w->sc[ez(w, e)];
@@ -215,7 +268,7 @@ static void base_solve(fr_ws *w, cplx *v)
         for (int j = 0; j < nz; j++) th += s->t[j] * v[j];
     v[h] = th;
     for (int j = 0; j < nz; j++) v[j] *= w->scz[j];
-    pl_zbandlu_solve(&w->zlu, v, 1);
+    z_solve(w, v);
     for (int j = 0; j < nz; j++) v[j] *= w->scz[j];
     if (s->t)
         for (int j = 0; j < nz; j++)
@@ -247,7 +300,7 @@ static void full_solve(fr_ws *w, cplx *v)
  * stored (exact) matrix entries, so that refinement improves the forward error and not only the
  * backward error; returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
 typedef long double complex lcplx;
-static double residual(fr_ws *w, const cplx *v, const cplx *x, cplx *r)
+static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, k = s->k;
@@ -306,7 +359,7 @@ static double residual(fr_ws *w, const cplx *v, const cplx *x, cplx *r)
             r[i] = (cplx)((lcplx)v[i] - acc);
         }
         double si = w->sc[i];
-        if (si * (mag + cabs(v[i])) > den) den = si * (mag + cabs(v[i]));
+        if (si * (mag + fabs(v[i])) > den) den = si * (mag + fabs(v[i]));
     }
     for (int q = 0; q < w->nr; q++) { /* - j omega U_r c U_r^T x */
         const double *u = &w->Ur[(size_t)q * (size_t)nz];
@@ -343,24 +396,24 @@ static pl_status prepare(fr_ws *w, double omega, int *singular, pl_error *err)
     w->path = 0;
     pl_status st = PL_OK;
     if (ne > 0) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
+        pl_error e2 = {0};
+        if ((st = e_alloc(w, &e2)) != PL_OK) return pl_fail(err, st, "%s", e2.message);
         size_t ld = (size_t)(3 * ke + 1);
         for (int f = 0; f < ne; f++) {
             int j = ez(w, f);
             for (int e = f - ke < 0 ? 0 : f - ke; e <= f + ke && e < ne; e++) {
                 int i = ez(w, e);
-                w->lu.ab[(size_t)(2 * ke + e - f) + ld * (size_t)f] = entry(w, i, j) * w->sc[i] * w->sc[j];
+                size_t at = (size_t)(2 * ke + e - f) + ld * (size_t)f;
+                if (w->real) w->rlu.ab[at] = creal(entry(w, i, j)) * w->sc[i] * w->sc[j];
+                else w->lu.ab[at] = entry(w, i, j) * w->sc[i] * w->sc[j];
             }
         }
-        pl_error e2 = {0};
-        st = pl_zbandlu_factor(&w->lu, &e2);
+        st = w->real ? pl_bandlu_factor(&w->rlu, &e2) : pl_zbandlu_factor(&w->lu, &e2);
     }
     if (st == PL_OK) {
         cplx *y = w->ys;
-        for (int e = 0; e < ne; e++) {
-            w->s_col[e] = hub_col(w, ez(w, e));
-            y[e] = w->sc[ez(w, e)] * w->s_col[e];
-        }
-        if (ne > 0) pl_zbandlu_solve(&w->lu, y, 1);
+        for (int e = 0; e < ne; e++) y[e] = w->sc[ez(w, e)] * hub_col(w, ez(w, e));
+        if (ne > 0) e_solve(w, y);
         cplx acc = 0.0;
         double mag = cabs(w->s_hh);
         for (int e = 0; e < ne; e++) {
@@ -384,7 +437,7 @@ static pl_status prepare(fr_ws *w, double omega, int *singular, pl_error *err)
             w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
         }
         pl_error e2 = {0};
-        if (pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, &e2) != PL_OK) {
+        if (z_factor(w, om2, omega, &e2) != PL_OK) {
             if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
             if (w->nr == 0) {
                 *singular = 1;
@@ -448,14 +501,14 @@ static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omeg
         w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(cabs(g) * kd, om2 * md));
     }
     pl_error e2 = {0};
-    if (pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, &e2) != PL_OK) {
+    if (z_factor(w, om2, omega, &e2) != PL_OK) {
         if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
         *singular = 1;
         return PL_OK;
     }
     cplx *x = w->x, *r = w->r;
     for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i];
-    pl_zbandlu_solve(&w->zlu, x, 1);
+    z_solve(w, x);
     for (int i = 0; i < nz; i++) x[i] *= w->scz[i];
     long double L2 = (long double)omega * (long double)omega;
     long double complex gl = 1.0L + I * (long double)omega * (long double)s->beta_K;
@@ -488,7 +541,7 @@ static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omeg
         eta = den > 0.0 ? num / den : 0.0;
         if (it == 3 || num == 0.0) break;
         for (int i = 0; i < nz; i++) r[i] *= w->scz[i];
-        pl_zbandlu_solve(&w->zlu, r, 1);
+        z_solve(w, r);
         double dn = 0.0, xn = 0.0;
         cplx dy = 0.0, yy = 0.0;
         for (int i = 0; i < nz; i++) {
@@ -549,15 +602,15 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
         }
         st = prepare(&w, omega, &sing, err);
         if (st) break;
-        cplx *v = w.r, *x = w.x;
+        cplx *x = w.x;
+        const double *v = w.br;
         if (!sing) {
             for (int i = 0; i < nz; i++) x[i] = w.br[i];
             full_solve(&w, x);
             if (!all_finite(x, nz)) sing = 1;
         }
         if (!sing) {
-            for (int i = 0; i < nz; i++) v[i] = w.br[i];
-            cplx *r = w.t2 + (size_t)(w.ne + 1) * (size_t)(2 + w.nr);
+            cplx *r = w.r;
             /* iterative refinement with the extended-precision residual: at most 2 steps,
              * until the correction is at the rounding level of x and of the output (a tiny
              * output, such as the hub's reaction to a self-equilibrated patch load, is

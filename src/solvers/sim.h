@@ -37,7 +37,7 @@ typedef struct pl_sim_ctx {
     SUNNonlinearSolver nls;
 
     /* structured Newton solver (sim_linsol.c) */
-    pl_bandlu lu;        /* S = M(phi_f) + gamma_f D + gamma_f^2 K, condensation built in */
+    pl_bandchol lu;      /* S = M(phi_f) + gamma_f D + gamma_f^2 K, condensation built in */
     int have_lu;
     double gamma_f, phi_f; /* gamma and hub term of the current factor */
     long conv_fails_seen;

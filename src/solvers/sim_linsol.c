@@ -36,7 +36,7 @@ pl_status pl_sim_linsol_alloc(pl_sim_ctx *c, pl_error *err)
 
 void pl_sim_linsol_free(pl_sim_ctx *c)
 {
-    pl_bandlu_free(&c->lu);
+    pl_bandchol_free(&c->lu);
     pl_free(c->W);
     pl_free(c->H);
     pl_free(c->Hpiv);
@@ -52,7 +52,7 @@ static pl_status refactor(pl_sim_ctx *c, double gamma, double phi)
     const pl_system *s = c->s;
     pl_error e = {0};
     c->have_lu = 0;
-    pl_status st = pl_sys_factor(s, &c->lu, 1.0, gamma, gamma * gamma, phi, &e);
+    pl_status st = pl_sys_factor_spd(s, &c->lu, 1.0, gamma, gamma * gamma, phi, &e);
     if (st != PL_OK) {
         snprintf(c->lu_msg, sizeof c->lu_msg, "%s", e.message);
         return st == PL_E_NOMEM ? st : PL_E_NUMERIC;
@@ -60,7 +60,7 @@ static pl_status refactor(pl_sim_ctx *c, double gamma, double phi)
     int nr = s->nr, nz = c->nz;
     if (nr > 0) {
         memcpy(c->W, s->U, sizeof(double) * (size_t)nz * (size_t)nr);
-        pl_bandlu_solve(&c->lu, c->W, nr);
+        pl_bandchol_solve(&c->lu, c->W, nr);
         for (int j = 0; j < nr; j++)
             for (int i = 0; i < nr; i++) {
                 const double *ui = &s->U[(size_t)i * (size_t)nz], *wj = &c->W[(size_t)j * (size_t)nz];
@@ -133,7 +133,7 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
     if (s->alg)
         for (int i = 0; i < nz; i++)
             if (s->alg[i]) rhs[i] = 0.0;
-    pl_bandlu_solve(&c->lu, rhs, 1);
+    pl_bandchol_solve(&c->lu, rhs, 1);
     if (nr > 0) { /* Woodbury: dv -= W H^-1 U^T dv */
         double *t = c->work + 3 * nz;
         for (int r = 0; r < nr; r++) {
