@@ -1,19 +1,21 @@
-/* The structured Newton solver for CVODE (a matrix-embedded SUNLinearSolver).
+/* The structured Newton solver for ARKODE's ESDIRK and CVODE's BDF (a matrix-embedded
+ * SUNLinearSolver).
  *
- * CVODE's Newton iteration solves (I - gamma J) [dx; dv] = [r1; r2] for the state [z; z'], with
+ * The Newton iteration solves (I - gamma J) [dx; dv] = [r1; r2] for the state [z; z'], with
  * J ~ [[0, I], [-M^-1 K, -M^-1 D]] (the centripetal terms and the variation of the hub term are
  * left to the Newton iteration). Eliminating dx = r1 + gamma dv gives one solve of order nz:
  *     (M + gamma D + gamma^2 K) dv = M r2 - gamma K r1,
- * with M = M0 + phi e_hub e_hub^T, factored by pl_sys_factor as a band matrix (the condensed
- * rows of the reduced FEM make it apply K_red without forming it), and the low-rank modal
- * damping U diag(c) U^T added by the Woodbury identity. Cost O(nz) per solve.
+ * with M = M0 + phi e_hub e_hub^T, factored by pl_sys_factor_spd as a symmetric positive definite
+ * band matrix (band Cholesky; the condensed rows of the reduced FEM make it apply K_red without
+ * forming it), and the low-rank modal damping U diag(c) U^T added by the Woodbury identity.
+ * Cost O(nz) per solve.
  *
- * CVODE never calls setup for a matrix-embedded solver and does not rescale the correction, so
- * the solve decides itself when to refactor (as CVODE's lsetup heuristics would): when gamma has
- * moved by more than 30% from the factored one, after a convergence failure, or when the hub
- * term changed by more than 1% of the hub inertia. Otherwise it solves with the old factor
- * exactly and scales the BDF correction by 2/(1 + gamma/gamma_f), CVODE's own correction for a
- * stale gamma. */
+ * SUNDIALS never calls setup for a matrix-embedded solver and does not rescale the correction,
+ * so the solve decides itself when to refactor: ESDIRK whenever gamma changed (once per step,
+ * the stages share it: the factor is exact); BDF when gamma has moved by more than 30% from the
+ * factored one (CVODE's lsetup rule), and then it scales the correction by 2/(1 + gamma/gamma_f),
+ * CVODE's own correction for a stale gamma; both after a convergence failure, or when the hub
+ * term changed by more than 1% of the hub inertia. */
 #include "sim.h"
 
 #include <lapacke.h>
