@@ -37,6 +37,7 @@ check: deps build
 	cd $(BUILD) && OPENBLAS_NUM_THREADS=1 $(TEST_ENV) ctest --output-on-failure -j $(JOBS)
 
 bench: deps build
+	@scripts/install-deps --interop
 	OPENBLAS_NUM_THREADS=1 bench/run $(BUILD)
 
 # libFuzzer harnesses (clang, ASan + UBSan), each run FUZZ_SECONDS seconds: scripts/fuzz.
