@@ -234,7 +234,7 @@ int cmd_bode(int argc, char **argv)
     for (int i = 0; i < points; i++)
         f[i] = points == 1 ? fmin : pow(10.0, log10(fmin) + (log10(fmax) - log10(fmin)) * i / (points - 1));
     if (points > 1) f[points - 1] = fmax;
-    pl_status st = pde ? pl_pde_freqresp(&p, input, output, with_mu, f, points, re, im, &e)
+    pl_status st = pde ? pl_pde_freqresp(&p, input, output, with_mu, f, points, re, im, sing, &e)
                        : pl_freqresp(s, input, output, f, points, re, im, sing, &e);
     if (st) {
         rc = cli_report(&e);
@@ -246,7 +246,6 @@ int cmd_bode(int argc, char **argv)
     int have = 0, nsing = 0;
     double prev = 0.0;
     for (int i = 0; i < points; i++) {
-        if (pde && !(isfinite(re[i]) && isfinite(im[i]))) sing[i] = 1;
         if (sing[i]) {
             db[i] = ph[i] = NAN;
             nsing++;

@@ -263,10 +263,12 @@ pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_
  * frequencies f_hz (> 0, Hz). with_mu = 0: mu_L neglected (item 1, EI* model); with_mu = 1:
  * the electrical kinetic energy included (corrected eqs. 22/27 of NOTES, 6-state model).
  * re, im: n values each. Near a resonance the value is large and finite; at an exact undamped
- * resonance (reciprocal condition below 64 eps) it is NaN, every other frequency is still
- * computed, and the call returns PL_E_NUMERIC naming the first such frequency. */
+ * resonance (reciprocal condition below 64 eps) it is NaN and singular[i] is set to 1, as in
+ * pl_freqresp; singular may be NULL: such a point then makes the call return PL_E_NUMERIC
+ * naming the first one (every other frequency is still computed). */
 pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu,
-                          const double *f_hz, int n, double *re, double *im, pl_error *err);
+                          const double *f_hz, int n, double *re, double *im, int *singular,
+                          pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Time simulation (sim.c, signal.c, damping.c)                                                */

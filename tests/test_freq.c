@@ -523,6 +523,21 @@ static void bode_cli(void **state)
     assert_rel(db, 20 * log10(1.0 / (s->d.J_total * w * w)), 1e-5);
     pl_mode_result mr;
     pl_error e = {0};
+    /* the exact PDE on a grid ending exactly at its first elastic frequency: that point is
+     * written as nan with a note, the others computed, exit 0 (as for the finite models) */
+    {
+        pl_params p;
+        pl_params_default(&p);
+        double om[2];
+        assert_int_equal(pl_pde_frequencies(&p, 2, om, &e), PL_OK);
+        char cmd[256];
+        snprintf(cmd, sizeof cmd, "bode --model pde --input torque --output theta --fmin 3 --fmax %.17g --points 3",
+                 om[1] / (2 * PL_PI));
+        assert_int_equal(pl_test_cli(cmd, out, sizeof out, err, sizeof err), 0);
+        assert_non_null(strstr(out, ",nan,nan,nan,nan\n"));
+        assert_non_null(strstr(err, "is an undamped resonance"));
+        assert_null(strstr(out, "3,nan"));
+    }
     assert_int_equal(pl_modes(s, 4, 0, &mr, &e), PL_OK);
     assert_int_equal(pl_test_cli("bode --model fem --elements 10 --input torque --output theta --fmin 1 --fmax 60 --points 2000 --summary",
                                  out, sizeof out, err, sizeof err),

@@ -38,7 +38,7 @@ static double pde1(const pl_params *p, int in, int out, int mu, double f)
 {
     double re, im;
     pl_error e = {0};
-    pl_status st = pl_pde_freqresp(p, in, out, mu, &f, 1, &re, &im, &e);
+    pl_status st = pl_pde_freqresp(p, in, out, mu, &f, 1, &re, &im, NULL, &e);
     if (st) fail_msg("pl_pde_freqresp(in %d, out %d, f %g): %s", in, out, f, e.message);
     assert_true(isfinite(re) && isfinite(im));
     /* undamped: the response is real */
@@ -492,8 +492,15 @@ static void poles_and_zeros(void **state)
     assert_int_equal(pl_pde_frequencies(&p, 61, om, &e), PL_OK);
     for (int i = 1; i <= 60; i += 59) {
         double f = om[i] / TWO_PI, re, im;
-        assert_int_equal(pl_pde_freqresp(&p, 0, PL_OUT_THETA, 0, &f, 1, &re, &im, &e), PL_E_NUMERIC);
+        assert_int_equal(pl_pde_freqresp(&p, 0, PL_OUT_THETA, 0, &f, 1, &re, &im, NULL, &e), PL_E_NUMERIC);
         assert_true(isnan(re));
+        /* with a singular array the pole is flagged, its neighbours computed, and the call ok */
+        double fs[3] = {0.99 * f, f, 1.01 * f}, r3[3], i3[3];
+        int sg[3] = {7, 7, 7};
+        pl_error e2 = {0};
+        assert_int_equal(pl_pde_freqresp(&p, 0, PL_OUT_THETA, 0, fs, 3, r3, i3, sg, &e2), PL_OK);
+        assert_true(sg[0] == 0 && sg[1] == 1 && sg[2] == 0);
+        assert_true(isnan(r3[1]) && isfinite(r3[0]) && isfinite(r3[2]));
         const char *at = strstr(e.message, "f = ");
         assert_non_null(at);
         assert_rel(strtod(at + 4, NULL), f, 1e-15); /* the message names the frequency */
@@ -528,20 +535,20 @@ static void rejects(void **state)
     pl_params p = table1();
     pl_error e = {0};
     double f = 1.0, re, im, bl[2], om[2];
-    assert_int_equal(pl_pde_freqresp(&p, 6, 0, 0, &f, 1, &re, &im, &e), PL_E_INVALID);
+    assert_int_equal(pl_pde_freqresp(&p, 6, 0, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "input = 6"));
-    assert_int_equal(pl_pde_freqresp(&p, 0, 3, 0, &f, 1, &re, &im, &e), PL_E_INVALID);
+    assert_int_equal(pl_pde_freqresp(&p, 0, 3, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "output = 3"));
     f = 0.0;
-    assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, &e), PL_E_INVALID);
+    assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "frequency 1"));
     f = NAN;
-    assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, &e), PL_E_INVALID);
+    assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     f = 1.0;
     pl_derived d;
     pl_params_derive(&p, &d);
     p.h12 = d.h12_critical; /* EI* = 0 */
-    assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, &e), PL_E_INVALID);
+    assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "case 3"));
     assert_int_equal(pl_pde_frequencies(&p, 2, om, &e), PL_E_INVALID);
     p = table1();

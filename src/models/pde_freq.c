@@ -462,7 +462,8 @@ static int cmp_double(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu,
-                          const double *f_hz, int n, double *re, double *im, pl_error *err)
+                          const double *f_hz, int n, double *re, double *im, int *singular,
+                          pl_error *err)
 {
     pl_status st = pl_params_validate(p, err);
     if (st) return st;
@@ -566,11 +567,12 @@ pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu
         }
         re[i] = creal(G);
         im[i] = cimag(G);
+        if (singular) singular[i] = sing;
     }
     pl_free(w.rhs);
     pl_zbandlu_free(&w.lu);
     if (st) return st;
-    if (first_singular >= 0.0)
+    if (first_singular >= 0.0 && !singular)
         return pl_fail(err, PL_E_NUMERIC,
                        "pde: G(j omega) is singular at f = %.17g Hz (an undamped resonance of the exact model)",
                        first_singular);

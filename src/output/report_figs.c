@@ -277,7 +277,7 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
         for (int c = 0; c < 4 && !st; c++) {
             for (int i = 0; i < nf; i++) re[i] = im[i] = NAN;
             if (c == 0) {
-                if (npde > 0) st = pl_pde_freqresp(p, figs[k].input, figs[k].output, 0, f, npde, re, im, err);
+                if (npde > 0) st = pl_pde_freqresp(p, figs[k].input, figs[k].output, 0, f, npde, re, im, NULL, err);
             } else {
                 st = pl_freqresp(sys[c - 1], figs[k].input, figs[k].output, f, nf, re, im, NULL, err);
             }
