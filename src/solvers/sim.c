@@ -285,7 +285,7 @@ static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error 
         return pl_fail(err, PL_E_SOLVER, "the Newton matrix is singular at t = %.9g s: %s", (double)tc,
                        c->lu_msg);
     char name[64];
-    if (flag == -100) return pl_fail(err, PL_E_NOMEM, "out of memory for the integrator (%s)", what);
+    if (flag == PL_INTEG_NOMEM) return pl_fail(err, PL_E_NOMEM, "out of memory for the integrator (%s)", what);
     pl_integ_flag_name(c, flag, name, sizeof name);
     return pl_fail(err, PL_E_SOLVER, "%s failed at t = %.9g s (%s%s%s)", what, tc, name,
                    c->cvode_msg[0] ? ": " : "", c->cvode_msg);
@@ -452,7 +452,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
                         st = cvode_fail(&c, flag, "the integrator", err);
                         goto done;
                     }
-                    if (flag == 2) {
+                    if (flag == PL_INTEG_ROOT) {
                         double tip, rate;
                         tip_of(&c, xv, &tip, &rate);
                         if (first_root && tret > 0.0) {
@@ -462,7 +462,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
                         }
                         track_peak(&c, tret, tip);
                     }
-                    if (flag == 1) tret = tk; /* exactly at the break */
+                    if (flag == PL_INTEG_TSTOP) tret = tk; /* exactly at the break */
                 }
                 t = tk;
                 if (row) {

@@ -52,7 +52,11 @@ void pl_sim_linsol_free(pl_sim_ctx *c);
 SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c);
 
 /* The integrator (sim_integrator.c): CVODE for BDF/Adams, ARKStep for ESDIRK. Flags are the
- * packages' own (0 success, 1 stop time reached, 2 root, < 0 failure; -100 out of memory). */
+ * packages' own (0 success, 1 stop time reached, 2 root, < 0 failure), or PL_INTEG_NOMEM
+ * when an object could not be created. */
+#define PL_INTEG_NOMEM (-100)
+#define PL_INTEG_TSTOP 1 /* CV_TSTOP_RETURN, ARK_TSTOP_RETURN */
+#define PL_INTEG_ROOT 2  /* CV_ROOT_RETURN, ARK_ROOT_RETURN */
 int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh, N_Vector atol,
                     int max_order, long max_steps);
 void pl_integ_free(pl_sim_ctx *c);

@@ -15,6 +15,11 @@
 #include <stdlib.h>
 #include <sunnonlinsol/sunnonlinsol_fixedpoint.h>
 
+_Static_assert(CV_TSTOP_RETURN == PL_INTEG_TSTOP && ARK_TSTOP_RETURN == PL_INTEG_TSTOP &&
+                   CV_ROOT_RETURN == PL_INTEG_ROOT && ARK_ROOT_RETURN == PL_INTEG_ROOT &&
+                   CV_SUCCESS == 0 && ARK_SUCCESS == 0,
+               "CVODE and ARKODE return flags agree");
+
 static int is_ark(const pl_sim_ctx *c) { return c->o->method == PL_SIM_ESDIRK; }
 
 int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh, N_Vector atol,
@@ -28,7 +33,7 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
     } while (0)
     if (is_ark(c)) {
         c->integ = ARKStepCreate(NULL, rhs, 0.0, c->x, c->sunctx);
-        if (!c->integ) return -100;
+        if (!c->integ) return PL_INTEG_NOMEM;
         ARKStepSetErrHandlerFn(c->integ, eh, c);
         PL_TRY(ARKStepSetUserData(c->integ, c));
         PL_TRY(ARKStepSetTableNum(c->integ, ARKODE_ESDIRK436L2SA_6_3_4, ARKODE_ERK_NONE));
@@ -37,7 +42,7 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
         PL_TRY(ARKStepSetMaxHnilWarns(c->integ, -1));
         PL_TRY(ARKStepRootInit(c->integ, 1, root));
         c->ls = pl_sim_linsol_new(c);
-        if (!c->ls) return -100;
+        if (!c->ls) return PL_INTEG_NOMEM;
         PL_TRY(ARKStepSetLinearSolver(c->integ, c->ls, NULL));
         /* the linearized system is linear in x: one Newton iteration with the exact factor */
         if (o->linear) PL_TRY(ARKStepSetLinear(c->integ, 0));
@@ -46,7 +51,7 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
         return 0;
     }
     c->integ = CVodeCreate(o->method == PL_SIM_ADAMS ? CV_ADAMS : CV_BDF, c->sunctx);
-    if (!c->integ) return -100;
+    if (!c->integ) return PL_INTEG_NOMEM;
     CVodeSetErrHandlerFn(c->integ, eh, c);
     PL_TRY(CVodeInit(c->integ, rhs, 0.0, c->x));
     PL_TRY(CVodeSetUserData(c->integ, c));
@@ -57,11 +62,11 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
     PL_TRY(CVodeRootInit(c->integ, 1, root));
     if (o->method == PL_SIM_ADAMS) {
         c->nls = SUNNonlinSol_FixedPoint(c->x, 0, c->sunctx);
-        if (!c->nls) return -100;
+        if (!c->nls) return PL_INTEG_NOMEM;
         PL_TRY(CVodeSetNonlinearSolver(c->integ, c->nls));
     } else {
         c->ls = pl_sim_linsol_new(c);
-        if (!c->ls) return -100;
+        if (!c->ls) return PL_INTEG_NOMEM;
         PL_TRY(CVodeSetLinearSolver(c->integ, c->ls, NULL));
     }
     return 0;
@@ -106,7 +111,7 @@ int pl_integ_advance(pl_sim_ctx *c, double tout, double *tret)
     int flag = is_ark(c) ? ARKStepEvolve(c->integ, tout, c->x, &tr, ARK_NORMAL)
                          : CVode(c->integ, tout, c->x, &tr, CV_NORMAL);
     *tret = tr;
-    return flag; /* CV_ and ARK_ share 0 success, 1 stop time, 2 root, < 0 failure */
+    return flag;
 }
 
 double pl_integ_time(const pl_sim_ctx *c)
