@@ -1,4 +1,6 @@
-/* Banded matrices (half bandwidth k) in LAPACK's general band layout, and their LU factors. */
+/* Band matrices of half bandwidth k: symmetric ones stored as their lower band (pl_band), their
+ * Cholesky factors (pl_bandchol), and general LU factors, real and complex (pl_bandlu, pl_zbandlu,
+ * LAPACK's general band layout). */
 #ifndef PL_BAND_H
 #define PL_BAND_H
 
