@@ -158,55 +158,38 @@ pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err)
 
 /* Forward and back substitution with dgbtrf's factor (its layout and pivots), written out: for
  * the narrow bands here (k = 5) dgbtrs spends most of its time in one BLAS call per column. */
-void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs)
-{
-    const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;
-    for (int c = 0; c < nrhs; c++, b += n) {
-        for (int j = 0; j < n - 1; j++) { /* L, with the row interchanges */
-            int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
-            if (l != j) {
-                double t = b[l];
-                b[l] = b[j];
-                b[j] = t;
-            }
-            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
-            double bj = b[j];
-            for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];
-        }
-        for (int j = n - 1; j >= 0; j--) { /* U, half bandwidth 2k */
-            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
-            double bj = b[j] / col[0];
-            b[j] = bj;
-            int i0 = j - kd > 0 ? j - kd : 0;
-            for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];
-        }
+#define PL_DEFINE_BANDLU_SOLVE(NAME, FACTOR, FT, BT)                                         \
+    void NAME(const FACTOR *f, BT *b, int nrhs)                                            \
+    {                                                                                      \
+        const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;                          \
+        for (int c = 0; c < nrhs; c++, b += n) {                                           \
+            for (int j = 0; j < n - 1; j++) { /* L, with the row interchanges */            \
+                int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;                \
+                if (l != j) {                                                              \
+                    BT t = b[l];                                                           \
+                    b[l] = b[j];                                                           \
+                    b[j] = t;                                                              \
+                }                                                                          \
+                const FT *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];               \
+                BT bj = b[j];                                                              \
+                for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];                     \
+            }                                                                              \
+            for (int j = n - 1; j >= 0; j--) { /* U, half bandwidth 2k */                   \
+                const FT *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];               \
+                BT bj = b[j] / col[0];                                                     \
+                b[j] = bj;                                                                 \
+                int i0 = j - kd > 0 ? j - kd : 0;                                          \
+                for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];                      \
+            }                                                                              \
+        }                                                                                  \
     }
-}
 
-void pl_bandlu_solve_complex(const pl_bandlu *f, double complex *b, int nrhs)
-{
-    const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;
-    for (int c = 0; c < nrhs; c++, b += n) {
-        for (int j = 0; j < n - 1; j++) {
-            int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
-            if (l != j) {
-                double complex t = b[l];
-                b[l] = b[j];
-                b[j] = t;
-            }
-            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
-            double complex bj = b[j];
-            for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];
-        }
-        for (int j = n - 1; j >= 0; j--) {
-            const double *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
-            double complex bj = b[j] / col[0];
-            b[j] = bj;
-            int i0 = j - kd > 0 ? j - kd : 0;
-            for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];
-        }
-    }
-}
+/* One substitution body for the three factor / right-hand-side pairs: real factor and real or
+ * complex right-hand sides (undamped frequency responses), complex factor and right-hand side. */
+PL_DEFINE_BANDLU_SOLVE(pl_bandlu_solve, pl_bandlu, double, double)
+PL_DEFINE_BANDLU_SOLVE(pl_bandlu_solve_complex, pl_bandlu, double, double complex)
+PL_DEFINE_BANDLU_SOLVE(pl_zbandlu_solve, pl_zbandlu, double complex, double complex)
+
 
 pl_status pl_zbandlu_init(pl_zbandlu *f, int n, int k, pl_error *err)
 {
@@ -245,27 +228,3 @@ pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
     return PL_OK;
 }
 
-void pl_zbandlu_solve(const pl_zbandlu *f, double complex *b, int nrhs)
-{
-    const int n = f->n, k = f->k, kd = 2 * k, ld = 3 * k + 1;
-    for (int c = 0; c < nrhs; c++, b += n) {
-        for (int j = 0; j < n - 1; j++) {
-            int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
-            if (l != j) {
-                double complex t = b[l];
-                b[l] = b[j];
-                b[j] = t;
-            }
-            const double complex *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
-            double complex bj = b[j];
-            for (int i = 1; i <= lm; i++) b[j + i] -= bj * col[i];
-        }
-        for (int j = n - 1; j >= 0; j--) {
-            const double complex *col = &f->ab[(size_t)kd + (size_t)ld * (size_t)j];
-            double complex bj = b[j] / col[0];
-            b[j] = bj;
-            int i0 = j - kd > 0 ? j - kd : 0;
-            for (int i = i0; i < j; i++) b[i] -= bj * col[i - j];
-        }
-    }
-}
