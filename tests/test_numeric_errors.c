@@ -28,7 +28,7 @@ static void singular_band_factor(void **state)
         pl_system *s = pl_test_build(NULL, kinds[m], 4);
         pl_bandlu lu = {0};
         pl_error e = {0};
-        assert_int_equal(pl_sys_factor(s, &lu, 0.0, 0.0, 0.0, 0.0, &e), PL_E_NUMERIC);
+        assert_int_equal(pl_sys_factor(s, &lu, 0.0, 0.0, 0.0, 0.0, NULL, &e), PL_E_NUMERIC);
         assert_int_equal(e.status, PL_E_NUMERIC);
         assert_non_null(strstr(e.message, "singular"));
         int row = 0, n = 0;
@@ -38,7 +38,7 @@ static void singular_band_factor(void **state)
         assert_int_equal(n, s->nz); /* the order of the band */
         assert_true(row >= 1 && row <= n);
         /* the same system factors once it is regular again: M alone (alpha = 1) */
-        assert_int_equal(pl_sys_factor(s, &lu, 1.0, 0.0, 0.0, 0.0, &e), PL_OK);
+        assert_int_equal(pl_sys_factor(s, &lu, 1.0, 0.0, 0.0, 0.0, NULL, &e), PL_OK);
         pl_bandlu_free(&lu);
         pl_system_free(s);
     }
@@ -47,7 +47,7 @@ static void singular_band_factor(void **state)
     pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 4);
     pl_bandlu lu = {0};
     pl_error e = {0};
-    assert_int_equal(pl_sys_factor(s, &lu, 0.0, 0.0, 1.0, 0.0, &e), PL_E_NUMERIC);
+    assert_int_equal(pl_sys_factor(s, &lu, 0.0, 0.0, 1.0, 0.0, NULL, &e), PL_E_NUMERIC);
     int row = 0, n = 0;
     assert_int_equal(sscanf(strstr(e.message, "row "), "row %d of %d", &row, &n), 2);
     assert_int_equal(row, s->hub + 1); /* LAPACK's 1-based pivot index is the hub row */

@@ -242,7 +242,7 @@ void pl_sys_mass_solve(const pl_system *s, double phi, double *f)
 /* ---- structured factors --------------------------------------------------------------- */
 
 pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
-                        double gamma, double phi, pl_error *err)
+                        double gamma, double phi, const double *scale, pl_error *err)
 {
     int nz = s->nz, k = s->k;
     if (lu->ab == NULL || lu->n != nz || lu->k != k) {
@@ -257,9 +257,10 @@ pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double 
             if (is_alg(s, i)) v = g != 0.0 ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
             else if (is_alg(s, j)) v = g * PL_BAND_AT(&s->K, i, j);
             else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
+            if (scale) v *= scale[i] * scale[j];
             PL_BANDLU_AT(lu, i, j) = v;
         }
-    PL_BANDLU_AT(lu, s->hub, s->hub) += alpha * phi;
+    PL_BANDLU_AT(lu, s->hub, s->hub) += alpha * phi * (scale ? scale[s->hub] * scale[s->hub] : 1.0);
     return pl_bandlu_factor(lu, err);
 }
 

@@ -78,9 +78,10 @@ void pl_sys_mass_solve(const pl_system *s, double phi, double *f);
 /* S = alpha (M0 + phi e e^T) + (gamma + beta beta_K) K on dynamic rows; condensed rows hold K
  * (or the identity when gamma + beta beta_K == 0), dynamic rows of condensed columns
  * (gamma + beta beta_K) K. Solving S x = [b; 0] applies (alpha M + beta D + gamma K_red)^-1 for
- * D = beta_K K_red. Modal damping (rank nr) is not in S: add it by Woodbury. */
+ * D = beta_K K_red. Modal damping (rank nr) is not in S: add it by Woodbury. scale (NULL: none)
+ * factors diag(scale) S diag(scale) instead (the real twin of pl_sys_zfactor's scaling). */
 pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
-                        double gamma, double phi, pl_error *err);
+                        double gamma, double phi, const double *scale, pl_error *err);
 /* The same S with the condensed rows scaled by g = gamma + beta beta_K (identity rows and columns
  * when g == 0), which makes it symmetric, and positive definite for alpha > 0 (M positive
  * definite, K_red positive semidefinite, K^E positive definite), as band Cholesky. The solution

@@ -112,19 +112,7 @@ static pl_status z_factor(fr_ws *w, double om2, double omega, pl_error *err)
         return pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, err);
     }
     pl_bandlu_free(&w->rlu);
-    int nz = w->nz, k = s->k;
-    if (!w->rzlu.ab) {
-        pl_status st = pl_bandlu_init(&w->rzlu, nz, k, err);
-        if (st) return st;
-    }
-    for (int j = 0; j < nz; j++)
-        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
-            double v = PL_BAND_AT(&s->K, i, j); /* g = 1 */
-            if (!is_alg(s, i) && !is_alg(s, j)) v = -om2 * PL_BAND_AT(&s->M0, i, j) + v;
-            v *= w->scz[i] * w->scz[j];
-            PL_BANDLU_AT(&w->rzlu, i, j) = v;
-        }
-    return pl_bandlu_factor(&w->rzlu, err);
+    return pl_sys_factor(s, &w->rzlu, -om2, 0.0, 1.0, 0.0, w->scz, err);
 }
 
 static void z_solve(const fr_ws *w, cplx *v)

@@ -112,7 +112,7 @@ static pl_status factor_shift(const pl_system *s, pl_bandlu *lu, double sigma, d
     double rel = 0.0;
     for (int attempt = 0; attempt < 6; attempt++) {
         *used = sigma + rel * (fabs(sigma) + scale);
-        st = pl_sys_factor(s, lu, -*used, 0.0, 1.0, 0.0, NULL);
+        st = pl_sys_factor(s, lu, -*used, 0.0, 1.0, 0.0, NULL, NULL);
         if (st == PL_OK) return PL_OK;
         if (st == PL_E_NOMEM) return pl_fail(err, st, "modes: out of memory for the band factor");
         rel = rel == 0.0 ? 1e-9 : 10.0 * rel;
