@@ -1,13 +1,12 @@
 /* Nonlinear time simulation of the common system on SUNDIALS (sim_integrator.c: ARKODE ESDIRK
- * or CVODE BDF with Newton iterations, or CVODE Adams with fixed-point iterations). The state is x = [z_d; z_d'] with z_d the dynamic solver coordinates (system.h):
- * the condensed electrical coordinates of the reduced FEM are solved for inside the right-hand
- * side, never integrated. The Newton matrix I - gamma J, J ~ [[0, I], [-M^-1 K, -M^-1 D]], is
- * solved exactly by one band solve with M + gamma D + gamma^2 K (sim_linsol), so a step costs
- * O(N) for the FEM. */
+ * or CVODE BDF with Newton iterations, or CVODE Adams with fixed-point iterations). The state
+ * is x = [z_d; z_d'] with z_d the dynamic solver coordinates (system.h): the condensed
+ * electrical coordinates of the reduced FEM are solved for inside the right-hand side, never
+ * integrated. The Newton matrix I - gamma J, J ~ [[0, I], [-M^-1 K, -M^-1 D]], is solved exactly
+ * by one band solve with M + gamma D + gamma^2 K (sim_linsol), so a step costs O(N) for the FEM. */
 #define _POSIX_C_SOURCE 200809L
 #include "sim.h"
 
-#include <cvode/cvode.h>
 #include <math.h>
 #include <nvector/nvector_serial.h>
 #include <stdio.h>
@@ -130,7 +129,7 @@ static void err_handler(int code, const char *module, const char *function, char
 {
     pl_sim_ctx *c = user;
     (void)code;
-    snprintf(c->cvode_msg, sizeof c->cvode_msg, "%s/%s: %s", module, function, msg);
+    snprintf(c->integ_msg, sizeof c->integ_msg, "%s/%s: %s", module, function, msg);
 }
 
 /* Tip deflection and rate of the state x. */
@@ -270,7 +269,7 @@ static void fill_atol(const pl_sim_ctx *c, double atol, double rate_scale, doubl
     }
 }
 
-static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error *err)
+static pl_status integ_fail(pl_sim_ctx *c, int flag, const char *what, pl_error *err)
 {
     double tc = pl_integ_time(c);
     if (c->fail_stop)
@@ -288,7 +287,7 @@ static pl_status cvode_fail(pl_sim_ctx *c, int flag, const char *what, pl_error 
     if (flag == PL_INTEG_NOMEM) return pl_fail(err, PL_E_NOMEM, "out of memory for the integrator (%s)", what);
     pl_integ_flag_name(c, flag, name, sizeof name);
     return pl_fail(err, PL_E_SOLVER, "%s failed at t = %.9g s (%s%s%s)", what, tc, name,
-                   c->cvode_msg[0] ? ": " : "", c->cvode_msg);
+                   c->integ_msg[0] ? ": " : "", c->integ_msg);
 }
 
 /* Adds the integrator's counters of the current segment to the totals (they restart at a
@@ -405,7 +404,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
     do {                                                         \
         flag = (call);                                           \
         if (flag < 0) {                                          \
-            st = cvode_fail(&c, flag, what, err);                \
+            st = integ_fail(&c, flag, what, err);                \
             goto done;                                           \
         }                                                        \
     } while (0)
@@ -449,7 +448,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
                     }
                     flag = pl_integ_advance(&c, tk, &tret);
                     if (flag < 0) {
-                        st = cvode_fail(&c, flag, "the integrator", err);
+                        st = integ_fail(&c, flag, "the integrator", err);
                         goto done;
                     }
                     if (flag == PL_INTEG_ROOT) {

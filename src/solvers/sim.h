@@ -27,7 +27,7 @@ typedef struct pl_sim_ctx {
     long n_rhs, rows;
     int fail_nan, fail_stop, fail_ctrl, fail_lu, fail_nomem;
     double fail_t;
-    char cvode_msg[256], lu_msg[PL_ERROR_LEN];
+    char integ_msg[256], lu_msg[PL_ERROR_LEN];
 
     /* SUNDIALS objects */
     SUNContext sunctx;
