@@ -206,6 +206,18 @@ void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, d
     }
 }
 
+void pl_sys_energy(const pl_system *s, double *z, const double *zdot, const double *u,
+                   double *kinetic, double *potential, double *work)
+{
+    pl_sys_condense(s, z, u, work);
+    double phi;
+    pl_sys_hub_terms(s, z, NULL, &phi, NULL, work);
+    double om = zdot[s->hub];
+    /* kinetic: 1/2 zdot^T M0 zdot + 1/2 phi theta'^2 (eq. 69); potential: 1/2 z^T K z (eq. 72) */
+    *kinetic = 0.5 * pl_band_dot(&s->M0, zdot, zdot) + 0.5 * phi * om * om;
+    *potential = 0.5 * pl_band_dot(&s->K, z, z);
+}
+
 void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
                            double *work)
 {

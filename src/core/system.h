@@ -69,6 +69,10 @@ void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const
 /* Hub term: phi = r^T G r, psi = r^T G rdot (r = T z); work has 2 nz. */
 void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, double *phi,
                       double *psi, double *work);
+/* Kinetic and potential energy, J, of the state z, zdot (z is condensed in place with the
+ * inputs u, NULL: 0); work has nz. */
+void pl_sys_energy(const pl_system *s, double *z, const double *zdot, const double *u,
+                   double *kinetic, double *potential, double *work);
 /* Adds -g (centripetal/Coriolis, eqs. 77-78, in z) to f; work has 3 nz. */
 void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
                            double *work);

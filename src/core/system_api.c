@@ -208,18 +208,11 @@ pl_status pl_system_energy(const pl_system *s, const double *q, const double *qd
                            const double *u, double *kinetic, double *potential, pl_error *err)
 {
     size_t nz = (size_t)s->nz;
-    double *z = pl_dalloc(3 * nz, err); /* z, zdot, and one work vector (condensation, r) */
+    double *z = pl_dalloc(3 * nz, err); /* z, zdot, and one work vector */
     if (!z) return PL_E_NOMEM;
-    double *zd = z + nz, *w = zd + nz;
     pl_sys_q_to_z(s, q, z);
-    pl_sys_q_to_z(s, qdot, zd);
-    pl_sys_condense(s, z, u, w);
-    double phi;
-    pl_sys_hub_terms(s, z, NULL, &phi, NULL, w);
-    double om = zd[s->hub];
-    /* kinetic: 1/2 zdot^T M0 zdot + 1/2 phi theta'^2 (eq. 69); potential: 1/2 z^T K z (eq. 72) */
-    *kinetic = 0.5 * pl_band_dot(&s->M0, zd, zd) + 0.5 * phi * om * om;
-    *potential = 0.5 * pl_band_dot(&s->K, z, z);
+    pl_sys_q_to_z(s, qdot, z + nz);
+    pl_sys_energy(s, z, z + nz, u, kinetic, potential, z + 2 * nz);
     pl_free(z);
     return PL_OK;
 }

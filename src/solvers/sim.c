@@ -170,8 +170,8 @@ static pl_status emit_row(pl_sim_ctx *c, double t, const double *xv, pl_sim_sink
     double tip, rate;
     tip_of(c, xv, &tip, &rate);
     double ek = 0.0, ep = 0.0;
-    pl_status st = pl_system_energy(s, c->q, c->qd, c->u, &ek, &ep, err);
-    if (st) return st;
+    pl_sys_energy(s, c->z, c->zd, c->u, &ek, &ep, c->work);
+    pl_status st = PL_OK;
     if (!isfinite(ek + ep) || !isfinite(tip) || !isfinite(rate))
         return pl_fail(err, PL_E_NUMERIC, "the state became NaN or Inf at t = %.9g s", t);
     if (c->o->field_points > 0) {
@@ -308,7 +308,6 @@ static void ctx_free(pl_sim_ctx *c)
     if (c->ls) SUNLinSolFreeEmpty(c->ls);
     if (c->nls) SUNNonlinSolFree(c->nls);
     if (c->x) N_VDestroy(c->x);
-    if (c->av) N_VDestroy(c->av);
     if (c->sunctx) SUNContext_Free(&c->sunctx);
     pl_sim_linsol_free(c);
     pl_free(c->mem);
@@ -331,24 +330,22 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
     c.stats = stats;
     c.nz = s->nz;
     c.nd = s->nq;
-    size_t nz = (size_t)s->nz, nq = (size_t)s->nq, nu = (size_t)s->nu, ny = (size_t)s->ny;
-    size_t fp = (size_t)o->field_points;
-    size_t total = 3 * nz + 4 * nz + 2 * nu + 2 * nq + ny + fp + 2 * nz;
-    c.mem = pl_dalloc(total, err);
+    size_t nz = (size_t)s->nz, nu = (size_t)s->nu, ny = (size_t)s->ny;
+    size_t fp = (size_t)o->field_points, nr = s->nr > 0 ? (size_t)s->nr : 0;
+    c.mem = pl_dalloc(6 * nz + 2 * nu + ny + fp + nr, err);
     if (!c.mem) return PL_E_NOMEM;
     double *m = c.mem;
     c.z = m, m += nz;
     c.zd = m, m += nz;
     c.f = m, m += nz;
-    c.work = m, m += 4 * nz;
+    c.work = m, m += 3 * nz;
+    c.q = c.f;
+    c.qd = c.work + 2 * nz; /* nq <= nz */
     c.u = m, m += nu;
     c.uc = m, m += nu;
-    c.q = m, m += nq;
-    c.qd = m, m += nq;
     c.y = m, m += ny;
     c.field = m, m += fp;
-    c.r1 = m, m += nz;
-    c.r2 = m;
+    c.wood = m;
     st = pl_sim_linsol_alloc(&c, err);
     if (st) {
         ctx_free(&c);
@@ -381,8 +378,9 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
         return pl_fail(err, PL_E_NOMEM, "SUNDIALS context could not be created");
     }
     c.x = N_VNew_Serial(2 * nd, c.sunctx);
-    c.av = N_VNew_Serial(2 * nd, c.sunctx);
-    if (!c.x || !c.av) {
+    N_Vector av = c.x ? N_VNew_Serial(2 * nd, c.sunctx) : NULL; /* the integrator keeps a copy */
+    if (!c.x || !av) {
+        if (av) N_VDestroy(av);
         pl_free(breaks);
         ctx_free(&c);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the integrator state (%d values)", 2 * nd);
@@ -397,7 +395,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
         pl_sys_q_to_z(s, o->qdot0, c.zd);
         for (int i = 0; i < nd; i++) xv[nd + i] = c.zd[s->qz[i]];
     }
-    fill_atol(&c, o->atol, o->rate_scale > 0.0 ? o->rate_scale : 1e3, N_VGetArrayPointer(c.av));
+    fill_atol(&c, o->atol, o->rate_scale > 0.0 ? o->rate_scale : 1e3, N_VGetArrayPointer(av));
 
     c.seg_mid = 0.5 * breaks[0];
 #define PL_CV(call, what)                                        \
@@ -414,9 +412,13 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
          * A-stable. */
         int fem = s->opt.kind != PL_MODEL_AMM;
         int qmax = o->max_order > 0 ? o->max_order : (o->method == PL_SIM_ADAMS ? 12 : (fem ? 2 : 5));
-        PL_CV(pl_integ_create(&c, rhs, tip_rate_root, err_handler, c.av, qmax,
-                              o->max_steps > 0 ? o->max_steps : 100000),
-              "the integrator set-up");
+        flag = pl_integ_create(&c, rhs, tip_rate_root, err_handler, av, qmax,
+                               o->max_steps > 0 ? o->max_steps : 100000);
+        N_VDestroy(av); /* copied by the tolerance set-up: 2 nd values less at the peak */
+        if (flag < 0) {
+            st = integ_fail(&c, flag, "the integrator set-up", err);
+            goto done;
+        }
     }
 
     st = emit_row(&c, 0.0, xv, sink, sink_user, err);

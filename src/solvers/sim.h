@@ -15,13 +15,18 @@ typedef struct pl_sim_ctx {
     const pl_sim_options *o;
     pl_sim_stats *stats;
     int nz, nd;            /* solver coordinates, dynamic coordinates */
-    double *mem;           /* one block for the work arrays below */
+    /* One block of 6 nz (+ small) work values, shared by phases that never overlap, so that
+     * the full FEM at N = 1e5 stays small: the right-hand side uses z, zd, f, work; an output
+     * row or a controller call holds q in f and qd in work + 2 nz (read before the forces
+     * overwrite them); the linear solve (sim_linsol.c) uses all six nz as scratch. */
+    double *mem;
     double *z, *zd, *f;    /* nz each: state in z, forces / accelerations */
-    double *work;          /* 4 nz */
+    double *work;          /* 3 nz */
+    double *q, *qd;        /* nq each, aliases of f and work + 2 nz (see above) */
     double *u, *uc;        /* nu each: inputs, controller part */
-    double *q, *qd, *y;    /* paper's coordinates and outputs */
+    double *y;             /* ny outputs */
     double *field;         /* field_points */
-    double *r1, *r2;       /* nz each, for the linear solver */
+    double *wood;          /* nr, the Woodbury coefficients of the linear solve */
     double seg_mid;        /* midpoint of the current integration segment (signal pieces) */
     double phi_last;       /* hub term r^T G r at the last right-hand side */
     long n_rhs, rows;
@@ -32,7 +37,7 @@ typedef struct pl_sim_ctx {
     /* SUNDIALS objects */
     SUNContext sunctx;
     void *integ;           /* CVODE or ARKStep memory (sim_integrator.c) */
-    N_Vector x, av;
+    N_Vector x;
     SUNLinearSolver ls;
     SUNNonlinearSolver nls;
 

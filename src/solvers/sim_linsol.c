@@ -120,24 +120,25 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
     double g = c->gamma_f, phi = c->phi_f;
     const double *b = N_VGetArrayPointer(bv);
     double *x = N_VGetArrayPointer(xv);
-    double *r1 = c->r1, *rhs = c->r2, *kr = c->work + nz;
+    /* scratch: the whole work block of the context (no right-hand side runs meanwhile) */
+    double *r1 = c->z, *rhs = c->zd, *v2 = c->f, *kr = c->work;
     /* K r1 = -force(r1 condensed, u = 0) */
     memset(r1, 0, sizeof(double) * (size_t)nz);
     for (int i = 0; i < nd; i++) r1[s->qz[i]] = b[i];
     pl_sys_condense(s, r1, NULL, c->work);
-    pl_sys_force(s, r1, NULL, NULL, kr, c->work + 2 * nz);
+    pl_sys_force(s, r1, NULL, NULL, kr, c->work + nz);
     /* M r2 = M0 r2 + phi e_hub e_hub^T r2 */
-    memset(c->work, 0, sizeof(double) * (size_t)nz);
-    for (int i = 0; i < nd; i++) c->work[s->qz[i]] = b[nd + i];
-    pl_band_gemv(&s->M0, c->work, rhs);
-    rhs[s->hub] += phi * c->work[s->hub];
+    memset(v2, 0, sizeof(double) * (size_t)nz);
+    for (int i = 0; i < nd; i++) v2[s->qz[i]] = b[nd + i];
+    pl_band_gemv(&s->M0, v2, rhs);
+    rhs[s->hub] += phi * v2[s->hub];
     for (int i = 0; i < nz; i++) rhs[i] += g * kr[i];
     if (s->alg)
         for (int i = 0; i < nz; i++)
             if (s->alg[i]) rhs[i] = 0.0;
     pl_bandchol_solve(&c->lu, rhs, 1);
     if (nr > 0) { /* Woodbury: dv -= W H^-1 U^T dv */
-        double *t = c->work + 3 * nz;
+        double *t = c->wood;
         for (int r = 0; r < nr; r++) {
             const double *ur = &s->U[(size_t)r * (size_t)nz];
             double d = 0.0;
