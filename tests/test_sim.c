@@ -462,6 +462,42 @@ static double tip_error(const series *a, const series *ref)
     return d / pk;
 }
 
+/* The nonlinear model (centripetal terms, hub term) through ARKODE with the own Newton solver:
+ * the ESDIRK at rtol 1e-8 against a rtol 1e-12 run, confirmed by CVODE's BDF (another method,
+ * another Newton path); the rate estimate kept across stages gives about one iteration per
+ * implicit stage (5 per step). */
+static void integrator_accuracy_nonlinear(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_FEM, 10, 0);
+    pl_error e = {0};
+    pl_sim_stats st;
+    pl_sim_options o;
+    series ref, r;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &ref, &st, &e), PL_OK);
+    pl_sim_options_default(&o);
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
+    double err = tip_error(&r, &ref), per_stage = (double)st.nonlin_iters / (5.0 * (double)st.steps);
+    print_message("esdirk nonlinear rtol 1e-8: %ld steps, %.3f Newton iterations per stage, error %.3g\n",
+                  st.steps, per_stage, err);
+    assert_true(err <= 1e-5);
+    assert_true(per_stage >= 1.0 && per_stage < 1.2);
+    series_free(&r);
+    o.method = PL_SIM_BDF;
+    o.rtol = 1e-10;
+    o.atol = 1e-12;
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
+    err = tip_error(&r, &ref);
+    print_message("bdf nonlinear rtol 1e-10: error %.3g against the esdirk reference\n", err);
+    assert_true(err <= 3e-6);
+    series_free(&r);
+    series_free(&ref);
+    pl_system_free(s);
+}
+
 static void integrator_accuracy(void **state)
 {
     (void)state;
@@ -670,7 +706,8 @@ int main(void)
         cmocka_unit_test(linear_limit),   cmocka_unit_test(energy_balance), cmocka_unit_test(full_vs_reduced),
         cmocka_unit_test(amm_vs_fem),     cmocka_unit_test(unstable_stops), cmocka_unit_test(closed_loop),
         cmocka_unit_test(damping),        cmocka_unit_test(damped_fem),     cmocka_unit_test(static_shape),
-        cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(integrator_accuracy), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
+        cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(integrator_accuracy),
+        cmocka_unit_test(integrator_accuracy_nonlinear), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -55,6 +55,8 @@ pl_status pl_sim_linsol_alloc(pl_sim_ctx *c, pl_error *err);
 void pl_sim_linsol_free(pl_sim_ctx *c);
 /* The matrix-embedded SUNLinearSolver that solves with I - gamma J through one band solve. */
 SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c);
+/* The Newton solver (SUNNonlinearSolver) for ARKODE around the same structured solve. */
+SUNNonlinearSolver pl_sim_nls_new(pl_sim_ctx *c);
 
 /* The integrator (sim_integrator.c): CVODE for BDF/Adams, ARKStep for ESDIRK. Flags are the
  * packages' own (0 success, 1 stop time reached, 2 root, < 0 failure), or PL_INTEG_NOMEM

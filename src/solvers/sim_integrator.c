@@ -41,9 +41,9 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
         PL_TRY(ARKStepSetMaxNumSteps(c->integ, max_steps));
         PL_TRY(ARKStepSetMaxHnilWarns(c->integ, -1));
         PL_TRY(ARKStepRootInit(c->integ, 1, root));
-        c->ls = pl_sim_linsol_new(c);
-        if (!c->ls) return PL_INTEG_NOMEM;
-        PL_TRY(ARKStepSetLinearSolver(c->integ, c->ls, NULL));
+        c->nls = pl_sim_nls_new(c);
+        if (!c->nls) return PL_INTEG_NOMEM;
+        PL_TRY(ARKStepSetNonlinearSolver(c->integ, c->nls));
         /* the linearized system is linear in x: one Newton iteration with the exact factor */
         if (o->linear) PL_TRY(ARKStepSetLinear(c->integ, 0));
         /* the stage derivatives follow from the Newton solutions: one rhs per stage, not two */

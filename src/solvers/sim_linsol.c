@@ -1,5 +1,5 @@
-/* The structured Newton solver for ARKODE's ESDIRK and CVODE's BDF (a matrix-embedded
- * SUNLinearSolver).
+/* The structured Newton solver: for ARKODE's ESDIRK a whole SUNNonlinearSolver (Newton
+ * iterations around the solve below), for CVODE's BDF a matrix-embedded SUNLinearSolver.
  *
  * The Newton iteration solves (I - gamma J) [dx; dv] = [r1; r2] for the state [z; z'], with
  * J ~ [[0, I], [-M^-1 K, -M^-1 D]] (the centripetal terms and the variation of the hub term are
@@ -90,11 +90,10 @@ static SUNLinearSolver_Type ls_type(SUNLinearSolver S)
     return SUNLINEARSOLVER_MATRIX_EMBEDDED;
 }
 
-static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, sunrealtype tol)
+/* x = (I - gamma J)^-1 b (x may be b), refactoring when the factor is stale. Returns a
+ * SUNLS_* code. */
+static int structured_solve(pl_sim_ctx *c, const double *b, double *x)
 {
-    (void)A;
-    (void)tol; /* a direct solve */
-    pl_sim_ctx *c = S->content;
     const pl_system *s = c->s;
     int nd = c->nd, nz = c->nz, nr = s->nr;
     double gamma = 0.0;
@@ -118,8 +117,6 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
         }
     }
     double g = c->gamma_f, phi = c->phi_f;
-    const double *b = N_VGetArrayPointer(bv);
-    double *x = N_VGetArrayPointer(xv);
     /* scratch: the whole work block of the context (no right-hand side runs meanwhile) */
     double *r1 = c->z, *rhs = c->zd, *v2 = c->f, *kr = c->work;
     /* K r1 = -force(r1 condensed, u = 0) */
@@ -161,6 +158,13 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
     return SUNLS_SUCCESS;
 }
 
+static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, sunrealtype tol)
+{
+    (void)A;
+    (void)tol; /* a direct solve */
+    return structured_solve(S->content, N_VGetArrayPointer(bv), N_VGetArrayPointer(xv));
+}
+
 SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c)
 {
     SUNLinearSolver S = SUNLinSolNewEmpty(c->sunctx);
@@ -168,5 +172,155 @@ SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c)
     S->content = c;
     S->ops->gettype = ls_type;
     S->ops->solve = ls_solve;
+    return S;
+}
+
+/* The Newton iteration for ARKODE, with the structured solve in place of a SUNLinearSolver:
+ * ARKODE's linear-solver interface would hold two more state-length vectors (9.6 MB for the
+ * full FEM at N = 1e5). The iteration and the convergence test are those of SUNDIALS' Newton
+ * solver and ARKODE (residual, delta = -(I - gamma J)^-1 residual, correction += delta; converged
+ * when min(rate, 1) |delta|_wrms <= tol, diverged when |delta| grows by more than PL_NLS_RDIV),
+ * with one difference: without a linear-solver interface ARKODE would reset its rate estimate
+ * before every stage, costing a second iteration per stage; here, as with the interface, the
+ * estimate lives as long as the factor. The linearized model (ARKStepSetLinear) takes one
+ * iteration. */
+#define PL_NLS_CRDOWN 0.3 /* ARKODE's default rate decay (ARKStepSetNonlinCRDown) */
+#define PL_NLS_RDIV 2.3   /* ARKODE's default divergence ratio (ARKStepSetNonlinRDiv) */
+typedef struct pl_nls {
+    pl_sim_ctx *c;
+    N_Vector delta;
+    SUNNonlinSolSysFn sys;
+    int max_iters, cur_iter;
+    long iters, conv_fails; /* of the last solve (ARKODE sums them) */
+    double rate, del_prev;  /* convergence-rate estimate and the last |delta|_wrms */
+    long factor_seen;       /* c->n_factor when the rate was reset */
+} pl_nls;
+
+static int nls_converged(pl_nls *n, N_Vector d, N_Vector w, double tol)
+{
+    if (n->c->o->linear) return SUN_NLS_SUCCESS; /* the solve is exact */
+    if (n->c->n_factor != n->factor_seen) {      /* a new factor: forget the old rate */
+        n->factor_seen = n->c->n_factor;
+        n->rate = 1.0;
+    }
+    double del = N_VWrmsNorm(d, w);
+    if (n->cur_iter > 0) n->rate = fmax(PL_NLS_CRDOWN * n->rate, del / n->del_prev);
+    if (fmin(n->rate, 1.0) * del <= tol) return SUN_NLS_SUCCESS;
+    if (n->cur_iter > 0 && del > PL_NLS_RDIV * n->del_prev) return SUN_NLS_CONV_RECVR;
+    n->del_prev = del;
+    return SUN_NLS_CONTINUE;
+}
+
+static SUNNonlinearSolver_Type nls_type(SUNNonlinearSolver S)
+{
+    (void)S;
+    return SUNNONLINEARSOLVER_ROOTFIND;
+}
+
+static int nls_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector w, sunrealtype tol,
+                     booleantype setup, void *mem)
+{
+    (void)y0; /* the system function adds the predictor itself */
+    (void)setup;
+    pl_nls *n = S->content;
+    N_Vector d = n->delta;
+    n->iters = n->conv_fails = 0;
+    int r = n->sys(ycor, d, mem);
+    for (n->cur_iter = 0; r == SUN_NLS_SUCCESS;) {
+        n->iters++;
+        N_VScale(-1.0, d, d);
+        double *dv = N_VGetArrayPointer(d);
+        r = structured_solve(n->c, dv, dv);
+        if (r != SUNLS_SUCCESS) break; /* SUNLS codes: > 0 recoverable, < 0 not, like NLS */
+        N_VLinearSum(1.0, ycor, 1.0, d, ycor);
+        r = nls_converged(n, d, w, tol);
+        if (r == SUN_NLS_SUCCESS) return r;
+        if (r != SUN_NLS_CONTINUE) break;
+        if (++n->cur_iter >= n->max_iters) {
+            r = SUN_NLS_CONV_RECVR;
+            break;
+        }
+        r = n->sys(ycor, d, mem);
+    }
+    n->conv_fails++;
+    return r;
+}
+
+static int nls_free(SUNNonlinearSolver S)
+{
+    if (!S) return SUN_NLS_SUCCESS;
+    pl_nls *n = S->content;
+    if (n) {
+        if (n->delta) N_VDestroy(n->delta);
+        pl_free(n);
+    }
+    S->content = NULL;
+    SUNNonlinSolFreeEmpty(S);
+    return SUN_NLS_SUCCESS;
+}
+
+static int nls_set_sys(SUNNonlinearSolver S, SUNNonlinSolSysFn f)
+{
+    ((pl_nls *)S->content)->sys = f;
+    return SUN_NLS_SUCCESS;
+}
+
+/* ARKODE hands over its convergence test; nls_converged is the same test (see above). */
+static int nls_set_ctest(SUNNonlinearSolver S, SUNNonlinSolConvTestFn f, void *data)
+{
+    (void)S;
+    (void)f;
+    (void)data;
+    return SUN_NLS_SUCCESS;
+}
+
+static int nls_set_max_iters(SUNNonlinearSolver S, int m)
+{
+    if (m < 1) return SUN_NLS_ILL_INPUT;
+    ((pl_nls *)S->content)->max_iters = m;
+    return SUN_NLS_SUCCESS;
+}
+
+static int nls_iters(SUNNonlinearSolver S, long *v)
+{
+    *v = ((pl_nls *)S->content)->iters;
+    return SUN_NLS_SUCCESS;
+}
+
+static int nls_cur_iter(SUNNonlinearSolver S, int *v)
+{
+    *v = ((pl_nls *)S->content)->cur_iter;
+    return SUN_NLS_SUCCESS;
+}
+
+static int nls_conv_fails(SUNNonlinearSolver S, long *v)
+{
+    *v = ((pl_nls *)S->content)->conv_fails;
+    return SUN_NLS_SUCCESS;
+}
+
+SUNNonlinearSolver pl_sim_nls_new(pl_sim_ctx *c)
+{
+    SUNNonlinearSolver S = SUNNonlinSolNewEmpty(c->sunctx);
+    if (!S) return NULL;
+    pl_nls *n = pl_calloc(1, sizeof *n);
+    S->content = n;
+    S->ops->free = nls_free;
+    if (!n || !(n->delta = N_VClone(c->x))) {
+        nls_free(S);
+        return NULL;
+    }
+    n->c = c;
+    n->max_iters = 3;
+    n->rate = 1.0;
+    n->factor_seen = -1;
+    S->ops->gettype = nls_type;
+    S->ops->solve = nls_solve;
+    S->ops->setsysfn = nls_set_sys;
+    S->ops->setctestfn = nls_set_ctest;
+    S->ops->setmaxiters = nls_set_max_iters;
+    S->ops->getnumiters = nls_iters;
+    S->ops->getcuriter = nls_cur_iter;
+    S->ops->getnumconvfails = nls_conv_fails;
     return S;
 }
