@@ -286,6 +286,7 @@ static void names_units(void **state)
     assert_string_equal(pl_system_dof_unit(s, 0), "rad");
     assert_string_equal(pl_system_dof_name(s, 3), "q3");
     assert_string_equal(pl_system_dof_unit(s, 3), "m^1.5");
+    assert_int_equal(s->G.k, 0); /* G = rho_L I on q: diagonal */
     assert_int_equal(pl_system_dof_is_electrical(s, 1), 0);
     assert_int_equal(pl_system_noutputs(s), 3);
     assert_string_equal(pl_system_output_name(s, PL_OUT_TIP), "tip");

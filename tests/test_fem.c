@@ -284,6 +284,7 @@ static void symmetric_definite(void **state)
             assert_true(band_asymmetry(&s->M0) <= 1e-15);
             assert_true(band_asymmetry(&s->K) <= 1e-15);
             assert_true(band_asymmetry(&s->G) <= 1e-15);
+            assert_int_equal(s->G.k, 4); /* G couples the [v, phi] of an element's two nodes */
             assert_int_equal(band_cholesky(&s->M0, keep), 0);  /* M positive definite (dynamic) */
             assert_int_equal(band_cholesky(&s->G, mech), 0);   /* N_11 term: w^T G w > 0 */
             assert_int_equal(band_cholesky(&s->K, elec), 0);   /* K^E positive definite */

@@ -6,7 +6,7 @@
 #include <string.h>
 
 pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
-                       int k, int ny, int with_t, int with_alg, pl_error *err)
+                       int k, int kg, int ny, int with_t, int with_alg, pl_error *err)
 {
     *out = NULL;
     pl_system *s = pl_calloc(1, sizeof *s);
@@ -20,7 +20,7 @@ pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_optio
     s->nu = 2 + p->n_patches;
     s->ny = ny;
     int ok = pl_band_init(&s->M0, nz, k, err) == PL_OK && pl_band_init(&s->K, nz, k, err) == PL_OK &&
-             pl_band_init(&s->G, nz, k, err) == PL_OK;
+             pl_band_init(&s->G, nz, kg, err) == PL_OK;
     if (ok) {
         s->B = pl_dalloc((size_t)nz * (size_t)s->nu, err);
         s->C = pl_dalloc((size_t)ny * (size_t)nz, err);

@@ -23,13 +23,14 @@ struct pl_system {
     pl_params params;
     pl_derived d;
     pl_model_options opt;
-    int nz, k, hub;          /* solver coordinates, half bandwidth, index of theta */
+    int nz, k, hub;          /* solver coordinates, half bandwidth of M0 and K, index of theta */
     double *t;               /* nz, hub transform (NULL: identity) */
     unsigned char *alg;      /* nz, 1 = condensed coordinate (NULL: none) */
     int n_alg;
     int nq;                  /* public (dynamic) coordinates */
     int *qz;                 /* nq: z index of q[i] */
-    pl_band M0, K, G;        /* symmetric: M0, K in z; G (w^T G w of eq. 70/N_11) in r */
+    pl_band M0, K, G;        /* symmetric: M0, K in z (half bandwidth k); G (w^T G w of eq. 70/N_11)
+                              * in r, with its own, narrower half bandwidth G.k */
     double beta_K;           /* stiffness-proportional damping D = beta_K K (K condensed), s */
     int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
     double *U, *c;
@@ -48,9 +49,10 @@ struct pl_system {
     void (*model_free)(void *model);
 };
 
-/* Building (for amm.c and fem.c): allocate, fill M0 K G B C t alg names, then finish. */
+/* Building (for amm.c and fem.c): allocate (M0, K of half bandwidth k, G of kg), fill M0 K G B C
+ * t alg names, then finish. */
 pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
-                       int k, int ny, int with_t, int with_alg, pl_error *err);
+                       int k, int kg, int ny, int with_t, int with_alg, pl_error *err);
 pl_status pl_sys_finish(pl_system *s, pl_error *err);
 
 /* Coordinates. */

@@ -181,7 +181,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
         return pl_fail(err, PL_E_INVALID, "modes = %d: out of range (allowed: 1 to %d)", n,
                        PL_MAX_MODES);
     pl_system *s = NULL;
-    pl_status st = pl_sys_alloc(&s, p, o, nz, n, 3, 0, 0, err);
+    pl_status st = pl_sys_alloc(&s, p, o, nz, n, 0, 3, 0, 0, err); /* G diagonal */
     if (st) return st;
     const pl_derived *d = &s->d;
     double L = p->length, m3 = p->tip_mass, rho = d->rho_L;

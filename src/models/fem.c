@@ -94,8 +94,8 @@ double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
     double N = o->size, nz = 2.0 + 3.0 * N;
     double k = root_field(o) ? 3.0 * N : 5.0;
     double nu = 2.0 + n_patches, ny = 3.0 + (o->kind == PL_MODEL_FEM_FULL ? n_patches : 0);
-    double bands = 3.0 * (k + 1.0) * nz * 8.0; /* M0, K, G (symmetric, lower triangle) */
-    double factors = (k + 1.0) * 8.0 * nz;     /* Cholesky of the mass */
+    double bands = (2.0 * (k + 1.0) + 5.0) * nz * 8.0; /* M0, K; G of half bandwidth 4 */
+    double factors = (k + 1.0) * 8.0 * nz;             /* Cholesky of the mass */
     if (o->kind == PL_MODEL_FEM) factors += ((3.0 * k + 1.0) * 8.0 + 4.0) * nz; /* LU of the K^E rows */
     double vectors = nz * (8.0 * (nu + ny + 2.0) + 1.0 + 1.0 + 4.0 + 2.0 * 16.0);
     return bands + factors + vectors + 4096.0;
@@ -180,7 +180,8 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     int nz = 2 + 3 * N, k = root ? 3 * N : 5;
     int ny = 3 + (full ? p->n_patches : 0);
     pl_system *s;
-    pl_status st = pl_sys_alloc(&s, p, o, nz, k, ny, 1, !full, err);
+    /* G couples [v_a, phi_a, v_b, phi_b] of one element only: half bandwidth 4 */
+    pl_status st = pl_sys_alloc(&s, p, o, nz, k, 4, ny, 1, !full, err);
     if (st) return st;
     const pl_derived *d = &s->d;
     double L = p->length, h = L / N;
