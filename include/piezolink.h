@@ -165,8 +165,11 @@ int pl_system_ndof(const pl_system *s);     /* dynamic coordinates q */
 int pl_system_ninputs(const pl_system *s);  /* 1 + patches + 1 */
 int pl_system_noutputs(const pl_system *s);
 int pl_system_input_tipforce(const pl_system *s); /* index of the tip force input */
-const char *pl_system_dof_name(const pl_system *s, int i);    /* "theta", "v3", "phi3", "d3", "q2" */
-const char *pl_system_dof_unit(const pl_system *s, int i);
+/* Name of coordinate q_i ("theta", "v3", "phi3", "d3", "q2"; "" out of range), written to buf
+ * (computed on demand, the system stores no names); returns buf. */
+#define PL_NAME_LEN 16
+const char *pl_system_dof_name(const pl_system *s, int i, char buf[PL_NAME_LEN]);
+const char *pl_system_dof_unit(const pl_system *s, int i); /* "rad", "m", "C/m^2", "m^1.5" */
 int pl_system_dof_is_electrical(const pl_system *s, int i);
 const char *pl_system_input_name(const pl_system *s, int j);  /* "tau", "V1", ..., "F_tip" */
 const char *pl_system_input_unit(const pl_system *s, int j);

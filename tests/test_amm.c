@@ -282,9 +282,11 @@ static void names_units(void **state)
 {
     (void)state;
     pl_system *s = build(0.0, 0.0, 3);
-    assert_string_equal(pl_system_dof_name(s, 0), "theta");
+    char nm[PL_NAME_LEN];
+    assert_string_equal(pl_system_dof_name(s, 0, nm), "theta");
     assert_string_equal(pl_system_dof_unit(s, 0), "rad");
-    assert_string_equal(pl_system_dof_name(s, 3), "q3");
+    assert_string_equal(pl_system_dof_name(s, 3, nm), "q3");
+    assert_string_equal(pl_system_dof_name(s, 4, nm), ""); /* 3 modes: q_0..q_3 only */
     assert_string_equal(pl_system_dof_unit(s, 3), "m^1.5");
     assert_int_equal(s->G.k, 0); /* G = rho_L I on q: diagonal */
     assert_int_equal(pl_system_dof_is_electrical(s, 1), 0);

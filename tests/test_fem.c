@@ -111,7 +111,7 @@ static void sym_eig(int n, const double *A, double *ev)
 static int qindex(const pl_system *s, const char *name)
 {
     for (int i = 0; i < pl_system_ndof(s); i++)
-        if (!strcmp(pl_system_dof_name(s, i), name)) return i;
+        if (!strcmp(pl_system_dof_name(s, i, (char[PL_NAME_LEN]){0}), name)) return i;
     return -1;
 }
 
@@ -384,7 +384,9 @@ static void zero_coupling(void **state)
     double big = maxabs(Kf, nf * nf);
     for (int a = 0; a < nr; a++)
         for (int b = 0; b < nr; b++) {
-            int fa = qindex(f, pl_system_dof_name(r, a)), fb = qindex(f, pl_system_dof_name(r, b));
+            char na[PL_NAME_LEN], nb[PL_NAME_LEN];
+            int fa = qindex(f, pl_system_dof_name(r, a, na));
+            int fb = qindex(f, pl_system_dof_name(r, b, nb));
             assert_true(fa >= 0 && fb >= 0);
             assert_rel_floor(Kr[a + (size_t)nr * b], Kf[fa + (size_t)nf * fb], 1e-12, big);
         }
@@ -476,7 +478,8 @@ static void dense_assemble(const pl_system *s, dense_model *dm)
     dm->C = calloc((size_t)ny * n, sizeof(double));
     int *map = malloc(sizeof(int) * (size_t)n);
     for (int i = 0; i < n; i++) {
-        const char *nm = pl_system_dof_name(s, i);
+        char nm[PL_NAME_LEN];
+        pl_system_dof_name(s, i, nm);
         int k;
         if (!strcmp(nm, "theta")) map[i] = 0;
         else if (sscanf(nm, "v%d", &k) == 1) map[i] = 3 * k - 1;
@@ -813,10 +816,17 @@ static void outputs_and_deflection(void **state)
             assert_rel_floor(w, 0.5 * x * x, 1e-13, 1e-3);
             assert_rel(c, 1.0, 1e-11);
         }
-        assert_string_equal(pl_system_dof_name(s, 0), "theta");
+        char nm[PL_NAME_LEN];
+        assert_string_equal(pl_system_dof_name(s, 0, nm), "theta");
+        assert_string_equal(pl_system_dof_name(s, -1, nm), "");
         assert_string_equal(pl_system_output_name(s, 2), "strain");
         if (kind == PL_MODEL_FEM_FULL) {
-            assert_string_equal(pl_system_dof_name(s, 1), "d0");
+            assert_string_equal(pl_system_dof_name(s, 1, nm), "d0");
+            assert_string_equal(pl_system_dof_name(s, n - 1, nm), "d6"); /* 6 elements: the last node */
+            assert_string_equal(pl_system_dof_name(s, n - 2, nm), "phi6");
+            assert_string_equal(pl_system_dof_unit(s, n - 2), "rad");
+            assert_string_equal(pl_system_dof_name(s, n - 3, nm), "v6");
+            assert_string_equal(pl_system_dof_unit(s, n - 3), "m");
             assert_string_equal(pl_system_dof_unit(s, 1), "C/m^2");
             assert_true(pl_system_dof_is_electrical(s, 1));
             assert_string_equal(pl_system_output_name(s, 3), "charge1");
@@ -827,7 +837,9 @@ static void outputs_and_deflection(void **state)
             assert_rel(y[3], p->b * (p->patch[0].x_end - p->patch[0].x_start), 1e-13);
             free(qq);
         } else {
-            assert_string_equal(pl_system_dof_name(s, 1), "v1");
+            assert_string_equal(pl_system_dof_name(s, 1, nm), "v1");
+            assert_string_equal(pl_system_dof_name(s, 2, nm), "phi1");
+            assert_string_equal(pl_system_dof_name(s, n - 1, nm), "phi6");
             assert_int_equal(pl_system_noutputs(s), 3);
         }
         free(q);

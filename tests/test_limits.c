@@ -89,7 +89,7 @@ static void billion_elements_refused_up_front(void **state)
         double expect = 1000.0 * estimate(kinds[m], 1000000, PL_MAGNETIC_ELEMENT) / 1e9;
         if (!(fabs(gb - expect) <= 0.01 * expect)) print_error("'%s': expected %.4g GB\n", e.message, expect);
         assert_rel(gb, expect, 0.01);
-        assert_true(gb > 1000.0); /* about 2 TB: far beyond any machine */
+        assert_true(gb > 500.0); /* about 0.9 TB (full) to 1.2 TB (reduced): beyond any machine */
         /* the estimate itself refuses the same way */
         double bytes = 0.0;
         assert_int_equal(pl_system_estimate(&p, &o, &bytes, &e), PL_E_NOMEM);
@@ -100,8 +100,9 @@ static void billion_elements_refused_up_front(void **state)
 static void ten_million_elements(void **state)
 {
     (void)state;
-    /* PL_MAX_ELEMENTS itself: the estimate answers (~20 GB), the build refuses before
-     * allocating since the model would not leave room on a 24 GB machine (limit in fem.c) */
+    /* PL_MAX_ELEMENTS itself: the estimate answers (9.3 GB full, 12.3 GB reduced), the build
+     * refuses before allocating since the model would not leave room on a 24 GB machine (limit
+     * in fem.c) */
     assert_int_equal(PL_MAX_ELEMENTS, 10000000);
     pl_params p;
     pl_params_default(&p);
@@ -256,7 +257,7 @@ static void dry_run_prints_the_estimate(void **state)
             assert_null(strchr(strchr(out, '\n') + 1, '\n')); /* one line, nothing computed */
         }
     }
-    /* the paper's limit: printed (about 20 GB), exit 0, nothing allocated */
+    /* the paper's limit: printed (about 12.3 GB), exit 0, nothing allocated */
     char out[4096], err[4096];
     assert_int_equal(pl_test_cli("modes --model fem --elements 10000000 --dry-run", out, sizeof out, err,
                                  sizeof err), 0);
@@ -273,7 +274,7 @@ static void dry_run_prints_the_estimate(void **state)
     /* the same without --dry-run: refused just as fast */
     rc = pl_test_cli("modes --model fem-full --elements 1000000000", out, sizeof out, err, sizeof err);
     assert_int_equal(rc, 1);
-    assert_true(message_gb(err) > 1000.0);
+    assert_true(message_gb(err) > 500.0);
 }
 
 int main(void)

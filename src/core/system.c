@@ -28,14 +28,12 @@ pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_optio
         s->alg = with_alg ? pl_calloc((size_t)nz, 1) : NULL;
         s->dof_elec = pl_calloc((size_t)nz, 1);
         s->qz = pl_calloc((size_t)nz, sizeof(int));
-        s->dof_name = pl_calloc((size_t)nz, PL_NAME_LEN);
-        s->dof_unit = pl_calloc((size_t)nz, PL_NAME_LEN);
         s->in_name = pl_calloc((size_t)s->nu, PL_NAME_LEN);
         s->in_unit = pl_calloc((size_t)s->nu, PL_NAME_LEN);
         s->out_name = pl_calloc((size_t)ny, PL_NAME_LEN);
         s->out_unit = pl_calloc((size_t)ny, PL_NAME_LEN);
         ok = s->B && s->C && (!with_t || s->t) && (!with_alg || s->alg) && s->dof_elec && s->qz &&
-             s->dof_name && s->dof_unit && s->in_name && s->in_unit && s->out_name && s->out_unit;
+             s->in_name && s->in_unit && s->out_name && s->out_unit;
     }
     if (!ok) {
         pl_system_free(s);
@@ -63,8 +61,8 @@ void pl_system_free(pl_system *s)
     pl_band_free(&s->G);
     pl_bandchol_free(&s->mass_chol);
     pl_bandlu_free(&s->cond_lu);
-    void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_name,
-                      s->dof_unit, s->dof_elec, s->in_name, s->in_unit, s->out_name, s->out_unit};
+    void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_elec,
+                      s->in_name, s->in_unit, s->out_name, s->out_unit};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) pl_free(arrays[i]);
     pl_free(s);
 }

@@ -14,10 +14,11 @@
 
 #include "band.h"
 
-#define PL_NAME_LEN 16
-
 typedef pl_status (*pl_deflection_fn)(const pl_system *s, const double *r, double x, double *w,
                                       double *curvature);
+/* Writes the name of z coordinate j to buf; the unit is a string literal. */
+typedef void (*pl_dof_name_fn)(const pl_system *s, int j, char buf[PL_NAME_LEN]);
+typedef const char *(*pl_dof_unit_fn)(const pl_system *s, int j);
 
 struct pl_system {
     pl_params params;
@@ -40,7 +41,8 @@ struct pl_system {
     pl_bandchol mass_chol;   /* Cholesky of M0, condensed rows and columns replaced by identity */
     pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
     double *mass_inv_hub;    /* M0^-1 e_hub, for the hub term (Sherman-Morrison) */
-    char (*dof_name)[PL_NAME_LEN], (*dof_unit)[PL_NAME_LEN];
+    pl_dof_name_fn dof_name; /* names and units of the z coordinates, computed from the index */
+    pl_dof_unit_fn dof_unit;
     unsigned char *dof_elec; /* nz */
     char (*in_name)[PL_NAME_LEN], (*in_unit)[PL_NAME_LEN];
     char (*out_name)[PL_NAME_LEN], (*out_unit)[PL_NAME_LEN];
@@ -50,7 +52,7 @@ struct pl_system {
 };
 
 /* Building (for amm.c and fem.c): allocate (M0, K of half bandwidth k, G of kg), fill M0 K G B C
- * t alg names, then finish. */
+ * t alg and the name functions, then finish. */
 pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
                        int k, int kg, int ny, int with_t, int with_alg, pl_error *err);
 pl_status pl_sys_finish(pl_system *s, pl_error *err);

@@ -66,13 +66,15 @@ int pl_system_input_tipforce(const pl_system *s) { return s->nu - 1; }
 const pl_params *pl_system_params(const pl_system *s) { return &s->params; }
 
 static int in_range(int i, int n) { return i >= 0 && i < n; }
-const char *pl_system_dof_name(const pl_system *s, int i)
+const char *pl_system_dof_name(const pl_system *s, int i, char buf[PL_NAME_LEN])
 {
-    return in_range(i, s->nq) ? s->dof_name[s->qz[i]] : "";
+    if (in_range(i, s->nq)) s->dof_name(s, s->qz[i], buf);
+    else buf[0] = '\0';
+    return buf;
 }
 const char *pl_system_dof_unit(const pl_system *s, int i)
 {
-    return in_range(i, s->nq) ? s->dof_unit[s->qz[i]] : "";
+    return in_range(i, s->nq) ? s->dof_unit(s, s->qz[i]) : "";
 }
 int pl_system_dof_is_electrical(const pl_system *s, int i)
 {

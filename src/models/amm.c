@@ -170,6 +170,20 @@ static pl_status amm_deflection(const pl_system *s, const double *r, double x, d
 
 /* ---- the system ------------------------------------------------------------------------ */
 
+/* Coordinates theta, q_1..q_n; w = sum psi_i q_i with psi_i in m^-1/2, so q_i in m^1.5. */
+static void amm_dof_name(const pl_system *s, int j, char buf[PL_NAME_LEN])
+{
+    (void)s;
+    if (j == 0) snprintf(buf, PL_NAME_LEN, "theta");
+    else snprintf(buf, PL_NAME_LEN, "q%d", j);
+}
+
+static const char *amm_dof_unit(const pl_system *s, int j)
+{
+    (void)s;
+    return j == 0 ? "rad" : "m^1.5";
+}
+
 #define AMM_QPTS 24 /* Gauss-Legendre points per panel */
 
 pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system **out,
@@ -285,12 +299,8 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     s->B[(size_t)(s->nu - 1) * nz] = L;
     s->C[0] = 1.0;
 
-    strcpy(s->dof_name[0], "theta");
-    strcpy(s->dof_unit[0], "rad");
-    for (int i = 1; i < nz; i++) {
-        snprintf(s->dof_name[i], PL_NAME_LEN, "q%d", i);
-        strcpy(s->dof_unit[i], "m^1.5"); /* w = sum psi_i q_i with psi_i in m^-1/2 */
-    }
+    s->dof_name = amm_dof_name;
+    s->dof_unit = amm_dof_unit;
     static const char *on[3] = {"theta", "tip", "strain"}, *ou[3] = {"rad", "m", "1"};
     for (int k = 0; k < 3; k++) {
         strcpy(s->out_name[k], on[k]);

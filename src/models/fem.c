@@ -97,8 +97,25 @@ double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
     double bands = (2.0 * (k + 1.0) + 5.0) * nz * 8.0; /* M0, K; G of half bandwidth 4 */
     double factors = (k + 1.0) * 8.0 * nz;             /* Cholesky of the mass */
     if (o->kind == PL_MODEL_FEM) factors += ((3.0 * k + 1.0) * 8.0 + 4.0) * nz; /* LU of the K^E rows */
-    double vectors = nz * (8.0 * (nu + ny + 2.0) + 1.0 + 1.0 + 4.0 + 2.0 * 16.0);
+    double vectors = nz * (8.0 * (nu + ny + 2.0) + 1.0 + 1.0 + 4.0);
     return bands + factors + vectors + 4096.0;
+}
+
+/* Names and units of the paper's relative coordinates by z index: theta, then per node d_k, v_k,
+ * phi_k (see the layout above). */
+static void fem_dof_name(const pl_system *s, int j, char buf[PL_NAME_LEN])
+{
+    (void)s;
+    if (j == 0) snprintf(buf, PL_NAME_LEN, "theta");
+    else if (j % 3 == 1) snprintf(buf, PL_NAME_LEN, "d%d", (j - 1) / 3);
+    else if (j % 3 == 2) snprintf(buf, PL_NAME_LEN, "v%d", (j + 1) / 3);
+    else snprintf(buf, PL_NAME_LEN, "phi%d", j / 3);
+}
+
+static const char *fem_dof_unit(const pl_system *s, int j)
+{
+    (void)s;
+    return j % 3 == 1 ? "C/m^2" : j % 3 == 2 ? "m" : "rad";
 }
 
 /* Deflection and curvature at x from the relative coordinates r (Hermite interpolation, eq. 79). */
@@ -187,20 +204,14 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     double L = p->length, h = L / N;
 
     /* coordinates: names of the paper's relative coordinates, hub transform, condensed d's */
-    strcpy(s->dof_name[0], "theta");
-    strcpy(s->dof_unit[0], "rad");
+    s->dof_name = fem_dof_name;
+    s->dof_unit = fem_dof_unit;
     for (int n = 0; n <= N; n++) {
         int j = id(n);
-        snprintf(s->dof_name[j], PL_NAME_LEN, "d%d", n);
-        strcpy(s->dof_unit[j], "C/m^2");
         s->dof_elec[j] = 1;
         s->t[j] = 0.0;
         if (!full) s->alg[j] = 1;
         if (n == 0) continue;
-        snprintf(s->dof_name[iy(n)], PL_NAME_LEN, "v%d", n);
-        strcpy(s->dof_unit[iy(n)], "m");
-        snprintf(s->dof_name[ipsi(n)], PL_NAME_LEN, "phi%d", n);
-        strcpy(s->dof_unit[ipsi(n)], "rad");
         s->t[iy(n)] = -(n == N ? L : n * h);
         s->t[ipsi(n)] = -1.0;
     }

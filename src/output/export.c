@@ -90,6 +90,7 @@ static pl_status add_text(ex_doc *d, const char *name, const char *text, pl_erro
     return PL_OK;
 }
 
+/* fn NULL: the coordinate names (pl_system_dof_name, computed into a buffer). */
 typedef const char *(*name_fn)(const pl_system *, int);
 static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, int n, name_fn fn,
                              const char *suffix, int twice, pl_error *err)
@@ -100,7 +101,8 @@ static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, in
     it->str = pl_calloc((size_t)rows + 1, sizeof *it->str);
     if (!it->str) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
     for (int i = 0; i < rows; i++) {
-        const char *base = fn(s, i % n);
+        char buf[PL_NAME_LEN];
+        const char *base = fn ? fn(s, i % n) : pl_system_dof_name(s, i % n, buf);
         if (i < n) snprintf(it->str[i], sizeof it->str[i], "%s", base);
         else if (!strcmp(suffix, "unit/s")) /* rate of a coordinate: unit per second */
             snprintf(it->str[i], sizeof it->str[i], "%s/s", base);
@@ -249,7 +251,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     double meta[2] = {(double)s->opt.size, s->beta_K};
     if ((st = add_dense(d, "size", 1, 1, &meta[0], err))) goto out;
     if ((st = add_dense(d, "beta_K", 1, 1, &meta[1], err))) goto out;
-    if ((st = add_strings(d, "dof_names", s, n, pl_system_dof_name, "", 0, err))) goto out;
+    if ((st = add_strings(d, "dof_names", s, n, NULL, "", 0, err))) goto out;
     if ((st = add_strings(d, "dof_units", s, n, pl_system_dof_unit, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_names", s, nu, pl_system_input_name, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_units", s, nu, pl_system_input_unit, "", 0, err))) goto out;
@@ -377,7 +379,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         if (!st) st = add_dense(d, "D", ny, nu, NULL, err);
         pl_free(X);
         if (st) goto out;
-        if ((st = add_strings(d, "state_names", s, n, pl_system_dof_name, "_dot", 1, err))) goto out;
+        if ((st = add_strings(d, "state_names", s, n, NULL, "_dot", 1, err))) goto out;
         if ((st = add_strings(d, "state_units", s, n, pl_system_dof_unit, "unit/s", 1, err))) goto out;
     }
 out:

@@ -243,10 +243,11 @@ static pl_status check_options(const pl_system *s, const pl_sim_options *o, pl_e
     if (!(o->max_tip >= 0.0) || o->max_steps < 0)
         return pl_fail(err, PL_E_INVALID, "max_tip and max_steps must be >= 0");
     int nq = s->nq;
+    char name[PL_NAME_LEN];
     for (int i = 0; i < nq; i++)
         if ((o->q0 && !isfinite(o->q0[i])) || (o->qdot0 && !isfinite(o->qdot0[i])))
             return pl_fail(err, PL_E_INVALID, "initial state: %s is not finite (allowed: finite values)",
-                           pl_system_dof_name(s, i));
+                           pl_system_dof_name(s, i, name));
     return PL_OK;
 }
 
