@@ -854,15 +854,28 @@ static void voltage_load(void **state)
     pl_system *s = build(PL_MODEL_FEM_FULL, 8, 1e9, 0.0); /* patches [0, .25], ... : 2 elements each */
     const pl_params *p = pl_system_params(s);
     double h = 1.0 / 8;
+    double *bj = calloc((size_t)s->nz, sizeof *bj);
     for (int j = 0; j < p->n_patches; j++) {
-        const double *bj = &s->B[(size_t)(1 + j) * s->nz];
+        const pl_spvec *v = &s->B[1 + j];
+        for (int t = 1; t < v->n; t++) assert_true(v->idx[t - 1] < v->idx[t]); /* increasing */
+        memset(bj, 0, sizeof *bj * (size_t)s->nz);
+        pl_spvec_scatter(v, bj);
         for (int k = 0; k <= 8; k++) {
             double expect = 0;
             if (k == 2 * j || k == 2 * j + 2) expect = p->b * h / 2;
             if (k == 2 * j + 1) expect = p->b * h;
             assert_rel_floor(bj[3 * k + 1], expect, 1e-13, p->b * h);
         }
+        assert_int_equal(v->n, 3); /* the d's of the patch's two elements, nothing else */
+        /* the charge row of the patch is the same integral */
+        const pl_spvec *c = &s->C[3 + j];
+        assert_int_equal(c->n, v->n);
+        for (int t = 0; t < v->n; t++) {
+            assert_int_equal(c->idx[t], v->idx[t]);
+            assert_true(c->val[t] == v->val[t]);
+        }
     }
+    free(bj);
     pl_system_free(s);
 }
 

@@ -163,7 +163,8 @@ static double complex aug_G(const pl_system *s, int in, int out, double f)
         sc[i] = d > 0 ? 1.0 / sqrt(d) : 1.0;
     }
     for (size_t ij = 0; ij < (size_t)n * n; ij++) Ad[ij] = (double complex)A[ij] * sc[ij % n] * sc[ij / n];
-    for (int i = 0; i < n; i++) b[i] = s->B[(size_t)in * n + i];
+    const pl_spvec *bin = &s->B[in];
+    for (int t = 0; t < bin->n; t++) b[bin->idx[t]] = bin->val[t];
     long double complex bh = 0;
     for (int i = 0; i < n; i++) bh += zr[i] * b[i];
     b[h] = bh;
@@ -178,7 +179,8 @@ static double complex aug_G(const pl_system *s, int in, int out, double f)
         for (int i = 0; i < n; i++) x[i] += r[i] * sc[i];
     }
     long double complex y = 0;
-    const double *c = &s->C[(size_t)out * n];
+    double *c = calloc((size_t)n, sizeof *c);
+    pl_spvec_scatter(&s->C[out], c);
     for (int j = 0; j < n; j++) {
         if (s->alg && s->alg[j]) continue;
         y += (j == h ? 0.0L : c[j]) * (long double complex)x[j];
@@ -186,6 +188,7 @@ static double complex aug_G(const pl_system *s, int in, int out, double f)
     long double complex ch = 0;
     for (int j = 0; j < n; j++) ch += (s->alg && s->alg[j]) ? 0 : c[j] * zr[j];
     y += ch * (long double complex)x[h];
+    free(c);
     free(A);
     free(col);
     free(zr);

@@ -89,7 +89,7 @@ static void billion_elements_refused_up_front(void **state)
         double expect = 1000.0 * estimate(kinds[m], 1000000, PL_MAGNETIC_ELEMENT) / 1e9;
         if (!(fabs(gb - expect) <= 0.01 * expect)) print_error("'%s': expected %.4g GB\n", e.message, expect);
         assert_rel(gb, expect, 0.01);
-        assert_true(gb > 500.0); /* about 0.9 TB (full) to 1.2 TB (reduced): beyond any machine */
+        assert_true(gb > 500.0); /* about 0.7 TB (full) to 1.1 TB (reduced): beyond any machine */
         /* the estimate itself refuses the same way */
         double bytes = 0.0;
         assert_int_equal(pl_system_estimate(&p, &o, &bytes, &e), PL_E_NOMEM);
@@ -100,16 +100,18 @@ static void billion_elements_refused_up_front(void **state)
 static void ten_million_elements(void **state)
 {
     (void)state;
-    /* PL_MAX_ELEMENTS itself: the estimate answers (9.3 GB full, 12.3 GB reduced), the build
-     * refuses before allocating since the model would not leave room on a 24 GB machine (limit
-     * in fem.c) */
+    /* PL_MAX_ELEMENTS itself: the estimate answers (about 10.6 GB reduced, 7.1 GB full, whose
+     * sparse B and C and absent name arrays leave fewer vectors of nz), the reduced build refuses
+     * before allocating since the model would not leave room on a 24 GB machine (8 GB limit in
+     * fem.c); the full one is within that limit and not built here (7 GB in a unit test) */
     assert_int_equal(PL_MAX_ELEMENTS, 10000000);
     pl_params p;
     pl_params_default(&p);
     pl_model_kind kinds[2] = {PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     for (int m = 0; m < 2; m++) {
         double bytes = estimate(kinds[m], PL_MAX_ELEMENTS, PL_MAGNETIC_ELEMENT);
-        assert_true(bytes > 8e9 && bytes < 24e9);
+        assert_true(bytes > 4e9 && bytes < 24e9);
+        if (bytes <= 8e9) continue;
         pl_model_options o = {kinds[m], PL_MAX_ELEMENTS, PL_MAGNETIC_ELEMENT};
         pl_system *s = (pl_system *)&s;
         pl_error e = {0};
@@ -257,7 +259,7 @@ static void dry_run_prints_the_estimate(void **state)
             assert_null(strchr(strchr(out, '\n') + 1, '\n')); /* one line, nothing computed */
         }
     }
-    /* the paper's limit: printed (about 12.3 GB), exit 0, nothing allocated */
+    /* the paper's limit: printed (about 10.6 GB), exit 0, nothing allocated */
     char out[4096], err[4096];
     assert_int_equal(pl_test_cli("modes --model fem --elements 10000000 --dry-run", out, sizeof out, err,
                                  sizeof err), 0);

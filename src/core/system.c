@@ -22,8 +22,8 @@ pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_optio
     int ok = pl_band_init(&s->M0, nz, k, err) == PL_OK && pl_band_init(&s->K, nz, k, err) == PL_OK &&
              pl_band_init(&s->G, nz, kg, err) == PL_OK;
     if (ok) {
-        s->B = pl_dalloc((size_t)nz * (size_t)s->nu, err);
-        s->C = pl_dalloc((size_t)ny * (size_t)nz, err);
+        s->B = pl_calloc((size_t)s->nu, sizeof *s->B);
+        s->C = pl_calloc((size_t)ny, sizeof *s->C);
         s->t = with_t ? pl_dalloc((size_t)nz, err) : NULL;
         s->alg = with_alg ? pl_calloc((size_t)nz, 1) : NULL;
         s->dof_elec = pl_calloc((size_t)nz, 1);
@@ -52,9 +52,18 @@ pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_optio
     return PL_OK;
 }
 
+pl_status pl_sys_compress(pl_spvec *v, double *x, int n, pl_error *err)
+{
+    pl_status st = pl_spvec_from_dense(v, x, n, err);
+    memset(x, 0, sizeof(double) * (size_t)n);
+    return st;
+}
+
 void pl_system_free(pl_system *s)
 {
     if (!s) return;
+    for (int j = 0; s->B && j < s->nu; j++) pl_spvec_free(&s->B[j]);
+    for (int k = 0; s->C && k < s->ny; k++) pl_spvec_free(&s->C[k]);
     if (s->model_free) s->model_free(s->model);
     pl_band_free(&s->M0);
     pl_band_free(&s->K);
@@ -140,20 +149,40 @@ void pl_sys_force_to_q(const pl_system *s, const double *f, double *out_q)
     out_q[0] -= tf; /* (T^-T f)_hub = f_hub - t.f */
 }
 
+int pl_sys_q_index(const pl_system *s, int j)
+{
+    if (!s->alg) return j; /* no condensed coordinates: q is z */
+    if (s->alg[j]) return -1;
+    int lo = 0, hi = s->nq - 1; /* qz is increasing */
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (s->qz[mid] < j) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
+double pl_sys_output_dot_q(const pl_system *s, int k, const double *x)
+{
+    const pl_spvec *c = &s->C[k];
+    double v = 0.0;
+    for (int n = 0; n < c->n; n++) {
+        int i = pl_sys_q_index(s, c->idx[n]);
+        if (i >= 0) v += c->val[n] * x[i];
+    }
+    return v;
+}
+
 /* ---- forces --------------------------------------------------------------------------- */
 
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work)
 {
     if (s->n_alg == 0) return;
-    for (int i = 0; i < s->nz; i++) {
-        if (!is_alg(s, i)) {
-            work[i] = z[i];
-            continue;
-        }
-        double b = 0.0;
-        if (u)
-            for (int j = 0; j < s->nu; j++) b += s->B[(size_t)j * (size_t)s->nz + (size_t)i] * u[j];
-        work[i] = b;
+    for (int i = 0; i < s->nz; i++) work[i] = is_alg(s, i) ? 0.0 : z[i];
+    for (int j = 0; u && j < s->nu; j++) { /* condensed rows: (B u)_i, summed over j in order */
+        const pl_spvec *b = &s->B[j];
+        for (int n = 0; n < b->n; n++)
+            if (is_alg(s, b->idx[n])) work[b->idx[n]] += b->val[n] * u[j];
     }
     pl_bandlu_solve(&s->cond_lu, work, 1);
     for (int i = 0; i < s->nz; i++)
@@ -182,12 +211,18 @@ void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const
             for (int i = 0; i < nz; i++) f[i] -= a * ur[i];
         }
     }
-    if (u)
-        for (int j = 0; j < s->nu; j++) {
-            if (u[j] == 0.0) continue;
-            const double *bj = &s->B[(size_t)j * (size_t)nz];
-            for (int i = 0; i < nz; i++) f[i] += bj[i] * u[j];
-        }
+    if (u) { /* + B u by columns. A dense column also added 0 u_j to every other row, which turns
+              * -0 into +0 (u_j > 0) or NaN (u_j not finite): z0 does that once, as the sum of
+              * those zeros, so f stays bitwise that of the dense product. */
+        double z0 = -0.0;
+        for (int j = 0; j < s->nu; j++)
+            if (u[j] != 0.0) {
+                pl_spvec_axpy(&s->B[j], u[j], f);
+                z0 += 0.0 * u[j];
+            }
+        if (!(z0 == 0.0 && signbit(z0)))
+            for (int i = 0; i < nz; i++) f[i] += z0;
+    }
     for (int i = 0; i < nz; i++)
         if (is_alg(s, i)) f[i] = 0.0;
 }

@@ -13,6 +13,7 @@
 #define PL_SYSTEM_H
 
 #include "band.h"
+#include "sparse.h"
 
 typedef pl_status (*pl_deflection_fn)(const pl_system *s, const double *r, double x, double *w,
                                       double *curvature);
@@ -36,8 +37,8 @@ struct pl_system {
     int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
     double *U, *c;
     int nu, ny;
-    double *B;               /* nz x nu, column-major, z coordinates */
-    double *C;               /* ny x nz, row-major, acting on z */
+    pl_spvec *B;             /* nu input columns, nonzeros in z coordinates */
+    pl_spvec *C;             /* ny output rows, nonzeros acting on z */
     pl_bandchol mass_chol;   /* Cholesky of M0, condensed rows and columns replaced by identity */
     pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
     double *mass_inv_hub;    /* M0^-1 e_hub, for the hub term (Sherman-Morrison) */
@@ -55,6 +56,8 @@ struct pl_system {
  * t alg and the name functions, then finish. */
 pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
                        int k, int kg, int ny, int with_t, int with_alg, pl_error *err);
+/* v = the nonzeros of the dense scratch x (n entries), which is zeroed again for the next one. */
+pl_status pl_sys_compress(pl_spvec *v, double *x, int n, pl_error *err);
 pl_status pl_sys_finish(pl_system *s, pl_error *err);
 
 /* Coordinates. */
@@ -63,6 +66,11 @@ void pl_sys_z_to_q(const pl_system *s, const double *z, double *q);
 void pl_sys_z_to_r(const pl_system *s, const double *z, double *r);
 /* out_q = T^-T f_z restricted to the dynamic coordinates (a force back to the paper's q). */
 void pl_sys_force_to_q(const pl_system *s, const double *f, double *out_q);
+/* Index in q of z coordinate j, -1 for a condensed one. */
+int pl_sys_q_index(const pl_system *s, int j);
+/* sum of C_kj x_i over the nonzeros of output row k at dynamic z coordinates j = qz[i] (x in q
+ * indexing: a state or a rate of the public coordinates), in z order. */
+double pl_sys_output_dot_q(const pl_system *s, int k, const double *x);
 
 /* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0). */
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work);

@@ -90,11 +90,11 @@ void pl_system_outputs(const pl_system *s, const double *q, double *y)
     /* C acts on z; dynamic z follows from q, condensed entries do not enter the outputs. */
     double th = q[0];
     for (int k = 0; k < s->ny; k++) {
-        const double *ck = &s->C[(size_t)k * (size_t)s->nz];
+        const pl_spvec *ck = &s->C[k];
         double v = 0.0;
-        for (int i = 0; i < s->nq; i++) {
-            int j = s->qz[i];
-            v += ck[j] * (q[i] - (s->t ? s->t[j] * th : 0.0));
+        for (int n = 0; n < ck->n; n++) {
+            int j = ck->idx[n], i = pl_sys_q_index(s, j);
+            if (i >= 0) v += ck->val[n] * (q[i] - (s->t ? s->t[j] * th : 0.0));
         }
         y[k] = v;
     }

@@ -212,7 +212,8 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     m->v = pl_dalloc(4 * (size_t)n, err); /* v, gamma, dscale, A in one block */
     /* quadrature: n + 4 panels (each under half a wavelength of the highest mode) */
     int panels = n + 4, nq = panels * AMM_QPTS;
-    double *xq = pl_dalloc((size_t)nq * (2 + 2 * (size_t)n), err);
+    int nu = s->nu;
+    double *xq = pl_dalloc((size_t)nq * (2 + 2 * (size_t)n) + (size_t)nz * (size_t)(nu + 3), err);
     if (!m->v || !xq) {
         pl_free(xq);
         pl_system_free(s);
@@ -222,6 +223,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     m->dscale = m->v + 2 * n;
     m->A = m->v + 3 * n;
     double *wq = xq + nq, *P0 = wq + nq, *P1 = P0 + (size_t)nq * n; /* psi, psi' at nodes */
+    double *B = P1 + (size_t)nq * n, *C = B + (size_t)nz * nu; /* dense nz x nu, 3 x nz (rows) */
 
     st = pl_amm_roots(m3 / (rho * L), n, m->v, err);
     if (st) {
@@ -282,22 +284,27 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
         PL_BAND_AT(&s->G, i + 1, i + 1) = rho;
         /* B (eq. 74): torque on theta; patch voltage -(b h_L/beta_L)(psi'(x_b) - psi'(x_a));
          * tip force F does work F (L d theta + d w(L)). */
-        double *B = s->B;
         for (int k = 0; k < p->n_patches; k++) {
             double da, db;
             psi(m, i, p->patch[k].x_start, NULL, &da, NULL);
             psi(m, i, p->patch[k].x_end, NULL, &db, NULL);
             B[(size_t)(k + 1) * nz + (size_t)(i + 1)] = -(p->b * d->h_L / d->beta_L) * (db - da);
         }
-        B[(size_t)(s->nu - 1) * nz + (size_t)(i + 1)] = pl0;
+        B[(size_t)(nu - 1) * nz + (size_t)(i + 1)] = pl0;
         /* C: tip deflection and root strain -(a/2 + c1) w''(0) at the upper layer's surface */
-        s->C[(size_t)1 * nz + (size_t)(i + 1)] = pl0;
-        s->C[(size_t)2 * nz + (size_t)(i + 1)] = -(0.5 * p->a + p->c1) * pr2;
+        C[(size_t)1 * nz + (size_t)(i + 1)] = pl0;
+        C[(size_t)2 * nz + (size_t)(i + 1)] = -(0.5 * p->a + p->c1) * pr2;
     }
+    B[0] = 1.0;
+    B[(size_t)(nu - 1) * nz] = L;
+    C[0] = 1.0;
+    for (int j = 0; !st && j < nu; j++) st = pl_sys_compress(&s->B[j], &B[(size_t)j * nz], nz, err);
+    for (int k = 0; !st && k < 3; k++) st = pl_sys_compress(&s->C[k], &C[(size_t)k * nz], nz, err);
     pl_free(xq);
-    s->B[0] = 1.0;
-    s->B[(size_t)(s->nu - 1) * nz] = L;
-    s->C[0] = 1.0;
+    if (st) {
+        pl_system_free(s);
+        return st;
+    }
 
     s->dof_name = amm_dof_name;
     s->dof_unit = amm_dof_unit;

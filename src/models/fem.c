@@ -97,8 +97,12 @@ double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
     double bands = (2.0 * (k + 1.0) + 5.0) * nz * 8.0; /* M0, K; G of half bandwidth 4 */
     double factors = (k + 1.0) * 8.0 * nz;             /* Cholesky of the mass */
     if (o->kind == PL_MODEL_FEM) factors += ((3.0 * k + 1.0) * 8.0 + 4.0) * nz; /* LU of the K^E rows */
-    double vectors = nz * (8.0 * (nu + ny + 2.0) + 1.0 + 1.0 + 4.0);
-    return bands + factors + vectors + 4096.0;
+    double vectors = nz * (8.0 * 2.0 + 1.0 + 1.0 + 4.0); /* t, M0^-1 e_hub, alg, dof_elec, qz */
+    /* sparse B and C: a patch column (and its charge row) holds at most N + 1 d's, every other
+     * column or row a few entries; 12 bytes a nonzero */
+    double copies = o->kind == PL_MODEL_FEM_FULL ? 2.0 : 1.0;
+    double io = 12.0 * ((N + 1.0) * n_patches * copies + 4.0 * (nu + ny));
+    return bands + factors + vectors + io + 4096.0;
 }
 
 /* Names and units of the paper's relative coordinates by z index: theta, then per node d_k, v_k,
@@ -256,11 +260,17 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     pl_band_add(&s->G, iy(N), iy(N), p->tip_mass);
 
     /* inputs: torque on theta only (F_1^M, NOTES), voltages b V int P_D over the patch on the
-     * d's (eq. 88), tip force on y_N (L on theta and 1 on v_N in relative coordinates) */
+     * d's (eq. 88), tip force on y_N (L on theta and 1 on v_N in relative coordinates); each
+     * column and output row is filled densely in col (nz) and compressed */
     int nu = s->nu;
-    s->B[0] = 1.0;
-    for (int j = 0; j < p->n_patches; j++) {
-        double *bj = &s->B[(size_t)(1 + j) * (size_t)nz];
+    double *col = pl_dalloc((size_t)nz, err);
+    if (!col) {
+        pl_system_free(s);
+        return PL_E_NOMEM;
+    }
+    col[0] = 1.0;
+    st = pl_sys_compress(&s->B[0], col, nz, err);
+    for (int j = 0; !st && j < p->n_patches; j++) {
         double ps = p->patch[j].x_start, pe = p->patch[j].x_end;
         int i0 = (int)floor(ps / h), i1 = (int)ceil(pe / h) + 1;
         if (i0 < 1) i0 = 1;
@@ -270,20 +280,31 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
             double lo = ps > xa ? ps : xa, hi = pe < xb ? pe : xb;
             if (hi <= lo) continue;
             double sa = lo - xa, sb = hi - xa, q = (sb * sb - sa * sa) / (2.0 * h);
-            bj[id(i - 1)] += p->b * ((sb - sa) - q);
-            bj[id(i)] += p->b * q;
+            col[id(i - 1)] += p->b * ((sb - sa) - q);
+            col[id(i)] += p->b * q;
         }
+        if (full) st = pl_spvec_from_dense(&s->C[3 + j], col, nz, err); /* b int_patch D dx, C */
+        if (!st) st = pl_sys_compress(&s->B[1 + j], col, nz, err);
     }
-    s->B[(size_t)(nu - 1) * (size_t)nz + (size_t)iy(N)] = 1.0;
+    col[iy(N)] = 1.0;
+    if (!st) st = pl_sys_compress(&s->B[nu - 1], col, nz, err);
 
     /* outputs: theta, tip w(L) = y_N - L theta, root strain -(a/2 + c1) w''(0), charges */
-    s->C[0] = 1.0;
-    s->C[(size_t)nz + (size_t)iy(N)] = 1.0;
-    s->C[(size_t)nz] = -L;
-    double e = -(p->a / 2.0 + p->c1), *c2 = &s->C[2 * (size_t)nz];
-    c2[0] = e * (-4.0 / h); /* psi_0 = theta */
-    c2[iy(1)] = e * (6.0 / (h * h));
-    c2[ipsi(1)] = e * (-2.0 / h);
+    col[0] = 1.0;
+    if (!st) st = pl_sys_compress(&s->C[0], col, nz, err);
+    col[iy(N)] = 1.0;
+    col[0] = -L;
+    if (!st) st = pl_sys_compress(&s->C[1], col, nz, err);
+    double e = -(p->a / 2.0 + p->c1);
+    col[0] = e * (-4.0 / h); /* psi_0 = theta */
+    col[iy(1)] = e * (6.0 / (h * h));
+    col[ipsi(1)] = e * (-2.0 / h);
+    if (!st) st = pl_sys_compress(&s->C[2], col, nz, err);
+    pl_free(col);
+    if (st) {
+        pl_system_free(s);
+        return st;
+    }
     strcpy(s->out_name[0], "theta");
     strcpy(s->out_unit[0], "rad");
     strcpy(s->out_name[1], "tip");
@@ -292,8 +313,6 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     strcpy(s->out_unit[2], "1");
     if (full)
         for (int j = 0; j < p->n_patches; j++) {
-            memcpy(&s->C[(size_t)(3 + j) * (size_t)nz], &s->B[(size_t)(1 + j) * (size_t)nz],
-                   sizeof(double) * (size_t)nz); /* b int_patch D dx, C */
             snprintf(s->out_name[3 + j], PL_NAME_LEN, "charge%u", (unsigned)(j + 1) & 0xffu);
             strcpy(s->out_unit[3 + j], "C");
         }

@@ -111,6 +111,14 @@ static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, in
     return PL_OK;
 }
 
+/* v as a dense vector of n entries in x; returns x. */
+static const double *dense_copy(const pl_spvec *v, double *x, int n)
+{
+    memset(x, 0, sizeof(double) * (size_t)n);
+    pl_spvec_scatter(v, x);
+    return x;
+}
+
 /* Rigid rotation in z, and whether it stores no energy (K z_rigid at rounding level). */
 static void rigid(const pl_system *s, double *zr, double *m, double *Jout, int *free_rot)
 {
@@ -222,7 +230,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
                        "or raise the limit (--max-dense)", 2 * n, limit);
     int dense_red = n <= limit; /* K_red and a modal D dense only while small */
     pl_status st = PL_OK;
-    double *zr = pl_dalloc(3 * (size_t)nz, err);
+    double *zr = pl_dalloc(4 * (size_t)nz, err);
     int *idx = pl_calloc((size_t)nz, sizeof(int));
     double *dense = NULL;
     if (!zr || !idx) {
@@ -230,7 +238,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         pl_free(idx);
         return pl_fail(err, PL_E_NOMEM, "export: out of memory");
     }
-    double *m = zr + nz, *zero = m + nz, J = 0.0;
+    double *m = zr + nz, *zero = m + nz, *col = zero + nz, J = 0.0; /* col: a dense B or C */
     int free_rot = 0;
     rigid(s, zr, m, &J, &free_rot);
     if (!free_rot) {
@@ -277,7 +285,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = add_dense(d, "Cq", ny, n, NULL, err))) goto out;
     Cq = &d->it[d->n - 1];
     for (int kk = 0; kk < ny; kk++) {
-        const double *c = &s->C[(size_t)kk * (size_t)nz];
+        const double *c = dense_copy(&s->C[kk], col, nz);
         double ch = 0.0;
         for (int i = 0; i < nz; i++)
             if (!is_alg(s, i)) ch += c[i] * zr[i];
@@ -291,7 +299,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         if ((st = add_dense(d, "BE", s->n_alg, nu, NULL, err))) goto out;
         BE = &d->it[d->n - 1];
         for (int j = 0; j < nu; j++) {
-            const double *b = &s->B[(size_t)j * (size_t)nz];
+            const double *b = dense_copy(&s->B[j], col, nz);
             double bh = 0.0;
             for (int i = 0; i < nz; i++) bh += zr[i] * b[i];
             for (int i = 0; i < nz; i++) {

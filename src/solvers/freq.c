@@ -41,6 +41,7 @@ typedef struct fr_ws {
     double J, kap_hh;    /* z_rigid^T M~ z_rigid (J_total), z_rigid^T K z_rigid */
     long double *mL, JL; /* the same in extended precision, for the residual */
     double *Ur;          /* nz x nr: modal damping vectors in r (condensed rows 0) */
+    double *bz, *cz;     /* nz: input column of B and output row of C in z (dense copies) */
     double *br, *cr;     /* nz: input column and output row in r */
     double *sc;          /* nz: diagonal scaling of the r-space rows (bordered path, residual) */
     double *scz;         /* nz: diagonal scaling of the z band (z path) */
@@ -80,7 +81,7 @@ static void ws_free(fr_ws *w)
     pl_zbandlu_free(&w->zlu);
     pl_bandlu_free(&w->rlu);
     pl_bandlu_free(&w->rzlu);
-    void *a[] = {w->zr, w->m, w->kap, w->Ur, w->br, w->cr, w->sc, w->ys, w->Y, w->W,
+    void *a[] = {w->zr, w->m, w->kap, w->Ur, w->bz, w->cz, w->br, w->cr, w->sc, w->ys, w->Y, w->W,
                  w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mL};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(w, 0, sizeof *w);
@@ -136,6 +137,8 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     w->m = pl_dalloc(n, err);
     w->mL = pl_calloc(n, sizeof(long double));
     w->kap = pl_dalloc(n, err);
+    w->bz = pl_dalloc(n, err);
+    w->cz = pl_dalloc(n, err);
     w->br = pl_dalloc(n, err);
     w->cr = pl_dalloc(n, err);
     w->sc = pl_dalloc(n, err);
@@ -149,7 +152,8 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     w->r = pl_calloc(n, sizeof(cplx));
     w->t1 = pl_calloc(n, sizeof(cplx));
     w->t2 = nr ? pl_calloc(nr, sizeof(cplx)) : NULL;
-    int ok = w->zr && w->m && w->mL && w->kap && w->br && w->cr && w->sc && w->scz && (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
+    int ok = w->zr && w->m && w->mL && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
+             (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
              w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
     w->real = s->beta_K == 0.0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
@@ -193,8 +197,9 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     }
     /* r-space input b_r = T^-T b_z (hub: z_rigid . b), output c_r = C T^-1 (hub: C z_rigid);
      * condensed rows of B carry the voltage load (kept), condensed columns of C do not enter. */
-    const double *b = &s->B[(size_t)input * n];
-    const double *c = &s->C[(size_t)output * n];
+    pl_spvec_scatter(&s->B[input], w->bz);
+    pl_spvec_scatter(&s->C[output], w->cz);
+    const double *b = w->bz, *c = w->cz;
     double bh = 0.0, ch = 0.0;
     for (int i = 0; i < nz; i++) {
         bh += w->zr[i] * b[i];
@@ -579,8 +584,7 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
         int sing = 0;
         if (use_z(&w, omega)) {
             cplx y = 0.0;
-            st = solve_z(&w, &s->B[(size_t)input * (size_t)nz], &s->C[(size_t)output * (size_t)nz], omega, &y,
-                         &sing, err);
+            st = solve_z(&w, w.bz, w.cz, omega, &y, &sing, err);
             if (st) break;
             if (singular) singular[p] = sing;
             if (sing && first_sing < 0) first_sing = p;

@@ -118,10 +118,7 @@ static int tip_rate_root(sunrealtype t, N_Vector x, sunrealtype *g, void *user)
     (void)t;
     pl_sim_ctx *c = user;
     const double *xv = N_VGetArrayPointer(x);
-    const double *ct = &c->s->C[(size_t)PL_OUT_TIP * (size_t)c->nz];
-    double r = 0.0;
-    for (int i = 0; i < c->nd; i++) r += ct[c->s->qz[i]] * xv[c->nd + i];
-    g[0] = r;
+    g[0] = pl_sys_output_dot_q(c->s, PL_OUT_TIP, xv + c->nd);
     return 0;
 }
 
@@ -135,14 +132,8 @@ static void err_handler(int code, const char *module, const char *function, char
 /* Tip deflection and rate of the state x. */
 static void tip_of(const pl_sim_ctx *c, const double *xv, double *tip, double *rate)
 {
-    const double *ct = &c->s->C[(size_t)PL_OUT_TIP * (size_t)c->nz];
-    double w = 0.0, r = 0.0;
-    for (int i = 0; i < c->nd; i++) {
-        w += ct[c->s->qz[i]] * xv[i];
-        r += ct[c->s->qz[i]] * xv[c->nd + i];
-    }
-    *tip = w;
-    *rate = r;
+    *tip = pl_sys_output_dot_q(c->s, PL_OUT_TIP, xv);
+    *rate = pl_sys_output_dot_q(c->s, PL_OUT_TIP, xv + c->nd);
 }
 
 static void track_peak(pl_sim_ctx *c, double t, double tip)
@@ -511,11 +502,8 @@ pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *
         pl_bandlu_free(&lu);
         return pl_fail(err, PL_E_NUMERIC, "static deflection: the stiffness with the hub pinned is singular");
     }
-    for (int i = 0; i < nz; i++) {
-        double b = 0.0;
-        for (int j = 0; u && j < s->nu; j++) b += s->B[(size_t)j * (size_t)nz + (size_t)i] * u[j];
-        z[i] = i == hub ? 0.0 : b;
-    }
+    for (int j = 0; u && j < s->nu; j++) pl_spvec_axpy(&s->B[j], u[j], z); /* z = B u */
+    z[hub] = 0.0;
     pl_bandlu_solve(&lu, z, 1);
     st = PL_OK;
     for (int i = 0; i < nz; i++)
