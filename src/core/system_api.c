@@ -66,13 +66,15 @@ int pl_system_input_tipforce(const pl_system *s) { return s->nu - 1; }
 const pl_params *pl_system_params(const pl_system *s) { return &s->params; }
 
 static int in_range(int i, int n) { return i >= 0 && i < n; }
-const char *pl_system_dof_name(const pl_system *s, int i)
+const char *pl_system_dof_name(const pl_system *s, int i, char buf[PL_NAME_LEN])
 {
-    return in_range(i, s->nq) ? s->dof_name[s->qz[i]] : "";
+    if (in_range(i, s->nq)) s->dof_name(s, s->qz[i], buf);
+    else buf[0] = '\0';
+    return buf;
 }
 const char *pl_system_dof_unit(const pl_system *s, int i)
 {
-    return in_range(i, s->nq) ? s->dof_unit[s->qz[i]] : "";
+    return in_range(i, s->nq) ? s->dof_unit(s, s->qz[i]) : "";
 }
 int pl_system_dof_is_electrical(const pl_system *s, int i)
 {
@@ -88,11 +90,11 @@ void pl_system_outputs(const pl_system *s, const double *q, double *y)
     /* C acts on z; dynamic z follows from q, condensed entries do not enter the outputs. */
     double th = q[0];
     for (int k = 0; k < s->ny; k++) {
-        const double *ck = &s->C[(size_t)k * (size_t)s->nz];
+        const pl_spvec *ck = &s->C[k];
         double v = 0.0;
-        for (int i = 0; i < s->nq; i++) {
-            int j = s->qz[i];
-            v += ck[j] * (q[i] - (s->t ? s->t[j] * th : 0.0));
+        for (int n = 0; n < ck->n; n++) {
+            int j = ck->idx[n], i = pl_sys_q_index(s, j);
+            if (i >= 0) v += ck->val[n] * (q[i] - (s->t ? s->t[j] * th : 0.0));
         }
         y[k] = v;
     }

@@ -90,6 +90,7 @@ static pl_status add_text(ex_doc *d, const char *name, const char *text, pl_erro
     return PL_OK;
 }
 
+/* fn NULL: the coordinate names (pl_system_dof_name, computed into a buffer). */
 typedef const char *(*name_fn)(const pl_system *, int);
 static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, int n, name_fn fn,
                              const char *suffix, int twice, pl_error *err)
@@ -100,13 +101,22 @@ static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, in
     it->str = pl_calloc((size_t)rows + 1, sizeof *it->str);
     if (!it->str) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
     for (int i = 0; i < rows; i++) {
-        const char *base = fn(s, i % n);
+        char buf[PL_NAME_LEN];
+        const char *base = fn ? fn(s, i % n) : pl_system_dof_name(s, i % n, buf);
         if (i < n) snprintf(it->str[i], sizeof it->str[i], "%s", base);
         else if (!strcmp(suffix, "unit/s")) /* rate of a coordinate: unit per second */
             snprintf(it->str[i], sizeof it->str[i], "%s/s", base);
         else snprintf(it->str[i], sizeof it->str[i], "%s%s", base, suffix);
     }
     return PL_OK;
+}
+
+/* v as a dense vector of n entries in x; returns x. */
+static const double *dense_copy(const pl_spvec *v, double *x, int n)
+{
+    memset(x, 0, sizeof(double) * (size_t)n);
+    pl_spvec_scatter(v, x);
+    return x;
 }
 
 /* Rigid rotation in z, and whether it stores no energy (K z_rigid at rounding level). */
@@ -220,7 +230,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
                        "or raise the limit (--max-dense)", 2 * n, limit);
     int dense_red = n <= limit; /* K_red and a modal D dense only while small */
     pl_status st = PL_OK;
-    double *zr = pl_dalloc(3 * (size_t)nz, err);
+    double *zr = pl_dalloc(4 * (size_t)nz, err);
     int *idx = pl_calloc((size_t)nz, sizeof(int));
     double *dense = NULL;
     if (!zr || !idx) {
@@ -228,7 +238,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         pl_free(idx);
         return pl_fail(err, PL_E_NOMEM, "export: out of memory");
     }
-    double *m = zr + nz, *zero = m + nz, J = 0.0;
+    double *m = zr + nz, *zero = m + nz, *col = zero + nz, J = 0.0; /* col: a dense B or C */
     int free_rot = 0;
     rigid(s, zr, m, &J, &free_rot);
     if (!free_rot) {
@@ -249,7 +259,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     double meta[2] = {(double)s->opt.size, s->beta_K};
     if ((st = add_dense(d, "size", 1, 1, &meta[0], err))) goto out;
     if ((st = add_dense(d, "beta_K", 1, 1, &meta[1], err))) goto out;
-    if ((st = add_strings(d, "dof_names", s, n, pl_system_dof_name, "", 0, err))) goto out;
+    if ((st = add_strings(d, "dof_names", s, n, NULL, "", 0, err))) goto out;
     if ((st = add_strings(d, "dof_units", s, n, pl_system_dof_unit, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_names", s, nu, pl_system_input_name, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_units", s, nu, pl_system_input_unit, "", 0, err))) goto out;
@@ -275,7 +285,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = add_dense(d, "Cq", ny, n, NULL, err))) goto out;
     Cq = &d->it[d->n - 1];
     for (int kk = 0; kk < ny; kk++) {
-        const double *c = &s->C[(size_t)kk * (size_t)nz];
+        const double *c = dense_copy(&s->C[kk], col, nz);
         double ch = 0.0;
         for (int i = 0; i < nz; i++)
             if (!is_alg(s, i)) ch += c[i] * zr[i];
@@ -289,7 +299,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         if ((st = add_dense(d, "BE", s->n_alg, nu, NULL, err))) goto out;
         BE = &d->it[d->n - 1];
         for (int j = 0; j < nu; j++) {
-            const double *b = &s->B[(size_t)j * (size_t)nz];
+            const double *b = dense_copy(&s->B[j], col, nz);
             double bh = 0.0;
             for (int i = 0; i < nz; i++) bh += zr[i] * b[i];
             for (int i = 0; i < nz; i++) {
@@ -377,7 +387,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         if (!st) st = add_dense(d, "D", ny, nu, NULL, err);
         pl_free(X);
         if (st) goto out;
-        if ((st = add_strings(d, "state_names", s, n, pl_system_dof_name, "_dot", 1, err))) goto out;
+        if ((st = add_strings(d, "state_names", s, n, NULL, "_dot", 1, err))) goto out;
         if ((st = add_strings(d, "state_units", s, n, pl_system_dof_unit, "unit/s", 1, err))) goto out;
     }
 out:
