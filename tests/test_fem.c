@@ -858,8 +858,7 @@ static void voltage_load(void **state)
     for (int j = 0; j < p->n_patches; j++) {
         const pl_spvec *v = &s->B[1 + j];
         for (int t = 1; t < v->n; t++) assert_true(v->idx[t - 1] < v->idx[t]); /* increasing */
-        memset(bj, 0, sizeof *bj * (size_t)s->nz);
-        pl_spvec_scatter(v, bj);
+        pl_spvec_to_dense(v, bj, s->nz);
         for (int k = 0; k <= 8; k++) {
             double expect = 0;
             if (k == 2 * j || k == 2 * j + 2) expect = p->b * h / 2;

@@ -180,7 +180,7 @@ static double complex aug_G(const pl_system *s, int in, int out, double f)
     }
     long double complex y = 0;
     double *c = calloc((size_t)n, sizeof *c);
-    pl_spvec_scatter(&s->C[out], c);
+    pl_spvec_to_dense(&s->C[out], c, n);
     for (int j = 0; j < n; j++) {
         if (s->alg && s->alg[j]) continue;
         y += (j == h ? 0.0L : c[j]) * (long double complex)x[j];

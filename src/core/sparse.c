@@ -1,6 +1,8 @@
 /* Sparse vectors (see sparse.h). */
 #include "sparse.h"
 
+#include <string.h>
+
 pl_status pl_spvec_from_dense(pl_spvec *v, const double *x, int len, pl_error *err)
 {
     pl_spvec_free(v);
@@ -42,7 +44,8 @@ void pl_spvec_axpy(const pl_spvec *v, double a, double *y)
     for (int i = 0; i < v->n; i++) y[v->idx[i]] += v->val[i] * a;
 }
 
-void pl_spvec_scatter(const pl_spvec *v, double *x)
+void pl_spvec_to_dense(const pl_spvec *v, double *x, int len)
 {
+    memset(x, 0, sizeof(double) * (size_t)len);
     for (int i = 0; i < v->n; i++) x[v->idx[i]] = v->val[i];
 }

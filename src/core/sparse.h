@@ -18,7 +18,7 @@ void pl_spvec_free(pl_spvec *v);
 double pl_spvec_dot(const pl_spvec *v, const double *x);
 /* y += a v. */
 void pl_spvec_axpy(const pl_spvec *v, double a, double *y);
-/* x_i = v_i at the nonzeros (the other entries of x untouched: zero them first for a dense copy). */
-void pl_spvec_scatter(const pl_spvec *v, double *x);
+/* v as the dense x[0..len-1] (zeros elsewhere). */
+void pl_spvec_to_dense(const pl_spvec *v, double *x, int len);
 
 #endif

@@ -111,14 +111,6 @@ static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, in
     return PL_OK;
 }
 
-/* v as a dense vector of n entries in x; returns x. */
-static const double *dense_copy(const pl_spvec *v, double *x, int n)
-{
-    memset(x, 0, sizeof(double) * (size_t)n);
-    pl_spvec_scatter(v, x);
-    return x;
-}
-
 /* Rigid rotation in z, and whether it stores no energy (K z_rigid at rounding level). */
 static void rigid(const pl_system *s, double *zr, double *m, double *Jout, int *free_rot)
 {
@@ -285,7 +277,8 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = add_dense(d, "Cq", ny, n, NULL, err))) goto out;
     Cq = &d->it[d->n - 1];
     for (int kk = 0; kk < ny; kk++) {
-        const double *c = dense_copy(&s->C[kk], col, nz);
+        const double *c = col;
+        pl_spvec_to_dense(&s->C[kk], col, nz);
         double ch = 0.0;
         for (int i = 0; i < nz; i++)
             if (!is_alg(s, i)) ch += c[i] * zr[i];
@@ -299,7 +292,8 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         if ((st = add_dense(d, "BE", s->n_alg, nu, NULL, err))) goto out;
         BE = &d->it[d->n - 1];
         for (int j = 0; j < nu; j++) {
-            const double *b = dense_copy(&s->B[j], col, nz);
+            const double *b = col;
+            pl_spvec_to_dense(&s->B[j], col, nz);
             double bh = 0.0;
             for (int i = 0; i < nz; i++) bh += zr[i] * b[i];
             for (int i = 0; i < nz; i++) {

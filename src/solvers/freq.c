@@ -197,8 +197,8 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     }
     /* r-space input b_r = T^-T b_z (hub: z_rigid . b), output c_r = C T^-1 (hub: C z_rigid);
      * condensed rows of B carry the voltage load (kept), condensed columns of C do not enter. */
-    pl_spvec_scatter(&s->B[input], w->bz);
-    pl_spvec_scatter(&s->C[output], w->cz);
+    pl_spvec_to_dense(&s->B[input], w->bz, nz);
+    pl_spvec_to_dense(&s->C[output], w->cz, nz);
     const double *b = w->bz, *c = w->cz;
     double bh = 0.0, ch = 0.0;
     for (int i = 0; i < nz; i++) {
