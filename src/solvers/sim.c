@@ -161,19 +161,17 @@ static pl_status emit_row(pl_sim_ctx *c, double t, const double *xv, pl_sim_sink
     double tip, rate;
     tip_of(c, xv, &tip, &rate);
     double ek = 0.0, ep = 0.0;
-    pl_sys_energy(s, c->z, c->zd, c->u, &ek, &ep, c->work);
-    pl_status st = PL_OK;
+    pl_sys_energy(s, c->z, c->zd, c->u, &ek, &ep, c->work); /* also condenses c->z with u */
     if (!isfinite(ek + ep) || !isfinite(tip) || !isfinite(rate))
         return pl_fail(err, PL_E_NUMERIC, "the state became NaN or Inf at t = %.9g s", t);
     if (c->o->field_points > 0) {
-        pl_sys_condense(s, c->z, c->u, c->work);
         pl_sys_z_to_r(s, c->z, c->work);
         for (int k = 0; k < c->o->field_points; k++) {
             double x = c->o->field_points > 1
                            ? s->params.length * (double)k / (double)(c->o->field_points - 1)
                            : s->params.length;
             double cv;
-            st = s->deflection(s, c->work, x, &c->field[k], &cv);
+            pl_status st = s->deflection(s, c->work, x, &c->field[k], &cv);
             if (st) return pl_fail(err, st, "deflection at x = %.9g m failed at t = %.9g s", x, t);
         }
     }
