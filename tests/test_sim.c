@@ -462,6 +462,20 @@ static double tip_error(const series *a, const series *ref)
     return d / pk;
 }
 
+/* The paper's scenario at rtol 1e-12, atol 1e-14 with the default integrator: the reference
+ * of the accuracy tests (linear: the linearized model). */
+static void tight_reference(const pl_system *s, int linear, series *ref)
+{
+    pl_error e = {0};
+    pl_sim_stats st;
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.linear = linear;
+    o.rtol = 1e-12;
+    o.atol = 1e-14;
+    assert_int_equal(run(s, "pulse:0.1,0.1", &o, ref, &st, &e), PL_OK);
+}
+
 /* The nonlinear model (centripetal terms, hub term) through ARKODE with the own Newton solver:
  * the ESDIRK at rtol 1e-8 against a rtol 1e-12 run, confirmed by CVODE's BDF (another method,
  * another Newton path); the rate estimate kept across stages gives about one iteration per
@@ -474,10 +488,7 @@ static void integrator_accuracy_nonlinear(void **state)
     pl_sim_stats st;
     pl_sim_options o;
     series ref, r;
-    pl_sim_options_default(&o);
-    o.rtol = 1e-12;
-    o.atol = 1e-14;
-    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &ref, &st, &e), PL_OK);
+    tight_reference(s, 0, &ref);
     pl_sim_options_default(&o);
     assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
     double err = tip_error(&r, &ref), per_stage = (double)st.nonlin_iters / (5.0 * (double)st.steps);
@@ -506,11 +517,7 @@ static void integrator_accuracy(void **state)
     pl_sim_stats st;
     pl_sim_options o;
     series ref, r;
-    pl_sim_options_default(&o);
-    o.linear = 1;
-    o.rtol = 1e-12;
-    o.atol = 1e-14;
-    assert_int_equal(run(s, "pulse:0.1,0.1", &o, &ref, &st, &e), PL_OK);
+    tight_reference(s, 1, &ref);
     struct { pl_sim_method m; double rtol, atol, limit; const char *name; } cases[] = {
         {PL_SIM_ESDIRK, 1e-8, 1e-10, 1e-5, "esdirk"},
         {PL_SIM_ESDIRK, 1e-10, 1e-12, 1e-7, "esdirk"},
