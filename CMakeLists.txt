@@ -32,9 +32,9 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
 # The library: src/<layer>/, one concept per file (see README, Architecture).
 file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/src/*/*.c)
-# Private headers of the layers (core, models, solvers, output), for the library, CLI and tests.
+# Private headers of the layers (core, models, control, solvers, output), for the library, CLI and tests.
 set(PL_PRIVATE_INCLUDES ${PROJECT_SOURCE_DIR}/src/core ${PROJECT_SOURCE_DIR}/src/models
-    ${PROJECT_SOURCE_DIR}/src/solvers ${PROJECT_SOURCE_DIR}/src/output)
+    ${PROJECT_SOURCE_DIR}/src/control ${PROJECT_SOURCE_DIR}/src/solvers ${PROJECT_SOURCE_DIR}/src/output)
 add_library(pl_objects OBJECT ${PL_SOURCES})
 target_include_directories(pl_objects PUBLIC
   $<BUILD_INTERFACE:${PROJECT_SOURCE_DIR}/include>
