@@ -131,13 +131,21 @@ static int band_cholesky(const pl_band *A, const unsigned char *keep)
     return info;
 }
 
-static double band_asymmetry(const pl_band *A)
+/* Asymmetry max |A_ij - A_ji| / max |A| of a dense n x n matrix; 0 for A = 0. The largest
+ * off-diagonal magnitude relative to max |A| goes to *offdiag (NULL: not wanted), so that a
+ * caller can tell a symmetric matrix from a diagonal or zero one, which would pass trivially. */
+static double dense_asymmetry(int n, const double *A, double *offdiag)
 {
-    double worst = 0, big = maxabs(A->a, (int)pl_band_size(A));
-    for (int j = 0; j < A->n; j++)
-        for (int i = j + 1; i <= j + A->k && i < A->n; i++)
-            worst = fmax(worst, fabs(PL_BAND_AT(A, i, j) - PL_BAND_AT(A, j, i)));
-    return worst / big;
+    double worst = 0, big = maxabs(A, n * n), off = 0;
+    for (int j = 0; j < n; j++)
+        for (int i = j + 1; i < n; i++) {
+            double a = A[i + (size_t)n * j], b = A[j + (size_t)n * i];
+            worst = fmax(worst, fabs(a - b));
+            off = fmax(off, fmax(fabs(a), fabs(b)));
+            if (a != a || b != b) worst = INFINITY; /* NaN fails the check */
+        }
+    if (offdiag) *offdiag = big > 0 ? off / big : 0.0;
+    return big > 0 ? worst / big : worst;
 }
 
 /* ---- Appendix entries against numerical integration -------------------------------------- */
@@ -281,9 +289,6 @@ static void symmetric_definite(void **state)
                 elec[i] = s->dof_elec[i];
                 mech[i] = !elec[i] && i != 0; /* clamped elastic coordinates */
             }
-            assert_true(band_asymmetry(&s->M0) <= 1e-15);
-            assert_true(band_asymmetry(&s->K) <= 1e-15);
-            assert_true(band_asymmetry(&s->G) <= 1e-15);
             assert_int_equal(s->G.k, 4); /* G couples the [v, phi] of an element's two nodes */
             assert_int_equal(band_cholesky(&s->M0, keep), 0);  /* M positive definite (dynamic) */
             assert_int_equal(band_cholesky(&s->G, mech), 0);   /* N_11 term: w^T G w > 0 */
@@ -307,6 +312,60 @@ static void symmetric_definite(void **state)
             free(elec);
             pl_system_free(s);
         }
+}
+
+/* The dense M, D, K of pl_system_dense in the paper's coordinates q are symmetric to rounding:
+ * they are T^-T A T^-1 of the symmetric band A = M0, D, K (K condensed for the reduced model),
+ * formed column by column through the coordinate maps, so an error in q_to_z or force_to_q
+ * (a T^-1 on one side only), in the condensation or in the modal damping shows up here. Both
+ * FEM kinds, the root-integrated field, with and without tip mass, in the harmonic (h12 = 1e9)
+ * and divergent (1e11) cases, undamped (D = 0 exactly) and damped (beta = 1e-4 s, zeta = 0.02 on
+ * up to 3 elastic modes). */
+static void dense_symmetric(void **state)
+{
+    (void)state;
+    const int Ns[4] = {1, 2, 7, 30};
+    const double m3s[2] = {0.0, 0.05}, h12s[2] = {1e9, 1e11};
+    for (int kind = 0; kind < 3; kind++)
+        for (int c = 0; c < 4; c++)
+            for (int t = 0; t < 2; t++)
+                for (int h = 0; h < 2; h++)
+                    for (int damped = 0; damped <= (h == 0); damped++) {
+                        pl_params p;
+                        pl_params_default(&p);
+                        p.tip_mass = m3s[t];
+                        p.h12 = h12s[h];
+                        pl_model_options o = {.kind = kind == 0 ? PL_MODEL_FEM : PL_MODEL_FEM_FULL,
+                                              .size = Ns[c],
+                                              .magnetic = kind == 2 ? PL_MAGNETIC_ROOT : PL_MAGNETIC_ELEMENT};
+                        pl_system *s = NULL;
+                        pl_error e = {0};
+                        assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_OK);
+                        int n = pl_system_ndof(s), nm = -1; /* elastic mechanical modes, at most 3 */
+                        for (int i = 0; i < n; i++) nm += !pl_system_dof_is_electrical(s, i);
+                        if (nm > 3) nm = 3;
+                        if (damped) {
+                            pl_status st = pl_system_set_damping(s, 1e-4, 0.02, nm, &e);
+                            if (st) fail_msg("damping: %s", e.message);
+                        }
+                        size_t nn = (size_t)n * (size_t)n;
+                        double *M = malloc(3 * nn * sizeof(double)), *D = M + nn, *K = D + nn;
+                        assert_int_equal(pl_system_dense(s, n, M, D, K, NULL, NULL, &e), PL_OK);
+                        double *A[3] = {M, D, K}, off;
+                        const char *name[3] = {"M", "D", "K"};
+                        for (int m = 0; m < 3; m++) {
+                            double asym = dense_asymmetry(n, A[m], &off);
+                            if (!(asym <= 1e-14))
+                                fail_msg("%s of kind %d, N = %d, m3 = %g, h12 = %g, damped %d: "
+                                         "asymmetry %.3g max|A|", name[m], kind, Ns[c], m3s[t],
+                                         h12s[h], damped, asym);
+                            /* not trivially symmetric: coupled off the diagonal (D only damped) */
+                            if (m != 1 || damped) assert_true(off > 1e-6);
+                            else assert_true(maxabs(D, n * n) == 0.0);
+                        }
+                        free(M);
+                        pl_system_free(s);
+                    }
 }
 
 static void critical_coupling(void **state)
@@ -948,7 +1007,7 @@ static void magnetic_energy(void **state)
         unsigned char keep[2 + 3 * N];
         memset(keep, 1, sizeof keep);
         assert_int_equal(band_cholesky(&s->M0, keep), 0);
-        assert_true(band_asymmetry(&s->M0) <= 1e-15);
+        assert_true(dense_asymmetry(n, M, NULL) <= 1e-14);
         free(M);
         free(dd);
         pl_system_free(s);
@@ -1022,6 +1081,7 @@ int main(void)
         cmocka_unit_test(appendix_entries),
         cmocka_unit_test(tables_2_and_3),
         cmocka_unit_test(symmetric_definite),
+        cmocka_unit_test(dense_symmetric),
         cmocka_unit_test(critical_coupling),
         cmocka_unit_test(rigid_inertia),
         cmocka_unit_test(zero_coupling),
