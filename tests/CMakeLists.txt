@@ -1,6 +1,55 @@
 # One cmocka program per module: tests/test_<module>.c. Each runs under ctest with
 # OPENBLAS_NUM_THREADS=1 so that results do not move with the thread count.
 pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
+
+# ctest labels of every test here (select with ctest -L LABEL, exclude with -LE LABEL):
+#   unit      calls the library directly
+#   cli       runs the piezolink program
+#   slow      takes more than about 10 s
+#   interop   checks exported files with GNU Octave and python3-scipy (skipped without them)
+#   examples  builds the C examples against the installed library and runs them
+# A quick run: ctest -LE slow; the library alone: ctest -L unit -LE slow. A test without an
+# entry, or an entry without a test, stops the configuration.
+set(PL_TEST_LABELS
+  test_alloc:unit
+  test_amm:unit
+  test_atomic_output:unit,cli
+  test_band:unit
+  test_cli:cli
+  test_cli_plot:cli,slow
+  test_config:unit
+  test_determinism:cli
+  test_export:unit,cli
+  test_fem:unit,cli
+  test_freq:unit,cli,slow
+  test_fuzz_corpus:unit
+  test_limits:unit,cli
+  test_modes:unit,cli
+  test_numeric_errors:unit
+  test_params:unit
+  test_pde:unit
+  test_plot:unit,cli
+  test_reproduce:cli,slow
+  test_signal:unit
+  test_sim:unit,cli,slow
+  test_sparse:unit
+  test_system:unit
+  interop:interop,cli,slow
+  examples:examples)
+set(PL_LABELED_TESTS "")
+foreach(entry ${PL_TEST_LABELS})
+  string(REPLACE ":" ";" parts "${entry}")
+  list(GET parts 0 name)
+  list(GET parts 1 labels)
+  string(REPLACE "," ";" PL_LABELS_${name} "${labels}")
+  list(APPEND PL_LABELED_TESTS ${name})
+endforeach()
+function(pl_label_test name)
+  if(NOT DEFINED PL_LABELS_${name})
+    message(FATAL_ERROR "tests/CMakeLists.txt: test ${name} has no entry in PL_TEST_LABELS")
+  endif()
+  set_tests_properties(${name} PROPERTIES LABELS "${PL_LABELS_${name}}")
+endfunction()
 file(GLOB PL_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/test_*.c)
 foreach(src ${PL_TESTS})
   get_filename_component(name ${src} NAME_WE)
@@ -11,9 +60,10 @@ foreach(src ${PL_TESTS})
     PL_SOURCE_DIR="${PROJECT_SOURCE_DIR}" PL_CLI="$<TARGET_FILE:piezolink>")
   add_test(NAME ${name} COMMAND ${name})
   set_tests_properties(${name} PROPERTIES ENVIRONMENT "OPENBLAS_NUM_THREADS=1" TIMEOUT 600)
+  pl_label_test(${name})
 endforeach()
 
-# Interop (issue 6): Octave (+ control) and python3 + scipy read an exported .mat and check it
+# Interop: Octave (+ control) and python3 + scipy read an exported .mat and check it
 # against piezolink modes, bode and simulate, and run examples/octave and examples/python.
 # Exit 77 (skipped, with "SKIPPED: ..." in the log) when neither tool is installed.
 add_test(NAME interop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run.sh $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
@@ -26,3 +76,11 @@ if(PL_SANITIZE)
 endif()
 set_tests_properties(examples PROPERTIES TIMEOUT 300
   ENVIRONMENT "OPENBLAS_NUM_THREADS=1;PL_EXAMPLE_CFLAGS=${PL_EXAMPLE_CFLAGS}")
+
+pl_label_test(interop)
+pl_label_test(examples)
+foreach(name ${PL_LABELED_TESTS})
+  if(NOT TEST ${name})
+    message(FATAL_ERROR "tests/CMakeLists.txt: PL_TEST_LABELS names ${name}, which is not a test")
+  endif()
+endforeach()

@@ -1,6 +1,7 @@
-/* The finite-element model (issue 3): Appendix entries, Tables 2 and 3, structure of M and K,
- * the critical coupling, the banded storage against a dense assembly in the paper's coordinates,
- * Property 2, convergence of the natural frequencies, memory refusal and `piezolink eig`. */
+/* The finite-element model: Appendix entries, Tables 2 and 3, structure of M and K, symmetry of
+ * the dense M, D, K, the critical coupling, the banded storage against a dense assembly in the
+ * paper's coordinates, Property 2, convergence of the natural frequencies, memory refusal and
+ * `piezolink eig`. */
 #include "support.h"
 #include "system.h"
 
@@ -463,7 +464,8 @@ typedef struct dense_model {
 } dense_model;
 
 /* Assembles eq. 95 (full) or eq. 96 (reduced) densely in the system's q order from the Appendix
- * matrices, with the clamp v_1a = phi_1a = 0, the hub inertia, the tip mass (NOTES), torque on
+ * matrices, with the clamp v_1a = phi_1a = 0, the hub inertia, the tip mass (a point mass m3 at
+ * x = L: m3 L^2 on theta, m3 L between theta and v_N, m3 on v_N), torque on
  * theta, voltages b V int P_D over each patch (quadrature), the tip force, and the outputs. */
 static void dense_assemble(const pl_system *s, dense_model *dm)
 {
@@ -512,7 +514,7 @@ static void dense_assemble(const pl_system *s, dense_model *dm)
         }
     }
     int vN = 3 * N - 1;
-    AT(M, 0, 0) += p->tip_mass * L * L; /* tip mass (NOTES) */
+    AT(M, 0, 0) += p->tip_mass * L * L; /* tip mass: 1/2 m3 (L theta' + v_N')^2 */
     AT(M, 0, vN) += p->tip_mass * L;
     AT(M, vN, 0) += p->tip_mass * L;
     AT(M, vN, vN) += p->tip_mass;
@@ -810,7 +812,8 @@ static void property_2(void **state)
 /* ---- convergence of the natural frequencies ------------------------------------------------ */
 
 /* First `count` elastic natural frequencies (rad/s) of the linearized model at rest (pl_modes,
- * refined eigenpairs: dense eigenvalues would carry a noise floor of 1e-16 N^4, NOTES). */
+ * refined eigenpairs: dense eigenvalues would carry a noise floor of 1e-16 N^4, the condition
+ * number of K growing as N^4). */
 static void frequencies(int N, int count, double *w)
 {
     pl_system *s = build(PL_MODEL_FEM, N, 1e9, 0.0);
@@ -839,7 +842,8 @@ static void convergence(void **state)
             if (!(ratio > 14.0 && ratio < 17.0)) fail_msg("mode %d, N = %d: error ratio %g", m + 1, Ns[c], ratio);
         }
     }
-    /* the limit: the hub-beam (exact PDE) frequencies of Table 1 (NOTES: 3.386, 16.73, 46.52 Hz) */
+    /* the limit: the hub-beam (exact PDE) frequencies of Table 1's parameters: 3.386, 16.73,
+     * 46.52 Hz */
     assert_rel(ref[0] / (2 * PI), 3.386, 2e-4);
     assert_rel(ref[1] / (2 * PI), 16.73, 4e-4);
     assert_rel(ref[2] / (2 * PI), 46.52, 2e-4);
@@ -942,7 +946,7 @@ static void memory_refusal(void **state)
     (void)state;
     pl_params p;
     pl_params_default(&p);
-    pl_model_options o = {PL_MODEL_FEM, 1000, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_FEM, .size = 1000, .magnetic = PL_MAGNETIC_ELEMENT};
     double b1, b2;
     pl_error e = {0};
     assert_int_equal(pl_system_estimate(&p, &o, &b1, &e), PL_OK);
@@ -975,7 +979,8 @@ static void magnetic_energy(void **state)
     for (int root = 0; root <= 1; root++) {
         pl_params p;
         pl_params_default(&p);
-        pl_model_options o = {PL_MODEL_FEM_FULL, N, root ? PL_MAGNETIC_ROOT : PL_MAGNETIC_ELEMENT};
+        pl_model_options o = {.kind = PL_MODEL_FEM_FULL, .size = N,
+                              .magnetic = root ? PL_MAGNETIC_ROOT : PL_MAGNETIC_ELEMENT};
         pl_system *s = NULL;
         assert_int_equal(pl_system_build(&p, &o, &s, NULL), PL_OK);
         int n = pl_system_ndof(s);
