@@ -1,43 +1,86 @@
-/* piezolink bode: frequency response of the linearized system at rest (issue 6, item 2). */
-#define _XOPEN_SOURCE 700 /* realpath */
+/* piezolink bode: frequency response of the linearized system at rest. */
 #include "cli.h"
 
-#include <limits.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
-#include <sys/stat.h>
-
-#include "outfile.h"
 
 #define PL_PI_CLI 3.14159265358979323846
 
-static void help(FILE *out)
+enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_SUMMARY, OPT_WITH_MU };
+
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_MODEL},
+    {.shared = CLI_OPT_MODES},
+    {.shared = CLI_OPT_ELEMENTS},
+    {.shared = CLI_OPT_MAGNETIC},
+    {.name = "input", .id = OPT_INPUT, .metavar = "torque|patch:K|tipforce", .deflt = "required",
+     .help = "the input u: hub torque (N m), voltage on patch K (V) or tip force (N)"},
+    {.name = "output", .id = OPT_OUTPUT, .metavar = "theta|tip|strain|charge:K", .deflt = "required",
+     .help = "the output y: hub angle (rad), tip deflection (m), root strain, or the charge of patch K "
+             "(C, fem-full only)"},
+    {.name = "fmin", .id = OPT_FMIN, .metavar = "F", .deflt = "0.1", .unit = "Hz", .help = "lowest frequency"},
+    {.name = "fmax", .id = OPT_FMAX, .metavar = "F", .deflt = "1e13", .unit = "Hz", .help = "highest frequency"},
+    {.name = "points", .id = OPT_POINTS, .metavar = "N", .deflt = "400", .help = "log-spaced frequencies"},
+    {.shared = CLI_OPT_DBETA},
+    {.shared = CLI_OPT_DZETA},
+    {.shared = CLI_OPT_DMODES},
+    {.name = "with-mu", .id = OPT_WITH_MU, .deflt = "off", .help = "the PDE with the magnetic term mu_L",
+     .models = CLI_PDE},
+    {.shared = CLI_OPT_OUTPUT, .help = "write the CSV (with --json: the JSON) to FILE (- for stdout)"},
+    {.shared = CLI_OPT_JSON, .help = "JSON instead of CSV (on stdout, or to -o FILE), numbers with %.17g"},
+    {.name = "summary", .id = OPT_SUMMARY, .deflt = "off",
+     .help = "print the resonance (|G| maxima) and anti-resonance (minima) frequencies, refined by a "
+             "parabola in log f (the CSV then only with -o)"},
+    {.shared = CLI_OPT_PLOT, .help = "also draw the Bode diagram (see Plot)"},
+    {.shared = CLI_OPT_DRY_RUN},
+    {.shared = CLI_OPT_HELP},
+    {0},
+};
+
+static const cli_spec spec = {
+    .name = "bode",
+    .synopsis = "--input IN --output OUT [OPTIONS]",
+    .about = "Frequency response G(j 2 pi f) of the model linearized at rest, at log-spaced f (Hz).\n"
+             "Defaults: the AMM with 10 modes, the FEM with 16 elements (as in every command; earlier\n"
+             "versions of bode used 10 elements).\n",
+    .notes = "Output: CSV columns f_Hz,mag_dB,phase_deg,re,im (phase unwrapped, continuous); an exact\n"
+             "undamped resonance is written as nan (with a note on stderr). -o FILE.json needs --json,\n"
+             "and -o FILE.csv is refused with it.\n"
+             "Plot: --plot FILE.png|.svg|.pdf draws the magnitude in dB over the phase in deg against a\n"
+             "log frequency axis (1000 x 800 px; resonances written as nan leave a gap) with gnuplot,\n"
+             "with FILE.csv and FILE.gp (its data and script) beside it; when -o names one of these, the\n"
+             "figure's files are FILE.plot.png|.svg|.pdf, FILE.plot.csv and FILE.plot.gp.\n"
+             "Exit status: 0 ok, 1 a numerical failure or gnuplot missing or failing (the CSV and\n"
+             "script are kept, the response is still written), 2 bad input or an output that cannot be\n"
+             "written (the file named, with the reason; no partial file).\n",
+    .models = CLI_ALL_MODELS,
+    .default_model = PL_MODEL_AMM,
+    .options = options,
+};
+
+typedef struct bode_args {
+    const char *in_s, *out_s;
+    double fmin, fmax;
+    int points, summary, with_mu;
+} bode_args;
+
+static int bode_option(void *user, int id, const char *arg)
 {
-    fprintf(out,
-            "usage: piezolink bode --model amm|fem|fem-full|pde [--modes N | --elements N]\n"
-            "         --input torque|patch:K|tipforce --output theta|tip|strain|charge:K\n"
-            "         [--fmin 0.1] [--fmax 1e13] [--points 400] [--damping-beta B] [--with-mu]\n"
-            "         [-o FILE] [--json] [--summary] [--plot FILE.png|.svg|.pdf] [-c FILE]\n"
-            "         [--set SECTION.KEY=VALUE ...]\n"
-            "Frequency response G(j 2 pi f) of the model linearized at rest, at log-spaced f (Hz).\n"
-            "CSV columns f_Hz,mag_dB,phase_deg,re,im (phase unwrapped, continuous); an exact undamped\n"
-            "resonance is written as nan (with a note on stderr). --summary lists the resonance\n"
-            "(|G| maxima) and anti-resonance (minima) frequencies, refined by a parabola in log f.\n"
-            "Defaults: 10 modes (amm), 10 elements (fem, fem-full). charge:K is the full FEM's patch\n"
-            "charge. --damping-beta B adds D = B K (s). --with-mu: the PDE with mu_L (pde only).\n"
-            "--plot FILE also draws the Bode diagram with gnuplot (magnitude in dB over the phase in\n"
-            "deg, log frequency axis, 1000 x 800 px; resonances written as nan leave a gap), with\n"
-            "FILE.csv and FILE.gp (its data and script) beside it; exit 1 if gnuplot is missing or\n"
-            "fails (the CSV and script are kept, the response is still written).\n");
+    bode_args *a = user;
+    switch (id) {
+    case OPT_INPUT: a->in_s = arg; return 0;
+    case OPT_OUTPUT: a->out_s = arg; return 0;
+    case OPT_FMIN: return cli_parse_double("--fmin", arg, 1e-12, 1e18, &a->fmin);
+    case OPT_FMAX: return cli_parse_double("--fmax", arg, 1e-12, 1e18, &a->fmax);
+    case OPT_POINTS: return cli_parse_int("--points", arg, 1, 10000000, &a->points);
+    case OPT_SUMMARY: a->summary = 1; return 0;
+    case OPT_WITH_MU: a->with_mu = 1; return 0;
+    default: return cli_fail(CLI_RUNTIME, "internal error: bode option %d", id);
+    }
 }
-
-enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_BETA,
-       OPT_SUMMARY, OPT_WITH_MU, OPT_PLOT };
-
-
-
 
 /* Symbol (gnuplot enhanced text) and SI unit of an input or output named as on the command line. */
 static void signal_name(const char *v, int is_input, char *sym, size_t len, const char **unit)
@@ -59,7 +102,7 @@ static void signal_name(const char *v, int is_input, char *sym, size_t len, cons
 }
 
 /* --plot: the Bode diagram of the computed response (plot.c, two aligned panels). */
-static int draw_bode(const char *plot, const cli_setup *c, const pl_system *s, const char *in_s, const char *out_s,
+static int draw_bode(const cli_setup *c, const pl_system *s, const char *in_s, const char *out_s,
                      int with_mu, const double *f, const double *db, const double *ph, int n)
 {
     char label[96], title[200], ylabel[160], isym[32], osym[32];
@@ -85,7 +128,9 @@ static int draw_bode(const char *plot, const cli_setup *c, const pl_system *s, c
     po.ylabel = ylabel;
     po.height = 800; /* two panels */
     pl_error e = {0};
-    return pl_plot_bode(&ps, 1, &po, plot, &e) ? cli_report(&e) : CLI_OK;
+    char target[4096];
+    int rc = cli_plot_target(c, target, sizeof target);
+    return rc ? rc : pl_plot_bode(&ps, 1, &po, target, &e) ? cli_report(&e) : CLI_OK;
 }
 
 /* Input index as pl_system numbers them (torque, patches 1..p, tip force). */
@@ -153,57 +198,24 @@ static int extrema(const double *f, const double *db, const int *sing, int n, in
 
 int cmd_bode(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        CLI_COMMON_LONG_OPTIONS,
-        {"input", required_argument, 0, OPT_INPUT},   {"output", required_argument, 0, OPT_OUTPUT},
-        {"fmin", required_argument, 0, OPT_FMIN},     {"fmax", required_argument, 0, OPT_FMAX},
-        {"points", required_argument, 0, OPT_POINTS}, {"damping-beta", required_argument, 0, OPT_BETA},
-        {"summary", no_argument, 0, OPT_SUMMARY},     {"with-mu", no_argument, 0, OPT_WITH_MU},
-        {"plot", required_argument, 0, OPT_PLOT},
-        {0, 0, 0, 0}};
+    bode_args a = {NULL, NULL, 0.1, 1e13, 400, 0, 0};
     cli_setup c;
-    cli_setup_init(&c, PL_MODEL_AMM, 10);
-    const char *in_s = NULL, *out_s = NULL, *path = NULL, *plot = NULL;
-    double fmin = 0.1, fmax = 1e13, beta = 0.0;
-    int points = 400, summary = 0, with_mu = 0, plot_rc = CLI_OK;
-    int opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:o:h", opts, NULL)) != -1) {
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r > 0) continue;
-        switch (opt) {
-        case 'h': help(stdout); return CLI_OK;
-        case 'o': path = optarg; break;
-        case OPT_INPUT: in_s = optarg; break;
-        case OPT_OUTPUT: out_s = optarg; break;
-        case OPT_FMIN: if (cli_parse_double("--fmin", optarg, 1e-12, 1e18, &fmin)) return CLI_USAGE; break;
-        case OPT_FMAX: if (cli_parse_double("--fmax", optarg, 1e-12, 1e18, &fmax)) return CLI_USAGE; break;
-        case OPT_POINTS: if (cli_parse_int("--points", optarg, 1, 10000000, &points)) return CLI_USAGE; break;
-        case OPT_BETA: if (cli_parse_double("--damping-beta", optarg, 0.0, 1e6, &beta)) return CLI_USAGE; break;
-        case OPT_SUMMARY: summary = 1; break;
-        case OPT_WITH_MU: with_mu = 1; break;
-        case OPT_PLOT:
-            if (cli_check_plot_path(optarg)) return CLI_USAGE;
-            plot = optarg;
-            break;
-        default: help(stderr); return CLI_USAGE;
-        }
-    }
-    if (optind < argc) return cli_fail(CLI_USAGE, "bode: unexpected argument '%s'", argv[optind]);
-    if (!in_s) return cli_fail(CLI_USAGE, "bode: --input is required (allowed: torque, patch:K, tipforce)");
-    if (!out_s) return cli_fail(CLI_USAGE, "bode: --output is required (allowed: theta, tip, strain, charge:K)");
+    int rc = cli_parse(&spec, &c, argc, argv, bode_option, &a);
+    if (rc) return rc;
+    const char *in_s = a.in_s, *out_s = a.out_s, *path = c.out, *plot = c.plot;
+    double fmin = a.fmin, fmax = a.fmax;
+    int points = a.points, summary = a.summary, with_mu = a.with_mu, plot_rc = CLI_OK;
+    if (!in_s) return cli_usage(&c, "--input is required (allowed: torque, patch:K, tipforce)");
+    if (!out_s) return cli_usage(&c, "--output is required (allowed: theta, tip, strain, charge:K)");
     if (fmax < fmin || (points > 1 && fmax == fmin))
         return cli_fail(CLI_USAGE, "--fmax = %g: must exceed --fmin = %g", fmax, fmin);
+    if (path && cli_check_extension(&c, path, c.json ? "json" : "csv", c.json ? "the JSON output of --json" : "the CSV output",
+                                    c.json ? "FILE.json, or no --json for CSV" : "FILE.csv, or --json for JSON"))
+        return CLI_USAGE;
     int pde = c.model.kind == PL_MODEL_PDE;
-    if (pde && (c.modes_given || c.elements_given))
-        return cli_fail(CLI_USAGE, "--modes/--elements: not for --model pde (the exact PDE has no size)");
-    if (pde && beta != 0.0) return cli_fail(CLI_USAGE, "--damping-beta: not for --model pde (undamped)");
-    if (!pde && with_mu) return cli_fail(CLI_USAGE, "--with-mu: only for --model pde");
-    if (cli_check_plot_clash(plot, path)) return CLI_USAGE;
 
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
     pl_system *s = NULL;
     if (!pde) {
@@ -217,10 +229,6 @@ int cmd_bode(int argc, char **argv)
     }
     if (pde && output > PL_OUT_STRAIN) return cli_fail(CLI_USAGE, "--output = %s: not for --model pde", out_s);
     pl_error e = {0};
-    if (s && beta > 0.0 && pl_system_set_damping(s, beta, 0.0, 0, &e)) {
-        pl_system_free(s);
-        return cli_report(&e);
-    }
 
     size_t n = (size_t)points;
     double *f = calloc(n, sizeof(double)), *re = calloc(n, sizeof(double)), *im = calloc(n, sizeof(double));
@@ -274,7 +282,7 @@ int cmd_bode(int argc, char **argv)
     }
     int nres = extrema(f, db, sing, points, 1, res, points), nanti = extrema(f, db, sing, points, 0, anti, points);
     /* The figure first; a missing gnuplot still lets the response be written (exit 1 at the end). */
-    if (plot) plot_rc = draw_bode(plot, &c, s, in_s, out_s, with_mu, f, db, ph, points);
+    if (plot) plot_rc = draw_bode(&c, s, in_s, out_s, with_mu, f, db, ph, points);
 
     if (c.json) {
         cJSON *doc = cJSON_CreateObject();
@@ -302,36 +310,30 @@ int cmd_bode(int argc, char **argv)
         }
         char *text = cJSON_Print(doc);
         cJSON_Delete(doc);
-        pl_outfile of;
+        cli_outfile *of = NULL;
         if (!text) {
             rc = cli_fail(CLI_RUNTIME, "out of memory writing JSON");
             goto done;
         }
-        if (pl_outfile_open(&of, path, &e)) {
+        if ((rc = cli_outfile_open(path, &of)) != 0) {
             cJSON_free(text);
-            rc = cli_report(&e);
             goto done;
         }
-        fprintf(of.fp, "%s\n", text);
+        fprintf(cli_outfile_stream(of), "%s\n", text);
         cJSON_free(text);
-        rc = pl_outfile_commit(&of, &e) ? cli_report(&e) : CLI_OK;
+        rc = cli_outfile_commit(of);
         goto done;
     }
     if (path || !summary) {
-        pl_outfile of;
-        if (pl_outfile_open(&of, path ? path : "-", &e)) {
-            rc = cli_report(&e);
-            goto done;
-        }
-        fprintf(of.fp, "f_Hz,mag_dB,phase_deg,re,im\n");
+        cli_outfile *of = NULL;
+        if ((rc = cli_outfile_open(path ? path : "-", &of)) != 0) goto done;
+        FILE *fp = cli_outfile_stream(of);
+        fprintf(fp, "f_Hz,mag_dB,phase_deg,re,im\n");
         for (int i = 0; i < points; i++) {
-            if (sing[i]) fprintf(of.fp, "%.17g,nan,nan,nan,nan\n", f[i]);
-            else fprintf(of.fp, "%.17g,%.17g,%.17g,%.17g,%.17g\n", f[i], db[i], ph[i], re[i], im[i]);
+            if (sing[i]) fprintf(fp, "%.17g,nan,nan,nan,nan\n", f[i]);
+            else fprintf(fp, "%.17g,%.17g,%.17g,%.17g,%.17g\n", f[i], db[i], ph[i], re[i], im[i]);
         }
-        if (pl_outfile_commit(&of, &e)) {
-            rc = cli_report(&e);
-            goto done;
-        }
+        if ((rc = cli_outfile_commit(of)) != 0) goto done;
     }
     if (summary) {
         printf("# %s %s -> %s, %d points from %.6g to %.6g Hz\n", cli_model_name(c.model.kind), in_s, out_s,
@@ -343,7 +345,7 @@ int cmd_bode(int argc, char **argv)
         printf("\n");
         if (nsing) printf("singular_points %d\n", nsing);
     }
-    rc = CLI_OK;
+    rc = cli_stdout_done();
 done:
     if (rc == CLI_OK) rc = plot_rc;
     free(f);

@@ -6,26 +6,56 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { OPT_H12 = CLI_OPT_FIRST_FREE, OPT_PLOT };
+enum { OPT_H12 = CLI_OPT_FIRST_FREE };
 #define MAX_H12 64
+#define NOT_EIG "eig always shows both FEM models, and K does not depend on the modes or the magnetic field"
 
-static void help(FILE *out)
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_ELEMENTS, .deflt = "1",
+     .help = "finite elements of both FEM models, at most 666 (a dense eigenproblem; 1 is the paper's case)"},
+    {.name = "h12", .id = OPT_H12, .metavar = "LIST", .deflt = "1e9,1e10,1e11,1e12", .unit = "V/m",
+     .help = "comma-separated couplings h12, at most " CLI_STR(MAX_H12)},
+    {.shared = CLI_OPT_JSON},
+    {.shared = CLI_OPT_PLOT, .help = "also draw the stability map (see Plot)"},
+    {.shared = CLI_OPT_HELP},
+    {.shared = CLI_OPT_MODEL, .refuse = NOT_EIG},
+    {.shared = CLI_OPT_MODES, .refuse = NOT_EIG},
+    {.shared = CLI_OPT_MAGNETIC, .refuse = NOT_EIG},
+    {0},
+};
+
+static const cli_spec spec = {
+    .name = "eig",
+    .synopsis = "[OPTIONS]",
+    .about = "Eigenvalues of the stiffness K of the full FEM (eq. 95, with the electrical DOFs) and of\n"
+             "K_red = K^M - K^CT K^E^-1 K^C of the reduced FEM (eq. 96), in the paper's coordinates,\n"
+             "for each coupling h12 of LIST. The zero eigenvalue of the hub rotation theta is marked\n"
+             "as the rigid-body mode; the open loop is stable when every other eigenvalue is positive.\n"
+             "With one element (the default: the paper's case, unlike the 16 elements of the other\n"
+             "commands) and the parameters of Table 1 the values of Tables 2 and 3 are printed beside\n"
+             "them.\n",
+    .notes = "Plot: --plot FILE.png|.svg|.pdf draws the lowest nonzero eigenvalue of K and K_red against\n"
+             "h12, the critical h12 marked, over the range of LIST (from h12_crit/100 to 1.25 h12_crit\n"
+             "without --h12), with FILE.csv and FILE.gp (its data and script) beside it.\n"
+             "Exit status: 0 ok, 1 a numerical failure or gnuplot missing or failing, 2 bad input or\n"
+             "an output that cannot be written.\n",
+    .default_model = PL_MODEL_FEM,
+    .default_elements = 1,
+    .options = options,
+};
+
+typedef struct eig_args {
+    double h12[MAX_H12];
+    int nh;
+} eig_args;
+
+static int eig_option(void *user, int id, const char *arg)
 {
-    fprintf(out,
-            "usage: piezolink eig [--elements N] [--h12 LIST] [--json] [--plot FILE.png|.svg|.pdf]\n"
-            "                     [-c FILE] [--set S.K=V ...]\n"
-            "Eigenvalues of the stiffness K of the full FEM (eq. 95, with the electrical DOFs) and of\n"
-            "K_red = K^M - K^CT K^E^-1 K^C of the reduced FEM (eq. 96), in the paper's coordinates,\n"
-            "for each coupling h12 (V/m) of LIST (default 1e9,1e10,1e11,1e12). The zero eigenvalue\n"
-            "of the hub rotation theta is marked as the rigid-body mode; the open loop is stable\n"
-            "when every other eigenvalue is positive. With one element and the parameters of\n"
-            "Table 1 (the paper's case) the values of Tables 2 and 3 are printed beside them.\n"
-            "  --elements N  number of elements (default 1; at most 666, a dense eigenproblem)\n"
-            "  --h12 LIST    comma-separated couplings, V/m\n"
-            "  --json        JSON output\n"
-            "  --plot FILE   also draw the stability map (lowest nonzero eigenvalue of K and K_red\n"
-            "                against h12, the critical h12 marked) over the range of LIST, or from\n"
-            "                h12_crit/100 to 1.25 h12_crit without --h12; FILE.csv and FILE.gp beside it\n");
+    eig_args *a = user;
+    (void)id; /* --h12 is the only one */
+    return cli_parse_list("--h12", arg, -1e30, 1e30, a->h12, MAX_H12, &a->nh);
 }
 
 /* Tables 2 and 3: the nonzero eigenvalues, ascending, with the unit of the last printed digit. */
@@ -62,7 +92,8 @@ typedef struct eig_set {
 
 static int compute(const pl_params *p, pl_model_kind kind, int N, eig_set *e)
 {
-    pl_model_options o = {kind, N, PL_MAGNETIC_ELEMENT};
+    pl_model_options o;
+    cli_model_options(&o, kind, N);
     pl_system *s = NULL;
     pl_error err = {0};
     memset(e, 0, sizeof *e);
@@ -134,45 +165,15 @@ static cJSON *json_set(const eig_set *e)
 
 int cmd_eig(int argc, char **argv)
 {
-    static const struct option opts[] = {CLI_COMMON_LONG_OPTIONS, {"h12", required_argument, 0, OPT_H12},
-                                         {"plot", required_argument, 0, OPT_PLOT}, {0, 0, 0, 0}};
-    const char *plot = NULL;
-    int h12_given = 0;
+    eig_args a = {{1e9, 1e10, 1e11, 1e12}, 4};
     cli_setup c;
-    cli_setup_init(&c, PL_MODEL_FEM, 1);
-    double h12[MAX_H12] = {1e9, 1e10, 1e11, 1e12};
-    int nh = 4, opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
-        if (opt == 'h') {
-            help(stdout);
-            return CLI_OK;
-        }
-        if (opt == OPT_H12) {
-            if (cli_parse_list("--h12", optarg, -1e30, 1e30, h12, MAX_H12, &nh)) return CLI_USAGE;
-            h12_given = 1;
-            continue;
-        }
-        if (opt == OPT_PLOT) {
-            if (cli_check_plot_path(optarg)) return CLI_USAGE;
-            plot = optarg;
-            continue;
-        }
-        if (opt == CLI_OPT_MODEL || opt == CLI_OPT_MODES || opt == CLI_OPT_MAGNETIC)
-            return cli_fail(CLI_USAGE, "eig: --%s is not an option of eig (allowed: --elements, --h12, --json, "
-                                       "-c, --set; eig always shows both FEM models, and K does not depend on "
-                                       "the modes or the magnetic field)",
-                            opt == CLI_OPT_MODEL ? "model" : opt == CLI_OPT_MODES ? "modes" : "magnetic");
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r == 0) {
-            help(stderr);
-            return CLI_USAGE;
-        }
-    }
-    if (optind < argc) return cli_fail(CLI_USAGE, "eig: unexpected argument '%s'", argv[optind]);
+    int rc = cli_parse(&spec, &c, argc, argv, eig_option, &a);
+    if (rc) return rc;
+    const char *plot = c.plot;
+    const double *h12 = a.h12;
+    int nh = a.nh, h12_given = cli_given(&c, OPT_H12);
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
     int N = c.model.size, paper_case = N == 1 && table1(&p);
     pl_derived d;
@@ -244,11 +245,13 @@ int cmd_eig(int argc, char **argv)
             if (!(hi > lo)) lo = 1e8, hi = 1e12;
         }
         pl_error err = {0};
-        if (pl_plot_stability_map(&p, N, lo, hi, 81, NULL, plot, &err)) {
+        char target[4096];
+        if ((rc = cli_plot_target(&c, target, sizeof target)) != 0 ||
+            (rc = pl_plot_stability_map(&p, N, lo, hi, 81, NULL, target, &err) ? cli_report(&err) : CLI_OK) != 0) {
             cJSON_Delete(doc);
-            return cli_report(&err);
+            return rc;
         }
     }
     if (c.json) return cli_json_emit(doc);
-    return fflush(stdout) == 0 ? CLI_OK : cli_fail(CLI_RUNTIME, "standard output: write failed");
+    return cli_stdout_done();
 }

@@ -1,84 +1,143 @@
-/* piezolink export: the linearized model as matrices for MATLAB, Octave, Python (issue 6, item 3). */
+/* piezolink export: the linearized model as matrices for MATLAB, Octave, Python. */
+#define _XOPEN_SOURCE 700 /* mkdtemp */
 #include "cli.h"
 
+#include <errno.h>
+#include <limits.h>
+#include <stdlib.h>
 #include <string.h>
+#include <unistd.h>
 
-static void help(FILE *out)
+
+enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND };
+
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_MODEL},
+    {.shared = CLI_OPT_MODES},
+    {.shared = CLI_OPT_ELEMENTS},
+    {.shared = CLI_OPT_MAGNETIC},
+    {.name = "format", .id = OPT_FORMAT, .metavar = "mat|json|csv", .deflt = "required",
+     .help = "MAT5 (MATLAB, Octave, scipy.io.loadmat), one JSON file, or a folder of CSV files"},
+    {.shared = CLI_OPT_OUTPUT, .deflt = "required",
+     .help = "the file (mat, json; - for stdout with json) or the folder (csv); an extension that "
+             "names another format is refused"},
+    {.name = "max-dense", .id = OPT_MAXDENSE, .metavar = "N", .deflt = CLI_STR(PL_EXPORT_MAX_DENSE),
+     .help = "largest number of states of the dense first-order A"},
+    {.name = "second-order", .id = OPT_SECOND, .deflt = "off",
+     .help = "write only the (sparse) second-order matrices, for any size"},
+    {.shared = CLI_OPT_DBETA},
+    {.shared = CLI_OPT_DZETA},
+    {.shared = CLI_OPT_DMODES},
+    {.shared = CLI_OPT_DRY_RUN},
+    {.shared = CLI_OPT_HELP},
+    {.shared = CLI_OPT_JSON, .refuse = "use --format json"},
+    {0},
+};
+
+static const cli_spec spec = {
+    .name = "export",
+    .synopsis = "--format mat|json|csv -o FILE [OPTIONS]",
+    .about = "Writes the model linearized at rest: Mq, Dq, Kq, Bq, Cq (Mq q'' + Dq q' + Kq q = Bq u,\n"
+             "y = Cq q, in the paper's coordinates q; sparse for the FEM; the reduced FEM also as KM, KC,\n"
+             "KE; with modal damping its factors Umodal, cmodal) and the state space A, B, C, D with\n"
+             "x = [q; q'], plus names and units of the states, inputs and outputs. The dense A is\n"
+             "refused above --max-dense states: --second-order writes only the sparse second-order\n"
+             "matrices. Defaults: the AMM with 10 modes, the FEM with 16 elements (as in every command;\n"
+             "earlier versions of export used 10 elements).\n",
+    .notes = "Output: mat and json write one file; csv writes the folder FILE with one NAME.csv per\n"
+             "matrix, names.csv and info.txt. The file or folder appears whole or not at all.\n"
+             "Exit status: 0 ok, 1 a numerical failure, 2 bad input or an output that cannot be\n"
+             "written (the file named, with the reason).\n",
+    .models = CLI_FINITE,
+    .models_why = "the exact PDE has no matrices",
+    .default_model = PL_MODEL_AMM,
+    .options = options,
+};
+
+typedef struct export_args {
+    pl_export_options eo;
+    int format_given;
+} export_args;
+
+static int export_option(void *user, int id, const char *arg)
 {
-    fprintf(out,
-            "usage: piezolink export --model amm|fem|fem-full [--modes N | --elements N]\n"
-            "         --format mat|json|csv -o FILE [--max-dense N] [--second-order]\n"
-            "         [--damping-beta B] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
-            "Writes the model linearized at rest: Mq, Dq, Kq, Bq, Cq (Mq q'' + Dq q' + Kq q = Bq u,\n"
-            "y = Cq q, in the paper's coordinates q; sparse for the FEM; the reduced FEM also as KM, KC,\n"
-            "KE) and the state space A, B, C, D with x = [q; q'], plus names and units of the states,\n"
-            "inputs and outputs. mat: MAT5 (MATLAB, Octave, scipy.io.loadmat); json: one file (-o -\n"
-            "for stdout); csv: FILE is a folder with one NAME.csv per matrix, names.csv and info.txt.\n"
-            "The dense A is refused above --max-dense states (default %d): --second-order writes only\n"
-            "the sparse second-order matrices, for any size. Defaults: 10 modes / 10 elements.\n",
-            PL_EXPORT_MAX_DENSE);
+    export_args *a = user;
+    switch (id) {
+    case OPT_FORMAT:
+        a->format_given = 1;
+        if (!strcmp(arg, "mat")) a->eo.format = PL_EXPORT_MAT;
+        else if (!strcmp(arg, "json")) a->eo.format = PL_EXPORT_JSON;
+        else if (!strcmp(arg, "csv")) a->eo.format = PL_EXPORT_CSV;
+        else return cli_fail(CLI_USAGE, "--format = %s: unknown (allowed: mat, json, csv)", arg);
+        return 0;
+    case OPT_MAXDENSE: return cli_parse_int("--max-dense", arg, 2, 100000, &a->eo.max_dense_states);
+    case OPT_SECOND: a->eo.second_order_only = 1; return 0;
+    default: return cli_fail(CLI_RUNTIME, "internal error: export option %d", id);
+    }
 }
 
-enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND, OPT_BETA };
+/* A device, FIFO or stdout as the target: the library writes a private temporary file, which
+ * is then copied to the target, so that a write error names it with its reason. */
+static int export_through_copy(const pl_system *s, const pl_export_options *eo, const char *path)
+{
+    const char *base = getenv("TMPDIR");
+    char dir[4096], tmp[4200];
+    snprintf(dir, sizeof dir, "%s/piezolink-export-XXXXXX", base && *base ? base : "/tmp");
+    if (!mkdtemp(dir)) return cli_fail(CLI_RUNTIME, "%s: cannot create a temporary folder: %s", dir, strerror(errno));
+    snprintf(tmp, sizeof tmp, "%s/model", dir);
+    pl_error e = {0};
+    int rc = pl_export(s, eo, tmp, &e) ? cli_report(&e) : CLI_OK;
+    FILE *in = rc ? NULL : fopen(tmp, "rb");
+    if (!rc && !in) rc = cli_fail(CLI_RUNTIME, "%s: cannot read: %s", tmp, strerror(errno));
+    cli_outfile *of = NULL;
+    if (!rc && (rc = cli_outfile_open(path, &of)) == 0) {
+        FILE *out = cli_outfile_stream(of);
+        char buf[1 << 16];
+        size_t n;
+        while ((n = fread(buf, 1, sizeof buf, in)) > 0 && fwrite(buf, 1, n, out) == n) {}
+        rc = cli_outfile_commit(of);
+    }
+    if (in) fclose(in);
+    unlink(tmp);
+    rmdir(dir);
+    return rc;
+}
 
 int cmd_export(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        CLI_COMMON_LONG_OPTIONS,
-        {"format", required_argument, 0, OPT_FORMAT}, {"max-dense", required_argument, 0, OPT_MAXDENSE},
-        {"second-order", no_argument, 0, OPT_SECOND}, {"damping-beta", required_argument, 0, OPT_BETA},
-        {0, 0, 0, 0}};
+    export_args a = {.format_given = 0};
+    cli_export_options(&a.eo);
     cli_setup c;
-    cli_setup_init(&c, PL_MODEL_AMM, 10);
-    pl_export_options eo = {PL_EXPORT_MAT, PL_EXPORT_MAX_DENSE, 0};
-    const char *path = NULL;
-    int format_given = 0;
-    double beta = 0.0;
-    int opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:o:h", opts, NULL)) != -1) {
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r > 0) continue;
-        switch (opt) {
-        case 'h': help(stdout); return CLI_OK;
-        case 'o': path = optarg; break;
-        case OPT_FORMAT:
-            format_given = 1;
-            if (!strcmp(optarg, "mat")) eo.format = PL_EXPORT_MAT;
-            else if (!strcmp(optarg, "json")) eo.format = PL_EXPORT_JSON;
-            else if (!strcmp(optarg, "csv")) eo.format = PL_EXPORT_CSV;
-            else return cli_fail(CLI_USAGE, "--format = %s: unknown (allowed: mat, json, csv)", optarg);
-            break;
-        case OPT_MAXDENSE:
-            if (cli_parse_int("--max-dense", optarg, 2, 100000, &eo.max_dense_states)) return CLI_USAGE;
-            break;
-        case OPT_SECOND: eo.second_order_only = 1; break;
-        case OPT_BETA: if (cli_parse_double("--damping-beta", optarg, 0.0, 1e6, &beta)) return CLI_USAGE; break;
-        default: help(stderr); return CLI_USAGE;
-        }
-    }
-    if (optind < argc) return cli_fail(CLI_USAGE, "export: unexpected argument '%s'", argv[optind]);
-    if (!format_given) return cli_fail(CLI_USAGE, "export: --format is required (allowed: mat, json, csv)");
-    if (!path) return cli_fail(CLI_USAGE, "export: -o FILE is required");
-    if (c.json) return cli_fail(CLI_USAGE, "--json: not for export (use --format json)");
-    if (c.model.kind == PL_MODEL_PDE)
-        return cli_fail(CLI_USAGE, "--model = pde: the exact PDE has no matrices (allowed: amm, fem, fem-full)");
+    int rc = cli_parse(&spec, &c, argc, argv, export_option, &a);
+    if (rc) return rc;
+    const pl_export_options *eo = &a.eo;
+    const char *path = c.out;
+    static const char *const format_name[] = {"mat", "json", "csv"};
+    if (!a.format_given) return cli_usage(&c, "--format is required (allowed: mat, json, csv)");
+    if (!path) return cli_usage(&c, "-o FILE is required");
+    char what[32], allowed[64];
+    snprintf(what, sizeof what, "--format %s", format_name[eo->format]);
+    snprintf(allowed, sizeof allowed, "%s", eo->format == PL_EXPORT_CSV ? "a folder name without .json or .mat"
+                                            : eo->format == PL_EXPORT_JSON ? "FILE.json, or - for stdout" : "FILE.mat");
+    if (cli_check_extension(&c, path, format_name[eo->format], what, allowed)) return CLI_USAGE;
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
     pl_system *s = NULL;
     rc = cli_setup_system(&c, &p, &s);
     if (rc) return rc;
     pl_error e = {0};
-    if (beta > 0.0 && pl_system_set_damping(s, beta, 0.0, 0, &e)) rc = cli_report(&e);
-    else if (pl_export(s, &eo, path, &e)) rc = cli_report(&e);
-    else {
+    char real[PATH_MAX];
+    int copy = eo->format != PL_EXPORT_CSV &&
+               (cli_is_special_file(path) || (!strcmp(path, "-") && eo->format == PL_EXPORT_JSON));
+    if (copy) rc = export_through_copy(s, eo, path);
+    else if (pl_export(s, eo, cli_link_target(path, real, sizeof real), &e)) rc = cli_report(&e);
+    if (!rc && strcmp(path, "-")) {
         int n = pl_system_ndof(s);
-        if (strcmp(path, "-"))
-            fprintf(stderr, "piezolink: wrote %s: %d coordinates q%s, %d inputs, %d outputs\n", path, n,
-                    eo.second_order_only ? "" : " (2x as states)", pl_system_ninputs(s), pl_system_noutputs(s));
-        rc = CLI_OK;
+        fprintf(stderr, "piezolink: wrote %s: %d coordinates q%s, %d inputs, %d outputs\n", path, n,
+                eo->second_order_only ? "" : " (2x as states)", pl_system_ninputs(s), pl_system_noutputs(s));
     }
     pl_system_free(s);
     return rc;

@@ -3,33 +3,56 @@
 
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 
-enum { OPT_COUNT = CLI_OPT_FIRST_FREE, OPT_PLOT };
+enum { OPT_COUNT = CLI_OPT_FIRST_FREE };
 #define PLOT_MAX_SHAPES 8 /* distinct line styles of plot.c (they repeat after 8) */
 
-static void help(FILE *out)
-{
-    fprintf(out,
-            "usage: piezolink modes [--model amm|fem|fem-full|pde] [--modes N | --elements N]\n"
-            "                       [--count K] [--magnetic element|root] [--json]\n"
-            "                       [--plot FILE.png|.svg|.pdf] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
-            "Prints the first K natural frequencies (Hz and rad/s) of the model linearized at rest\n"
-            "(K x = omega^2 M0 x), the rigid rotation of the free hub first (omega = 0).\n"
-            "  --model     amm (assumed modes, default), fem (reduced FEM), fem-full (FEM with the\n"
-            "              electrical coordinates; electrical modes are marked), pde (exact)\n"
-            "  --modes N   AMM modes (1 to %d, default 10)\n"
-            "  --elements N  FEM elements (default 16)\n"
-            "  --count K   frequencies to print (default 5, capped to the number of coordinates)\n"
-            "  --plot FILE also draw the shapes w(x) of the listed elastic modes (at most %d, each\n"
-            "              scaled to max |w| = 1, against x in m) with gnuplot; FILE.csv and FILE.gp\n"
-            "              beside it; exit 1 if gnuplot is missing or fails (CSV and script kept).\n"
-            "              Elastic mode k of the plot is line k + 1 of the table. Not for --model pde.\n"
-            "In stability case 2 (h12 above critical) elastic modes diverge: they are listed as\n"
-            "'divergent' with a negative omega, the divergence rate in 1/s.\n",
-            PL_MAX_MODES, PLOT_MAX_SHAPES);
-}
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_MODEL},
+    {.shared = CLI_OPT_MODES},
+    {.shared = CLI_OPT_ELEMENTS},
+    {.shared = CLI_OPT_MAGNETIC},
+    {.name = "count", .id = OPT_COUNT, .metavar = "K", .deflt = "5",
+     .help = "frequencies to print, capped to the number of coordinates"},
+    {.shared = CLI_OPT_JSON},
+    {.shared = CLI_OPT_PLOT, .models = CLI_FINITE,
+     .help = "also draw the shapes w(x) of the listed elastic modes (see Plot)"},
+    {.shared = CLI_OPT_DRY_RUN},
+    {.shared = CLI_OPT_HELP},
+    {0},
+};
 
+static const cli_spec spec = {
+    .name = "modes",
+    .synopsis = "[OPTIONS]",
+    .about = "Prints the first K natural frequencies (Hz and rad/s) of the model linearized at rest\n"
+             "(K x = omega^2 M0 x), the rigid rotation of the free hub first (omega = 0); the full\n"
+             "FEM marks its electrical modes. In stability case 2 (h12 above critical) elastic modes\n"
+             "diverge: they are listed as 'divergent' with a negative omega, the divergence rate in\n"
+             "1/s. Defaults: the AMM with 10 modes, the FEM with 16 elements.\n",
+    .notes = "Plot: --plot FILE.png|.svg|.pdf draws the shapes of the listed elastic modes (at most\n"
+             "the first " CLI_STR(PLOT_MAX_SHAPES) ", each scaled to max |w| = 1, against x in m) with gnuplot, with\n"
+             "FILE.csv and FILE.gp (its data and script) beside it. Elastic mode k of the plot is line\n"
+             "k + 1 of the table.\n"
+             "Exit status: 0 ok, 1 a numerical failure or gnuplot missing or failing (the CSV and\n"
+             "script kept), 2 bad input or an output that cannot be written.\n",
+    .models = CLI_ALL_MODELS,
+    .default_model = PL_MODEL_AMM,
+    .options = options,
+};
+
+typedef struct modes_args {
+    int count;
+} modes_args;
+
+static int modes_option(void *user, int id, const char *arg)
+{
+    modes_args *a = user;
+    (void)id; /* --count is the only one */
+    return cli_parse_int("--count", arg, 1, 1000000, &a->count);
+}
 
 static const char *kind_of(const pl_mode_result *r, int j, int is_rigid)
 {
@@ -40,48 +63,15 @@ static const char *kind_of(const pl_mode_result *r, int j, int is_rigid)
 
 int cmd_modes(int argc, char **argv)
 {
-    static const struct option opts[] = {CLI_COMMON_LONG_OPTIONS,
-                                         {"count", required_argument, 0, OPT_COUNT},
-                                         {"plot", required_argument, 0, OPT_PLOT},
-                                         {0, 0, 0, 0}};
+    modes_args a = {5};
     cli_setup c;
-    cli_setup_init(&c, PL_MODEL_AMM, 10);
-    const char *plot = NULL;
-    int count = 5, count_given = 0, opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
-        if (opt == 'h') {
-            help(stdout);
-            return CLI_OK;
-        }
-        if (opt == OPT_COUNT) {
-            if (cli_parse_int("--count", optarg, 1, 1000000, &count)) return CLI_USAGE;
-            count_given = 1;
-            continue;
-        }
-        if (opt == OPT_PLOT) {
-            if (cli_check_plot_path(optarg)) return CLI_USAGE;
-            plot = optarg;
-            continue;
-        }
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r == 0) {
-            help(stderr);
-            return CLI_USAGE;
-        }
-    }
-    if (optind < argc) return cli_fail(CLI_USAGE, "modes: unexpected argument '%s'", argv[optind]);
+    int rc = cli_parse(&spec, &c, argc, argv, modes_option, &a);
+    if (rc) return rc;
     pl_model_kind kind = c.model.kind;
-    if ((kind == PL_MODEL_FEM || kind == PL_MODEL_FEM_FULL) && !c.elements_given) c.model.size = 16;
-    if (kind == PL_MODEL_PDE && (c.modes_given || c.elements_given))
-        return cli_fail(CLI_USAGE, "%s: not for --model pde (the exact model has no size)",
-                        c.modes_given ? "--modes" : "--elements");
-    if (kind == PL_MODEL_PDE && plot)
-        return cli_fail(CLI_USAGE, "--plot = %s: not for --model pde (the exact frequencies come without mode "
-                                   "shapes; allowed: --model amm, fem, fem-full)", plot);
+    const char *plot = c.plot;
+    int count = a.count, count_given = cli_given(&c, OPT_COUNT);
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
 
     pl_error e = {0};
@@ -146,7 +136,7 @@ int cmd_modes(int argc, char **argv)
             printf("%-5d %-22.12g %-22.12g %s\n", j + 1, freq[j], omega[j],
                    omega[j] < 0.0 ? "divergent (rate 1/s)" : k);
         }
-        rc = fflush(stdout) == 0 ? CLI_OK : cli_fail(CLI_RUNTIME, "standard output: write failed");
+        rc = cli_stdout_done();
     }
     if (plot && rc == CLI_OK) { /* the shapes of the listed elastic modes (plot.c) */
         int elastic = 0;
@@ -166,7 +156,9 @@ int cmd_modes(int argc, char **argv)
             pl_plot_options po;
             pl_plot_options_default(&po);
             po.title = title;
-            if (pl_plot_mode_shapes(s, elastic, 201, &po, plot, &e)) rc = cli_report(&e);
+            char target[4096];
+            rc = cli_plot_target(&c, target, sizeof target);
+            if (!rc && pl_plot_mode_shapes(s, elastic, 201, &po, target, &e)) rc = cli_report(&e);
         }
     }
     if (kind == PL_MODEL_PDE) free(omega);

@@ -3,37 +3,38 @@
 
 #include <string.h>
 
-static void help(FILE *out)
-{
-    fprintf(out, "usage: piezolink params [-c FILE] [--set SECTION.KEY=VALUE ...] [--json]\n"
-                 "Prints the physical parameters (Table 1 by default) and the derived per-length\n"
-                 "quantities: rho_L, c_L, h_L, beta_L, mu_L, EI* = c_L - h_L^2/beta_L, the critical h12\n"
-                 "and the stability case of eqs. 47-49.\n");
-}
+#define NO_MODEL "the parameters do not depend on a model"
+
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_JSON},
+    {.shared = CLI_OPT_HELP},
+    {.shared = CLI_OPT_MODEL, .refuse = NO_MODEL},
+    {.shared = CLI_OPT_MODES, .refuse = NO_MODEL},
+    {.shared = CLI_OPT_ELEMENTS, .refuse = NO_MODEL},
+    {.shared = CLI_OPT_MAGNETIC, .refuse = NO_MODEL},
+    {0},
+};
+
+static const cli_spec spec = {
+    .name = "params",
+    .synopsis = "[OPTIONS]",
+    .about = "Prints the physical parameters (Table 1 by default) and the derived per-length\n"
+             "quantities: rho_L, c_L, h_L, beta_L, mu_L, EI* = c_L - h_L^2/beta_L, the critical h12\n"
+             "and the stability case of eqs. 47-49.\n",
+    .notes = "Exit status: 0 ok, 2 bad input (a bad file or --set value: one line naming the key, the\n"
+             "value and what is allowed) or an output that cannot be written.\n",
+    .options = options,
+};
 
 int cmd_params(int argc, char **argv)
 {
-    static const struct option opts[] = {CLI_COMMON_LONG_OPTIONS, {0, 0, 0, 0}};
     cli_setup c;
-    cli_setup_init(&c, PL_MODEL_AMM, 4);
-    int opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:h", opts, NULL)) != -1) {
-        if (opt == 'h') {
-            help(stdout);
-            return CLI_OK;
-        }
-        if (opt == CLI_OPT_MODEL || opt == CLI_OPT_MODES || opt == CLI_OPT_ELEMENTS ||
-            opt == CLI_OPT_MAGNETIC)
-            return cli_fail(CLI_USAGE, "params: %s does not apply (the parameters do not depend on a model)",
-                            argv[optind - 1]);
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r == 0) return cli_bad_option("params", argc, argv);
-    }
-    if (optind < argc) return cli_fail(CLI_USAGE, "params: unexpected argument '%s'", argv[optind]);
+    int rc = cli_parse(&spec, &c, argc, argv, NULL, NULL);
+    if (rc) return rc;
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
     pl_derived d;
     pl_params_derive(&p, &d);
@@ -85,5 +86,5 @@ int cmd_params(int argc, char **argv)
     printf("# derived per unit length\n");
     for (int i = 0; i < nd; i++) printf("%-25s %-16.10g %s\n", der[i].name, der[i].v, der[i].unit);
     printf("%-25s %s\n", "stability_case", case_text[d.stability_case]);
-    return CLI_OK;
+    return cli_stdout_done();
 }

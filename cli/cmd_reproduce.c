@@ -1,21 +1,41 @@
 /* piezolink reproduce: the paper's tables and figures regenerated into one folder with an HTML
- * page (issue 7). Progress goes to stderr, one line per artefact with its wall time. */
+ * page. Progress goes to stderr, one line per artefact with its wall time. */
 #include "cli.h"
 
 #include <string.h>
 
-static void help(FILE *out)
-{
-    fprintf(out,
-            "usage: piezolink reproduce [-o DIR] [--quick] [-c FILE] [--set SECTION.KEY=VALUE ...]\n"
-            "Regenerates the paper on the built-in Table 1 robot (or the parameters of -c/--set) into\n"
-            "DIR (default report/): Tables 1-3 beside the paper's values with the errata, Figs. 4-9,\n"
-            "the exact natural frequencies with the convergence of the AMM and FEM, a stability map and\n"
-            "the mode shapes, as index.html (open it in a browser), PNG figures with their CSV data and\n"
-            "gnuplot scripts, the tables as CSV and summary.json. --quick uses coarser grids and looser\n"
-            "tolerances (a few seconds). Needs gnuplot; without it the data and scripts are written and\n"
-            "the exit status is 1.\n");
-}
+#define ALL_MODELS "reproduce runs every model of the paper at its own sizes"
+
+enum { OPT_QUICK = CLI_OPT_FIRST_FREE };
+
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_OUTPUT, .metavar = "DIR", .deflt = "report",
+     .help = "the folder of the report (created if missing; its parent must exist)"},
+    {.name = "quick", .id = OPT_QUICK, .deflt = "off",
+     .help = "coarser grids and looser tolerances (a few seconds)"},
+    {.shared = CLI_OPT_HELP},
+    {.shared = CLI_OPT_MODEL, .refuse = ALL_MODELS},
+    {.shared = CLI_OPT_MODES, .refuse = ALL_MODELS},
+    {.shared = CLI_OPT_ELEMENTS, .refuse = ALL_MODELS},
+    {.shared = CLI_OPT_MAGNETIC, .refuse = ALL_MODELS},
+    {.shared = CLI_OPT_JSON, .refuse = "the report holds summary.json"},
+    {0},
+};
+
+static const cli_spec spec = {
+    .name = "reproduce",
+    .synopsis = "[OPTIONS]",
+    .about = "Regenerates the paper on the built-in Table 1 robot (or the parameters of -c/--set) into\n"
+             "DIR: Tables 1-3 beside the paper's values with the errata, Figs. 4-9, the exact natural\n"
+             "frequencies with the convergence of the AMM and FEM, a stability map and the mode shapes,\n"
+             "as index.html (open it in a browser), PNG figures with their CSV data and gnuplot\n"
+             "scripts, the tables as CSV and summary.json.\n",
+    .notes = "Exit status: 0 ok, 1 gnuplot missing or failing (the data and scripts are written) or a\n"
+             "solver failure, 2 bad input or a folder that cannot be written.\n",
+    .options = options,
+};
 
 static void progress(const char *artefact, double seconds, void *user)
 {
@@ -23,43 +43,27 @@ static void progress(const char *artefact, double seconds, void *user)
     fprintf(stderr, "reproduce: %-78s %7.2f s\n", artefact, seconds);
 }
 
-enum { OPT_QUICK = CLI_OPT_FIRST_FREE };
+static int reproduce_option(void *user, int id, const char *arg)
+{
+    (void)id; /* --quick is the only one */
+    (void)arg;
+    ((pl_report_options *)user)->quick = 1;
+    return 0;
+}
 
 int cmd_reproduce(int argc, char **argv)
 {
-    static const struct option opts[] = {CLI_COMMON_LONG_OPTIONS, {"output", required_argument, 0, 'o'},
-                                         {"quick", no_argument, 0, OPT_QUICK}, {0, 0, 0, 0}};
-    cli_setup c;
-    cli_setup_init(&c, PL_MODEL_AMM, 4);
     pl_report_options ro;
     pl_report_options_default(&ro);
-    int opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:o:h", opts, NULL)) != -1) {
-        if (opt == 'h') {
-            help(stdout);
-            return CLI_OK;
-        }
-        if (opt == 'o') {
-            if (!*optarg) return cli_fail(CLI_USAGE, "-o = '': empty folder name (allowed: a folder path)");
-            ro.out_dir = optarg;
-            continue;
-        }
-        if (opt == OPT_QUICK) {
-            ro.quick = 1;
-            continue;
-        }
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r == 0 || opt == CLI_OPT_MODEL || opt == CLI_OPT_MODES || opt == CLI_OPT_ELEMENTS ||
-            opt == CLI_OPT_MAGNETIC || opt == CLI_OPT_JSON) {
-            help(stderr);
-            return CLI_USAGE;
-        }
+    cli_setup c;
+    int rc = cli_parse(&spec, &c, argc, argv, reproduce_option, &ro);
+    if (rc) return rc;
+    if (c.out) {
+        if (!strcmp(c.out, "-")) return cli_fail(CLI_USAGE, "-o = -: not a folder (allowed: a folder path)");
+        ro.out_dir = c.out;
     }
-    if (optind < argc) return cli_fail(CLI_USAGE, "reproduce: unexpected argument '%s'", argv[optind]);
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
     char label[4200];
     if (c.config) snprintf(label, sizeof label, "%s%s", c.config, c.n_sets ? " with --set overrides" : "");

@@ -1,54 +1,100 @@
 /* piezolink simulate: nonlinear time response on SUNDIALS (ARKODE ESDIRK or CVODE), streamed as CSV. */
-#define _XOPEN_SOURCE 700 /* realpath */
+#define _XOPEN_SOURCE 700 /* sigaction, fileno */
 #include "cli.h"
 
+#include <errno.h>
 #include <limits.h>
 #include <math.h>
 #include <signal.h>
 #include <stdlib.h>
 #include <string.h>
-#include <strings.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-static void help(FILE *out)
-{
-    fprintf(out,
-            "usage: piezolink simulate [--model amm|fem|fem-full] [--modes N | --elements N]\n"
-            "         [--torque SPEC] [--voltage K=SPEC ...] [--tipforce SPEC] [--t-end T] [--dt-out DT]\n"
-            "         [--rtol R] [--atol A] [--max-order Q] [--rate-scale S] [--method esdirk|bdf|adams]\n"
-            "         [--linear] [--theta0 RAD] [--omega0 RAD_S]\n"
-            "         [--mode-init K=TIP_M] [--tip-static F_N] [--damping-beta S] [--damping-zeta Z\n"
-            "         --damping-modes N] [--controller pd:KP,KD,THETA_REF[,KSTRAIN]] [--field-points K]\n"
-            "         [--summary] [--json] [-o FILE] [--plot FILE.png|.svg|.pdf] [-c FILE]\n"
-            "         [--set SECTION.KEY=VALUE ...]\n"
-            "Integrates M(q) q'' + g(q, q') + D q' + K q = B u from t = 0 (L-stable 4th-order ESDIRK +\n"
-            "structured Newton by default; bdf: CVODE BDF, adams: non-stiff AMM only). Defaults: the\n"
-            "paper's Figs. 4/5 scenario: --model amm --modes 4 (fem: 8 elements), --torque\n"
-            "pulse:0.1,0.1, no voltage, --t-end 2, --dt-out 0.001, --rtol 1e-8, --atol 1e-10 (m, rad;\n"
-            "rates: atol * rate-scale, 1e3 1/s), from rest, no damping. --max-order (bdf, adams only):\n"
-            "BDF order <= 2 for the FEM (A-stable: its undamped high modes make orders 3-5 unstable),\n"
-            "<= 5 for the AMM; Adams <= 12.\n"
-            "SPEC: 0 | pulse:AMP,DURATION | step:AMP[,T0] | sine:AMP,FREQ_HZ[,PHASE_rad] |\n"
-            "      chirp:AMP,F0,F1,DURATION | table:FILE.csv (rows t_s,value, piecewise linear)\n"
-            "--voltage K=SPEC: voltage (V) on patch K (1-based); --tipforce: transverse force (N) at x = L.\n"
-            "--mode-init K=TIP_M: initial shape = elastic mode K scaled to a tip deflection TIP_M (m);\n"
-            "--tip-static F_N: initial shape = static deflection under a tip force F_N, hub pinned.\n"
-            "--controller pd:...: tau += KP (THETA_REF - theta) - KD theta' - KSTRAIN root_strain.\n"
-            "Output: CSV t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,\n"
-            "V1_V,...,F_tip_N[,w_x..._m] to FILE (streamed, rows flushed as computed) or stdout;\n"
-            "--summary / --json print peak and first extremum of the tip deflection, final theta,\n"
-            "integrator counts and wall time. --plot FILE also draws the tip deflection w(L, t) (m)\n"
-            "against t (s) with gnuplot (the rows computed, also after a failure), with FILE.csv and FILE.gp\n"
-            "(its data and script) beside it. Exit: 0 ok, 1 integrator failure (the rows so far stay\n"
-            "valid) or gnuplot missing or failing (FILE.csv and FILE.gp kept), 2 bad input,\n"
-            "130 interrupted (SIGINT).\n");
-}
-
 enum {
-    OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD, OPT_RATESCALE,
-    OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_DBETA, OPT_DZETA,
-    OPT_DMODES, OPT_CONTROLLER, OPT_FIELD, OPT_SUMMARY, OPT_PLOT
+    OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD,
+    OPT_RATESCALE, OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_CONTROLLER,
+    OPT_FIELD, OPT_SUMMARY
+};
+
+static const cli_option options[] = {
+    {.shared = CLI_OPT_CONFIG},
+    {.shared = CLI_OPT_SET},
+    {.shared = CLI_OPT_MODEL},
+    {.shared = CLI_OPT_MODES},
+    {.shared = CLI_OPT_ELEMENTS},
+    {.shared = CLI_OPT_MAGNETIC},
+    {.name = "torque", .id = OPT_TORQUE, .metavar = "SPEC", .deflt = "pulse:0.1,0.1", .unit = "N m",
+     .help = "hub motor torque tau(t)"},
+    {.name = "voltage", .id = OPT_VOLTAGE, .metavar = "K=SPEC", .deflt = "0", .unit = "V",
+     .help = "voltage on patch K (1-based); repeatable, once per patch"},
+    {.name = "tipforce", .id = OPT_TIPFORCE, .metavar = "SPEC", .deflt = "0", .unit = "N",
+     .help = "transverse force at the tip x = L"},
+    {.name = "t-end", .id = OPT_TEND, .metavar = "SECONDS", .deflt = "2", .unit = "s", .help = "end time, from t = 0"},
+    {.name = "dt-out", .id = OPT_DTOUT, .metavar = "SECONDS", .deflt = "0.001", .unit = "s",
+     .help = "interval of the output rows"},
+    {.name = "rtol", .id = OPT_RTOL, .metavar = "R", .deflt = "1e-8", .help = "relative tolerance of the integrator"},
+    {.name = "atol", .id = OPT_ATOL, .metavar = "A", .deflt = "1e-10", .unit = "m, rad",
+     .help = "absolute tolerance of the coordinates (of the rates: A times --rate-scale)"},
+    {.name = "rate-scale", .id = OPT_RATESCALE, .metavar = "S", .deflt = "1e3", .unit = "1/s",
+     .help = "scale from the coordinates' absolute tolerance to the rates'"},
+    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams", .deflt = "esdirk",
+     .help = "integrator: L-stable 4th-order ESDIRK (ARKODE) with the structured Newton matrix, CVODE "
+             "BDF, or Adams (non-stiff: the AMM only)"},
+    {.name = "max-order", .id = OPT_MAXORD, .metavar = "Q", .deflt = "2 (bdf, FEM), 5 (bdf, AMM), 12 (adams)",
+     .help = "largest order of bdf (the FEM's undamped high modes make orders 3-5 unstable) or adams; "
+             "not for esdirk"},
+    {.name = "linear", .id = OPT_LINEAR, .deflt = "off",
+     .help = "integrate the equations linearized at rest (no centripetal terms)"},
+    {.name = "theta0", .id = OPT_THETA0, .metavar = "RAD", .deflt = "0", .unit = "rad", .help = "initial hub angle"},
+    {.name = "omega0", .id = OPT_OMEGA0, .metavar = "RAD_S", .deflt = "0", .unit = "rad/s", .help = "initial hub rate"},
+    {.name = "mode-init", .id = OPT_MODEINIT, .metavar = "K=TIP_M", .deflt = "rest", .unit = "m",
+     .help = "initial shape: elastic mode K scaled to a tip deflection TIP_M"},
+    {.name = "tip-static", .id = OPT_TIPSTATIC, .metavar = "F_N", .deflt = "rest", .unit = "N",
+     .help = "initial shape: the static deflection under a tip force F_N, hub pinned"},
+    {.shared = CLI_OPT_DBETA},
+    {.shared = CLI_OPT_DZETA},
+    {.shared = CLI_OPT_DMODES},
+    {.name = "controller", .id = OPT_CONTROLLER, .metavar = "pd:KP,KD,THETA_REF[,KSTRAIN]", .deflt = "none",
+     .help = "closed loop: tau += KP (THETA_REF - theta) - KD theta' - KSTRAIN root_strain (SI units)"},
+    {.name = "field-points", .id = OPT_FIELD, .metavar = "K", .deflt = "0",
+     .help = "also write the deflection w(x) at K equally spaced x in [0, L], columns w_x..._m"},
+    {.name = "summary", .id = OPT_SUMMARY, .deflt = "off",
+     .help = "print the peak and first extremum of the tip deflection, the final theta, the integrator "
+             "counts and the wall time"},
+    {.shared = CLI_OPT_OUTPUT, .deflt = "stdout, or none with --summary or --json",
+     .help = "write the CSV rows to FILE (streamed, each row flushed as computed; - for stdout)"},
+    {.shared = CLI_OPT_JSON, .help = "print the summary as JSON, numbers with %.17g"},
+    {.shared = CLI_OPT_PLOT, .help = "also draw the tip deflection w(L, t) against t (see Plot)"},
+    {.shared = CLI_OPT_DRY_RUN},
+    {.shared = CLI_OPT_HELP},
+    {0},
+};
+
+static const cli_spec spec = {
+    .name = "simulate",
+    .synopsis = "[OPTIONS]",
+    .about =
+        "Integrates the nonlinear equations M(q) q'' + g(q, q') + D q' + K q = B u from t = 0 and\n"
+        "streams the rows as CSV. The defaults are the paper's Figs. 4/5 scenario: a torque pulse\n"
+        "from rest, no damping, on the AMM with 10 modes (the FEM with 16 elements, as in every\n"
+        "command; earlier versions of simulate used 4 modes and 8 elements).\n",
+    .notes =
+        "SPEC: 0 | pulse:AMP,DURATION | step:AMP[,T0] | sine:AMP,FREQ_HZ[,PHASE_rad] |\n"
+        "      chirp:AMP,F0,F1,DURATION | table:FILE.csv (rows t_s,value, piecewise linear)\n"
+        "Output: CSV t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,\n"
+        "V1_V,...,F_tip_N[,w_x..._m] to -o FILE or stdout; --summary / --json print the summary\n"
+        "instead of the rows on stdout.\n"
+        "Plot: --plot FILE.png|.svg|.pdf draws the rows computed (also after a failure) with\n"
+        "gnuplot, with FILE.csv and FILE.gp (its data and script) beside it; when -o names one of\n"
+        "these, the figure's files are FILE.plot.png|.svg|.pdf, FILE.plot.csv and FILE.plot.gp.\n"
+        "Exit status: 0 ok, 1 integrator failure (the rows so far stay valid) or gnuplot missing or\n"
+        "failing (FILE.csv and FILE.gp kept), 2 bad input or an output that cannot be written (the\n"
+        "file named, with the reason; no partial file), 130 interrupted (SIGINT).\n",
+    .models = CLI_FINITE,
+    .models_why = "the exact PDE is frequency-domain only",
+    .default_model = PL_MODEL_AMM,
+    .options = options,
 };
 
 static volatile int g_stop;
@@ -74,7 +120,7 @@ static int pd_control(double t, const double *q, const double *qdot, const doubl
 
 typedef struct sink_ctx {
     FILE *fp;
-    int nu, fp_points, write_ok, progress;
+    int nu, fp_points, write_ok, write_errno, progress;
     double t_end, last_progress, L;
     /* --plot: t (s) and tip deflection (m) of every row, grown by doubling */
     int plot, n_plot, cap_plot, plot_oom;
@@ -101,9 +147,6 @@ static void plot_keep(sink_ctx *c, const pl_sim_row *r)
     c->tip_plot[c->n_plot++] = r->y[PL_OUT_TIP];
 }
 
-
-
-
 static int csv_sink(const pl_sim_row *r, void *user)
 {
     sink_ctx *c = user;
@@ -117,6 +160,7 @@ static int csv_sink(const pl_sim_row *r, void *user)
         bad |= fflush(c->fp) != 0;
         if (bad) {
             c->write_ok = 0;
+            c->write_errno = errno;
             return 1;
         }
     }
@@ -146,116 +190,85 @@ static int parse_indexed(const char *key, const char *arg, int *k, const char **
 
 #define MAX_INPUTS (PL_MAX_PATCHES + 2)
 
+/* The command's own options. */
+typedef struct sim_args {
+    pl_sim_options o;
+    const char *torque, *tipforce;
+    const char *volt_spec[MAX_INPUTS];
+    int volt_k[MAX_INPUTS], n_volt, summary, have_ctrl, mode_k, have_static;
+    double theta0, omega0, mode_amp, tip_static;
+    pd_ctrl pd;
+} sim_args;
+
+static int sim_option(void *user, int id, const char *arg)
+{
+    sim_args *a = user;
+    pl_sim_options *o = &a->o;
+    const char *rest;
+    double v[4];
+    int nv = 0;
+    switch (id) {
+    case OPT_TORQUE: a->torque = arg; return 0;
+    case OPT_TIPFORCE: a->tipforce = arg; return 0;
+    case OPT_VOLTAGE:
+        if (a->n_volt >= MAX_INPUTS) return cli_fail(CLI_USAGE, "--voltage given too often (allowed: one per patch)");
+        if (parse_indexed("--voltage", arg, &a->volt_k[a->n_volt], &rest)) return CLI_USAGE;
+        a->volt_spec[a->n_volt++] = rest;
+        return 0;
+    case OPT_TEND: return cli_parse_double("--t-end", arg, 1e-12, 1e9, &o->t_end);
+    case OPT_DTOUT: return cli_parse_double("--dt-out", arg, 1e-12, 1e9, &o->dt_out);
+    case OPT_MAXORD: return cli_parse_int("--max-order", arg, 1, 12, &o->max_order);
+    case OPT_RATESCALE: return cli_parse_double("--rate-scale", arg, 1e-12, 1e12, &o->rate_scale);
+    case OPT_RTOL: return cli_parse_double("--rtol", arg, 1e-15, 0.1, &o->rtol);
+    case OPT_ATOL: return cli_parse_double("--atol", arg, 1e-30, 1.0, &o->atol);
+    case OPT_METHOD:
+        if (!strcmp(arg, "bdf")) o->method = PL_SIM_BDF;
+        else if (!strcmp(arg, "adams")) o->method = PL_SIM_ADAMS;
+        else if (!strcmp(arg, "esdirk")) o->method = PL_SIM_ESDIRK;
+        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams)", arg);
+        return 0;
+    case OPT_LINEAR: o->linear = 1; return 0;
+    case OPT_THETA0: return cli_parse_double("--theta0", arg, -1e6, 1e6, &a->theta0);
+    case OPT_OMEGA0: return cli_parse_double("--omega0", arg, -1e6, 1e6, &a->omega0);
+    case OPT_MODEINIT:
+        if (parse_indexed("--mode-init", arg, &a->mode_k, &rest)) return CLI_USAGE;
+        return cli_parse_double("--mode-init amplitude", rest, -1e3, 1e3, &a->mode_amp);
+    case OPT_TIPSTATIC:
+        a->have_static = 1;
+        return cli_parse_double("--tip-static", arg, -1e9, 1e9, &a->tip_static);
+    case OPT_CONTROLLER:
+        if (strncmp(arg, "pd:", 3) != 0)
+            return cli_fail(CLI_USAGE, "--controller = %s: unknown (allowed: pd:KP,KD,THETA_REF[,KSTRAIN])", arg);
+        if (cli_parse_list("--controller", arg + 3, -1e12, 1e12, v, 4, &nv)) return CLI_USAGE;
+        if (nv < 3)
+            return cli_fail(CLI_USAGE, "--controller = %s: needs KP,KD,THETA_REF (allowed: pd:KP,KD,THETA_REF[,KSTRAIN])",
+                            arg);
+        a->pd.kp = v[0], a->pd.kd = v[1], a->pd.ref = v[2], a->pd.kstrain = nv > 3 ? v[3] : 0.0;
+        a->have_ctrl = 1;
+        return 0;
+    case OPT_FIELD: return cli_parse_int("--field-points", arg, 0, 10000, &o->field_points);
+    case OPT_SUMMARY: a->summary = 1; return 0;
+    default: return cli_fail(CLI_RUNTIME, "internal error: simulate option %d", id);
+    }
+}
+
 int cmd_simulate(int argc, char **argv)
 {
-    static const struct option opts[] = {
-        CLI_COMMON_LONG_OPTIONS,
-        {"torque", required_argument, 0, OPT_TORQUE},
-        {"voltage", required_argument, 0, OPT_VOLTAGE},
-        {"tipforce", required_argument, 0, OPT_TIPFORCE},
-        {"t-end", required_argument, 0, OPT_TEND},
-        {"dt-out", required_argument, 0, OPT_DTOUT},
-        {"rtol", required_argument, 0, OPT_RTOL},
-        {"atol", required_argument, 0, OPT_ATOL},
-        {"max-order", required_argument, 0, OPT_MAXORD},
-        {"rate-scale", required_argument, 0, OPT_RATESCALE},
-        {"method", required_argument, 0, OPT_METHOD},
-        {"linear", no_argument, 0, OPT_LINEAR},
-        {"theta0", required_argument, 0, OPT_THETA0},
-        {"omega0", required_argument, 0, OPT_OMEGA0},
-        {"mode-init", required_argument, 0, OPT_MODEINIT},
-        {"tip-static", required_argument, 0, OPT_TIPSTATIC},
-        {"damping-beta", required_argument, 0, OPT_DBETA},
-        {"damping-zeta", required_argument, 0, OPT_DZETA},
-        {"damping-modes", required_argument, 0, OPT_DMODES},
-        {"controller", required_argument, 0, OPT_CONTROLLER},
-        {"field-points", required_argument, 0, OPT_FIELD},
-        {"summary", no_argument, 0, OPT_SUMMARY},
-        {"output", required_argument, 0, 'o'},
-        {"plot", required_argument, 0, OPT_PLOT},
-        {0, 0, 0, 0}};
+    sim_args a;
+    memset(&a, 0, sizeof a);
+    pl_sim_options_default(&a.o);
+    a.torque = "pulse:0.1,0.1";
     cli_setup c;
-    cli_setup_init(&c, PL_MODEL_AMM, 4);
-    pl_sim_options o;
-    pl_sim_options_default(&o);
-    const char *torque = "pulse:0.1,0.1", *tipforce = NULL, *out_path = NULL, *plot = NULL;
-    const char *volt_spec[MAX_INPUTS] = {0};
-    int volt_k[MAX_INPUTS], n_volt = 0, summary = 0, have_ctrl = 0, mode_k = 0, have_static = 0;
-    double theta0 = 0.0, omega0 = 0.0, mode_amp = 0.0, tip_static = 0.0, dbeta = 0.0, dzeta = 0.0;
-    int dmodes = 0;
-    pd_ctrl pd = {0, 0, 0, 0};
-    int opt;
-    optind = 1;
-    while ((opt = getopt_long(argc, argv, "c:ho:", opts, NULL)) != -1) {
-        int r = cli_setup_option(&c, opt, optarg);
-        if (r < 0) return CLI_USAGE;
-        if (r > 0) continue;
-        const char *rest;
-        double v[4];
-        int nv = 0;
-        switch (opt) {
-        case 'h': help(stdout); return CLI_OK;
-        case 'o': out_path = optarg; break;
-        case OPT_TORQUE: torque = optarg; break;
-        case OPT_TIPFORCE: tipforce = optarg; break;
-        case OPT_VOLTAGE:
-            if (n_volt >= MAX_INPUTS) return cli_fail(CLI_USAGE, "--voltage given too often (allowed: one per patch)");
-            if (parse_indexed("--voltage", optarg, &volt_k[n_volt], &rest)) return CLI_USAGE;
-            volt_spec[n_volt++] = rest;
-            break;
-        case OPT_TEND: if (cli_parse_double("--t-end", optarg, 1e-12, 1e9, &o.t_end)) return CLI_USAGE; break;
-        case OPT_DTOUT: if (cli_parse_double("--dt-out", optarg, 1e-12, 1e9, &o.dt_out)) return CLI_USAGE; break;
-        case OPT_MAXORD: if (cli_parse_int("--max-order", optarg, 1, 12, &o.max_order)) return CLI_USAGE; break;
-        case OPT_RATESCALE: if (cli_parse_double("--rate-scale", optarg, 1e-12, 1e12, &o.rate_scale)) return CLI_USAGE; break;
-        case OPT_RTOL: if (cli_parse_double("--rtol", optarg, 1e-15, 0.1, &o.rtol)) return CLI_USAGE; break;
-        case OPT_ATOL: if (cli_parse_double("--atol", optarg, 1e-30, 1.0, &o.atol)) return CLI_USAGE; break;
-        case OPT_METHOD:
-            if (!strcmp(optarg, "bdf")) o.method = PL_SIM_BDF;
-            else if (!strcmp(optarg, "adams")) o.method = PL_SIM_ADAMS;
-            else if (!strcmp(optarg, "esdirk")) o.method = PL_SIM_ESDIRK;
-            else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams)", optarg);
-            break;
-        case OPT_LINEAR: o.linear = 1; break;
-        case OPT_THETA0: if (cli_parse_double("--theta0", optarg, -1e6, 1e6, &theta0)) return CLI_USAGE; break;
-        case OPT_OMEGA0: if (cli_parse_double("--omega0", optarg, -1e6, 1e6, &omega0)) return CLI_USAGE; break;
-        case OPT_MODEINIT:
-            if (parse_indexed("--mode-init", optarg, &mode_k, &rest)) return CLI_USAGE;
-            if (cli_parse_double("--mode-init amplitude", rest, -1e3, 1e3, &mode_amp)) return CLI_USAGE;
-            break;
-        case OPT_TIPSTATIC:
-            if (cli_parse_double("--tip-static", optarg, -1e9, 1e9, &tip_static)) return CLI_USAGE;
-            have_static = 1;
-            break;
-        case OPT_DBETA: if (cli_parse_double("--damping-beta", optarg, 0.0, 1e6, &dbeta)) return CLI_USAGE; break;
-        case OPT_DZETA: if (cli_parse_double("--damping-zeta", optarg, 0.0, 1e6, &dzeta)) return CLI_USAGE; break;
-        case OPT_DMODES: if (cli_parse_int("--damping-modes", optarg, 0, 1000000, &dmodes)) return CLI_USAGE; break;
-        case OPT_CONTROLLER:
-            if (strncmp(optarg, "pd:", 3) != 0)
-                return cli_fail(CLI_USAGE, "--controller = %s: unknown (allowed: pd:KP,KD,THETA_REF[,KSTRAIN])", optarg);
-            if (cli_parse_list("--controller", optarg + 3, -1e12, 1e12, v, 4, &nv)) return CLI_USAGE;
-            if (nv < 3)
-                return cli_fail(CLI_USAGE, "--controller = %s: needs KP,KD,THETA_REF (allowed: pd:KP,KD,THETA_REF[,KSTRAIN])", optarg);
-            pd.kp = v[0], pd.kd = v[1], pd.ref = v[2], pd.kstrain = nv > 3 ? v[3] : 0.0;
-            have_ctrl = 1;
-            break;
-        case OPT_FIELD: if (cli_parse_int("--field-points", optarg, 0, 10000, &o.field_points)) return CLI_USAGE; break;
-        case OPT_SUMMARY: summary = 1; break;
-        case OPT_PLOT:
-            if (cli_check_plot_path(optarg)) return CLI_USAGE;
-            plot = optarg;
-            break;
-        default: help(stderr); return CLI_USAGE;
-        }
-    }
-    if (optind < argc) return cli_fail(CLI_USAGE, "simulate: unexpected argument '%s'", argv[optind]);
-    if (c.model.kind == PL_MODEL_PDE)
-        return cli_fail(CLI_USAGE, "--model = pde: the exact PDE is frequency-domain only (allowed: amm, fem, fem-full)");
-    if (c.model.kind != PL_MODEL_AMM && !c.elements_given) c.model.size = 8;
-    if (mode_k && have_static) return cli_fail(CLI_USAGE, "--mode-init and --tip-static: give one initial shape");
-    if (cli_check_plot_clash(plot, out_path)) return CLI_USAGE;
+    int rc = cli_parse(&spec, &c, argc, argv, sim_option, &a);
+    if (rc) return rc;
+    if (a.mode_k && a.have_static) return cli_usage(&c, "--mode-init and --tip-static: give one initial shape");
+    pl_sim_options o = a.o;
+    const char *torque = a.torque, *tipforce = a.tipforce, *out_path = c.out;
+    int summary = a.summary, mode_k = a.mode_k;
+    const char *plot = c.plot;
 
     pl_params p;
-    int rc = cli_setup_params(&c, &p);
+    rc = cli_setup_params(&c, &p);
     if (rc) return rc;
     pl_system *s = NULL;
     rc = cli_setup_system(&c, &p, &s);
@@ -279,24 +292,20 @@ int cmd_simulate(int argc, char **argv)
         code = cli_fail(cli_status_code(e.status), "--tipforce = %s", e.message);
         goto out;
     }
-    for (int i = 0; i < n_volt; i++) {
-        int k = volt_k[i];
+    for (int i = 0; i < a.n_volt; i++) {
+        int k = a.volt_k[i];
         if (k > p.n_patches) {
-            code = cli_fail(CLI_USAGE, "--voltage = %d=%s: no patch %d (allowed: 1 to %d)", k, volt_spec[i], k, p.n_patches);
+            code = cli_fail(CLI_USAGE, "--voltage = %d=%s: no patch %d (allowed: 1 to %d)", k, a.volt_spec[i], k, p.n_patches);
             goto out;
         }
         if (sig[k]) {
             code = cli_fail(CLI_USAGE, "--voltage: patch %d given twice", k);
             goto out;
         }
-        if (pl_signal_parse(volt_spec[i], &sig[k], &e)) {
+        if (pl_signal_parse(a.volt_spec[i], &sig[k], &e)) {
             code = cli_fail(cli_status_code(e.status), "--voltage = %d=%s", k, e.message);
             goto out;
         }
-    }
-    if ((dbeta > 0.0 || dzeta > 0.0 || dmodes > 0) && pl_system_set_damping(s, dbeta, dzeta, dmodes, &e)) {
-        code = cli_report(&e);
-        goto out;
     }
     /* initial state */
     if (mode_k) {
@@ -317,39 +326,42 @@ int cmd_simulate(int argc, char **argv)
             code = cli_fail(CLI_USAGE, "--mode-init = %d: the mode does not move the tip", mode_k);
             goto out;
         }
-        for (int i = 0; i < nq; i++) q0[i] = mode_amp / y[PL_OUT_TIP] * shape[i];
+        for (int i = 0; i < nq; i++) q0[i] = a.mode_amp / y[PL_OUT_TIP] * shape[i];
         pl_mode_result_free(&mr);
     }
-    if (have_static) {
-        ub[pl_system_input_tipforce(s)] = tip_static;
+    if (a.have_static) {
+        ub[pl_system_input_tipforce(s)] = a.tip_static;
         if (pl_sim_static_deflection(s, ub, q0, &e)) {
             code = cli_report(&e);
             goto out;
         }
     }
-    q0[0] += theta0;
-    qd0[0] = omega0;
+    q0[0] += a.theta0;
+    qd0[0] = a.omega0;
     o.q0 = q0;
     o.qdot0 = qd0;
     o.inputs = (const pl_signal *const *)sig;
-    if (have_ctrl) {
+    if (a.have_ctrl) {
         o.controller = pd_control;
-        o.controller_user = &pd;
+        o.controller_user = &a.pd;
     }
     g_stop = 0;
     o.stop = &g_stop;
 
     /* The CSV streams: to the final path directly (a failed run keeps its valid rows). */
-    int csv = out_path != NULL || (!summary && !c.json);
+    int csv = out_path != NULL || (!summary && !c.json), regular = 0;
     if (out_path && strcmp(out_path, "-") != 0) {
         fp = fopen(out_path, "w");
         if (!fp) {
-            code = cli_fail(CLI_USAGE, "-o %s: cannot write", out_path);
+            code = cli_fail(CLI_USAGE, "%s: cannot write: %s", out_path, strerror(errno));
             goto out;
         }
+        struct stat fst;
+        regular = fstat(fileno(fp), &fst) == 0 && S_ISREG(fst.st_mode);
     } else if (csv) {
         fp = stdout;
     }
+    int head_errno = 0;
     if (fp) {
         fprintf(fp, "t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J");
         for (int j = 0; j < nu; j++) {
@@ -360,10 +372,18 @@ int cmd_simulate(int argc, char **argv)
         for (int k = 0; k < o.field_points; k++)
             fprintf(fp, ",w_x%.3f_m", o.field_points > 1 ? p.length * k / (o.field_points - 1) : p.length);
         fputc('\n', fp);
-        fflush(fp);
+        errno = 0;
+        if (fflush(fp) != 0 || ferror(fp)) head_errno = errno ? errno : EIO;
     }
-    sink_ctx sc = {fp, nu, o.field_points, 1, isatty(STDERR_FILENO), o.t_end, -1.0, p.length,
-                   plot != NULL, 0, 0, 0, NULL, NULL};
+    const char *csv_name = out_path && strcmp(out_path, "-") != 0 ? out_path : "standard output";
+    if (head_errno) {
+        code = cli_write_failed(csv_name, head_errno);
+        if (regular) unlink(out_path); /* no partial file */
+        goto out;
+    }
+    sink_ctx sc = {.fp = fp, .nu = nu, .fp_points = o.field_points, .write_ok = 1,
+                   .progress = isatty(STDERR_FILENO), .t_end = o.t_end, .last_progress = -1.0, .L = p.length,
+                   .plot = plot != NULL};
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sigint;
@@ -374,11 +394,12 @@ int cmd_simulate(int argc, char **argv)
     sigaction(SIGINT, &old, NULL);
     if (sc.progress) fputc('\n', stderr);
     if (fp && fp != stdout) {
-        if (fclose(fp) != 0) sc.write_ok = 0;
+        if (fclose(fp) != 0 && sc.write_ok) sc.write_ok = 0, sc.write_errno = errno;
         fp = NULL;
     }
     if (!sc.write_ok) {
-        code = cli_fail(CLI_RUNTIME, "%s: write failed", out_path ? out_path : "standard output");
+        code = cli_write_failed(csv_name, sc.write_errno);
+        if (regular) unlink(out_path); /* no partial file */
         free(sc.t_plot);
         free(sc.tip_plot);
         goto out;
@@ -443,10 +464,13 @@ int cmd_simulate(int argc, char **argv)
             po.hline = 0.0;
             po.key = "outside top center horizontal"; /* the curve fills the frame up to +-peak */
             pl_error pe = {0};
-            if (pl_plot_xy(&ps, 1, &po, plot, &pe)) pc = cli_report(&pe);
+            char target[4096];
+            pc = cli_plot_target(&c, target, sizeof target);
+            if (!pc && pl_plot_xy(&ps, 1, &po, target, &pe)) pc = cli_report(&pe);
         }
         if (code == CLI_OK) code = pc;
     }
+    if (code == CLI_OK) code = cli_stdout_done();
     free(sc.t_plot);
     free(sc.tip_plot);
 out:

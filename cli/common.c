@@ -1,5 +1,6 @@
-/* Shared option handling, number parsing, error reporting and JSON output for the CLI. */
-#define _POSIX_C_SOURCE 200809L
+/* Shared by the CLI's commands: error reporting, strict number parsing, the parameters and the
+ * system of the chosen model, atomic output files and JSON output. */
+#define _XOPEN_SOURCE 700 /* realpath, lstat */
 #include "cli.h"
 
 #include <errno.h>
@@ -8,6 +9,11 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include "outfile.h"
 
 int cli_fail(int code, const char *fmt, ...)
 {
@@ -40,22 +46,6 @@ const char *cli_model_name(pl_model_kind k)
     case PL_MODEL_PDE: return "pde";
     }
     return "?";
-}
-
-void cli_setup_init(cli_setup *c, pl_model_kind default_kind, int default_size)
-{
-    memset(c, 0, sizeof *c);
-    c->model.kind = default_kind;
-    c->model.size = default_size;
-    c->model.magnetic = PL_MAGNETIC_ELEMENT;
-}
-
-int cli_bad_option(const char *cmd, int argc, char **argv)
-{
-    const char *arg = optind - 1 < argc && optind >= 1 ? argv[optind - 1] : "?";
-    if (optopt && !(arg[0] == '-' && arg[1] == '-'))
-        return cli_fail(CLI_USAGE, "%s: unknown option or missing value '-%c' (try piezolink %s --help)", cmd, optopt, cmd);
-    return cli_fail(CLI_USAGE, "%s: unknown option or missing value '%s' (try piezolink %s --help)", cmd, arg, cmd);
 }
 
 int cli_parse_int(const char *key, const char *value, long lo, long hi, int *out)
@@ -102,57 +92,6 @@ int cli_parse_list(const char *key, const char *value, double lo, double hi, dou
     return 0;
 }
 
-int cli_setup_option(cli_setup *c, int opt, const char *arg)
-{
-    switch (opt) {
-    case 'c':
-        c->config = arg;
-        return 1;
-    case CLI_OPT_SET:
-        if (c->n_sets >= CLI_MAX_SETS) {
-            cli_fail(CLI_USAGE, "--set given more than %d times", CLI_MAX_SETS);
-            return -1;
-        }
-        c->sets[c->n_sets++] = arg;
-        return 1;
-    case CLI_OPT_MODEL:
-        if (!strcmp(arg, "amm")) c->model.kind = PL_MODEL_AMM;
-        else if (!strcmp(arg, "fem")) c->model.kind = PL_MODEL_FEM;
-        else if (!strcmp(arg, "fem-full")) c->model.kind = PL_MODEL_FEM_FULL;
-        else if (!strcmp(arg, "pde")) c->model.kind = PL_MODEL_PDE;
-        else {
-            cli_fail(CLI_USAGE, "--model = %s: unknown model (allowed: amm, fem, fem-full, pde)", arg);
-            return -1;
-        }
-        return 1;
-    case CLI_OPT_MODES:
-        if (cli_parse_int("--modes", arg, 1, PL_MAX_MODES, &c->model.size)) return -1;
-        c->modes_given = 1;
-        return 1;
-    case CLI_OPT_ELEMENTS:
-        /* sizes beyond PL_MAX_ELEMENTS parse: the library refuses them with the memory needed */
-        if (cli_parse_int("--elements", arg, 1, INT_MAX, &c->model.size)) return -1;
-        c->elements_given = 1;
-        return 1;
-    case CLI_OPT_MAGNETIC:
-        if (!strcmp(arg, "element")) c->model.magnetic = PL_MAGNETIC_ELEMENT;
-        else if (!strcmp(arg, "root")) c->model.magnetic = PL_MAGNETIC_ROOT;
-        else {
-            cli_fail(CLI_USAGE, "--magnetic = %s: unknown (allowed: element, root)", arg);
-            return -1;
-        }
-        return 1;
-    case CLI_OPT_JSON:
-        c->json = 1;
-        return 1;
-    case CLI_OPT_DRY_RUN:
-        c->dry_run = 1;
-        return 1;
-    default:
-        return 0;
-    }
-}
-
 int cli_setup_params(const cli_setup *c, pl_params *p)
 {
     pl_error e = {0};
@@ -173,12 +112,33 @@ int cli_setup_params(const cli_setup *c, pl_params *p)
     return CLI_OK;
 }
 
+/* ---- The library calls whose form follows the build options and the output files ---------- */
+
+void cli_model_options(pl_model_options *o, pl_model_kind kind, int size)
+{
+    memset(o, 0, sizeof *o);
+    o->kind = kind;
+    o->size = size;
+    o->magnetic = PL_MAGNETIC_ELEMENT;
+}
+
+void cli_export_options(pl_export_options *o)
+{
+    memset(o, 0, sizeof *o);
+    o->format = PL_EXPORT_MAT;
+    o->max_dense_states = PL_EXPORT_MAX_DENSE;
+}
+
+/* The one place the CLI gives a system its damping (none unless asked for). */
+static int apply_damping(const cli_damping *d, pl_system *s)
+{
+    if (!(d->beta > 0.0 || d->zeta > 0.0 || d->n_modes > 0)) return CLI_OK;
+    pl_error e = {0};
+    return pl_system_set_damping(s, d->beta, d->zeta, d->n_modes, &e) ? cli_report(&e) : CLI_OK;
+}
+
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
 {
-    if (c->model.kind == PL_MODEL_AMM && c->elements_given)
-        return cli_fail(CLI_USAGE, "--elements: not for --model amm (use --modes N)");
-    if ((c->model.kind == PL_MODEL_FEM || c->model.kind == PL_MODEL_FEM_FULL) && c->modes_given)
-        return cli_fail(CLI_USAGE, "--modes: not for --model %s (use --elements N)", cli_model_name(c->model.kind));
     pl_error e = {0};
     if (c->dry_run) {
         double bytes = 0.0;
@@ -191,11 +151,140 @@ int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
         printf("model %s, N = %ld %s, ndof %ld, estimated memory %.3f MB\n",
                cli_model_name(c->model.kind), n, c->model.kind == PL_MODEL_AMM ? "modes" : "elements",
                ndof, bytes / 1e6);
-        return fflush(stdout) == 0 ? CLI_DONE : cli_fail(CLI_RUNTIME, "standard output: write failed");
+        int rc = cli_stdout_done();
+        return rc ? rc : CLI_DONE;
     }
     if (pl_system_build(p, &c->model, out, &e)) return cli_report(&e);
+    int rc = apply_damping(&c->damping, *out);
+    if (rc) {
+        pl_system_free(*out);
+        *out = NULL;
+    }
+    return rc;
+}
+
+struct cli_outfile {
+    pl_outfile atomic; /* a regular file: temporary + rename */
+    int fd;            /* >= 0: standard output or an existing special file, written in place */
+    FILE *mem;         /* its text, collected and written at the commit (a write error keeps errno) */
+    char *buf;
+    size_t size;
+    char path[4096];
+};
+
+int cli_is_special_file(const char *path)
+{
+    struct stat st;
+    return strcmp(path, "-") != 0 && stat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode);
+}
+
+const char *cli_link_target(const char *path, char *buf, size_t len)
+{
+    struct stat ls;
+    char real[PATH_MAX];
+    if (lstat(path, &ls) == 0 && S_ISLNK(ls.st_mode) && realpath(path, real) && strlen(real) < len) {
+        strcpy(buf, real);
+        return buf;
+    }
+    return path;
+}
+
+int cli_write_failed(const char *path, int errnum)
+{
+    return cli_fail(CLI_USAGE, "%s: write failed: %s", path, strerror(errnum ? errnum : EIO));
+}
+
+int cli_stdout_done(void)
+{
+    errno = 0;
+    if (fflush(stdout) != 0 || ferror(stdout)) return cli_write_failed("standard output", errno);
     return CLI_OK;
 }
+
+int cli_outfile_open(const char *path, cli_outfile **out)
+{
+    *out = NULL;
+    cli_outfile *f = calloc(1, sizeof *f);
+    if (!f) return cli_fail(CLI_RUNTIME, "%s: out of memory", path);
+    f->fd = -1;
+    if (strlen(path) >= sizeof f->path) {
+        free(f);
+        return cli_fail(CLI_USAGE, "-o %.40s...: path too long (allowed: < %zu characters)", path, sizeof f->path);
+    }
+    strcpy(f->path, path);
+    char real[PATH_MAX];
+    if (!strcmp(path, "-") || cli_is_special_file(path)) {
+        f->fd = strcmp(path, "-") ? open(path, O_WRONLY) : STDOUT_FILENO;
+        if (f->fd < 0) {
+            int en = errno;
+            free(f);
+            return cli_fail(CLI_USAGE, "%s: cannot write: %s", path, strerror(en));
+        }
+        f->mem = open_memstream(&f->buf, &f->size);
+        if (!f->mem) {
+            if (f->fd != STDOUT_FILENO) close(f->fd);
+            free(f);
+            return cli_fail(CLI_RUNTIME, "%s: out of memory", path);
+        }
+    } else {
+        pl_error e = {0};
+        if (pl_outfile_open(&f->atomic, cli_link_target(path, real, sizeof real), &e)) {
+            free(f);
+            return cli_report(&e);
+        }
+    }
+    *out = f;
+    return CLI_OK;
+}
+
+FILE *cli_outfile_stream(cli_outfile *f)
+{
+    return f->mem ? f->mem : f->atomic.fp;
+}
+
+/* Writes the collected text of a special file or standard output in place. */
+static int write_direct(cli_outfile *f)
+{
+    int is_stdout = f->fd == STDOUT_FILENO, en = 0;
+    if (fclose(f->mem) != 0) return cli_fail(CLI_RUNTIME, "%s: out of memory", f->path);
+    if (is_stdout && cli_stdout_done()) return CLI_USAGE; /* what was printed before goes first */
+    for (size_t done = 0; done < f->size && !en;) {
+        ssize_t n = write(f->fd, f->buf + done, f->size - done);
+        if (n < 0 && errno != EINTR) en = errno;
+        else if (n > 0) done += (size_t)n;
+    }
+    return en ? cli_write_failed(is_stdout ? "standard output" : f->path, en) : CLI_OK;
+}
+
+int cli_outfile_commit(cli_outfile *f)
+{
+    int rc = CLI_OK;
+    if (f->mem) {
+        rc = write_direct(f);
+        if (f->fd != STDOUT_FILENO && close(f->fd) != 0 && !rc) rc = cli_write_failed(f->path, errno);
+        free(f->buf);
+    } else {
+        pl_error e = {0};
+        if (pl_outfile_commit(&f->atomic, &e)) rc = cli_report(&e);
+    }
+    free(f);
+    return rc;
+}
+
+void cli_outfile_abort(cli_outfile *f)
+{
+    if (!f) return;
+    if (f->mem) {
+        fclose(f->mem);
+        free(f->buf);
+        if (f->fd != STDOUT_FILENO) close(f->fd);
+    } else {
+        pl_outfile_abort(&f->atomic);
+    }
+    free(f);
+}
+
+/* ---- JSON ---------------------------------------------------------------------------------- */
 
 cJSON *cli_json_number(double v)
 {
@@ -217,5 +306,5 @@ int cli_json_emit(cJSON *doc)
     if (!text) return cli_fail(CLI_RUNTIME, "out of memory writing JSON");
     puts(text);
     cJSON_free(text);
-    return fflush(stdout) == 0 ? CLI_OK : cli_fail(CLI_RUNTIME, "standard output: write failed");
+    return cli_stdout_done();
 }

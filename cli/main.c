@@ -20,8 +20,13 @@ static void usage(FILE *out)
                  "Models and simulates a smart materials robot: a flexible link on a motor hub covered\n"
                  "by piezoelectric layers (Ge, Lee and Gong). Commands:\n");
     for (int i = 0; i < n_commands; i++) fprintf(out, "  %-10s %s\n", commands[i].name, commands[i].summary);
-    fprintf(out, "\n  --help      this text\n  --version   print the version\n"
-                 "Exit status: 0 ok, 1 runtime failure, 2 bad usage or input.\n");
+    fprintf(out, "\n  --help      this text\n  --version   print the version\n\n"
+                 "The shared options mean the same in every command that takes them: -c FILE and\n"
+                 "--set SECTION.KEY=VALUE (the parameters), --model, --modes N (AMM, default %d),\n"
+                 "--elements N (FEM, default %d), --magnetic, --damping-beta, --damping-zeta,\n"
+                 "--damping-modes, -o FILE, --json, --plot FILE and --dry-run.\n"
+                 "Exit status: 0 ok, 1 runtime failure, 2 bad usage or input (one line on stderr).\n",
+            CLI_DEFAULT_MODES, CLI_DEFAULT_ELEMENTS);
 }
 
 int main(int argc, char **argv)
@@ -29,18 +34,23 @@ int main(int argc, char **argv)
     if (argc < 2) return cli_fail(CLI_USAGE, "no command given (try piezolink --help)");
     if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
         usage(stdout);
-        return CLI_OK;
+        return cli_stdout_done();
     }
     if (!strcmp(argv[1], "--version")) {
         printf("piezolink %s\n", pl_version());
-        return CLI_OK;
+        return cli_stdout_done();
     }
-    opterr = 0; /* commands report bad options in one line (cli_bad_option) */
     for (int i = 0; i < n_commands; i++)
         if (!strcmp(argv[1], commands[i].name)) {
             int rc = commands[i].run(argc - 1, argv + 1);
-            return rc == CLI_DONE ? CLI_OK : rc; /* --dry-run printed its estimate */
+            return rc == CLI_DONE ? CLI_OK : rc; /* --help or --dry-run printed what was asked */
         }
-    cli_fail(CLI_USAGE, "unknown command '%s' (try piezolink --help)", argv[1]);
-    return CLI_USAGE;
+    const char *near = NULL;
+    int best = 3; /* at most 2 edits */
+    for (int i = 0; i < n_commands; i++) {
+        int d = cli_edit_distance(commands[i].name, argv[1], strlen(argv[1]));
+        if (d < best) best = d, near = commands[i].name;
+    }
+    if (near) return cli_fail(CLI_USAGE, "unknown command '%s' (did you mean %s?)", argv[1], near);
+    return cli_fail(CLI_USAGE, "unknown command '%s' (try piezolink --help)", argv[1]);
 }

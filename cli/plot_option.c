@@ -1,4 +1,5 @@
-/* The --plot option shared by simulate, bode, modes and eig: its file name checks. */
+/* The --plot option shared by simulate, bode, modes and eig: the extension, and the figure's
+ * file names beside -o. */
 #define _DEFAULT_SOURCE
 #include "cli.h"
 
@@ -18,6 +19,17 @@ int cli_check_plot_path(const char *path)
     return cli_fail(CLI_USAGE, "--plot = %s: unknown format (allowed: FILE.png, FILE.svg, FILE.pdf)", path);
 }
 
+int cli_check_extension(const cli_setup *c, const char *path, const char *fmt, const char *what, const char *allowed)
+{
+    static const char *const known[] = {"csv", "json", "mat"};
+    const char *dot = strrchr(path, '.'), *slash = strrchr(path, '/');
+    if (!strcmp(path, "-") || !dot || (slash && dot < slash)) return CLI_OK;
+    for (int i = 0; i < 3; i++)
+        if (!strcasecmp(dot + 1, known[i]) && strcasecmp(dot + 1, fmt) != 0)
+            return cli_usage(c, "-o %s: a .%s name for %s (allowed: %s)", path, known[i], what, allowed);
+    return CLI_OK;
+}
+
 /* path with its folder resolved (realpath), so that "./a.csv" and "a.csv" compare equal; the
  * name as given when the folder does not exist. */
 static void canonical_path(const char *path, char *buf, size_t len)
@@ -30,25 +42,44 @@ static void canonical_path(const char *path, char *buf, size_t len)
     else snprintf(buf, len, "%s", path);
 }
 
-/* -o must not be one of the files --plot writes (FILE.png, FILE.csv, FILE.gp): the figure's data
- * would replace the command's output. Compared by resolved name and, for existing files, by inode. */
-int cli_check_plot_clash(const char *plot, const char *out)
+/* Whether out is the file name (compared by resolved name and, for existing files, by inode). */
+static int same_file(const char *name, const char *out, const char *cout)
 {
-    if (!plot || !out || !strcmp(out, "-")) return 0;
-    size_t stem = (size_t)(strrchr(plot, '.') - plot);
+    char cname[PATH_MAX + 4096];
     struct stat so, sp;
-    int have_out = stat(out, &so) == 0;
-    char cout[PATH_MAX + 4096], cname[PATH_MAX + 4096];
+    canonical_path(name, cname, sizeof cname);
+    return !strcmp(cname, cout) ||
+           (stat(out, &so) == 0 && stat(name, &sp) == 0 && sp.st_dev == so.st_dev && sp.st_ino == so.st_ino);
+}
+
+/* The figure FILE.EXT writes FILE.EXT, FILE.csv and FILE.gp (plot.c); when -o is one of them
+ * the figure's stem takes ".plot", so that the command's output and the figure's data both
+ * stand. */
+int cli_plot_target(const cli_setup *c, char *buf, size_t len)
+{
+    const char *plot = c->plot, *out = c->out;
+    if ((size_t)snprintf(buf, len, "%s", plot) >= len) return cli_fail(CLI_USAGE, "--plot = %s: name too long", plot);
+    if (!out || !strcmp(out, "-")) return CLI_OK;
+    char cout[PATH_MAX + 4096];
     canonical_path(out, cout, sizeof cout);
-    static const char *const ext[] = {NULL, ".csv", ".gp"};
-    for (int i = 0; i < 3; i++) {
-        char name[4096];
-        if (ext[i]) snprintf(name, sizeof name, "%.*s%s", (int)stem, plot, ext[i]);
-        else snprintf(name, sizeof name, "%s", plot);
-        canonical_path(name, cname, sizeof cname);
-        if (!strcmp(cname, cout) || (have_out && stat(name, &sp) == 0 && sp.st_dev == so.st_dev && sp.st_ino == so.st_ino))
-            return cli_fail(CLI_USAGE, "-o %s: --plot = %s writes %s (its %s); choose another name for one of them", out,
-                            plot, name, i == 0 ? "image" : i == 1 ? "data" : "script");
+    for (int round = 0; round < 3; round++) {
+        size_t stem = (size_t)(strrchr(buf, '.') - buf);
+        char name[3][4096];
+        snprintf(name[0], sizeof name[0], "%s", buf);
+        snprintf(name[1], sizeof name[1], "%.*s.csv", (int)stem, buf);
+        snprintf(name[2], sizeof name[2], "%.*s.gp", (int)stem, buf);
+        int clash = 0;
+        for (int i = 0; i < 3; i++) clash |= same_file(name[i], out, cout);
+        if (!clash) {
+            if (round > 0)
+                fprintf(stderr, "piezolink: note: -o %s is a file of --plot = %s: the figure is %s (data %s, "
+                                "script %s)\n", out, plot, name[0], name[1], name[2]);
+            return CLI_OK;
+        }
+        char next[4096];
+        if ((size_t)snprintf(next, sizeof next, "%.*s.plot%s", (int)stem, buf, buf + stem) >= len)
+            return cli_fail(CLI_USAGE, "--plot = %s: name too long", plot);
+        snprintf(buf, len, "%s", next);
     }
-    return 0;
+    return cli_fail(CLI_USAGE, "-o %s: --plot = %s: no free name for the figure's files", out, plot);
 }

@@ -1,8 +1,8 @@
 /* `--plot FILE` on simulate, bode, modes and eig (issue 7, item 1): a valid PNG of the documented
  * size with the figure's data (FILE.csv) and script (FILE.gp) beside it, the data equal to what
  * the command itself writes, the physics behind them (rigid-body magnitude, mode-shape nodes),
- * SVG and PDF by extension, bad extensions, -o clashing with the plot's files, --model pde, and a
- * PATH without gnuplot (exit 1, CSV and script kept). */
+ * SVG and PDF by extension, bad extensions, -o naming one of the plot's files (the figure's files
+ * then take FILE.plot), --model pde, and a PATH without gnuplot (exit 1, CSV and script kept). */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
@@ -115,7 +115,7 @@ static void simulate_plot(void **state)
     assert_int_equal(n2, n1);
     assert_int_equal(c2, 2);
     assert_non_null(strstr(h1, "t_s,theta_rad,omega_rad_s,tip_m,"));
-    assert_string_equal(h2, "time t (s),amm  4 modes"); /* the legend entry "amm, 4 modes" */
+    assert_string_equal(h2, "time t (s),amm  10 modes"); /* the legend entry "amm, 10 modes" (the default size) */
     double lo = 0.0, tlo = 0.0;
     for (int i = 0; i < n1; i++) {
         assert_rel_floor(fig[i * MAXC], rows[i * MAXC], 1e-11, 1e-12);         /* t (s) */
@@ -135,7 +135,7 @@ static void simulate_plot(void **state)
     assert_non_null(strstr(gp, "\"tip.csv\" using 1:2"));
     assert_non_null(strstr(gp, "set xlabel \"time t (s)\""));
     assert_non_null(strstr(gp, "set ylabel \"tip deflection w(L, t) (m)\""));
-    assert_non_null(strstr(gp, "title \"amm, 4 modes\""));
+    assert_non_null(strstr(gp, "title \"amm, 10 modes\""));
     free(gp);
     assert_int_equal(pl_test_count_entries(dir), 4); /* rows.csv, tip.png, tip.csv, tip.gp: no temporary */
 }
@@ -310,18 +310,55 @@ static void bad_extension(void **state)
     }
 }
 
-/* -o naming the plot's own CSV or script, or --plot with --model pde: exit 2 before any work. */
+/* -o naming the plot's own CSV or script: both stand, the figure's files take the stem
+ * FILE.plot (a note on stderr says so), and its script draws from its own data. */
+static void plot_beside_output(void **state)
+{
+    (void)state;
+    char dir[400];
+    fresh_dir("beside", dir, sizeof dir);
+    assert_int_equal(run(dir, "", "simulate --t-end 0.05 -o ./fig.csv --plot fig.png"), 0);
+    assert_string_equal(g_err, "piezolink: note: -o ./fig.csv is a file of --plot = fig.png: the figure is fig.plot.png "
+                               "(data fig.plot.csv, script fig.plot.gp)\n");
+    enum { MAXR = 100, MAXC = 16 };
+    static double rows[MAXR * MAXC], fig[MAXR * MAXC];
+    char h1[1024], h2[1024];
+    int c1, c2;
+    int n1 = read_csv(file_in(dir, "fig.csv"), h1, sizeof h1, rows, MAXC, MAXR, &c1);
+    int n2 = read_csv(file_in(dir, "fig.plot.csv"), h2, sizeof h2, fig, MAXC, MAXR, &c2);
+    assert_non_null(strstr(h1, "t_s,theta_rad,omega_rad_s,tip_m,")); /* the command's rows */
+    assert_int_equal(n1, 51);
+    assert_int_equal(n2, n1);
+    assert_int_equal(c2, 2);
+    for (int i = 0; i < n1; i++) assert_rel_floor(fig[i * MAXC + 1], rows[i * MAXC + 3], 1e-11, 1e-15); /* w(L) (m) */
+    assert_png_size(file_in(dir, "fig.plot.png"), 1000, 700);
+    char *gp = pl_test_read_file(file_in(dir, "fig.plot.gp"), NULL);
+    assert_non_null(gp);
+    assert_non_null(strstr(gp, "\"fig.plot.csv\" using 1:2"));
+    assert_non_null(strstr(gp, "outfile = \"fig.plot.png\""));
+    free(gp);
+    assert_int_equal(pl_test_count_entries(dir), 4); /* fig.csv and the figure's three files */
+
+    /* bode writing its CSV under the name of the figure's script */
+    assert_int_equal(run(dir, "", "bode --model amm --input torque --output tip --points 30 -o fig2.gp --plot fig2.svg"), 0);
+    char *g = pl_test_read_file(file_in(dir, "fig2.gp"), NULL);
+    assert_non_null(g);
+    assert_memory_equal(g, "f_Hz,mag_dB,phase_deg,re,im\n", 28);
+    free(g);
+    assert_true(pl_test_file_exists(file_in(dir, "fig2.plot.svg")));
+    assert_true(pl_test_file_exists(file_in(dir, "fig2.plot.csv")));
+    assert_true(pl_test_file_exists(file_in(dir, "fig2.plot.gp")));
+    assert_false(pl_test_file_exists(file_in(dir, "fig2.svg")));
+}
+
+/* --plot with --model pde, or with nothing to draw: exit 2 before any work. */
 static void refused_combinations(void **state)
 {
     (void)state;
     char dir[400];
     fresh_dir("clash", dir, sizeof dir);
-    assert_int_equal(run(dir, "", "simulate -o ./fig.csv --plot fig.png"), 2);
-    assert_non_null(strstr(g_err, "-o ./fig.csv: --plot = fig.png writes fig.csv (its data)"));
-    assert_int_equal(run(dir, "", "bode --model amm --input torque --output tip -o fig.gp --plot fig.svg"), 2);
-    assert_non_null(strstr(g_err, "-o fig.gp: --plot = fig.svg writes fig.gp (its script)"));
     assert_int_equal(run(dir, "", "modes --model pde --plot pde.png"), 2);
-    assert_non_null(strstr(g_err, "--plot = pde.png: not for --model pde"));
+    assert_string_equal(g_err, "piezolink: modes: option '--plot' is not for --model pde (only amm, fem, fem-full)\n");
     assert_string_equal(g_out, "");
     /* --count 1 lists the rigid rotation only: nothing to draw. */
     assert_int_equal(run(dir, "", "modes --count 1 --plot rigid.png"), 2);
@@ -381,7 +418,7 @@ static void help_texts(void **state)
     static const char *const cmds[] = {"simulate --help", "bode --help", "modes --help", "eig --help"};
     for (size_t i = 0; i < sizeof cmds / sizeof *cmds; i++) {
         assert_int_equal(run(g_tmp, "", cmds[i]), 0);
-        assert_non_null(strstr(g_out, "[--plot FILE.png|.svg|.pdf]"));
+        assert_non_null(strstr(g_out, "\n      --plot FILE.png|.svg|.pdf\n"));
         assert_non_null(strstr(g_out, "FILE.csv and FILE.gp"));
     }
 }
@@ -390,7 +427,8 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(simulate_plot),        cmocka_unit_test(bode_plot),     cmocka_unit_test(modes_plot),
-        cmocka_unit_test(eig_plot),             cmocka_unit_test(bad_extension), cmocka_unit_test(refused_combinations),
+        cmocka_unit_test(eig_plot),             cmocka_unit_test(bad_extension), cmocka_unit_test(plot_beside_output),
+        cmocka_unit_test(refused_combinations),
         cmocka_unit_test(missing_gnuplot),      cmocka_unit_test(help_texts),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
