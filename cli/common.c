@@ -196,8 +196,11 @@ int cli_write_failed(const char *path, int errnum)
 
 int cli_stdout_done(void)
 {
-    errno = 0;
-    if (fflush(stdout) != 0 || ferror(stdout)) return cli_write_failed("standard output", errno);
+    /* stdio drops the data of a failed write and keeps only the error flag: when nothing is left
+     * to flush, the reason is the errno of that write (the last failing call) */
+    int earlier = errno;
+    if (fflush(stdout) != 0) return cli_write_failed("standard output", errno);
+    if (ferror(stdout)) return cli_write_failed("standard output", earlier);
     return CLI_OK;
 }
 

@@ -294,9 +294,11 @@ int cli_parse(const cli_spec *spec, cli_setup *c, int argc, char **argv, cli_opt
                 for (int i = 0; i < c->n_opt && !o; i++)
                     if (c->opt[i].short_name == optopt) o = &c->opt[i];
             if (!o && optopt >= CLI_OPT_HELP) o = by_id(c, optopt, NULL);
-            if (opt == ':' && o)
-                return cli_usage(c, "option '%s' needs a value (%s)", spelled(o, buf, sizeof buf), o->metavar);
-            if (o) return cli_usage(c, "option '%s' takes no value", spelled(o, buf, sizeof buf));
+            /* named as typed: "-c" or "--config" */
+            if (o && optopt < 256) snprintf(buf, sizeof buf, "-%c", optopt);
+            else if (o) spelled(o, buf, sizeof buf);
+            if (opt == ':' && o) return cli_usage(c, "option '%s' needs a value (%s)", buf, o->metavar);
+            if (o) return cli_usage(c, "option '%s' takes no value", buf);
             if (known > 0 && known < 256) {
                 /* the element holding the unknown letter: this one, or the next while inside a cluster */
                 const char *el = optind < argc && argv[optind][0] == '-' && strchr(argv[optind], known)

@@ -1,7 +1,8 @@
-/* Output files (issue 8, item 7): written to a temporary file in the same folder and renamed
+/* Output files: written to a temporary file in the same folder and renamed
  * into place, so a refused, failed or killed run never leaves a truncated file where a good one
  * stood, and leaves no temporary behind when it fails cleanly. The simulation's streaming CSV
- * is the documented exception: a failed run keeps its completed rows. */
+ * is the documented exception: a failed integration keeps its completed rows (a failed write
+ * removes the file). */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 #include "outfile.h"
@@ -217,6 +218,34 @@ static void simulate_failure_keeps_complete_rows(void **state)
     pl_test_rmdir(dir);
 }
 
+/* A write error while the rows stream (a file size limit: EFBIG): the message names the file
+ * and the reason, exit 2, and the partial file is removed. */
+static void simulate_write_failure_leaves_nothing(void **state)
+{
+    (void)state;
+    char dir[256], path[320], args[800], err[4096];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/sim.csv", dir);
+    /* 2001 rows of about 200 bytes under a 64-block limit */
+    snprintf(args, sizeof args, "simulate --modes 2 -o %s", path);
+    int rc = run_shell("trap '' XFSZ; ulimit -f 64;", args, err, sizeof err);
+    char expect[512];
+    snprintf(expect, sizeof expect, "piezolink: %s: write failed: File too large\n", path);
+    assert_int_equal(rc, 2);
+    assert_string_equal(err, expect);
+    assert_false(pl_test_file_exists(path));
+    assert_int_equal(pl_test_count_entries(dir), 0);
+    /* bode's atomic file: the reason too, and no temporary */
+    snprintf(path, sizeof path, "%s/bode.csv", dir);
+    snprintf(args, sizeof args, "bode --model fem --elements 6 --input torque --output tip --points 20000 -o %s", path);
+    rc = run_shell("trap '' XFSZ; ulimit -f 64;", args, err, sizeof err);
+    snprintf(expect, sizeof expect, "piezolink: %s: write failed: File too large\n", path);
+    assert_int_equal(rc, 2);
+    assert_string_equal(err, expect);
+    assert_int_equal(pl_test_count_entries(dir), 0);
+    pl_test_rmdir(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -225,6 +254,7 @@ int main(void)
         cmocka_unit_test(export_refused_leaves_nothing),
         cmocka_unit_test(bode_write_failure_midway),
         cmocka_unit_test(simulate_failure_keeps_complete_rows),
+        cmocka_unit_test(simulate_write_failure_leaves_nothing),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -1,4 +1,4 @@
-/* The piezolink executable (issue: foundation, items 3 and 6): exit statuses, one-line errors
+/* The piezolink executable: exit statuses, one-line errors
  * on stderr with nothing on stdout, params --json against Table 1, -c and --set. */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"

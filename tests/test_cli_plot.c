@@ -1,4 +1,4 @@
-/* `--plot FILE` on simulate, bode, modes and eig (issue 7, item 1): a valid PNG of the documented
+/* `--plot FILE` on simulate, bode, modes and eig: a valid PNG of the documented
  * size with the figure's data (FILE.csv) and script (FILE.gp) beside it, the data equal to what
  * the command itself writes, the physics behind them (rigid-body magnitude, mode-shape nodes),
  * SVG and PDF by extension, bad extensions, -o naming one of the plot's files (the figure's files
