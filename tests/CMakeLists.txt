@@ -16,6 +16,7 @@ set(PL_TEST_LABELS
   test_atomic_output:unit,cli
   test_band:unit
   test_cli:cli
+  test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
   test_config:unit
   test_determinism:cli
