@@ -467,6 +467,93 @@ void pl_report_options_default(pl_report_options *o);
  * data, scripts and the page are still written and PL_E_EXTERNAL is returned. */
 pl_status pl_reproduce(const pl_params *p, const pl_report_options *o, pl_error *err);
 
+/* ------------------------------------------------------------------------------------------ */
+/* Controllers (src/control/): linear feedback blocks for the closed-loop simulation            */
+/* ------------------------------------------------------------------------------------------ */
+
+#ifndef PL_API
+#define PL_API
+#endif
+
+/* A linear controller built for one system (and usable with that system only): measurements
+ * m = Sx x - R rho(t) of the state x = [q; q'] (rho = [theta_ref, theta_ref'] the hub
+ * reference maneuver), its own states xc' = Ac xc + Bc m (continuous) or xc[k+1] = Ac xc[k] +
+ * Bc m[k] (discrete, sample time Ts), and the output Cc xc + Dc m added to the plant inputs it
+ * drives (on top of their signals). The reference is subtracted from every measurement of theta
+ * and of theta' (and from nothing else). Opaque; constant once built and handed to a simulation. */
+typedef struct pl_controller pl_controller;
+
+/* The hub reference maneuver: none (rho = 0), a step of `angle` (rad) at t0 (s; theta_ref =
+ * angle for t >= t0), or the rest-to-rest cycloid theta_ref = angle (tau - sin(2 pi tau)/(2 pi)),
+ * tau = (t - t0)/duration, from 0 at t0 to `angle` at t0 + duration (s), then held. */
+typedef enum pl_reference_kind { PL_REF_NONE = 0, PL_REF_STEP = 1, PL_REF_CYCLOID = 2 } pl_reference_kind;
+typedef struct pl_reference {
+    pl_reference_kind kind;
+    double angle, t0, duration; /* rad, s, s */
+} pl_reference;
+
+/* "none", "step:ANGLE[,T0]" (T0 >= 0, default 0) or "cycloid:ANGLE,DURATION[,T0]" (DURATION > 0,
+ * T0 >= 0, default 0); rad and s. Errors read "SPEC: why (allowed: ...)"; *out is unchanged. */
+PL_API pl_status pl_reference_parse(const char *spec, pl_reference *out, pl_error *err);
+
+/* A controller for s from a spec (a file is read once; its type from the extension):
+ *   pd:KP,KD,THETA_REF[,KSTRAIN]   tau = -KP (theta - theta_ref) - KD (theta' - theta_ref')
+ *                                  - KSTRAIN root_strain (N m/rad, N m s/rad, N m); without a
+ *                                  maneuver theta_ref = THETA_REF (rad) at all times
+ *   pd-strain-rate:KP,KD,THETA_REF,G  or  ...,THETA_REF,G1,...,Gp   the same PD on tau (no
+ *                                  KSTRAIN) plus V_k = -G_k ds_k/dt on every patch with
+ *                                  G_k != 0 (G in V s): s_k, the patch's strain sensor, is the
+ *                                  slope difference across it signed like its short-circuit
+ *                                  charge, s_k = -sgn(h_L) (w'(x_end) - w'(x_start)) (rad;
+ *                                  sgn(0) = 1), so that G_k > 0 takes energy out
+ *   state-feedback:FILE            u = -K (x - x_ref), x_ref = [theta_ref, 0.., theta_ref', 0..];
+ *                                  K is ninputs x (2 ndof), rows in the order of the inputs
+ *                                  (pl_system_input_name, export's input_names), columns in the
+ *                                  order of x (export's state_names: theta, .., theta_dot, ..).
+ *                                  FILE.mat: variable K (real double), optional state_names and
+ *                                  input_names (cell arrays of strings, or char matrices);
+ *                                  FILE.json: {"K": [[row of input 1], ...], "state_names":
+ *                                  [...], "input_names": [...]} (names optional);
+ *                                  FILE.csv: the header "input,<state names>" then one row
+ *                                  "<input name>,<gains>" per input, or ninputs rows of numbers.
+ *                                  Names, when given, must equal the model's, in order. Inputs
+ *                                  whose row is zero are not driven.
+ *   lti:FILE                       FILE.mat or FILE.json with Ac, Bc, Cc, Dc (matrices; Ac, Bc,
+ *                                  Cc may be left out for nc = 0), Ts (optional: 0 continuous,
+ *                                  > 0 discrete, s), inputs and outputs (names, as for
+ *                                  pl_controller_lti), state_names (optional).
+ * Errors (PL_E_INVALID; PL_E_IO when a file cannot be read) name the spec or file and what does
+ * not fit, in one line; *out is NULL on failure. */
+PL_API pl_status pl_controller_parse(const pl_system *s, const char *spec, pl_controller **out,
+                                     pl_error *err);
+/* u = -K (x - x_ref) with K ninputs x (2 ndof), column-major (K[i + ninputs j]), rows in the
+ * order of pl_system_input_name and columns of x = [q; q'] (pl_system_dof_name, then the
+ * rates). Inputs whose row is zero are not driven. */
+PL_API pl_status pl_controller_state_feedback(const pl_system *s, const double *K,
+                                              pl_controller **out, pl_error *err);
+/* A linear controller of nc states, nm measurements and nd outputs: Ac nc x nc, Bc nc x nm,
+ * Cc nd x nc, Dc nd x nm, column-major (Ac, Bc, Cc may be NULL when nc == 0); Ts = 0:
+ * continuous, Ts > 0: discrete with sample time Ts (s). inputs[nm]: what it measures, each an
+ * output name (pl_system_output_name), an output name + "_dot" (its rate) or a state name
+ * (pl_system_dof_name, or that + "_dot"); outputs[nd]: the plant inputs it drives
+ * (pl_system_input_name, each at most once); state_names[nc] (NULL: xc1, xc2, ...): letters,
+ * digits, '_' and '.', at most 15 characters, distinct. */
+PL_API pl_status pl_controller_lti(const pl_system *s, int nc, int nm, int nd, const double *Ac,
+                                   const double *Bc, const double *Cc, const double *Dc, double Ts,
+                                   const char *const *inputs, const char *const *outputs,
+                                   const char *const *state_names, pl_controller **out,
+                                   pl_error *err);
+/* Sets the hub reference maneuver (r NULL or PL_REF_NONE: back to the controller's own, i.e. the
+ * constant THETA_REF of pd specs, none otherwise). Refused when the controller measures neither
+ * theta nor theta', and for pd specs when the maneuver does not end at THETA_REF. Call it
+ * before the controller is handed to a simulation. */
+PL_API pl_status pl_controller_set_reference(pl_controller *c, const pl_reference *r,
+                                             pl_error *err);
+PL_API int pl_controller_nstates(const pl_controller *c);
+/* Name of controller state i (the CSV column); "" out of range. */
+PL_API const char *pl_controller_state_name(const pl_controller *c, int i);
+PL_API void pl_controller_free(pl_controller *c);
+
 #ifdef __cplusplus
 }
 #endif

@@ -13,13 +13,9 @@
 
 #include "internal.h"
 
-/* Hub reference maneuver: none, a step of `angle` (rad) at t0 (s), or a rest-to-rest cycloid
- * from 0 to `angle` over [t0, t0 + duration]. */
-typedef enum pl_reference_kind { PL_REF_NONE = 0, PL_REF_STEP = 1, PL_REF_CYCLOID = 2 } pl_reference_kind;
-typedef struct pl_reference {
-    pl_reference_kind kind;
-    double angle, t0, duration; /* rad, s, s */
-} pl_reference;
+/* Hub reference maneuver (pl_reference, public in piezolink.h): none, a step of `angle` (rad) at
+ * t0 (s; angle for t >= t0, and t0 = -INFINITY for a constant reference), or a rest-to-rest
+ * cycloid from 0 to `angle` over [t0, t0 + duration]. */
 /* rho[0] = theta_ref(t) (rad), rho[1] = theta_ref'(t) (rad/s); the step has rho[1] = 0. */
 void pl_reference_eval(const pl_reference *r, double t, double rho[2]);
 
@@ -35,6 +31,10 @@ struct pl_controller {
     double Ts;       /* 0: continuous; > 0: discrete controller with this sample time, s */
     pl_reference ref;
     char (*state_name)[PL_NAME_LEN]; /* nc names of the controller states (for the CSV) */
+    /* Constructors' bookkeeping (not needed to run the controller): */
+    int nu;             /* plant inputs it was built for (pl_system_ninputs) */
+    pl_reference ref0;  /* the controller's own reference, restored by pl_controller_set_reference(NULL) */
+    int ref_final;      /* 1 (pd specs): a maneuver must end at ref0.angle, the spec's THETA_REF */
 };
 
 #endif
