@@ -24,6 +24,9 @@
 #define LLVMFuzzerTestOneInput fuzz_table_one
 #include "fuzz/fuzz_table.c"
 #undef LLVMFuzzerTestOneInput
+#define LLVMFuzzerTestOneInput fuzz_controller_one
+#include "fuzz/fuzz_controller.c"
+#undef LLVMFuzzerTestOneInput
 #define LLVMFuzzerTestOneInput fuzz_cli_numbers_one
 #include "fuzz/fuzz_cli_numbers.c"
 #undef LLVMFuzzerTestOneInput
@@ -168,6 +171,7 @@ static void config_corpus(void **state) { (void)state; run_harness("fuzz_config"
 static void set_corpus(void **state) { (void)state; run_harness("fuzz_set", fuzz_set_one); }
 static void signal_corpus(void **state) { (void)state; run_harness("fuzz_signal", fuzz_signal_one); }
 static void table_corpus(void **state) { (void)state; run_harness("fuzz_table", fuzz_table_one); }
+static void controller_corpus(void **state) { (void)state; run_harness("fuzz_controller", fuzz_controller_one); }
 static void cli_numbers_corpus(void **state)
 {
     (void)state;
@@ -181,6 +185,7 @@ int main(void)
         cmocka_unit_test(set_corpus),
         cmocka_unit_test(signal_corpus),
         cmocka_unit_test(table_corpus),
+        cmocka_unit_test(controller_corpus),
         cmocka_unit_test(cli_numbers_corpus),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -32,7 +32,7 @@ pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PL_ROOT}/src/*/*.c)
 add_library(pl_fuzz_lib STATIC ${PL_SOURCES} ${PL_ROOT}/cli/common.c)
 target_include_directories(pl_fuzz_lib PUBLIC ${PL_ROOT}/include ${PL_ROOT}/src/core
-  ${PL_ROOT}/src/models ${PL_ROOT}/src/solvers ${PL_ROOT}/src/output ${PL_ROOT}/cli)
+  ${PL_ROOT}/src/models ${PL_ROOT}/src/control ${PL_ROOT}/src/solvers ${PL_ROOT}/src/output ${PL_ROOT}/cli)
 target_compile_definitions(pl_fuzz_lib PRIVATE PL_VERSION_STRING="fuzz")
 target_link_libraries(pl_fuzz_lib PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
   PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
