@@ -247,7 +247,7 @@ static void check_strain_rate(pl_model_kind kind, int size)
         if (kind == PL_MODEL_AMM) {
             double kappa = p->b * fabs(d.h_L) / d.beta_L, mx = 0.0;
             for (int i = 0; i < n; i++) mx = fmax(mx, fabs(Bk[i]));
-            for (int i = 0; i < n; i++) assert_rel_floor(Bk[i], kappa * sx(c1, 2 + k, n + i), 1e-9, 1e-9 * mx);
+            for (int i = 0; i < n; i++) assert_rel_floor(Bk[i], kappa * sx(c1, 2 + k, n + i), 1e-11, 1e-11 * mx);
         }
         for (int mo = 1; mo < modes.count; mo++) { /* elastic modes */
             const double *phi = modes.shapes + (size_t)mo * n;
@@ -268,6 +268,32 @@ static void check_strain_rate(pl_model_kind kind, int size)
 }
 
 static void strain_rate_amm(void **state) { (void)state; check_strain_rate(PL_MODEL_AMM, 6); }
+
+/* The quadrature of the AMM's slope rows holds up to the last mode: at 100 modes the row is the
+ * model's own voltage input B_k (analytic mode slopes, eq. 74) over b |h_L| / beta_L. */
+static void strain_rate_amm_100(void **state)
+{
+    (void)state;
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 100);
+    const pl_params *p = pl_system_params(s);
+    int n = pl_system_ndof(s), nu = pl_system_ninputs(s);
+    pl_controller *c = parse_ok(s, "pd-strain-rate:0,0,0,1");
+    double *B = calloc((size_t)n * nu, 8);
+    pl_error e;
+    assert_int_equal(pl_system_dense(s, n, NULL, NULL, NULL, B, NULL, &e), PL_OK);
+    pl_derived d;
+    pl_params_derive(p, &d);
+    double kappa = p->b * fabs(d.h_L) / d.beta_L;
+    for (int k = 0; k < p->n_patches; k++) {
+        const double *Bk = B + (size_t)(1 + k) * n;
+        double mx = 0.0;
+        for (int i = 0; i < n; i++) mx = fmax(mx, fabs(Bk[i]));
+        for (int i = 0; i < n; i++) assert_rel_floor(kappa * sx(c, 2 + k, n + i), Bk[i], 1e-11, 1e-11 * mx);
+    }
+    free(B);
+    pl_controller_free(c);
+    pl_system_free(s);
+}
 static void strain_rate_fem(void **state) { (void)state; check_strain_rate(PL_MODEL_FEM, 16); }
 static void strain_rate_fem_odd(void **state) { (void)state; check_strain_rate(PL_MODEL_FEM, 7); } /* patch ends inside elements */
 static void strain_rate_fem_full(void **state) { (void)state; check_strain_rate(PL_MODEL_FEM_FULL, 8); }
@@ -958,6 +984,76 @@ static void bad_lti_files(void **state)
     pl_system_free(s);
 }
 
+/* ---- allocation failures ------------------------------------------------------------------- */
+
+typedef struct counter {
+    long calls, fail_at, live;
+} counter;
+
+static void *count_alloc(size_t size, void *user)
+{
+    counter *c = user;
+    if (++c->calls == c->fail_at) return NULL;
+    void *p = malloc(size);
+    if (p) c->live++;
+    return p;
+}
+
+static void count_free(void *p, void *user)
+{
+    counter *c = user;
+    if (p) c->live--;
+    free(p);
+}
+
+/* Failing the k-th allocation of every constructor, for every k, gives PL_E_NOMEM, *out NULL and
+ * every allocation back. */
+static void allocation_failures(void **state)
+{
+    (void)state;
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 4);
+    int nu = pl_system_ninputs(s), n = pl_system_ndof(s);
+    double *K = test_gain(nu, n);
+    char csv[320], json[320], mat[320], lti[320];
+    write_gain_csv(s, K, tmp_path("alloc.csv", csv, sizeof csv), 1);
+    write_gain_json(s, K, tmp_path("alloc.json", json, sizeof json), 1);
+    write_gain_mat(s, K, tmp_path("alloc.mat", mat, sizeof mat), 1, 0);
+    assert_int_equal(pl_test_write_file(tmp_path("alloc_lti.json", lti, sizeof lti),
+                                        "{\"Ac\": [[-1]], \"Bc\": [[1, 1]], \"Cc\": [[2]], \"Dc\": [[0, 1]], "
+                                        "\"inputs\": [\"tip\", \"v2_dot\"], \"outputs\": [\"V3\"]}"),
+                     0);
+    char specs[7][400];
+    snprintf(specs[0], sizeof specs[0], "pd:1,2,3,4");
+    snprintf(specs[1], sizeof specs[1], "pd-strain-rate:1,2,3,4");
+    snprintf(specs[2], sizeof specs[2], "state-feedback:%s", csv);
+    snprintf(specs[3], sizeof specs[3], "state-feedback:%s", json);
+    snprintf(specs[4], sizeof specs[4], "state-feedback:%s", mat);
+    snprintf(specs[5], sizeof specs[5], "lti:%s", lti);
+    snprintf(specs[6], sizeof specs[6], "(in memory)");
+    counter cnt;
+    for (int k = 0; k < 7; k++) {
+        for (long fail = 1;; fail++) {
+            memset(&cnt, 0, sizeof cnt);
+            cnt.fail_at = fail;
+            pl_set_allocator(count_alloc, count_free, &cnt);
+            pl_controller *c = (pl_controller *)&c;
+            pl_error e = {0};
+            pl_status st = k < 6 ? pl_controller_parse(s, specs[k], &c, &e) : pl_controller_state_feedback(s, K, &c, &e);
+            pl_controller_free(st ? NULL : c);
+            pl_set_allocator(NULL, NULL, NULL);
+            if (cnt.live != 0) fail_msg("%s, allocation %ld failing: %ld allocations not freed", specs[k], fail, cnt.live);
+            if (st == PL_OK) {
+                assert_true(fail > cnt.calls && fail > 2); /* every allocation was tried, and there were some */
+                break;
+            }
+            if (st != PL_E_NOMEM || c != NULL || !e.message[0])
+                fail_msg("%s, allocation %ld failing: status %d, message '%s'", specs[k], fail, (int)st, e.message);
+        }
+    }
+    free(K);
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -966,6 +1062,7 @@ int main(void)
         cmocka_unit_test(pd_fem),
         cmocka_unit_test(pd_fem_full),
         cmocka_unit_test(strain_rate_amm),
+        cmocka_unit_test(strain_rate_amm_100),
         cmocka_unit_test(strain_rate_fem),
         cmocka_unit_test(strain_rate_fem_odd),
         cmocka_unit_test(strain_rate_fem_full),
@@ -977,6 +1074,7 @@ int main(void)
         cmocka_unit_test(bad_gain_files),
         cmocka_unit_test(bad_mat_files),
         cmocka_unit_test(bad_lti_files),
+        cmocka_unit_test(allocation_failures),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

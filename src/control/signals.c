@@ -2,6 +2,7 @@
  * rates, coordinates, and the strain sensor of a patch (the slope difference across it). */
 #include "control_io.h"
 
+#include <math.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -37,11 +38,11 @@ static int fem_element(double x, double h, int N)
     return e < 1 ? 1 : e > N ? N : e;
 }
 
-#define SLOPE_GAUSS 24 /* Gauss-Legendre points per panel (AMM: smooth curvature) */
+#define SLOPE_GAUSS 16 /* Gauss-Legendre points per panel (AMM: smooth curvature) */
 
 /* w'(xe) - w'(xs) of the configuration r: FEM from the element cubics at both ends, otherwise
- * the integral of the curvature over [xs, xe] (Gauss-Legendre on panels, a few per wavelength
- * of the highest mode). */
+ * the integral of the curvature over [xs, xe] (Gauss-Legendre on panels of at most one
+ * wavelength of the highest mode: mode n has about n/2 wavelengths over L). */
 static double slope_difference(const pl_system *s, const double *r, double xs, double xe,
                                const double *gx, const double *gw, int panels)
 {
@@ -72,7 +73,7 @@ pl_status pl_ctl_patch_slope_row(const pl_system *s, int k, double *row, pl_erro
     double gx[SLOPE_GAUSS], gw[SLOPE_GAUSS];
     pl_gauss_legendre(SLOPE_GAUSS, gx, gw);
     double xs = s->params.patch[k].x_start, xe = s->params.patch[k].x_end;
-    int panels = 2 + (int)(s->opt.size * (xe - xs) / s->params.length);
+    int panels = 1 + (int)ceil(0.5 * s->opt.size * (xe - xs) / s->params.length);
     /* the functional is linear in r, and q_i is the entry qz[i] of r (the paper's coordinates) */
     for (int i = 0; i < s->nq; i++) {
         r[s->qz[i]] = 1.0;
