@@ -46,11 +46,12 @@ static int teardown(void **state)
 
 /* The call failed with status st and a one-line message containing `part`. */
 #define assert_refused(call, status, part) assert_refused_at((call), &e, (status), (part), __FILE__, __LINE__)
-static void assert_refused_at(pl_status got, const pl_error *e, pl_status want, const char *part, const char *file, int line)
+static void assert_refused_at(pl_status got, const pl_error *e, pl_status want, const char *part,
+                              const char *file, int line)
 {
     if (got != want || e->status != want || !strstr(e->message, part) || strchr(e->message, '\n'))
-        fail_msg("%s:%d: status %d (want %d), message '%s' (want it to contain '%s')", file, line, (int)got, (int)want,
-                 e->message, part);
+        fail_msg("%s:%d: status %d (want %d), message '%s' (want it to contain '%s')", file, line, (int)got,
+                 (int)want, e->message, part);
 }
 
 /* Parses spec on s, failing the test with the library's message. */
@@ -63,8 +64,14 @@ static pl_controller *parse_ok(const pl_system *s, const char *spec)
     return c;
 }
 
-static double sx(const pl_controller *c, int i, int j) { return c->Sx[(size_t)i + (size_t)c->nm * (size_t)j]; }
-static double dc(const pl_controller *c, int i, int j) { return c->Dc[(size_t)i + (size_t)c->nd * (size_t)j]; }
+static double sx(const pl_controller *c, int i, int j)
+{
+    return c->Sx[(size_t)i + (size_t)c->nm * (size_t)j];
+}
+static double dc(const pl_controller *c, int i, int j)
+{
+    return c->Dc[(size_t)i + (size_t)c->nd * (size_t)j];
+}
 
 /* u = Dc (Sx x - R rho) for the controller without states. */
 static void apply_static(const pl_controller *c, const double *x, const double rho[2], double *u, int nu)
@@ -73,7 +80,8 @@ static void apply_static(const pl_controller *c, const double *x, const double r
     for (int j = 0; j < c->nd; j++)
         for (int i = 0; i < c->nm; i++) {
             double m = 0.0;
-            if (c->full_state) m = x[i];
+            if (c->full_state)
+                m = x[i];
             else
                 for (int l = 0; l < 2 * c->nq; l++) m += sx(c, i, l) * x[l];
             if (c->R) m -= c->R[i] * rho[0] + c->R[(size_t)c->nm + (size_t)i] * rho[1];
@@ -117,17 +125,22 @@ static void reference_specs(void **state)
 
     pl_reference keep = {PL_REF_STEP, 7.0, 1.0, 0.0};
     r = keep;
-    assert_refused(pl_reference_parse("ramp:1", &r, &e), PL_E_INVALID, "ramp:1: unknown reference (allowed: none, step:ANGLE[,T0], cycloid:ANGLE,DURATION[,T0]");
+    assert_refused(pl_reference_parse("ramp:1", &r, &e), PL_E_INVALID,
+                   "ramp:1: unknown reference (allowed: none, step:ANGLE[,T0], cycloid:ANGLE,DURATION[,T0]");
     assert_refused(pl_reference_parse("step:", &r, &e), PL_E_INVALID, "step:: ANGLE is not a finite number");
-    assert_refused(pl_reference_parse("step:x", &r, &e), PL_E_INVALID, "step:x: ANGLE is not a finite number");
+    assert_refused(pl_reference_parse("step:x", &r, &e), PL_E_INVALID,
+                   "step:x: ANGLE is not a finite number");
     assert_refused(pl_reference_parse("step:1,-1", &r, &e), PL_E_INVALID, "step:1,-1: T0 must be >= 0");
     assert_refused(pl_reference_parse("step:1,2,3", &r, &e), PL_E_INVALID, "step:1,2,3: too many values");
     assert_refused(pl_reference_parse("cycloid:1", &r, &e), PL_E_INVALID, "cycloid:1: DURATION is missing");
-    assert_refused(pl_reference_parse("cycloid:1,0", &r, &e), PL_E_INVALID, "cycloid:1,0: DURATION must be > 0");
-    assert_refused(pl_reference_parse("cycloid:1,nan", &r, &e), PL_E_INVALID, "cycloid:1,nan: DURATION is not a finite number");
+    assert_refused(pl_reference_parse("cycloid:1,0", &r, &e), PL_E_INVALID,
+                   "cycloid:1,0: DURATION must be > 0");
+    assert_refused(pl_reference_parse("cycloid:1,nan", &r, &e), PL_E_INVALID,
+                   "cycloid:1,nan: DURATION is not a finite number");
     assert_refused(pl_reference_parse("cycloid:inf,1", &r, &e), PL_E_INVALID, "ANGLE is not a finite number");
     assert_refused(pl_reference_parse("step:1,", &r, &e), PL_E_INVALID, "step:1,: T0 is not a finite number");
-    assert_refused(pl_reference_parse("step:1\n", &r, &e), PL_E_INVALID, "step:1?: ANGLE is not a finite number");
+    assert_refused(pl_reference_parse("step:1\n", &r, &e), PL_E_INVALID,
+                   "step:1?: ANGLE is not a finite number");
     assert_true(r.kind == keep.kind && r.angle == keep.angle && r.t0 == keep.t0); /* unchanged on failure */
 }
 
@@ -151,7 +164,8 @@ static void check_pd(pl_model_kind kind, int size)
     assert_true(c->R[3] == 0.0 && c->R[4] == 1.0 && c->R[5] == 0.0);
     assert_true(c->ref.kind == PL_REF_STEP && c->ref.angle == 0.5 && c->ref.t0 == -INFINITY);
     /* rows: theta, theta', and the strain row equal to pl_system_outputs on every unit q */
-    double *q = calloc((size_t)n, 8), *y = calloc((size_t)ny, 8), *x = calloc(2 * (size_t)n, 8), *u = calloc((size_t)nu, 8);
+    double *q = calloc((size_t)n, 8), *y = calloc((size_t)ny, 8), *x = calloc(2 * (size_t)n, 8),
+           *u = calloc((size_t)nu, 8);
     for (int j = 0; j < 2 * n; j++) {
         assert_true(sx(c, 0, j) == (j == 0 ? 1.0 : 0.0));
         assert_true(sx(c, 1, j) == (j == n ? 1.0 : 0.0));
@@ -185,9 +199,21 @@ static void check_pd(pl_model_kind kind, int size)
     pl_system_free(s);
 }
 
-static void pd_amm(void **state) { (void)state; check_pd(PL_MODEL_AMM, 4); }
-static void pd_fem(void **state) { (void)state; check_pd(PL_MODEL_FEM, 8); }
-static void pd_fem_full(void **state) { (void)state; check_pd(PL_MODEL_FEM_FULL, 8); }
+static void pd_amm(void **state)
+{
+    (void)state;
+    check_pd(PL_MODEL_AMM, 4);
+}
+static void pd_fem(void **state)
+{
+    (void)state;
+    check_pd(PL_MODEL_FEM, 8);
+}
+static void pd_fem_full(void **state)
+{
+    (void)state;
+    check_pd(PL_MODEL_FEM_FULL, 8);
+}
 
 /* ---- strain-rate feedback ------------------------------------------------------------------ */
 
@@ -247,7 +273,8 @@ static void check_strain_rate(pl_model_kind kind, int size)
         if (kind == PL_MODEL_AMM) {
             double kappa = p->b * fabs(d.h_L) / d.beta_L, mx = 0.0;
             for (int i = 0; i < n; i++) mx = fmax(mx, fabs(Bk[i]));
-            for (int i = 0; i < n; i++) assert_rel_floor(Bk[i], kappa * sx(c1, 2 + k, n + i), 1e-11, 1e-11 * mx);
+            for (int i = 0; i < n; i++)
+                assert_rel_floor(Bk[i], kappa * sx(c1, 2 + k, n + i), 1e-11, 1e-11 * mx);
         }
         for (int mo = 1; mo < modes.count; mo++) { /* elastic modes */
             const double *phi = modes.shapes + (size_t)mo * n;
@@ -267,7 +294,11 @@ static void check_strain_rate(pl_model_kind kind, int size)
     pl_system_free(s);
 }
 
-static void strain_rate_amm(void **state) { (void)state; check_strain_rate(PL_MODEL_AMM, 6); }
+static void strain_rate_amm(void **state)
+{
+    (void)state;
+    check_strain_rate(PL_MODEL_AMM, 6);
+}
 
 /* The quadrature of the AMM's slope rows holds up to the last mode: at 100 modes the row is the
  * model's own voltage input B_k (analytic mode slopes, eq. 74) over b |h_L| / beta_L. */
@@ -294,9 +325,21 @@ static void strain_rate_amm_100(void **state)
     pl_controller_free(c);
     pl_system_free(s);
 }
-static void strain_rate_fem(void **state) { (void)state; check_strain_rate(PL_MODEL_FEM, 16); }
-static void strain_rate_fem_odd(void **state) { (void)state; check_strain_rate(PL_MODEL_FEM, 7); } /* patch ends inside elements */
-static void strain_rate_fem_full(void **state) { (void)state; check_strain_rate(PL_MODEL_FEM_FULL, 8); }
+static void strain_rate_fem(void **state)
+{
+    (void)state;
+    check_strain_rate(PL_MODEL_FEM, 16);
+}
+static void strain_rate_fem_odd(void **state)
+{
+    (void)state;
+    check_strain_rate(PL_MODEL_FEM, 7);
+} /* patch ends inside elements */
+static void strain_rate_fem_full(void **state)
+{
+    (void)state;
+    check_strain_rate(PL_MODEL_FEM_FULL, 8);
+}
 
 /* ---- state feedback: arrays and files ----------------------------------------------------- */
 
@@ -373,7 +416,8 @@ static void write_gain_json(const pl_system *s, const double *K, const char *pat
         cJSON_AddItemToArray(rows, r);
     }
     if (names) {
-        cJSON *sn = cJSON_AddArrayToObject(doc, "state_names"), *in = cJSON_AddArrayToObject(doc, "input_names");
+        cJSON *sn = cJSON_AddArrayToObject(doc, "state_names"),
+              *in = cJSON_AddArrayToObject(doc, "input_names");
         for (int j = 0; j < 2 * n; j++) {
             char b[32];
             state_name(s, j, b);
@@ -433,8 +477,10 @@ static char **model_names(const pl_system *s, int states)
     char **v = calloc((size_t)n, sizeof *v);
     for (int i = 0; i < n; i++) {
         v[i] = calloc(32, 1);
-        if (states) state_name(s, i, v[i]);
-        else snprintf(v[i], 32, "%s", pl_system_input_name(s, i));
+        if (states)
+            state_name(s, i, v[i]);
+        else
+            snprintf(v[i], 32, "%s", pl_system_input_name(s, i));
     }
     return v;
 }
@@ -484,17 +530,22 @@ static void state_feedback_formats(void **state)
     apply_static(c, x, rho, u, nu);
     for (int i = 0; i < nu; i++) {
         double want = 0.0;
-        for (int j = 0; j < 2 * n; j++) want -= K[i + (size_t)nu * j] * (x[j] - (j == 0 ? 0.2 : j == n ? 0.1 : 0.0));
+        for (int j = 0; j < 2 * n; j++)
+            want -= K[i + (size_t)nu * j] * (x[j] - (j == 0 ? 0.2 : j == n ? 0.1 : 0.0));
         assert_rel_floor(u[i], want, 1e-14, 1e-300);
     }
     pl_controller_free(c);
     char path[320], spec[400];
-    const char *files[] = {"k_named.csv", "k_plain.csv", "k.json", "k_names.json", "k.mat", "k_names.mat", "k_char.mat", "K.JSON"};
+    const char *files[] = {"k_named.csv", "k_plain.csv", "k.json",     "k_names.json",
+                           "k.mat",       "k_names.mat", "k_char.mat", "K.JSON"};
     for (int f = 0; f < 8; f++) {
         tmp_path(files[f], path, sizeof path);
-        if (f == 0 || f == 1) write_gain_csv(s, K, path, f == 0);
-        else if (f == 2 || f == 3 || f == 7) write_gain_json(s, K, path, f == 3);
-        else write_gain_mat(s, K, path, f != 4, f == 6);
+        if (f == 0 || f == 1)
+            write_gain_csv(s, K, path, f == 0);
+        else if (f == 2 || f == 3 || f == 7)
+            write_gain_json(s, K, path, f == 3);
+        else
+            write_gain_mat(s, K, path, f != 4, f == 6);
         snprintf(spec, sizeof spec, "state-feedback:%s", path);
         c = parse_ok(s, spec);
         check_gain_controller(c, K, nu, n);
@@ -526,7 +577,8 @@ static void export_round_trip(void **state)
     cJSON *k = cJSON_CreateObject(), *rows = cJSON_AddArrayToObject(k, "K");
     for (int i = 0; i < nu; i++) {
         cJSON *r = cJSON_CreateArray();
-        for (int j = 0; j < 2 * n; j++) cJSON_AddItemToArray(r, cJSON_CreateNumber(i == 1 ? 10.0 * (j + 1) : 0.0));
+        for (int j = 0; j < 2 * n; j++)
+            cJSON_AddItemToArray(r, cJSON_CreateNumber(i == 1 ? 10.0 * (j + 1) : 0.0));
         cJSON_AddItemToArray(rows, r);
     }
     cJSON_AddItemToObject(k, "state_names", cJSON_Duplicate(sn, 1));
@@ -578,7 +630,8 @@ static void export_round_trip(void **state)
 /* nc = 2, inputs theta, tip, strain_dot, q2_dot; outputs V1, tau. */
 static const double lti_A[4] = {-1.0, 2.0, -3.0, -4.0}, lti_B[8] = {1, 0, 0, 1, 2, 0, 0, 3};
 static const double lti_C[4] = {5, 0, 0, 6}, lti_D[8] = {0.5, 0, 0, -0.25, 0, 0, 1.5, 0};
-static const char *const lti_in[4] = {"theta", "tip", "strain_dot", "q2_dot"}, *const lti_out[2] = {"V1", "tau"};
+static const char *const lti_in[4] = {"theta", "tip", "strain_dot", "q2_dot"}, *const lti_out[2] = {"V1",
+                                                                                                    "tau"};
 static const char *const lti_states[2] = {"obs.theta", "filter_1"};
 
 static void check_lti_controller(const pl_system *s, const pl_controller *c, double Ts, int named)
@@ -635,7 +688,8 @@ static void lti_formats(void **state)
     pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 3);
     pl_controller *c = NULL;
     pl_error e = {0};
-    assert_int_equal(pl_controller_lti(s, 2, 4, 2, lti_A, lti_B, lti_C, lti_D, 0.0, lti_in, lti_out, NULL, &c, &e), PL_OK);
+    assert_int_equal(
+        pl_controller_lti(s, 2, 4, 2, lti_A, lti_B, lti_C, lti_D, 0.0, lti_in, lti_out, NULL, &c, &e), PL_OK);
     check_lti_controller(s, c, 0.0, 0);
     pl_controller_free(c);
     /* JSON, discrete */
@@ -671,9 +725,11 @@ static void lti_formats(void **state)
     check_lti_controller(s, c, 0.0, 0);
     pl_controller_free(c);
     /* a static gain (nc = 0) without Ac, Bc, Cc, measuring theta_dot (R column 2) */
-    assert_int_equal(pl_test_write_file(tmp_path("static.json", path, sizeof path),
-                                        "{\"Dc\": [[-3, -4]], \"inputs\": [\"theta\", \"theta_dot\"], \"outputs\": [\"tau\"]}"),
-                     0);
+    assert_int_equal(
+        pl_test_write_file(
+            tmp_path("static.json", path, sizeof path),
+            "{\"Dc\": [[-3, -4]], \"inputs\": [\"theta\", \"theta_dot\"], \"outputs\": [\"tau\"]}"),
+        0);
     snprintf(spec, sizeof spec, "lti:%s", path);
     c = parse_ok(s, spec);
     assert_int_equal(c->nc, 0);
@@ -700,10 +756,12 @@ static void set_reference(void **state)
     assert_int_equal(pl_controller_set_reference(c, NULL, &e), PL_OK); /* back to THETA_REF */
     assert_true(c->ref.kind == PL_REF_STEP && c->ref.angle == 1.0 && c->ref.t0 == -INFINITY);
     assert_int_equal(pl_reference_parse("step:0.5,0.2", &r, &e), PL_OK);
-    assert_refused(pl_controller_set_reference(c, &r, &e), PL_E_INVALID,
-                   "reference step:0.5,0.20000000000000001 ends at 0.5 rad but the controller's THETA_REF is 1 rad (allowed: the same final angle)");
+    assert_refused(
+        pl_controller_set_reference(c, &r, &e), PL_E_INVALID,
+        "reference step:0.5,0.20000000000000001 ends at 0.5 rad but the controller's THETA_REF is 1 rad (allowed: the same final angle)");
     r = (pl_reference){PL_REF_CYCLOID, 1.0, 0.0, -1.0};
-    assert_refused(pl_controller_set_reference(c, &r, &e), PL_E_INVALID, "the duration must be finite and > 0 s");
+    assert_refused(pl_controller_set_reference(c, &r, &e), PL_E_INVALID,
+                   "the duration must be finite and > 0 s");
     r = (pl_reference){(pl_reference_kind)9, 1.0, 0.0, 1.0};
     assert_refused(pl_controller_set_reference(c, &r, &e), PL_E_INVALID, "reference kind = 9: unknown");
     pl_controller_free(c);
@@ -721,7 +779,8 @@ static void set_reference(void **state)
     double D = 1.0;
     assert_int_equal(pl_controller_lti(s, 0, 1, 1, NULL, NULL, NULL, &D, 0.0, in, out, NULL, &c, &e), PL_OK);
     assert_null(c->R);
-    assert_refused(pl_controller_set_reference(c, &r, &e), PL_E_INVALID, "the controller measures neither theta nor theta_dot");
+    assert_refused(pl_controller_set_reference(c, &r, &e), PL_E_INVALID,
+                   "the controller measures neither theta nor theta_dot");
     pl_controller_free(c);
     pl_system_free(s);
 }
@@ -734,24 +793,35 @@ static void bad_specs(void **state)
     pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 2);
     pl_controller *c = (pl_controller *)&c;
     pl_error e = {0};
-    assert_refused(pl_controller_parse(s, "foo:1", &c, &e), PL_E_INVALID, "foo:1: unknown controller (allowed: pd:KP,KD,THETA_REF[,KSTRAIN], pd-strain-rate:");
+    assert_refused(pl_controller_parse(s, "foo:1", &c, &e), PL_E_INVALID,
+                   "foo:1: unknown controller (allowed: pd:KP,KD,THETA_REF[,KSTRAIN], pd-strain-rate:");
     assert_null(c);
     assert_refused(pl_controller_parse(s, "", &c, &e), PL_E_INVALID, "controller spec is missing");
     assert_refused(pl_controller_parse(s, NULL, &c, &e), PL_E_INVALID, "controller spec is missing");
-    assert_refused(pl_controller_parse(NULL, "pd:1,2,3", &c, &e), PL_E_INVALID, "the system or out is missing");
-    assert_refused(pl_controller_parse(s, "pd:1,2", &c, &e), PL_E_INVALID, "pd:1,2: 2 values (allowed: pd:KP,KD,THETA_REF[,KSTRAIN], finite numbers)");
+    assert_refused(pl_controller_parse(NULL, "pd:1,2,3", &c, &e), PL_E_INVALID,
+                   "the system or out is missing");
+    assert_refused(pl_controller_parse(s, "pd:1,2", &c, &e), PL_E_INVALID,
+                   "pd:1,2: 2 values (allowed: pd:KP,KD,THETA_REF[,KSTRAIN], finite numbers)");
     assert_refused(pl_controller_parse(s, "pd:1,2,3,4,5", &c, &e), PL_E_INVALID, "pd:1,2,3,4,5: 5 values");
-    assert_refused(pl_controller_parse(s, "pd:1,nan,0", &c, &e), PL_E_INVALID, "pd:1,nan,0: KD is not a finite number");
-    assert_refused(pl_controller_parse(s, "pd:1,2,inf", &c, &e), PL_E_INVALID, "THETA_REF is not a finite number");
-    assert_refused(pl_controller_parse(s, "pd:1,,3", &c, &e), PL_E_INVALID, "pd:1,,3: KD is not a finite number");
-    assert_refused(pl_controller_parse(s, "pd:1,2,3,x", &c, &e), PL_E_INVALID, "a gain is not a finite number");
+    assert_refused(pl_controller_parse(s, "pd:1,nan,0", &c, &e), PL_E_INVALID,
+                   "pd:1,nan,0: KD is not a finite number");
+    assert_refused(pl_controller_parse(s, "pd:1,2,inf", &c, &e), PL_E_INVALID,
+                   "THETA_REF is not a finite number");
+    assert_refused(pl_controller_parse(s, "pd:1,,3", &c, &e), PL_E_INVALID,
+                   "pd:1,,3: KD is not a finite number");
+    assert_refused(pl_controller_parse(s, "pd:1,2,3,x", &c, &e), PL_E_INVALID,
+                   "a gain is not a finite number");
     assert_refused(pl_controller_parse(s, "pd: 1,2,3", &c, &e), PL_E_INVALID, "KP is not a finite number");
     assert_refused(pl_controller_parse(s, "pd-strain-rate:1,2,3", &c, &e), PL_E_INVALID,
                    "pd-strain-rate:1,2,3: 3 values, the model has 4 patches (allowed: 4 or 7 values");
-    assert_refused(pl_controller_parse(s, "pd-strain-rate:1,2,3,4,5", &c, &e), PL_E_INVALID, "5 values, the model has 4 patches");
-    assert_refused(pl_controller_parse(s, "state-feedback:", &c, &e), PL_E_INVALID, "state-feedback:: FILE is missing (allowed: state-feedback:FILE with .mat, .csv, .json)");
-    assert_refused(pl_controller_parse(s, "state-feedback:K.txt", &c, &e), PL_E_INVALID, "state-feedback:K.txt: unknown file type '.txt' (allowed: .mat, .csv, .json)");
-    assert_refused(pl_controller_parse(s, "lti:c.csv", &c, &e), PL_E_INVALID, "lti:c.csv: unknown file type '.csv' (allowed: .mat, .json)");
+    assert_refused(pl_controller_parse(s, "pd-strain-rate:1,2,3,4,5", &c, &e), PL_E_INVALID,
+                   "5 values, the model has 4 patches");
+    assert_refused(pl_controller_parse(s, "state-feedback:", &c, &e), PL_E_INVALID,
+                   "state-feedback:: FILE is missing (allowed: state-feedback:FILE with .mat, .csv, .json)");
+    assert_refused(pl_controller_parse(s, "state-feedback:K.txt", &c, &e), PL_E_INVALID,
+                   "state-feedback:K.txt: unknown file type '.txt' (allowed: .mat, .csv, .json)");
+    assert_refused(pl_controller_parse(s, "lti:c.csv", &c, &e), PL_E_INVALID,
+                   "lti:c.csv: unknown file type '.csv' (allowed: .mat, .json)");
     assert_refused(pl_controller_parse(s, "lti:dir.d/c", &c, &e), PL_E_INVALID, "unknown file type ''");
     assert_null(c);
     pl_system_free(s);
@@ -760,13 +830,14 @@ static void bad_specs(void **state)
     pl_params_default(&p);
     p.n_patches = 0;
     s = pl_test_build(&p, PL_MODEL_AMM, 2);
-    assert_refused(pl_controller_parse(s, "pd-strain-rate:1,2,3,4", &c, &e), PL_E_INVALID, "the model has no piezo patches");
+    assert_refused(pl_controller_parse(s, "pd-strain-rate:1,2,3,4", &c, &e), PL_E_INVALID,
+                   "the model has no piezo patches");
     pl_system_free(s);
 }
 
 /* Writes text to name in the temporary folder, parses kind:path, expects a refusal. */
-static void refuse_file(const pl_system *s, const char *kind, const char *name, const char *text, pl_status status,
-                        const char *part)
+static void refuse_file(const pl_system *s, const char *kind, const char *name, const char *text,
+                        pl_status status, const char *part)
 {
     char path[320], spec[400], want[700];
     tmp_path(name, path, sizeof path);
@@ -777,7 +848,8 @@ static void refuse_file(const pl_system *s, const char *kind, const char *name, 
     pl_error e = {0};
     pl_status st = pl_controller_parse(s, spec, &c, &e);
     if (st != status || !strstr(e.message, want) || strchr(e.message, '\n') || c)
-        fail_msg("%s: status %d (want %d), message '%s' (want '%s')", name, (int)st, (int)status, e.message, want);
+        fail_msg("%s: status %d (want %d), message '%s' (want '%s')", name, (int)st, (int)status, e.message,
+                 want);
 }
 
 static void bad_gain_files(void **state)
@@ -799,67 +871,100 @@ static void bad_gain_files(void **state)
     refuse_file(s, SF, "empty.csv", "", PL_E_INVALID, ": empty file (allowed: a header input,<state names>");
     refuse_file(s, SF, "blank.csv", " \n\r\n", PL_E_INVALID, ": empty file");
     refuse_file(s, SF, "comments.csv", "# nothing\n", PL_E_INVALID, ": no rows of gains");
-    refuse_file(s, SF, "word.csv", "1,abc,3,4\n", PL_E_INVALID, ":1: gain 2 = 'abc': not a finite number (allowed: finite numbers)");
-    refuse_file(s, SF, "nan.csv", "1,2,3,4\n1,nan,3,4\n", PL_E_INVALID, ":2: gain 2 = 'nan': not a finite number");
+    refuse_file(s, SF, "word.csv", "1,abc,3,4\n", PL_E_INVALID,
+                ":1: gain 2 = 'abc': not a finite number (allowed: finite numbers)");
+    refuse_file(s, SF, "nan.csv", "1,2,3,4\n1,nan,3,4\n", PL_E_INVALID,
+                ":2: gain 2 = 'nan': not a finite number");
     refuse_file(s, SF, "inf.csv", "1,2,3,-inf\n", PL_E_INVALID, ":1: gain 4 = '-inf': not a finite number");
-    refuse_file(s, SF, "huge.csv", "1,2,3,1e999\n", PL_E_INVALID, ":1: gain 4 = '1e999': not a finite number");
+    refuse_file(s, SF, "huge.csv", "1,2,3,1e999\n", PL_E_INVALID,
+                ":1: gain 4 = '1e999': not a finite number");
     refuse_file(s, SF, "emptycell.csv", "1,,3,4\n", PL_E_INVALID, ":1: gain 2 = '': not a finite number");
-    refuse_file(s, SF, "ragged.csv", "1,2,3,4\n1,2,3\n", PL_E_INVALID, ":2: 3 gains, the first row has 4 (allowed: rows of equal length)");
-    refuse_file(s, SF, "rows5.csv", rows6, PL_E_INVALID,
-                ": K is 5 x 4, the model needs ninputs x 2 ndof = 6 x 4 (inputs tau .. F_tip, states theta .. q1_dot)");
-    refuse_file(s, SF, "cols3.csv", "1,2,3\n1,2,3\n1,2,3\n1,2,3\n1,2,3\n1,2,3\n", PL_E_INVALID, ": K is 6 x 3, the model needs");
-    refuse_file(s, SF, "header.csv", "theta,q1\n", PL_E_INVALID, ":1: 'theta': neither a number nor the header's 'input'");
-    refuse_file(s, SF, "onlyheader.csv", "input,theta,q1,theta_dot,q1_dot\n", PL_E_INVALID, ": no rows of gains");
-    refuse_file(s, SF, "noname.csv", "input,theta,q1,theta_dot,q1_dot\n1,2,3,4\n", PL_E_INVALID, ":2: '1': not an input name");
-    refuse_file(s, SF, "headergap.csv", "input,theta,,theta_dot,q1_dot\n", PL_E_INVALID, ":1: state name 2 is empty");
+    refuse_file(s, SF, "ragged.csv", "1,2,3,4\n1,2,3\n", PL_E_INVALID,
+                ":2: 3 gains, the first row has 4 (allowed: rows of equal length)");
+    refuse_file(
+        s, SF, "rows5.csv", rows6, PL_E_INVALID,
+        ": K is 5 x 4, the model needs ninputs x 2 ndof = 6 x 4 (inputs tau .. F_tip, states theta .. q1_dot)");
+    refuse_file(s, SF, "cols3.csv", "1,2,3\n1,2,3\n1,2,3\n1,2,3\n1,2,3\n1,2,3\n", PL_E_INVALID,
+                ": K is 6 x 3, the model needs");
+    refuse_file(s, SF, "header.csv", "theta,q1\n", PL_E_INVALID,
+                ":1: 'theta': neither a number nor the header's 'input'");
+    refuse_file(s, SF, "onlyheader.csv", "input,theta,q1,theta_dot,q1_dot\n", PL_E_INVALID,
+                ": no rows of gains");
+    refuse_file(s, SF, "noname.csv", "input,theta,q1,theta_dot,q1_dot\n1,2,3,4\n", PL_E_INVALID,
+                ":2: '1': not an input name");
+    refuse_file(s, SF, "headergap.csv", "input,theta,,theta_dot,q1_dot\n", PL_E_INVALID,
+                ":1: state name 2 is empty");
     refuse_file(s, SF, "namedshort.csv", "input,theta,q1,theta_dot,q1_dot\ntau,1,2,3\n", PL_E_INVALID,
                 ":2: 3 gains, the header names 4");
-    const char *names_ok = "input,theta,q1,theta_dot,q1_dot\ntau,1,2,3,4\nV1,0,0,0,0\nV2,0,0,0,0\nV3,0,0,0,0\nV4,0,0,0,0\nF_tip,0,0,0,0\n";
+    const char *names_ok =
+        "input,theta,q1,theta_dot,q1_dot\ntau,1,2,3,4\nV1,0,0,0,0\nV2,0,0,0,0\nV3,0,0,0,0\nV4,0,0,0,0\nF_tip,0,0,0,0\n";
     snprintf(buf, sizeof buf, "%s", names_ok);
     *strstr(buf, "q1_dot") = 'x'; /* "x1_dot" */
-    refuse_file(s, SF, "badstate.csv", buf, PL_E_INVALID,
-                ": state 4 is 'x1_dot' in the file but 'q1_dot' in the model (allowed: the order of piezolink export's state_names)");
+    refuse_file(
+        s, SF, "badstate.csv", buf, PL_E_INVALID,
+        ": state 4 is 'x1_dot' in the file but 'q1_dot' in the model (allowed: the order of piezolink export's state_names)");
     snprintf(buf, sizeof buf, "%s", names_ok);
     memcpy(strstr(buf, "V3"), "V9", 2);
-    refuse_file(s, SF, "badinput.csv", buf, PL_E_INVALID, ": input 4 is 'V9' in the file but 'V3' in the model");
-    refuse_file(s, SF, "fewstates.csv", "input,theta,q1,theta_dot\ntau,1,2,3\n", PL_E_INVALID, ": K is 1 x 3, the model needs");
+    refuse_file(s, SF, "badinput.csv", buf, PL_E_INVALID,
+                ": input 4 is 'V9' in the file but 'V3' in the model");
+    refuse_file(s, SF, "fewstates.csv", "input,theta,q1,theta_dot\ntau,1,2,3\n", PL_E_INVALID,
+                ": K is 1 x 3, the model needs");
     /* JSON */
-    refuse_file(s, SF, "empty.json", "", PL_E_INVALID, ": empty file (allowed: a JSON object with K, state_names, input_names)");
+    refuse_file(s, SF, "empty.json", "", PL_E_INVALID,
+                ": empty file (allowed: a JSON object with K, state_names, input_names)");
     refuse_file(s, SF, "broken.json", "{\"K\": [[1, 2], [3, }", PL_E_INVALID, ": not valid JSON at byte");
-    refuse_file(s, SF, "trailing.json", "{\"K\": [[1]]} x", PL_E_INVALID, ": text after the JSON object at byte 12");
+    refuse_file(s, SF, "trailing.json", "{\"K\": [[1]]} x", PL_E_INVALID,
+                ": text after the JSON object at byte 12");
     refuse_file(s, SF, "array.json", "[[1, 2]]", PL_E_INVALID, ": not a JSON object");
-    refuse_file(s, SF, "noK.json", "{\"state_names\": [\"theta\"]}", PL_E_INVALID, ": variable K is missing (allowed: K, state_names, input_names)");
-    refuse_file(s, SF, "unknown.json", "{\"K\": [[1]], \"Q\": 1}", PL_E_INVALID, ": unknown variable 'Q' (allowed: K, state_names, input_names)");
+    refuse_file(s, SF, "noK.json", "{\"state_names\": [\"theta\"]}", PL_E_INVALID,
+                ": variable K is missing (allowed: K, state_names, input_names)");
+    refuse_file(s, SF, "unknown.json", "{\"K\": [[1]], \"Q\": 1}", PL_E_INVALID,
+                ": unknown variable 'Q' (allowed: K, state_names, input_names)");
     refuse_file(s, SF, "twice.json", "{\"K\": [[1]], \"K\": [[2]]}", PL_E_INVALID, ": K is given twice");
-    refuse_file(s, SF, "string.json", "{\"K\": [[1, \"2\"]]}", PL_E_INVALID, ": K(1,2) is not a number (allowed: finite numbers)");
+    refuse_file(s, SF, "string.json", "{\"K\": [[1, \"2\"]]}", PL_E_INVALID,
+                ": K(1,2) is not a number (allowed: finite numbers)");
     refuse_file(s, SF, "null.json", "{\"K\": [[1], [null]]}", PL_E_INVALID, ": K(2,1) is not a number");
-    refuse_file(s, SF, "ragged.json", "{\"K\": [[1, 2], [3]]}", PL_E_INVALID, ": K row 2 has 1 values, row 1 has 2 (allowed: rows of equal length)");
+    refuse_file(s, SF, "ragged.json", "{\"K\": [[1, 2], [3]]}", PL_E_INVALID,
+                ": K row 2 has 1 values, row 1 has 2 (allowed: rows of equal length)");
     refuse_file(s, SF, "mixed.json", "{\"K\": [[1, 2], 3]}", PL_E_INVALID, ": K row 2 is not an array");
-    refuse_file(s, SF, "huge.json", "{\"K\": [[1, 1e999]]}", PL_E_INVALID, ": K(1,2) = inf: not finite (allowed: finite numbers)");
-    refuse_file(s, SF, "names.json", "{\"K\": [\"a\"]}", PL_E_INVALID, ": K holds names (allowed: a matrix of numbers)");
-    refuse_file(s, SF, "object.json", "{\"K\": {\"a\": 1}}", PL_E_INVALID, ": K is neither a matrix nor a list of names");
-    refuse_file(s, SF, "size.json", "{\"K\": [[1, 2, 3, 4]]}", PL_E_INVALID, ": K is 1 x 4, the model needs ninputs x 2 ndof = 6 x 4");
+    refuse_file(s, SF, "huge.json", "{\"K\": [[1, 1e999]]}", PL_E_INVALID,
+                ": K(1,2) = inf: not finite (allowed: finite numbers)");
+    refuse_file(s, SF, "names.json", "{\"K\": [\"a\"]}", PL_E_INVALID,
+                ": K holds names (allowed: a matrix of numbers)");
+    refuse_file(s, SF, "object.json", "{\"K\": {\"a\": 1}}", PL_E_INVALID,
+                ": K is neither a matrix nor a list of names");
+    refuse_file(s, SF, "size.json", "{\"K\": [[1, 2, 3, 4]]}", PL_E_INVALID,
+                ": K is 1 x 4, the model needs ninputs x 2 ndof = 6 x 4");
     const char *kjson = "{\"K\": [[1,2,3,4],[0,0,0,0],[0,0,0,0],[0,0,0,0],[0,0,0,0],[0,0,0,0]], ";
     snprintf(buf, sizeof buf, "%s\"state_names\": [\"theta\", \"q1\", \"theta_dot\"]}", kjson);
-    refuse_file(s, SF, "fewnames.json", buf, PL_E_INVALID, ": 3 state names, the model has 4 states (theta .. q1_dot, as in piezolink export's state_names)");
-    snprintf(buf, sizeof buf, "%s\"input_names\": [\"tau\", \"V1\", \"V2\", \"V3\", \"V4\", \"Ftip\"]}", kjson);
-    refuse_file(s, SF, "badinput.json", buf, PL_E_INVALID, ": input 6 is 'Ftip' in the file but 'F_tip' in the model");
+    refuse_file(
+        s, SF, "fewnames.json", buf, PL_E_INVALID,
+        ": 3 state names, the model has 4 states (theta .. q1_dot, as in piezolink export's state_names)");
+    snprintf(buf, sizeof buf, "%s\"input_names\": [\"tau\", \"V1\", \"V2\", \"V3\", \"V4\", \"Ftip\"]}",
+             kjson);
+    refuse_file(s, SF, "badinput.json", buf, PL_E_INVALID,
+                ": input 6 is 'Ftip' in the file but 'F_tip' in the model");
     snprintf(buf, sizeof buf, "%s\"input_names\": [1, 2]}", kjson);
-    refuse_file(s, SF, "numnames.json", buf, PL_E_INVALID, ": input_names holds numbers (allowed: a list of names)");
+    refuse_file(s, SF, "numnames.json", buf, PL_E_INVALID,
+                ": input_names holds numbers (allowed: a list of names)");
     snprintf(buf, sizeof buf, "%s\"state_names\": [\"theta\", 2]}", kjson);
     refuse_file(s, SF, "mixednames.json", buf, PL_E_INVALID, ": state_names(2) is not a string");
     snprintf(buf, sizeof buf, "%s\"state_names\": [\"a_name_much_longer_than_any_state\"]}", kjson);
-    refuse_file(s, SF, "longname.json", buf, PL_E_INVALID, ": state_names(1) = 'a_name_much_longer_than_any_state': longer than 23 characters");
+    refuse_file(s, SF, "longname.json", buf, PL_E_INVALID,
+                ": state_names(1) = 'a_name_much_longer_than_any_state': longer than 23 characters");
     /* in memory */
     double K[24] = {0};
     K[5] = NAN;
     pl_controller *c = NULL;
     pl_error e = {0};
-    assert_refused(pl_controller_state_feedback(s, K, &c, &e), PL_E_INVALID, "state-feedback: K(6,1) = nan: not finite (allowed: finite numbers)");
+    assert_refused(pl_controller_state_feedback(s, K, &c, &e), PL_E_INVALID,
+                   "state-feedback: K(6,1) = nan: not finite (allowed: finite numbers)");
     K[5] = 0.0;
     K[23] = INFINITY;
-    assert_refused(pl_controller_state_feedback(s, K, &c, &e), PL_E_INVALID, "state-feedback: K(6,4) = inf: not finite");
-    assert_refused(pl_controller_state_feedback(s, NULL, &c, &e), PL_E_INVALID, "state feedback: the system, K or out is missing");
+    assert_refused(pl_controller_state_feedback(s, K, &c, &e), PL_E_INVALID,
+                   "state-feedback: K(6,4) = inf: not finite");
+    assert_refused(pl_controller_state_feedback(s, NULL, &c, &e), PL_E_INVALID,
+                   "state feedback: the system, K or out is missing");
     assert_null(c);
     pl_system_free(s);
 }
@@ -871,20 +976,25 @@ static void bad_mat_files(void **state)
     const char *SF = "state-feedback";
     char path[320];
     double K[24] = {1, 2, 3};
-    refuse_file(s, SF, "empty.mat", "", PL_E_INVALID, ": empty file (allowed: a MAT file with K, state_names, input_names)");
-    refuse_file(s, SF, "text.mat", "this is not a MAT file at all, only some text", PL_E_INVALID, ": not a MAT file (allowed: a MAT file, v5, v7 or v7.3");
+    refuse_file(s, SF, "empty.mat", "", PL_E_INVALID,
+                ": empty file (allowed: a MAT file with K, state_names, input_names)");
+    refuse_file(s, SF, "text.mat", "this is not a MAT file at all, only some text", PL_E_INVALID,
+                ": not a MAT file (allowed: a MAT file, v5, v7 or v7.3");
     mat_t *m = Mat_CreateVer(tmp_path("noK.mat", path, sizeof path), NULL, MAT_FT_MAT5);
     mat_double(m, "Kx", 6, 4, K);
     Mat_Close(m);
-    refuse_file(s, SF, "noK.mat", NULL, PL_E_INVALID, ": variable K is missing (allowed: K, state_names, input_names)");
+    refuse_file(s, SF, "noK.mat", NULL, PL_E_INVALID,
+                ": variable K is missing (allowed: K, state_names, input_names)");
     m = Mat_CreateVer(tmp_path("case.mat", path, sizeof path), NULL, MAT_FT_MAT5);
     mat_double(m, "k", 6, 4, K);
     Mat_Close(m);
-    refuse_file(s, SF, "case.mat", NULL, PL_E_INVALID, ": variable 'k': names are case-sensitive (allowed: K, state_names, input_names)");
+    refuse_file(s, SF, "case.mat", NULL, PL_E_INVALID,
+                ": variable 'k': names are case-sensitive (allowed: K, state_names, input_names)");
     m = Mat_CreateVer(tmp_path("size.mat", path, sizeof path), NULL, MAT_FT_MAT5);
     mat_double(m, "K", 4, 6, K);
     Mat_Close(m);
-    refuse_file(s, SF, "size.mat", NULL, PL_E_INVALID, ": K is 4 x 6, the model needs ninputs x 2 ndof = 6 x 4");
+    refuse_file(s, SF, "size.mat", NULL, PL_E_INVALID,
+                ": K is 4 x 6, the model needs ninputs x 2 ndof = 6 x 4");
     K[7] = NAN;
     m = Mat_CreateVer(tmp_path("nan.mat", path, sizeof path), NULL, MAT_FT_MAT5);
     mat_double(m, "K", 6, 4, K);
@@ -903,13 +1013,15 @@ static void bad_mat_files(void **state)
     Mat_VarWrite(m, v, MAT_COMPRESSION_NONE);
     Mat_VarFree(v);
     Mat_Close(m);
-    refuse_file(s, SF, "int.mat", NULL, PL_E_INVALID, ": K is not a real double matrix (allowed: a real double matrix)");
+    refuse_file(s, SF, "int.mat", NULL, PL_E_INVALID,
+                ": K is not a real double matrix (allowed: a real double matrix)");
     m = Mat_CreateVer(tmp_path("names.mat", path, sizeof path), NULL, MAT_FT_MAT5);
     mat_double(m, "K", 6, 4, K);
     const char *sn[4] = {"theta", "q1", "theta_dot", "q2_dot"};
     mat_cell(m, "state_names", 4, sn);
     Mat_Close(m);
-    refuse_file(s, SF, "names.mat", NULL, PL_E_INVALID, ": state 4 is 'q2_dot' in the file but 'q1_dot' in the model");
+    refuse_file(s, SF, "names.mat", NULL, PL_E_INVALID,
+                ": state 4 is 'q2_dot' in the file but 'q1_dot' in the model");
     pl_system_free(s);
 }
 
@@ -920,36 +1032,59 @@ static void bad_lti_files(void **state)
     const char *L = "lti";
     const char *io = "\"inputs\": [\"theta\"], \"outputs\": [\"tau\"]";
     char buf[600];
-    refuse_file(s, L, "empty.json", "", PL_E_INVALID, ": empty file (allowed: a JSON object with Ac, Bc, Cc, Dc, Ts, inputs, outputs, state_names)");
-    refuse_file(s, L, "noDc.json", "{\"inputs\": [\"theta\"], \"outputs\": [\"tau\"]}", PL_E_INVALID, ": variable Dc is missing");
-    refuse_file(s, L, "noin.json", "{\"Dc\": [[1]], \"outputs\": [\"tau\"]}", PL_E_INVALID, ": variable inputs is missing");
-    refuse_file(s, L, "noout.json", "{\"Dc\": [[1]], \"inputs\": [\"theta\"]}", PL_E_INVALID, ": variable outputs is missing");
-    refuse_file(s, L, "emptyout.json", "{\"Dc\": [], \"inputs\": [\"theta\"], \"outputs\": []}", PL_E_INVALID, ": outputs is empty");
+    refuse_file(
+        s, L, "empty.json", "", PL_E_INVALID,
+        ": empty file (allowed: a JSON object with Ac, Bc, Cc, Dc, Ts, inputs, outputs, state_names)");
+    refuse_file(s, L, "noDc.json", "{\"inputs\": [\"theta\"], \"outputs\": [\"tau\"]}", PL_E_INVALID,
+                ": variable Dc is missing");
+    refuse_file(s, L, "noin.json", "{\"Dc\": [[1]], \"outputs\": [\"tau\"]}", PL_E_INVALID,
+                ": variable inputs is missing");
+    refuse_file(s, L, "noout.json", "{\"Dc\": [[1]], \"inputs\": [\"theta\"]}", PL_E_INVALID,
+                ": variable outputs is missing");
+    refuse_file(s, L, "emptyout.json", "{\"Dc\": [], \"inputs\": [\"theta\"], \"outputs\": []}", PL_E_INVALID,
+                ": outputs is empty");
     snprintf(buf, sizeof buf, "{\"Ac\": [[1, 2]], \"Dc\": [[1]], %s}", io);
     refuse_file(s, L, "nonsquare.json", buf, PL_E_INVALID, ": Ac is 1 x 2 (allowed: a square matrix)");
     snprintf(buf, sizeof buf, "{\"Ac\": [[1]], \"Bc\": [[1, 2]], \"Cc\": [[1]], \"Dc\": [[1]], %s}", io);
-    refuse_file(s, L, "Bc.json", buf, PL_E_INVALID, ": Bc is 1 x 2, expected nc x nm (nc from Ac, nm inputs) = 1 x 1");
+    refuse_file(s, L, "Bc.json", buf, PL_E_INVALID,
+                ": Bc is 1 x 2, expected nc x nm (nc from Ac, nm inputs) = 1 x 1");
     snprintf(buf, sizeof buf, "{\"Ac\": [[1]], \"Bc\": [[1]], \"Dc\": [[1]], %s}", io);
     refuse_file(s, L, "noCc.json", buf, PL_E_INVALID, ": variable Cc is missing");
     snprintf(buf, sizeof buf, "{\"Dc\": [[1, 2]], %s}", io);
-    refuse_file(s, L, "Dc.json", buf, PL_E_INVALID, ": Dc is 1 x 2, expected nd x nm (nd outputs, nm inputs) = 1 x 1");
+    refuse_file(s, L, "Dc.json", buf, PL_E_INVALID,
+                ": Dc is 1 x 2, expected nd x nm (nd outputs, nm inputs) = 1 x 1");
     snprintf(buf, sizeof buf, "{\"Dc\": [[1]], \"Ts\": -1, %s}", io);
-    refuse_file(s, L, "Ts.json", buf, PL_E_INVALID, ": Ts = -1 (allowed: 0 for a continuous controller, > 0 s for a discrete one)");
+    refuse_file(s, L, "Ts.json", buf, PL_E_INVALID,
+                ": Ts = -1 (allowed: 0 for a continuous controller, > 0 s for a discrete one)");
     snprintf(buf, sizeof buf, "{\"Dc\": [[1]], \"Ts\": [1, 2], %s}", io);
     refuse_file(s, L, "Ts2.json", buf, PL_E_INVALID, ": Ts is not one number");
     snprintf(buf, sizeof buf, "{\"Dc\": [[1]], \"ts\": 0.1, %s}", io);
-    refuse_file(s, L, "tscase.json", buf, PL_E_INVALID, ": unknown variable 'ts' (allowed: Ac, Bc, Cc, Dc, Ts, inputs, outputs, state_names)");
-    refuse_file(s, L, "badin.json", "{\"Dc\": [[1]], \"inputs\": [\"omega\"], \"outputs\": [\"tau\"]}", PL_E_INVALID,
-                ": inputs(1) = 'omega': not an output or a state of the model (allowed: theta, tip, strain, an output + _dot, or a state theta .. q2_dot)");
-    refuse_file(s, L, "badout.json", "{\"Dc\": [[1]], \"inputs\": [\"theta\"], \"outputs\": [\"V5\"]}", PL_E_INVALID,
+    refuse_file(s, L, "tscase.json", buf, PL_E_INVALID,
+                ": unknown variable 'ts' (allowed: Ac, Bc, Cc, Dc, Ts, inputs, outputs, state_names)");
+    refuse_file(
+        s, L, "badin.json", "{\"Dc\": [[1]], \"inputs\": [\"omega\"], \"outputs\": [\"tau\"]}", PL_E_INVALID,
+        ": inputs(1) = 'omega': not an output or a state of the model (allowed: theta, tip, strain, an output + _dot, or a state theta .. q2_dot)");
+    refuse_file(s, L, "badout.json", "{\"Dc\": [[1]], \"inputs\": [\"theta\"], \"outputs\": [\"V5\"]}",
+                PL_E_INVALID,
                 ": outputs(1) = 'V5': not an input of the model (allowed: tau, V1, V2, V3, V4, F_tip)");
-    refuse_file(s, L, "twice.json", "{\"Dc\": [[1], [2]], \"inputs\": [\"theta\"], \"outputs\": [\"tau\", \"tau\"]}", PL_E_INVALID,
-                ": outputs(2) = 'tau' drives the same input as outputs(1) (allowed: each input once)");
-    snprintf(buf, sizeof buf, "{\"Ac\": [[1]], \"Bc\": [[1]], \"Cc\": [[1]], \"Dc\": [[1]], \"state_names\": [\"a,b\"], %s}", io);
-    refuse_file(s, L, "statename.json", buf, PL_E_INVALID, ": state_names(1) = 'a,b' (allowed: 1 to 15 letters, digits, '_' or '.')");
-    snprintf(buf, sizeof buf, "{\"Ac\": [[1, 0], [0, 1]], \"Bc\": [[1], [1]], \"Cc\": [[1, 1]], \"Dc\": [[1]], \"state_names\": [\"x\", \"x\"], %s}", io);
-    refuse_file(s, L, "samename.json", buf, PL_E_INVALID, ": state_names(2) = 'x' repeats state_names(1) (allowed: distinct names)");
-    snprintf(buf, sizeof buf, "{\"Ac\": [[1]], \"Bc\": [[1]], \"Cc\": [[1]], \"Dc\": [[1]], \"state_names\": [\"x\", \"y\"], %s}", io);
+    refuse_file(
+        s, L, "twice.json", "{\"Dc\": [[1], [2]], \"inputs\": [\"theta\"], \"outputs\": [\"tau\", \"tau\"]}",
+        PL_E_INVALID, ": outputs(2) = 'tau' drives the same input as outputs(1) (allowed: each input once)");
+    snprintf(buf, sizeof buf,
+             "{\"Ac\": [[1]], \"Bc\": [[1]], \"Cc\": [[1]], \"Dc\": [[1]], \"state_names\": [\"a,b\"], %s}",
+             io);
+    refuse_file(s, L, "statename.json", buf, PL_E_INVALID,
+                ": state_names(1) = 'a,b' (allowed: 1 to 15 letters, digits, '_' or '.')");
+    snprintf(
+        buf, sizeof buf,
+        "{\"Ac\": [[1, 0], [0, 1]], \"Bc\": [[1], [1]], \"Cc\": [[1, 1]], \"Dc\": [[1]], \"state_names\": [\"x\", \"x\"], %s}",
+        io);
+    refuse_file(s, L, "samename.json", buf, PL_E_INVALID,
+                ": state_names(2) = 'x' repeats state_names(1) (allowed: distinct names)");
+    snprintf(
+        buf, sizeof buf,
+        "{\"Ac\": [[1]], \"Bc\": [[1]], \"Cc\": [[1]], \"Dc\": [[1]], \"state_names\": [\"x\", \"y\"], %s}",
+        io);
     refuse_file(s, L, "countnames.json", buf, PL_E_INVALID, ": 2 state_names for 1 states");
     snprintf(buf, sizeof buf, "{\"Ac\": [[1e999]], \"Bc\": [[1]], \"Cc\": [[1]], \"Dc\": [[1]], %s}", io);
     refuse_file(s, L, "inf.json", buf, PL_E_INVALID, ": Ac(1,1) = inf: not finite");
@@ -975,11 +1110,13 @@ static void bad_lti_files(void **state)
     pl_controller *c = NULL;
     pl_error e = {0};
     double D = 1.0;
-    assert_refused(pl_controller_lti(s, 0, 1, 0, NULL, NULL, NULL, &D, 0.0, in, out, NULL, &c, &e), PL_E_INVALID,
+    assert_refused(pl_controller_lti(s, 0, 1, 0, NULL, NULL, NULL, &D, 0.0, in, out, NULL, &c, &e),
+                   PL_E_INVALID,
                    "lti: nc = 0, nm = 1, nd = 0 (allowed: nc >= 0, nm >= 0, nd >= 1 driven input)");
-    assert_refused(pl_controller_lti(s, 1, 1, 1, NULL, NULL, NULL, &D, 0.0, in, out, NULL, &c, &e), PL_E_INVALID,
-                   "lti: a matrix or a list of names is missing");
-    assert_refused(pl_controller_lti(s, 0, 1, 1, NULL, NULL, NULL, &D, NAN, in, out, NULL, &c, &e), PL_E_INVALID, "lti: Ts = nan");
+    assert_refused(pl_controller_lti(s, 1, 1, 1, NULL, NULL, NULL, &D, 0.0, in, out, NULL, &c, &e),
+                   PL_E_INVALID, "lti: a matrix or a list of names is missing");
+    assert_refused(pl_controller_lti(s, 0, 1, 1, NULL, NULL, NULL, &D, NAN, in, out, NULL, &c, &e),
+                   PL_E_INVALID, "lti: Ts = nan");
     assert_null(c);
     pl_system_free(s);
 }
@@ -1038,16 +1175,20 @@ static void allocation_failures(void **state)
             pl_set_allocator(count_alloc, count_free, &cnt);
             pl_controller *c = (pl_controller *)&c;
             pl_error e = {0};
-            pl_status st = k < 6 ? pl_controller_parse(s, specs[k], &c, &e) : pl_controller_state_feedback(s, K, &c, &e);
+            pl_status st =
+                k < 6 ? pl_controller_parse(s, specs[k], &c, &e) : pl_controller_state_feedback(s, K, &c, &e);
             pl_controller_free(st ? NULL : c);
             pl_set_allocator(NULL, NULL, NULL);
-            if (cnt.live != 0) fail_msg("%s, allocation %ld failing: %ld allocations not freed", specs[k], fail, cnt.live);
+            if (cnt.live != 0)
+                fail_msg("%s, allocation %ld failing: %ld allocations not freed", specs[k], fail, cnt.live);
             if (st == PL_OK) {
-                assert_true(fail > cnt.calls && fail > 2); /* every allocation was tried, and there were some */
+                assert_true(fail > cnt.calls &&
+                            fail > 2); /* every allocation was tried, and there were some */
                 break;
             }
             if (st != PL_E_NOMEM || c != NULL || !e.message[0])
-                fail_msg("%s, allocation %ld failing: status %d, message '%s'", specs[k], fail, (int)st, e.message);
+                fail_msg("%s, allocation %ld failing: status %d, message '%s'", specs[k], fail, (int)st,
+                         e.message);
         }
     }
     free(K);

@@ -19,8 +19,7 @@ void pl_controller_free(pl_controller *c)
     pl_free(c);
 }
 
-pl_controller *pl_ctl_new(const pl_system *s, int nm, int nc, int nd, int full_state,
-                          pl_error *err)
+pl_controller *pl_ctl_new(const pl_system *s, int nm, int nc, int nd, int full_state, pl_error *err)
 {
     pl_controller *c = pl_calloc(1, sizeof *c);
     if (!c) {
@@ -82,8 +81,10 @@ void pl_ctl_finish(pl_controller *c)
 
 static const char *ref_text(const pl_reference *r, char *buf, size_t len)
 {
-    if (r->kind == PL_REF_CYCLOID) snprintf(buf, len, "cycloid:%.17g,%.17g,%.17g", r->angle, r->duration, r->t0);
-    else snprintf(buf, len, "step:%.17g,%.17g", r->angle, r->t0);
+    if (r->kind == PL_REF_CYCLOID)
+        snprintf(buf, len, "cycloid:%.17g,%.17g,%.17g", r->angle, r->duration, r->t0);
+    else
+        snprintf(buf, len, "step:%.17g,%.17g", r->angle, r->t0);
     return buf;
 }
 
@@ -96,19 +97,24 @@ pl_status pl_controller_set_reference(pl_controller *c, const pl_reference *r, p
     }
     char t[160];
     if (r->kind != PL_REF_STEP && r->kind != PL_REF_CYCLOID)
-        return pl_fail(err, PL_E_INVALID, "reference kind = %d: unknown (allowed: none, step, cycloid)", (int)r->kind);
+        return pl_fail(err, PL_E_INVALID, "reference kind = %d: unknown (allowed: none, step, cycloid)",
+                       (int)r->kind);
     if (!isfinite(r->angle) || !isfinite(r->t0) || !(r->t0 >= 0.0))
-        return pl_fail(err, PL_E_INVALID, "reference %s: angle and t0 must be finite, t0 >= 0", ref_text(r, t, sizeof t));
-    if (r->kind == PL_REF_CYCLOID && !(isfinite(r->duration) && r->duration > 0.0))
-        return pl_fail(err, PL_E_INVALID, "reference %s: the duration must be finite and > 0 s", ref_text(r, t, sizeof t));
-    if (!c->R)
-        return pl_fail(err, PL_E_INVALID,
-                       "reference %s: the controller measures neither theta nor theta_dot (allowed: a controller that does)",
+        return pl_fail(err, PL_E_INVALID, "reference %s: angle and t0 must be finite, t0 >= 0",
                        ref_text(r, t, sizeof t));
+    if (r->kind == PL_REF_CYCLOID && !(isfinite(r->duration) && r->duration > 0.0))
+        return pl_fail(err, PL_E_INVALID, "reference %s: the duration must be finite and > 0 s",
+                       ref_text(r, t, sizeof t));
+    if (!c->R)
+        return pl_fail(
+            err, PL_E_INVALID,
+            "reference %s: the controller measures neither theta nor theta_dot (allowed: a controller that does)",
+            ref_text(r, t, sizeof t));
     if (c->ref_final && r->angle != c->ref0.angle)
-        return pl_fail(err, PL_E_INVALID,
-                       "reference %s ends at %.17g rad but the controller's THETA_REF is %.17g rad (allowed: the same final angle)",
-                       ref_text(r, t, sizeof t), r->angle, c->ref0.angle);
+        return pl_fail(
+            err, PL_E_INVALID,
+            "reference %s ends at %.17g rad but the controller's THETA_REF is %.17g rad (allowed: the same final angle)",
+            ref_text(r, t, sizeof t), r->angle, c->ref0.angle);
     c->ref = *r;
     return PL_OK;
 }

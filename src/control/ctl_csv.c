@@ -111,18 +111,23 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
                 while (!st && next_field(&p, end, &more, &f)) {
                     field++;
                     if (f.n == 0 || f.n >= PL_CTL_NAME)
-                        st = pl_fail(err, PL_E_INVALID, "%s:%d: state name %d %s (allowed: the model's state names)", fq,
-                                     line, field, f.n ? "is too long" : "is empty");
+                        st = pl_fail(err, PL_E_INVALID,
+                                     "%s:%d: state name %d %s (allowed: the model's state names)", fq, line,
+                                     field, f.n ? "is too long" : "is empty");
                     else if (!push_name(&states, &nstates, &cap_states, f.p, f.n))
                         st = pl_fail(err, PL_E_NOMEM, "%s:%d: out of memory", fq, line);
                 }
                 if (!st && nstates == 0)
-                    st = pl_fail(err, PL_E_INVALID, "%s:%d: the header names no state (allowed: " GAIN_CSV_ALLOWED ")", fq, line);
+                    st =
+                        pl_fail(err, PL_E_INVALID,
+                                "%s:%d: the header names no state (allowed: " GAIN_CSV_ALLOWED ")", fq, line);
                 cols = nstates;
                 continue;
             } else {
-                st = pl_fail(err, PL_E_INVALID, "%s:%d: '%s': neither a number nor the header's 'input' (allowed: " GAIN_CSV_ALLOWED ")",
-                             fq, line, pl_ctl_quote_n(f.p, f.n, q2));
+                st = pl_fail(
+                    err, PL_E_INVALID,
+                    "%s:%d: '%s': neither a number nor the header's 'input' (allowed: " GAIN_CSV_ALLOWED ")",
+                    fq, line, pl_ctl_quote_n(f.p, f.n, q2));
                 break;
             }
         }
@@ -130,8 +135,10 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
             next_field(&p, end, &more, &f);
             double x;
             if (f.n == 0 || f.n >= PL_CTL_NAME || pl_ctl_number(f.p, f.n, &x)) {
-                st = pl_fail(err, PL_E_INVALID, "%s:%d: '%s': not an input name (allowed: rows <input name>,<gains> after the header)",
-                             fq, line, pl_ctl_quote_n(f.p, f.n, q2));
+                st = pl_fail(
+                    err, PL_E_INVALID,
+                    "%s:%d: '%s': not an input name (allowed: rows <input name>,<gains> after the header)",
+                    fq, line, pl_ctl_quote_n(f.p, f.n, q2));
                 break;
             }
             if (!push_name(&inputs, &ninputs, &cap_inputs, f.p, f.n)) {
@@ -143,8 +150,9 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
             field++;
             double x;
             if (!pl_ctl_number(f.p, f.n, &x)) {
-                st = pl_fail(err, PL_E_INVALID, "%s:%d: gain %d = '%s': not a finite number (allowed: finite numbers)", fq,
-                             line, field, pl_ctl_quote_n(f.p, f.n, q2));
+                st = pl_fail(err, PL_E_INVALID,
+                             "%s:%d: gain %d = '%s': not a finite number (allowed: finite numbers)", fq, line,
+                             field, pl_ctl_quote_n(f.p, f.n, q2));
                 break;
             }
             if (!push(&g, x)) st = pl_fail(err, PL_E_NOMEM, "%s:%d: out of memory", fq, line);
@@ -153,8 +161,8 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
         if (st) break;
         if (cols < 0) cols = count;
         if (count != cols) {
-            st = pl_fail(err, PL_E_INVALID, "%s:%d: %d gains, %s %d (allowed: rows of equal length)", fq, line, count,
-                         header ? "the header names" : "the first row has", cols);
+            st = pl_fail(err, PL_E_INVALID, "%s:%d: %d gains, %s %d (allowed: rows of equal length)", fq,
+                         line, count, header ? "the header names" : "the first row has", cols);
             break;
         }
         rows++;
@@ -170,12 +178,14 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
         K->v = pl_dalloc((size_t)rows * (size_t)cols, err);
         if (!K->v) st = PL_E_NOMEM;
         for (int i = 0; !st && i < rows; i++) /* row-major in g, column-major in K */
-            for (int j = 0; j < cols; j++) K->v[(size_t)i + (size_t)rows * (size_t)j] = g.v[(size_t)i * (size_t)cols + (size_t)j];
+            for (int j = 0; j < cols; j++)
+                K->v[(size_t)i + (size_t)rows * (size_t)j] = g.v[(size_t)i * (size_t)cols + (size_t)j];
     }
     if (!st && header == 1) {
         pl_ctl_var *sn = pl_ctl_vars_add(out, file, "state_names", err);
         pl_ctl_var *in = sn ? pl_ctl_vars_add(out, file, "input_names", err) : NULL;
-        if (!in) st = PL_E_INVALID;
+        if (!in)
+            st = PL_E_INVALID;
         else {
             sn->kind = in->kind = PL_CTL_NAMES;
             sn->rows = nstates;

@@ -16,8 +16,8 @@ static int is_allowed(const char *const *allowed, const char *name)
 }
 
 /* The number at (i, j) (0-based) of matrix `name`: finite, else an error. */
-static pl_status number_at(const char *file, const char *name, const cJSON *x, int i, int j,
-                           double *out, pl_error *err)
+static pl_status number_at(const char *file, const char *name, const cJSON *x, int i, int j, double *out,
+                           pl_error *err)
 {
     char q[PL_CTL_QUOTE];
     if (!cJSON_IsNumber(x))
@@ -45,8 +45,10 @@ static pl_status read_names(const char *file, const cJSON *a, pl_ctl_var *v, pl_
             return pl_fail(err, PL_E_INVALID, "%s: %s(%d) is not a string (allowed: an array of names)",
                            pl_ctl_quote(file, q), v->name, i + 1);
         if (strlen(e->valuestring) >= PL_CTL_NAME)
-            return pl_fail(err, PL_E_INVALID, "%s: %s(%d) = '%s': longer than %d characters (allowed: the model's names)",
-                           pl_ctl_quote(file, q), v->name, i + 1, pl_ctl_quote(e->valuestring, q2), PL_CTL_NAME - 1);
+            return pl_fail(err, PL_E_INVALID,
+                           "%s: %s(%d) = '%s': longer than %d characters (allowed: the model's names)",
+                           pl_ctl_quote(file, q), v->name, i + 1, pl_ctl_quote(e->valuestring, q2),
+                           PL_CTL_NAME - 1);
         snprintf(v->str[i], sizeof v->str[i], "%s", e->valuestring);
     }
     return PL_OK;
@@ -74,18 +76,23 @@ static pl_status read_matrix(const char *file, const cJSON *a, pl_ctl_var *v, pl
     for (int i = 0; i < rows; i++) {
         const cJSON *row = nested ? cJSON_GetArrayItem(a, i) : a;
         if (nested && !cJSON_IsArray(row))
-            return pl_fail(err, PL_E_INVALID, "%s: %s row %d is not an array (allowed: an array of rows of numbers)",
+            return pl_fail(err, PL_E_INVALID,
+                           "%s: %s row %d is not an array (allowed: an array of rows of numbers)",
                            pl_ctl_quote(file, q), v->name, i + 1);
         int m = cJSON_GetArraySize(row);
         if (m != cols)
-            return pl_fail(err, PL_E_INVALID, "%s: %s row %d has %d values, row 1 has %d (allowed: rows of equal length)",
+            return pl_fail(err, PL_E_INVALID,
+                           "%s: %s row %d has %d values, row 1 has %d (allowed: rows of equal length)",
                            pl_ctl_quote(file, q), v->name, i + 1, m, cols);
         int j = 0;
         for (const cJSON *x = row->child; x; x = x->next, j++) {
             if (!nested && cJSON_IsArray(x))
-                return pl_fail(err, PL_E_INVALID, "%s: %s(1,%d) is an array in a row of numbers (allowed: an array of rows of numbers)",
-                               pl_ctl_quote(file, q), v->name, j + 1);
-            pl_status st = number_at(file, v->name, x, i, j, &v->v[(size_t)i + (size_t)rows * (size_t)j], err);
+                return pl_fail(
+                    err, PL_E_INVALID,
+                    "%s: %s(1,%d) is an array in a row of numbers (allowed: an array of rows of numbers)",
+                    pl_ctl_quote(file, q), v->name, j + 1);
+            pl_status st =
+                number_at(file, v->name, x, i, j, &v->v[(size_t)i + (size_t)rows * (size_t)j], err);
             if (st) return st;
         }
     }
@@ -100,14 +107,15 @@ static int is_names(const cJSON *a)
     return cJSON_IsString(first);
 }
 
-pl_status pl_ctl_json_text(const char *file, const char *text, size_t len,
-                           const char *const *allowed, pl_ctl_vars *out, pl_error *err)
+pl_status pl_ctl_json_text(const char *file, const char *text, size_t len, const char *const *allowed,
+                           pl_ctl_vars *out, pl_error *err)
 {
     char q[PL_CTL_QUOTE], q2[PL_CTL_QUOTE], list[160];
     memset(out, 0, sizeof *out);
     pl_ctl_names_list(allowed, list, sizeof list);
     if (pl_ctl_blank(text, len))
-        return pl_fail(err, PL_E_INVALID, "%s: empty file (allowed: a JSON object with %s)", pl_ctl_quote(file, q), list);
+        return pl_fail(err, PL_E_INVALID, "%s: empty file (allowed: a JSON object with %s)",
+                       pl_ctl_quote(file, q), list);
     const char *end = NULL;
     cJSON *doc = cJSON_ParseWithLengthOpts(text, len, &end, 0);
     if (!doc) {
@@ -118,10 +126,12 @@ pl_status pl_ctl_json_text(const char *file, const char *text, size_t len,
     pl_status st = PL_OK;
     size_t used = end && end >= text && end <= text + len ? (size_t)(end - text) : len;
     if (!pl_ctl_blank(text + used, len - used))
-        st = pl_fail(err, PL_E_INVALID, "%s: text after the JSON object at byte %zu (allowed: one JSON object)",
+        st = pl_fail(err, PL_E_INVALID,
+                     "%s: text after the JSON object at byte %zu (allowed: one JSON object)",
                      pl_ctl_quote(file, q), used);
     else if (!cJSON_IsObject(doc))
-        st = pl_fail(err, PL_E_INVALID, "%s: not a JSON object (allowed: a JSON object with %s)", pl_ctl_quote(file, q), list);
+        st = pl_fail(err, PL_E_INVALID, "%s: not a JSON object (allowed: a JSON object with %s)",
+                     pl_ctl_quote(file, q), list);
     for (const cJSON *m = doc->child; !st && m; m = m->next) {
         const char *name = m->string ? m->string : "";
         if (!is_allowed(allowed, name)) {
@@ -138,11 +148,15 @@ pl_status pl_ctl_json_text(const char *file, const char *text, size_t len,
             v->kind = PL_CTL_EMPTY;
             continue;
         }
-        if (is_names(m)) st = read_names(file, m, v, err);
-        else if (cJSON_IsArray(m) || cJSON_IsNumber(m)) st = read_matrix(file, m, v, err);
+        if (is_names(m))
+            st = read_names(file, m, v, err);
+        else if (cJSON_IsArray(m) || cJSON_IsNumber(m))
+            st = read_matrix(file, m, v, err);
         else
-            st = pl_fail(err, PL_E_INVALID, "%s: %s is neither a matrix nor a list of names (allowed: numbers, arrays of rows of numbers, arrays of strings)",
-                         pl_ctl_quote(file, q), name);
+            st = pl_fail(
+                err, PL_E_INVALID,
+                "%s: %s is neither a matrix nor a list of names (allowed: numbers, arrays of rows of numbers, arrays of strings)",
+                pl_ctl_quote(file, q), name);
     }
     cJSON_Delete(doc);
     if (st) pl_ctl_vars_free(out);

@@ -70,7 +70,8 @@ pl_status pl_ctl_read_file(const char *path, char **text, size_t *len, pl_error 
     while (st == PL_OK) {
         if (n == cap) {
             if (cap >= PL_CTL_MAX_FILE) {
-                st = pl_fail(err, PL_E_INVALID, "%s: larger than 1 GiB (allowed: a controller file up to 1 GiB)",
+                st = pl_fail(err, PL_E_INVALID,
+                             "%s: larger than 1 GiB (allowed: a controller file up to 1 GiB)",
                              pl_ctl_quote(path, q));
                 break;
             }
@@ -87,7 +88,8 @@ pl_status pl_ctl_read_file(const char *path, char **text, size_t *len, pl_error 
         size_t got = fread(buf + n, 1, cap - n, f);
         n += got;
         if (got == 0) {
-            if (ferror(f)) st = pl_fail(err, PL_E_IO, "%s: cannot read: %s", pl_ctl_quote(path, q), strerror(errno));
+            if (ferror(f))
+                st = pl_fail(err, PL_E_IO, "%s: cannot read: %s", pl_ctl_quote(path, q), strerror(errno));
             break;
         }
     }

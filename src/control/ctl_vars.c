@@ -6,7 +6,8 @@
 #include <string.h>
 
 const char *const pl_ctl_gain_names[] = {"K", "state_names", "input_names", NULL};
-const char *const pl_ctl_lti_names[] = {"Ac", "Bc", "Cc", "Dc", "Ts", "inputs", "outputs", "state_names", NULL};
+const char *const pl_ctl_lti_names[] = {"Ac",     "Bc",      "Cc",          "Dc", "Ts",
+                                        "inputs", "outputs", "state_names", NULL};
 
 void pl_ctl_vars_free(pl_ctl_vars *v)
 {
@@ -28,7 +29,8 @@ pl_ctl_var *pl_ctl_vars_add(pl_ctl_vars *v, const char *file, const char *name, 
 {
     char q[PL_CTL_QUOTE];
     if (pl_ctl_vars_find(v, name)) {
-        pl_fail(err, PL_E_INVALID, "%s: %s is given twice (allowed: each variable once)", pl_ctl_quote(file, q), name);
+        pl_fail(err, PL_E_INVALID, "%s: %s is given twice (allowed: each variable once)",
+                pl_ctl_quote(file, q), name);
         return NULL;
     }
     if (v->n >= PL_CTL_MAX_VARS || strlen(name) >= PL_CTL_NAME) {

@@ -25,23 +25,28 @@ pl_status pl_reference_parse(const char *spec, pl_reference *out, pl_error *err)
     for (;;) {
         const char *comma = strchr(p, ',');
         size_t len = comma ? (size_t)(comma - p) : strlen(p);
-        if (n >= max) return pl_fail(err, PL_E_INVALID, "%s: too many values (allowed: " ALLOWED_REFS ")", sq);
+        if (n >= max)
+            return pl_fail(err, PL_E_INVALID, "%s: too many values (allowed: " ALLOWED_REFS ")", sq);
         if (!pl_ctl_number(p, len, &v[n]))
-            return pl_fail(err, PL_E_INVALID, "%s: %s is not a finite number (allowed: " ALLOWED_REFS ")", sq, names[n]);
+            return pl_fail(err, PL_E_INVALID, "%s: %s is not a finite number (allowed: " ALLOWED_REFS ")", sq,
+                           names[n]);
         n++;
         if (!comma) break;
         p = comma + 1;
     }
-    if (n < min) return pl_fail(err, PL_E_INVALID, "%s: %s is missing (allowed: " ALLOWED_REFS ")", sq, names[n]);
+    if (n < min)
+        return pl_fail(err, PL_E_INVALID, "%s: %s is missing (allowed: " ALLOWED_REFS ")", sq, names[n]);
     pl_reference r = {cycloid ? PL_REF_CYCLOID : PL_REF_STEP, v[0], 0.0, 0.0};
     if (cycloid) {
         r.duration = v[1];
         r.t0 = n > 2 ? v[2] : 0.0;
-        if (!(r.duration > 0.0)) return pl_fail(err, PL_E_INVALID, "%s: DURATION must be > 0 (allowed: " ALLOWED_REFS ")", sq);
+        if (!(r.duration > 0.0))
+            return pl_fail(err, PL_E_INVALID, "%s: DURATION must be > 0 (allowed: " ALLOWED_REFS ")", sq);
     } else {
         r.t0 = n > 1 ? v[1] : 0.0;
     }
-    if (!(r.t0 >= 0.0)) return pl_fail(err, PL_E_INVALID, "%s: T0 must be >= 0 (allowed: " ALLOWED_REFS ")", sq);
+    if (!(r.t0 >= 0.0))
+        return pl_fail(err, PL_E_INVALID, "%s: T0 must be >= 0 (allowed: " ALLOWED_REFS ")", sq);
     *out = r;
     return PL_OK;
 }

@@ -43,8 +43,8 @@ static int fem_element(double x, double h, int N)
 /* w'(xe) - w'(xs) of the configuration r: FEM from the element cubics at both ends, otherwise
  * the integral of the curvature over [xs, xe] (Gauss-Legendre on panels of at most one
  * wavelength of the highest mode: mode n has about n/2 wavelengths over L). */
-static double slope_difference(const pl_system *s, const double *r, double xs, double xe,
-                               const double *gx, const double *gw, int panels)
+static double slope_difference(const pl_system *s, const double *r, double xs, double xe, const double *gx,
+                               const double *gw, int panels)
 {
     if (s->opt.kind == PL_MODEL_FEM || s->opt.kind == PL_MODEL_FEM_FULL) {
         int N = s->opt.size;
@@ -67,7 +67,8 @@ static double slope_difference(const pl_system *s, const double *r, double xs, d
 pl_status pl_ctl_patch_slope_row(const pl_system *s, int k, double *row, pl_error *err)
 {
     if (k < 0 || k >= s->params.n_patches)
-        return pl_fail(err, PL_E_INVALID, "patch %d: out of range (allowed: 1 to %d)", k + 1, s->params.n_patches);
+        return pl_fail(err, PL_E_INVALID, "patch %d: out of range (allowed: 1 to %d)", k + 1,
+                       s->params.n_patches);
     double *r = pl_dalloc((size_t)s->nz, err);
     if (!r) return PL_E_NOMEM;
     double gx[SLOPE_GAUSS], gw[SLOPE_GAUSS];

@@ -81,7 +81,8 @@ static void ctl_file(const char *H, const pl_system *s, int kind, const char *bo
     pl_ctl_vars v;
     pl_error e = {0};
     pl_status st = kind == 0 ? pl_ctl_gain_csv_text(file, body, len, &v, &e)
-                             : pl_ctl_json_text(file, body, len, kind == 1 ? pl_ctl_gain_names : pl_ctl_lti_names, &v, &e);
+                             : pl_ctl_json_text(file, body, len,
+                                                kind == 1 ? pl_ctl_gain_names : pl_ctl_lti_names, &v, &e);
     if (st) {
         ctl_check_failure(H, st, &e, NULL, "fuzz.in");
         if (v.n != 0) fuzz_fail(H, "failure left variables", e.message);
@@ -92,12 +93,14 @@ static void ctl_file(const char *H, const pl_system *s, int kind, const char *bo
         if (x->kind == PL_CTL_MATRIX) ctl_finite(H, x->name, x->v, (size_t)x->rows * (size_t)x->cols);
         if (x->kind == PL_CTL_NAMES)
             for (int k = 0; k < x->rows; k++)
-                if (strnlen(x->str[k], PL_CTL_NAME) >= PL_CTL_NAME) fuzz_fail(H, "unterminated name", x->name);
+                if (strnlen(x->str[k], PL_CTL_NAME) >= PL_CTL_NAME)
+                    fuzz_fail(H, "unterminated name", x->name);
     }
     pl_controller *c = (pl_controller *)&c;
     e = (pl_error){0};
     st = kind == 2 ? pl_ctl_lti_from_vars(s, file, &v, &c, &e) : pl_ctl_gain_from_vars(s, file, &v, &c, &e);
-    if (st) ctl_check_failure(H, st, &e, c, "fuzz.in");
+    if (st)
+        ctl_check_failure(H, st, &e, c, "fuzz.in");
     else {
         ctl_check_block(H, s, c);
         pl_controller_free(c);
@@ -113,7 +116,8 @@ static void ctl_spec(const char *H, const pl_system *s, const char *spec)
         pl_controller *c = (pl_controller *)&c;
         pl_error e = {0};
         pl_status st = pl_controller_parse(s, spec, &c, &e);
-        if (st) ctl_check_failure(H, st, &e, c, quoted);
+        if (st)
+            ctl_check_failure(H, st, &e, c, quoted);
         else {
             ctl_check_block(H, s, c);
             pl_controller_free(c);
@@ -128,15 +132,19 @@ static void ctl_spec(const char *H, const pl_system *s, const char *spec)
             fuzz_fail(H, "failed reference parse changed *out", e.message);
         return;
     }
-    if (r.kind != PL_REF_NONE && r.kind != PL_REF_STEP && r.kind != PL_REF_CYCLOID) fuzz_fail(H, "unknown kind", spec);
+    if (r.kind != PL_REF_NONE && r.kind != PL_REF_STEP && r.kind != PL_REF_CYCLOID)
+        fuzz_fail(H, "unknown kind", spec);
     if (!isfinite(r.angle) || !(r.t0 >= 0.0) || !isfinite(r.t0)) fuzz_fail(H, "bad angle or t0", spec);
-    if (r.kind == PL_REF_CYCLOID && !(r.duration > 0.0 && isfinite(r.duration))) fuzz_fail(H, "bad duration", spec);
+    if (r.kind == PL_REF_CYCLOID && !(r.duration > 0.0 && isfinite(r.duration)))
+        fuzz_fail(H, "bad duration", spec);
     /* a pd controller takes a maneuver that ends at its THETA_REF */
     char pd[96];
     snprintf(pd, sizeof pd, "pd:1,1,%.17g", r.angle);
     pl_controller *c = NULL;
-    if (pl_controller_parse(s, pd, &c, &e) != PL_OK) fuzz_fail(H, "pd with the reference's angle refused", e.message);
-    if (pl_controller_set_reference(c, &r, &e) != PL_OK) fuzz_fail(H, "a parsed reference refused", e.message);
+    if (pl_controller_parse(s, pd, &c, &e) != PL_OK)
+        fuzz_fail(H, "pd with the reference's angle refused", e.message);
+    if (pl_controller_set_reference(c, &r, &e) != PL_OK)
+        fuzz_fail(H, "a parsed reference refused", e.message);
     if (r.kind != PL_REF_NONE && (c->ref.kind != r.kind || c->ref.angle != r.angle || c->ref.t0 != r.t0))
         fuzz_fail(H, "reference not set", spec);
     pl_controller_free(c);
@@ -152,10 +160,14 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     const char *body = nl ? nl + 1 : text + len;
     size_t body_len = (size_t)(text + len - body);
     if (nl) *nl = '\0';
-    if (!strcmp(text, "csv")) ctl_file(H, s, 0, body, body_len);
-    else if (!strcmp(text, "json")) ctl_file(H, s, 1, body, body_len);
-    else if (!strcmp(text, "lti")) ctl_file(H, s, 2, body, body_len);
-    else ctl_spec(H, s, text);
+    if (!strcmp(text, "csv"))
+        ctl_file(H, s, 0, body, body_len);
+    else if (!strcmp(text, "json"))
+        ctl_file(H, s, 1, body, body_len);
+    else if (!strcmp(text, "lti"))
+        ctl_file(H, s, 2, body, body_len);
+    else
+        ctl_spec(H, s, text);
     free(text);
     return 0;
 }
