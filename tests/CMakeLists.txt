@@ -19,6 +19,7 @@ set(PL_TEST_LABELS
   test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
   test_config:unit
+  test_controller:unit
   test_determinism:cli
   test_export:unit,cli
   test_fem:unit,cli
