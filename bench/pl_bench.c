@@ -105,7 +105,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--out")) out = v;
         else return die(a, NULL);
     }
-    pl_model_options mo = {PL_MODEL_FEM, size, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo = {.kind = PL_MODEL_FEM, .size = size, .magnetic = PL_MAGNETIC_ELEMENT};
     if (!strcmp(model, "amm")) mo.kind = PL_MODEL_AMM;
     else if (!strcmp(model, "fem-full")) mo.kind = PL_MODEL_FEM_FULL;
     else if (strcmp(model, "fem")) return die(model, NULL);

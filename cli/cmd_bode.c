@@ -9,7 +9,6 @@
 #include <strings.h>
 #include <sys/stat.h>
 
-#include "outfile.h"
 
 #define PL_PI_CLI 3.14159265358979323846
 
@@ -207,6 +206,7 @@ int cmd_bode(int argc, char **argv)
     if (rc) return rc;
     pl_system *s = NULL;
     if (!pde) {
+        c.model.damping.beta = beta;
         rc = cli_setup_system(&c, &p, &s);
         if (rc) return rc;
     }
@@ -217,10 +217,6 @@ int cmd_bode(int argc, char **argv)
     }
     if (pde && output > PL_OUT_STRAIN) return cli_fail(CLI_USAGE, "--output = %s: not for --model pde", out_s);
     pl_error e = {0};
-    if (s && beta > 0.0 && pl_system_set_damping(s, beta, 0.0, 0, &e)) {
-        pl_system_free(s);
-        return cli_report(&e);
-    }
 
     size_t n = (size_t)points;
     double *f = calloc(n, sizeof(double)), *re = calloc(n, sizeof(double)), *im = calloc(n, sizeof(double));
@@ -302,33 +298,34 @@ int cmd_bode(int argc, char **argv)
         }
         char *text = cJSON_Print(doc);
         cJSON_Delete(doc);
-        pl_outfile of;
+        pl_outfile *of;
         if (!text) {
             rc = cli_fail(CLI_RUNTIME, "out of memory writing JSON");
             goto done;
         }
-        if (pl_outfile_open(&of, path, &e)) {
+        if (pl_outfile_open(path, &of, &e)) {
             cJSON_free(text);
             rc = cli_report(&e);
             goto done;
         }
-        fprintf(of.fp, "%s\n", text);
+        fprintf(pl_outfile_stream(of), "%s\n", text);
         cJSON_free(text);
-        rc = pl_outfile_commit(&of, &e) ? cli_report(&e) : CLI_OK;
+        rc = pl_outfile_commit(of, &e) ? cli_report(&e) : CLI_OK;
         goto done;
     }
     if (path || !summary) {
-        pl_outfile of;
-        if (pl_outfile_open(&of, path ? path : "-", &e)) {
+        pl_outfile *of;
+        if (pl_outfile_open(path ? path : "-", &of, &e)) {
             rc = cli_report(&e);
             goto done;
         }
-        fprintf(of.fp, "f_Hz,mag_dB,phase_deg,re,im\n");
+        FILE *fp = pl_outfile_stream(of);
+        fprintf(fp, "f_Hz,mag_dB,phase_deg,re,im\n");
         for (int i = 0; i < points; i++) {
-            if (sing[i]) fprintf(of.fp, "%.17g,nan,nan,nan,nan\n", f[i]);
-            else fprintf(of.fp, "%.17g,%.17g,%.17g,%.17g,%.17g\n", f[i], db[i], ph[i], re[i], im[i]);
+            if (sing[i]) fprintf(fp, "%.17g,nan,nan,nan,nan\n", f[i]);
+            else fprintf(fp, "%.17g,%.17g,%.17g,%.17g,%.17g\n", f[i], db[i], ph[i], re[i], im[i]);
         }
-        if (pl_outfile_commit(&of, &e)) {
+        if (pl_outfile_commit(of, &e)) {
             rc = cli_report(&e);
             goto done;
         }

@@ -62,7 +62,7 @@ typedef struct eig_set {
 
 static int compute(const pl_params *p, pl_model_kind kind, int N, eig_set *e)
 {
-    pl_model_options o = {kind, N, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = kind, .size = N, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_error err = {0};
     memset(e, 0, sizeof *e);

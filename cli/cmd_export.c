@@ -30,7 +30,8 @@ int cmd_export(int argc, char **argv)
         {0, 0, 0, 0}};
     cli_setup c;
     cli_setup_init(&c, PL_MODEL_AMM, 10);
-    pl_export_options eo = {PL_EXPORT_MAT, PL_EXPORT_MAX_DENSE, 0};
+    pl_export_options eo;
+    pl_export_options_default(&eo);
     const char *path = NULL;
     int format_given = 0;
     double beta = 0.0;
@@ -67,12 +68,12 @@ int cmd_export(int argc, char **argv)
     pl_params p;
     int rc = cli_setup_params(&c, &p);
     if (rc) return rc;
+    c.model.damping.beta = beta;
     pl_system *s = NULL;
     rc = cli_setup_system(&c, &p, &s);
     if (rc) return rc;
     pl_error e = {0};
-    if (beta > 0.0 && pl_system_set_damping(s, beta, 0.0, 0, &e)) rc = cli_report(&e);
-    else if (pl_export(s, &eo, path, &e)) rc = cli_report(&e);
+    if (pl_export(s, &eo, path, &e)) rc = cli_report(&e);
     else {
         int n = pl_system_ndof(s);
         if (strcmp(path, "-"))

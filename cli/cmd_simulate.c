@@ -257,6 +257,9 @@ int cmd_simulate(int argc, char **argv)
     pl_params p;
     int rc = cli_setup_params(&c, &p);
     if (rc) return rc;
+    c.model.damping.beta = dbeta;
+    c.model.damping.zeta = dzeta;
+    c.model.damping.n_modes = dmodes;
     pl_system *s = NULL;
     rc = cli_setup_system(&c, &p, &s);
     if (rc) return rc;
@@ -293,10 +296,6 @@ int cmd_simulate(int argc, char **argv)
             code = cli_fail(cli_status_code(e.status), "--voltage = %d=%s", k, e.message);
             goto out;
         }
-    }
-    if ((dbeta > 0.0 || dzeta > 0.0 || dmodes > 0) && pl_system_set_damping(s, dbeta, dzeta, dmodes, &e)) {
-        code = cli_report(&e);
-        goto out;
     }
     /* initial state */
     if (mode_k) {

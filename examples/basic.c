@@ -11,7 +11,10 @@ int main(void)
     pl_params p;
     pl_params_default(&p); /* Table 1 */
     pl_error err = {0};
-    pl_model_options model = {PL_MODEL_AMM, 8, PL_MAGNETIC_ELEMENT};
+    pl_model_options model;
+    pl_model_options_default(&model); /* reduced FEM, 16 elements, undamped */
+    model.kind = PL_MODEL_AMM;
+    model.size = 8; /* modes */
     pl_system *sys = NULL;
     if (pl_system_build(&p, &model, &sys, &err) != PL_OK) {
         fprintf(stderr, "basic: %s\n", err.message);
@@ -28,7 +31,7 @@ int main(void)
     pl_status st = pl_freqresp(sys, PL_IN_TORQUE, PL_OUT_TIP, &f, 1, &re, &im, NULL, &err);
     if (st == PL_OK) printf("torque -> tip at %g Hz: %.6g m/(N m)\n", f, hypot(re, im));
     else fprintf(stderr, "basic: %s\n", err.message);
-    /* the first elastic mode of the hub-beam system is 3.386 Hz (NOTES.md) */
+    /* the first elastic mode of the hub-beam system is 3.386 Hz (the exact linearized PDE) */
     int ok = st == PL_OK && modes.count == 4 && fabs(modes.freq_hz[1] - 3.386) < 5e-3;
     pl_mode_result_free(&modes);
     pl_system_free(sys);

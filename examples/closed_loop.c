@@ -34,14 +34,17 @@ int main(void)
 {
     pl_params p;
     pl_params_default(&p); /* the paper's Table 1 */
-    pl_model_options mo = {PL_MODEL_AMM, 4, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo;
+    pl_model_options_default(&mo);
+    mo.kind = PL_MODEL_AMM;
+    mo.size = 4; /* modes */
     pl_system *s = NULL;
     pl_error e = {0};
     if (pl_system_build(&p, &mo, &s, &e) != PL_OK) {
         fprintf(stderr, "closed_loop: %s\n", e.message);
         return 1;
     }
-    gains g = {2.0, 0.6, 0.5, 0.0};
+    gains g = {.kp = 2.0, .kd = 0.6, .theta_ref = 0.5, .kstrain = 0.0};
     pl_sim_options o;
     pl_sim_options_default(&o);
     o.t_end = 10.0;

@@ -6,11 +6,16 @@
  * rad_s. Functions return a pl_status and, when `err` is not NULL, fill it with a one-line
  * message. The library never prints and never exits. Objects are built once (a model, pl_system)
  * and used read-only by the solvers; everything that evolves lives in the caller's arrays.
+ *
+ * Threads: a pl_system is immutable after pl_system_build (its damping is a build option), so a
+ * `const pl_system *` may be shared by any number of threads: every function taking one is
+ * reentrant and does not modify it (no caches, no hidden state).
  */
 #ifndef PIEZOLINK_H
 #define PIEZOLINK_H
 
 #include <stddef.h>
+#include <stdio.h>
 
 #ifdef __cplusplus
 extern "C" {
@@ -130,11 +135,25 @@ typedef enum pl_magnetic_field {
     PL_MAGNETIC_ROOT = 1     /* H_z(x) = -int_0^x D-dot from the root (eq. 9) */
 } pl_magnetic_field;
 
+/* Damping (none when zero, as in the paper): D = beta K (stiffness-proportional; K_red for the
+ * reduced FEM) plus modal damping with ratio zeta on the first n_modes elastic modes of the
+ * undamped linearized model. The rigid rotation is never damped. */
+typedef struct pl_damping {
+    double beta; /* s, D = beta K; >= 0 */
+    double zeta; /* modal damping ratio, >= 0; > 0 needs n_modes >= 1 */
+    int n_modes; /* 0 to ndof - 1 elastic modes (electrical modes of the full FEM skipped) */
+} pl_damping;
+
 typedef struct pl_model_options {
     pl_model_kind kind;
     int size;                  /* modes (AMM) or elements (FEM) */
     pl_magnetic_field magnetic; /* FEM full only */
+    pl_damping damping;        /* applied by the build; all zero: undamped */
 } pl_model_options;
+
+/* kind PL_MODEL_FEM (the reduced FEM), size 16 elements, magnetic PL_MAGNETIC_ELEMENT, no
+ * damping. For the AMM set kind PL_MODEL_AMM and size (10 modes is the CLI's default). */
+void pl_model_options_default(pl_model_options *o);
 
 /* Limits that a model build refuses beyond (with the memory it would need). */
 #define PL_MAX_MODES 100
@@ -182,6 +201,14 @@ const pl_params *pl_system_params(const pl_system *s);
  * noutputs x n, all column-major. Any pointer may be NULL. Refused above max_n. */
 pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, double *K,
                           double *B, double *C, pl_error *err);
+/* The first-order state space of the linearized model at rest, x = [q; q'] (2 ndof states):
+ *     x' = A x + B u,  y = C x + D u,
+ *     A = [0 I; -M^-1 K, -M^-1 D],  B = [0; M^-1 Bq],  C = [Cq 0],  D = 0,
+ * with M, D, K, Bq, Cq the matrices of pl_system_dense (the rigid rotation's row and column of K
+ * and D exactly zero). Column-major: A is 2n x 2n, B 2n x ninputs, C noutputs x 2n, D noutputs x
+ * ninputs (n = ndof). Any pointer may be NULL. Refused (PL_E_INVALID) above max_states states. */
+pl_status pl_system_state_space(const pl_system *s, int max_states, double *A, double *B,
+                                double *C, double *D, pl_error *err);
 /* Products in the paper's coordinates, O(n): out = M0 x, K x (condensed for the reduced FEM). */
 pl_status pl_system_mass_apply(const pl_system *s, const double *x, double *out, pl_error *err);
 pl_status pl_system_stiffness_apply(const pl_system *s, const double *x, double *out,
@@ -196,11 +223,6 @@ pl_status pl_system_deflection(const pl_system *s, const double *q, double x, do
 pl_status pl_system_energy(const pl_system *s, const double *q, const double *qdot,
                            const double *u, double *kinetic, double *potential, pl_error *err);
 
-/* Damping (none by default, as in the paper): D = beta K (stiffness-proportional, s) plus modal
- * damping with ratio zeta on the first n_modes elastic modes of the linearized model. The rigid
- * rotation is never damped. */
-pl_status pl_system_set_damping(pl_system *s, double beta, double zeta, int n_modes,
-                                pl_error *err);
 
 /* FEM element matrices of the Appendix for element i (1-based) of length h (m), in the
  * element's coordinates [theta, v_a, phi_a, v_b, phi_b] and [d_a, d_b]; alpha = [v_a, phi_a,
@@ -264,7 +286,7 @@ pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_
  * (0 = torque N m, 1..n_patches = patch voltage V, n_patches + 1 = transverse tip force N) to
  * output `output` (PL_OUT_THETA rad, PL_OUT_TIP w(L) m, PL_OUT_STRAIN -(a/2 + c1) w''(0)) at n
  * frequencies f_hz (> 0, Hz). with_mu = 0: mu_L neglected (item 1, EI* model); with_mu = 1:
- * the electrical kinetic energy included (corrected eqs. 22/27 of NOTES, 6-state model).
+ * the electrical kinetic energy included (corrected eqs. 22/27 of docs/errata.md, 6-state model).
  * re, im: n values each. Near a resonance the value is large and finite; at an exact undamped
  * resonance (reciprocal condition below 64 eps) it is NaN and singular[i] is set to 1, as in
  * pl_freqresp; singular may be NULL: such a point then makes the call return PL_E_NUMERIC
@@ -392,6 +414,25 @@ typedef struct pl_export_options {
  * matrix). The file appears atomically (nothing is left behind on failure). A dense A larger
  * than max_dense_states is refused with PL_E_INVALID (use second_order_only). */
 pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *path, pl_error *err);
+/* format PL_EXPORT_MAT, max_dense_states PL_EXPORT_MAX_DENSE, second_order_only 0. */
+void pl_export_options_default(pl_export_options *o);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Atomic output files (outfile.c)                                                             */
+/* ------------------------------------------------------------------------------------------ */
+
+/* A file written through a temporary in the same folder and renamed into place by
+ * pl_outfile_commit, so readers never see a partial file and a failed write leaves the old one.
+ * "-" is standard output; an existing path that is not a regular file (/dev/null, a pipe) is
+ * written directly. */
+typedef struct pl_outfile pl_outfile;
+pl_status pl_outfile_open(const char *path, pl_outfile **out, pl_error *err);
+FILE *pl_outfile_stream(pl_outfile *f);
+/* Flushes, closes and renames into place; frees f. PL_E_IO "PATH: write failed: REASON" if any
+ * write, the flush (a full disk, /dev/full), the close or the rename failed. */
+pl_status pl_outfile_commit(pl_outfile *f, pl_error *err);
+/* Closes and removes the temporary, frees f; NULL is ignored. */
+void pl_outfile_abort(pl_outfile *f);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Plots and report (plot.c, report.c)                                                         */

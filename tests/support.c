@@ -28,7 +28,7 @@ pl_system *pl_test_build_at(const pl_params *p, pl_model_kind kind, int size, co
         pl_params_default(&defaults);
         p = &defaults;
     }
-    pl_model_options o = {kind, size, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = kind, .size = size, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_error e = {0};
     pl_status st = pl_system_build(p, &o, &s, &e);

@@ -109,23 +109,23 @@ static pl_status do_build(void *ctx, pl_error *err, int *null_out)
 static void build_amm(void **state)
 {
     (void)state;
-    build_ctx b = {{PL_MODEL_AMM, 4, PL_MAGNETIC_ELEMENT}};
+    build_ctx b = {{.kind = PL_MODEL_AMM, .size = 4, .magnetic = PL_MAGNETIC_ELEMENT}};
     assert_true(every_failure("AMM 4 modes", do_build, &b) >= 5);
 }
 
 static void build_fem(void **state)
 {
     (void)state;
-    build_ctx b = {{PL_MODEL_FEM, 4, PL_MAGNETIC_ELEMENT}};
+    build_ctx b = {{.kind = PL_MODEL_FEM, .size = 4, .magnetic = PL_MAGNETIC_ELEMENT}};
     assert_true(every_failure("FEM reduced 4 elements", do_build, &b) >= 5);
 }
 
 static void build_fem_full(void **state)
 {
     (void)state;
-    build_ctx b = {{PL_MODEL_FEM_FULL, 4, PL_MAGNETIC_ELEMENT}};
+    build_ctx b = {{.kind = PL_MODEL_FEM_FULL, .size = 4, .magnetic = PL_MAGNETIC_ELEMENT}};
     assert_true(every_failure("FEM full 4 elements", do_build, &b) >= 5);
-    build_ctx r = {{PL_MODEL_FEM_FULL, 4, PL_MAGNETIC_ROOT}};
+    build_ctx r = {{.kind = PL_MODEL_FEM_FULL, .size = 4, .magnetic = PL_MAGNETIC_ROOT}};
     assert_true(every_failure("FEM full 4 elements, root field", do_build, &r) >= 5);
 }
 
@@ -195,15 +195,20 @@ static void freqresp_every_failure_damped(int damped)
                                 "freqresp FEM full 4 damped"}};
     for (int m = 0; m < 3; m++) {
         sys_ctx c = {0};
-        c.s = pl_test_build(NULL, kinds[m], 4);
-        double f[5] = {0.1, 1.0, 3.3, 10.0, 100.0};
-        memcpy(c.f, f, sizeof f);
         if (damped) { /* modal damping: the Woodbury path allocates more */
+            pl_params p;
+            pl_params_default(&p);
+            pl_model_options o = {.kind = kinds[m], .size = 4, .magnetic = PL_MAGNETIC_ELEMENT,
+                                  .damping = {.beta = 1e-4, .zeta = 0.02, .n_modes = 2}};
             pl_error e = {0};
-            pl_status st = pl_system_set_damping(c.s, 1e-4, 0.02, 2, &e);
+            pl_status st = pl_system_build(&p, &o, &c.s, &e);
             if (st) print_error("%s\n", e.message);
             assert_int_equal(st, PL_OK);
+        } else {
+            c.s = pl_test_build(NULL, kinds[m], 4);
         }
+        double f[5] = {0.1, 1.0, 3.3, 10.0, 100.0};
+        memcpy(c.f, f, sizeof f);
         every_failure(names[damped][m], do_freqresp, &c);
         pl_system_free(c.s);
     }
@@ -245,22 +250,13 @@ static void modes_every_failure(void **state)
     pl_system_free(c.s);
 }
 
-static pl_status do_damping(void *ctx, pl_error *err, int *null_out)
-{
-    sys_ctx *c = ctx;
-    *null_out = 1;
-    pl_status st = pl_system_set_damping(c->s, 1e-4, 0.02, 3, err);
-    if (st == PL_OK) st = pl_system_set_damping(c->s, 0.0, 0.0, 0, err); /* frees U, c */
-    return st;
-}
-
+/* A build with damping: the modal damping's eigenpairs are computed inside the build. */
 static void damping_every_failure(void **state)
 {
     (void)state;
-    sys_ctx c = {0};
-    c.s = pl_test_build(NULL, PL_MODEL_FEM, 4);
-    every_failure("modal damping FEM 4", do_damping, &c);
-    pl_system_free(c.s);
+    build_ctx b = {{.kind = PL_MODEL_FEM, .size = 4, .magnetic = PL_MAGNETIC_ELEMENT,
+                    .damping = {.beta = 1e-4, .zeta = 0.02, .n_modes = 3}}};
+    assert_true(every_failure("modal damping FEM 4", do_build, &b) >= 5);
 }
 
 /* ---- readers ---- */
@@ -339,7 +335,7 @@ static pl_status do_export(void *ctx, pl_error *err, int *null_out)
     sys_ctx *c = ctx;
     const char *path = c->path;
     *null_out = 1;
-    pl_export_options eo = {PL_EXPORT_JSON, 100, 0};
+    pl_export_options eo = {.format = PL_EXPORT_JSON, .max_dense_states = 100, .second_order_only = 0};
     pl_status st = pl_export(c->s, &eo, path, err);
     /* a failed export leaves no file behind */
     if (st != PL_OK) *null_out = !pl_test_file_exists(path);

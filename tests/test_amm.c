@@ -298,7 +298,7 @@ static void names_units(void **state)
     pl_system_free(s);
     pl_params p;
     pl_params_default(&p);
-    pl_model_options o = {PL_MODEL_AMM, 0, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_AMM, .size = 0, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_error e = {0};
     assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_E_INVALID);
     assert_null(s);

@@ -6,6 +6,7 @@
 #include "support.h"
 #include "outfile.h"
 
+#include <errno.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -52,26 +53,26 @@ static void outfile_abort_and_commit(void **state)
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/out.csv", dir);
     assert_int_equal(pl_test_write_file(path, GOOD), 0);
-    pl_outfile f;
+    pl_outfile *f = NULL;
     pl_error e = {0};
-    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
-    fputs("half a fi", f.fp);
+    assert_int_equal(pl_outfile_open(path, &f, &e), PL_OK);
+    fputs("half a fi", pl_outfile_stream(f));
     assert_int_equal(pl_test_count_entries(dir), 2); /* the temporary sits beside the target */
-    pl_outfile_abort(&f);
+    pl_outfile_abort(f);
     read_text(path, buf, sizeof buf);
     assert_string_equal(buf, GOOD);
     assert_int_equal(pl_test_count_entries(dir), 1);
     /* a commit replaces the file in one step */
-    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
-    fputs("new\n", f.fp);
-    assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
+    assert_int_equal(pl_outfile_open(path, &f, &e), PL_OK);
+    fputs("new\n", pl_outfile_stream(f));
+    assert_int_equal(pl_outfile_commit(f, &e), PL_OK);
     read_text(path, buf, sizeof buf);
     assert_string_equal(buf, "new\n");
     assert_int_equal(pl_test_count_entries(dir), 1);
     /* a folder that does not exist: an I/O error naming the path, nothing created */
     char bad[400];
     snprintf(bad, sizeof bad, "%s/missing/out.csv", dir);
-    assert_int_equal(pl_outfile_open(&f, bad, &e), PL_E_IO);
+    assert_int_equal(pl_outfile_open(bad, &f, &e), PL_E_IO);
     assert_non_null(strstr(e.message, bad));
     pl_test_rmdir(dir);
 }
@@ -84,11 +85,11 @@ static void outputs_have_ordinary_permissions(void **state)
     pl_test_tmpdir(dir, sizeof dir);
     mode_t old = umask(022);
     snprintf(path, sizeof path, "%s/a.csv", dir);
-    pl_outfile f;
+    pl_outfile *f = NULL;
     pl_error e = {0};
-    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
-    fputs("x\n", f.fp);
-    assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
+    assert_int_equal(pl_outfile_open(path, &f, &e), PL_OK);
+    fputs("x\n", pl_outfile_stream(f));
+    assert_int_equal(pl_outfile_commit(f, &e), PL_OK);
     struct stat st;
     assert_int_equal(stat(path, &st), 0);
     assert_int_equal(st.st_mode & 0777, 0644);
@@ -98,12 +99,52 @@ static void outputs_have_ordinary_permissions(void **state)
     assert_int_equal(st.st_mode & 0777, 0755);
     umask(077);
     snprintf(path, sizeof path, "%s/b.csv", dir);
-    assert_int_equal(pl_outfile_open(&f, path, &e), PL_OK);
-    assert_int_equal(pl_outfile_commit(&f, &e), PL_OK);
+    assert_int_equal(pl_outfile_open(path, &f, &e), PL_OK);
+    assert_int_equal(pl_outfile_commit(f, &e), PL_OK);
     assert_int_equal(stat(path, &st), 0);
     assert_int_equal(st.st_mode & 0777, 0600);
     umask(old);
     pl_test_rmdir(dir);
+}
+
+/* A device is written in place, never replaced by a rename; a full one (/dev/full: ENOSPC at
+ * the flush) fails with PL_E_IO naming the file and the reason. */
+static void outfile_devices(void **state)
+{
+    (void)state;
+    pl_outfile *f = NULL;
+    pl_error e = {0};
+    struct stat st;
+    assert_int_equal(pl_outfile_open("/dev/null", &f, &e), PL_OK);
+    fputs("x\n", pl_outfile_stream(f));
+    assert_int_equal(pl_outfile_commit(f, &e), PL_OK);
+    assert_int_equal(stat("/dev/null", &st), 0);
+    assert_true(S_ISCHR(st.st_mode));
+    if (stat("/dev/full", &st) != 0) return;
+    assert_int_equal(pl_outfile_open("/dev/full", &f, &e), PL_OK);
+    fputs("x\n", pl_outfile_stream(f));
+    assert_int_equal(pl_outfile_commit(f, &e), PL_E_IO);
+    assert_non_null(strstr(e.message, "/dev/full"));
+    assert_non_null(strstr(e.message, strerror(ENOSPC)));
+    /* the library's own writers go the same way */
+    pl_params p;
+    pl_params_default(&p);
+    assert_int_equal(pl_config_write("/dev/full", &p, &e), PL_E_IO);
+    assert_non_null(strstr(e.message, strerror(ENOSPC)));
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 2);
+    pl_export_options eo;
+    pl_export_options_default(&eo);
+    for (int k = 0; k < 2; k++) {
+        eo.format = k ? PL_EXPORT_MAT : PL_EXPORT_JSON;
+        assert_int_equal(pl_export(s, &eo, "/dev/full", &e), PL_E_IO);
+        assert_non_null(strstr(e.message, "/dev/full"));
+        assert_non_null(strstr(e.message, strerror(ENOSPC)));
+    }
+    pl_system_free(s);
+    assert_int_equal(stat("/dev/full", &st), 0);
+    assert_true(S_ISCHR(st.st_mode));
+    pl_outfile_abort(NULL);
+    assert_int_equal(pl_outfile_commit(NULL, &e), PL_E_INVALID);
 }
 
 static void export_refused_leaves_nothing(void **state)
@@ -133,7 +174,7 @@ static void export_refused_leaves_nothing(void **state)
     pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 60);
     pl_error e = {0};
     snprintf(path, sizeof path, "%s/lib.json", dir);
-    pl_export_options eo = {PL_EXPORT_JSON, 10, 0};
+    pl_export_options eo = {.format = PL_EXPORT_JSON, .max_dense_states = 10, .second_order_only = 0};
     assert_int_not_equal(pl_export(s, &eo, path, &e), PL_OK);
     assert_false(pl_test_file_exists(path));
     pl_system_free(s);
@@ -221,6 +262,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(outfile_abort_and_commit),
+        cmocka_unit_test(outfile_devices),
         cmocka_unit_test(outputs_have_ordinary_permissions),
         cmocka_unit_test(export_refused_leaves_nothing),
         cmocka_unit_test(bode_write_failure_midway),

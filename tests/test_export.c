@@ -48,7 +48,7 @@ static void check_mat(pl_model_kind kind, int size)
     char dir[256], path[320];
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/m.mat", dir);
-    pl_export_options o = {PL_EXPORT_MAT, 0, 0};
+    pl_export_options o = {.format = PL_EXPORT_MAT, .max_dense_states = 0, .second_order_only = 0};
     pl_error e = {0};
     assert_int_equal(pl_export(s, &o, path, &e), PL_OK);
     double *M = calloc((size_t)n * n, 8), *D = calloc((size_t)n * n, 8), *K = calloc((size_t)n * n, 8);
@@ -172,7 +172,7 @@ static void json_and_csv(void **state)
     char dir[256], path[320];
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/m.json", dir);
-    pl_export_options o = {PL_EXPORT_JSON, 0, 0};
+    pl_export_options o = {.format = PL_EXPORT_JSON, .max_dense_states = 0, .second_order_only = 0};
     pl_error e = {0};
     assert_int_equal(pl_export(s, &o, path, &e), PL_OK);
     FILE *fp = fopen(path, "r");
@@ -221,7 +221,7 @@ static void refusals(void **state)
     pl_test_tmpdir(dir, sizeof dir);
     snprintf(path, sizeof path, "%s/big.mat", dir);
     pl_system *s = pl_test_build(NULL, PL_MODEL_FEM_FULL, 400); /* 1202 coordinates, 2404 states */
-    pl_export_options o = {PL_EXPORT_MAT, 0, 0};
+    pl_export_options o = {.format = PL_EXPORT_MAT, .max_dense_states = 0, .second_order_only = 0};
     pl_error e = {0};
     assert_int_equal(pl_export(s, &o, path, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "2404 states"));

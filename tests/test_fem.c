@@ -883,7 +883,7 @@ static void memory_refusal(void **state)
     (void)state;
     pl_params p;
     pl_params_default(&p);
-    pl_model_options o = {PL_MODEL_FEM, 1000, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_FEM, .size = 1000, .magnetic = PL_MAGNETIC_ELEMENT};
     double b1, b2;
     pl_error e = {0};
     assert_int_equal(pl_system_estimate(&p, &o, &b1, &e), PL_OK);
@@ -916,7 +916,7 @@ static void magnetic_energy(void **state)
     for (int root = 0; root <= 1; root++) {
         pl_params p;
         pl_params_default(&p);
-        pl_model_options o = {PL_MODEL_FEM_FULL, N, root ? PL_MAGNETIC_ROOT : PL_MAGNETIC_ELEMENT};
+        pl_model_options o = {.kind = PL_MODEL_FEM_FULL, .size = N, .magnetic = root ? PL_MAGNETIC_ROOT : PL_MAGNETIC_ELEMENT};
         pl_system *s = NULL;
         assert_int_equal(pl_system_build(&p, &o, &s, NULL), PL_OK);
         int n = pl_system_ndof(s);

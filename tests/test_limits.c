@@ -48,7 +48,7 @@ static double estimate(pl_model_kind kind, int size, pl_magnetic_field mag)
 {
     pl_params p;
     pl_params_default(&p);
-    pl_model_options o = {kind, size, mag};
+    pl_model_options o = {.kind = kind, .size = size, .magnetic = mag};
     double bytes = -1.0;
     pl_error e = {0};
     pl_status st = pl_system_estimate(&p, &o, &bytes, &e);
@@ -75,7 +75,7 @@ static void billion_elements_refused_up_front(void **state)
     pl_params_default(&p);
     pl_model_kind kinds[2] = {PL_MODEL_FEM, PL_MODEL_FEM_FULL};
     for (int m = 0; m < 2; m++) {
-        pl_model_options o = {kinds[m], 1000000000, PL_MAGNETIC_ELEMENT};
+        pl_model_options o = {.kind = kinds[m], .size = 1000000000, .magnetic = PL_MAGNETIC_ELEMENT};
         pl_system *s = (pl_system *)&s;
         pl_error e = {0};
         meter_on();
@@ -112,7 +112,7 @@ static void ten_million_elements(void **state)
         double bytes = estimate(kinds[m], PL_MAX_ELEMENTS, PL_MAGNETIC_ELEMENT);
         assert_true(bytes > 4e9 && bytes < 24e9);
         if (bytes <= 8e9) continue;
-        pl_model_options o = {kinds[m], PL_MAX_ELEMENTS, PL_MAGNETIC_ELEMENT};
+        pl_model_options o = {.kind = kinds[m], .size = PL_MAX_ELEMENTS, .magnetic = PL_MAGNETIC_ELEMENT};
         pl_system *s = (pl_system *)&s;
         pl_error e = {0};
         meter_on();
@@ -129,7 +129,7 @@ static void ten_million_elements(void **state)
         assert_rel(message_gb(e.message), bytes / 1e9, 0.01);
     }
     /* one more element than the limit: refused as too large, naming the memory */
-    pl_model_options o = {PL_MODEL_FEM, PL_MAX_ELEMENTS + 1, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_FEM, .size = PL_MAX_ELEMENTS + 1, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_error e = {0};
     assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_E_NOMEM);
@@ -146,7 +146,7 @@ static void root_field_is_dense(void **state)
     assert_rel(e2 / e1, 4.0, 0.01);
     pl_params p;
     pl_params_default(&p);
-    pl_model_options o = {PL_MODEL_FEM_FULL, 100000, PL_MAGNETIC_ROOT};
+    pl_model_options o = {.kind = PL_MODEL_FEM_FULL, .size = 100000, .magnetic = PL_MAGNETIC_ROOT};
     pl_system *s = (pl_system *)&s;
     pl_error e = {0};
     meter_on();
@@ -176,7 +176,7 @@ static void estimate_linear_and_honest(void **state)
     pl_params_default(&p);
     for (int m = 0; m < 3; m++) {
         double est = estimate(all[m], sizes[m], PL_MAGNETIC_ELEMENT);
-        pl_model_options o = {all[m], sizes[m], PL_MAGNETIC_ELEMENT};
+        pl_model_options o = {.kind = all[m], .size = sizes[m], .magnetic = PL_MAGNETIC_ELEMENT};
         pl_system *s = NULL;
         pl_error e = {0};
         meter_on();
@@ -202,7 +202,7 @@ static void other_limits(void **state)
     pl_params_default(&p);
     pl_error e = {0};
     pl_system *s = NULL;
-    pl_model_options o = {PL_MODEL_AMM, PL_MAX_MODES + 1, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_AMM, .size = PL_MAX_MODES + 1, .magnetic = PL_MAGNETIC_ELEMENT};
     assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "modes = 101"));
     o.kind = PL_MODEL_FEM;

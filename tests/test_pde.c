@@ -137,7 +137,7 @@ static void large_bl_roots(void **state)
 
 static pl_status fem_modes(const pl_params *p, int N, int count, double *om)
 {
-    pl_model_options o = {PL_MODEL_FEM, N, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_FEM, .size = N, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_error e = {0};
     pl_status st = pl_system_build(p, &o, &s, &e);
@@ -187,7 +187,7 @@ static void fem_mode_count(void **state)
     pl_error e = {0};
     double ex[41], fem[41];
     assert_int_equal(pl_pde_frequencies(&p, 41, ex, &e), PL_OK);
-    pl_model_options o = {PL_MODEL_FEM, 128, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_FEM, .size = 128, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     if (pl_system_build(&p, &o, &s, &e)) fail_msg("FEM build: %s", e.message);
     int n = pl_system_ndof(s);
@@ -231,7 +231,7 @@ static void amm_limit(void **state)
     double prev[4] = {INFINITY, INFINITY, INFINITY, INFINITY};
     const int nm[3] = {5, 10, 40};
     for (int k = 0; k < 3; k++) {
-        pl_model_options o = {PL_MODEL_AMM, nm[k], PL_MAGNETIC_ELEMENT};
+        pl_model_options o = {.kind = PL_MODEL_AMM, .size = nm[k], .magnetic = PL_MAGNETIC_ELEMENT};
         pl_system *s = NULL;
         if (pl_system_build(&p, &o, &s, &e)) fail_msg("AMM build: %s", e.message);
         pl_mode_result r;
@@ -267,7 +267,7 @@ static void unstable_rates_vs_fem(void **state)
  * and outputs: G[in * 3 + out]. */
 static void fem_response(const pl_params *p, int N, double f, double *G)
 {
-    pl_model_options o = {PL_MODEL_FEM, N, PL_MAGNETIC_ELEMENT};
+    pl_model_options o = {.kind = PL_MODEL_FEM, .size = N, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_error e = {0};
     if (pl_system_build(p, &o, &s, &e)) fail_msg("FEM build: %s", e.message);
@@ -444,7 +444,7 @@ static void electrical_resonance(void **state)
 {
     (void)state;
     pl_params p = table1();
-    pl_model_options o = {PL_MODEL_FEM_FULL, 32, PL_MAGNETIC_ROOT};
+    pl_model_options o = {.kind = PL_MODEL_FEM_FULL, .size = 32, .magnetic = PL_MAGNETIC_ROOT};
     pl_system *s = NULL;
     pl_error e = {0};
     if (pl_system_build(&p, &o, &s, &e)) fail_msg("full FEM: %s", e.message);

@@ -57,6 +57,26 @@ static pl_system *build(pl_model_kind kind, int size, double h12)
     return pl_test_build(&p, kind, size);
 }
 
+/* Builds the Table 1 model with damping (pl_model_options.damping); asserts the build's status
+ * and returns the system (NULL when refused). */
+static pl_system *build_damped(pl_model_kind kind, int size, double beta, double zeta, int n_modes,
+                               pl_status want)
+{
+    pl_params p;
+    pl_params_default(&p);
+    pl_model_options o;
+    pl_model_options_default(&o);
+    o.kind = kind;
+    o.size = size;
+    o.damping.beta = beta;
+    o.damping.zeta = zeta;
+    o.damping.n_modes = n_modes;
+    pl_system *s = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_system_build(&p, &o, &s, &e), want);
+    return s;
+}
+
 /* Runs the torque input `spec` on s; returns the status and fills the series and stats. */
 static pl_status run(const pl_system *s, const char *spec, pl_sim_options *o, series *out,
                      pl_sim_stats *st, pl_error *e)
@@ -331,9 +351,8 @@ static void closed_loop(void **state)
  * frequency w sqrt(1 - zeta^2); stiffness-proportional damping gives zeta_i = beta w_i / 2. */
 static void damping_one(double beta, double zeta)
 {
-    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    pl_system *s = build_damped(PL_MODEL_AMM, 4, beta, zeta, zeta > 0 ? 4 : 0, PL_OK);
     pl_error e = {0};
-    assert_int_equal(pl_system_set_damping(s, beta, zeta, zeta > 0 ? 4 : 0, &e), PL_OK);
     int n = pl_system_ndof(s);
     pl_mode_result mr;
     assert_int_equal(pl_modes(s, 2, 1, &mr, &e), PL_OK);
@@ -372,12 +391,9 @@ static void damping(void **state)
     damping_one(0.0, 0.02);
     damping_one(1e-3, 0.0);
     /* bad damping requests */
-    pl_system *s = build(PL_MODEL_AMM, 4, 0);
-    pl_error e = {0};
-    assert_int_equal(pl_system_set_damping(s, -1.0, 0, 0, &e), PL_E_INVALID);
-    assert_int_equal(pl_system_set_damping(s, 0.0, 0.1, 0, &e), PL_E_INVALID);
-    assert_int_equal(pl_system_set_damping(s, 0.0, 0.1, 9, &e), PL_E_INVALID);
-    pl_system_free(s);
+    assert_null(build_damped(PL_MODEL_AMM, 4, -1.0, 0, 0, PL_E_INVALID));
+    assert_null(build_damped(PL_MODEL_AMM, 4, 0.0, 0.1, 0, PL_E_INVALID));
+    assert_null(build_damped(PL_MODEL_AMM, 4, 0.0, 0.1, 9, PL_E_INVALID));
 }
 
 /* Damped reduced FEM: Woodbury path of the Newton solver and beta K_red; the energy decays after
@@ -386,9 +402,8 @@ static void damping(void **state)
  * its energy may rise by the local error (rtol) from one row to the next, no more. */
 static void damped_fem_one(pl_sim_method method, double rise)
 {
-    pl_system *s = build(PL_MODEL_FEM, 8, 0);
+    pl_system *s = build_damped(PL_MODEL_FEM, 8, 1e-4, 0.05, 3, PL_OK);
     pl_error e = {0};
-    assert_int_equal(pl_system_set_damping(s, 1e-4, 0.05, 3, &e), PL_OK);
     pl_sim_options o;
     pl_sim_options_default(&o);
     o.method = method;

@@ -623,8 +623,8 @@ pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err)
     if (!path || !p) return pl_fail(err, PL_E_INVALID, "pl_config_write: no file or no parameters");
     pl_status st = pl_params_validate(p, err);
     if (st) return st;
-    pl_outfile f;
-    st = pl_outfile_open(&f, path, err);
+    pl_atomic_file f;
+    st = pl_atomic_open(&f, path, err);
     if (st) return st;
     FILE *o = f.fp;
     fprintf(o, "; piezolink %s parameter file (SI units; README, Parameter files)\n", pl_version());
@@ -640,5 +640,5 @@ pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err)
     for (int k = 0; k < p->n_patches; k++)
         fprintf(o, "\n[patch.%d]\nstart = %.17g ; m\nend = %.17g ; m\n", k + 1, p->patch[k].x_start,
                 p->patch[k].x_end);
-    return pl_outfile_commit(&f, err);
+    return pl_atomic_commit(&f, err);
 }

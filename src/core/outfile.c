@@ -1,4 +1,4 @@
-/* Atomic output files (see outfile.h). */
+/* Atomic output files (see outfile.h), and the public pl_outfile around them. */
 #define _POSIX_C_SOURCE 200809L
 #include "outfile.h"
 
@@ -47,56 +47,120 @@ int pl_temp_dir(char *tmpl)
     return chmod(tmpl, (mode_t)(0777 & ~mask)) == 0 ? 0 : -1;
 }
 
-pl_status pl_outfile_open(pl_outfile *f, const char *path, pl_error *err)
+pl_status pl_atomic_open(pl_atomic_file *f, const char *path, pl_error *err)
 {
     memset(f, 0, sizeof *f);
     if (!path || !*path) return pl_fail(err, PL_E_INVALID, "output path is empty (allowed: a file path or -)");
     if (strcmp(path, "-") == 0) {
         f->fp = stdout;
+        f->direct = 1;
         strcpy(f->path, "-");
         return PL_OK;
     }
     if (strlen(path) >= sizeof f->path)
         return pl_fail(err, PL_E_INVALID, "output path is too long (allowed: < %zu characters)", sizeof f->path);
     strcpy(f->path, path);
+    struct stat sb;
+    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
+        /* a device or a pipe cannot be replaced by a rename (nor should it be): write to it */
+        if (S_ISDIR(sb.st_mode)) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(EISDIR));
+        f->fp = fopen(path, "w");
+        if (!f->fp) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
+        f->direct = 1;
+        return PL_OK;
+    }
     snprintf(f->tmp, sizeof f->tmp, "%s.tmpXXXXXX", path);
     int fd = pl_temp_file(f->tmp);
     if (fd < 0)
         return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
     f->fp = fdopen(fd, "w");
     if (!f->fp) {
+        int e = errno;
         close(fd);
         unlink(f->tmp);
-        return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
+        return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(e));
     }
     return PL_OK;
 }
 
-pl_status pl_outfile_commit(pl_outfile *f, pl_error *err)
+/* Flushes (and closes unless it is stdout) fp; returns 0 or the errno of the first failure. A
+ * write that failed earlier (ferror) is reported with the errno it left, EIO if none. */
+static int finish_stream(FILE *fp, int close_it)
+{
+    int e = 0;
+    if (ferror(fp)) e = errno ? errno : EIO;
+    errno = 0;
+    if (fflush(fp) != 0 && !e) e = errno ? errno : EIO;
+    if (ferror(fp) && !e) e = EIO;
+    if (close_it) {
+        errno = 0;
+        if (fclose(fp) != 0 && !e) e = errno ? errno : EIO;
+    }
+    return e;
+}
+
+pl_status pl_atomic_commit(pl_atomic_file *f, pl_error *err)
 {
     if (!f->fp) return pl_fail(err, PL_E_IO, "%s: not open", f->path);
-    if (f->fp == stdout) {
-        int bad = fflush(stdout) != 0 || ferror(stdout);
-        f->fp = NULL;
-        return bad ? pl_fail(err, PL_E_IO, "standard output: write failed") : PL_OK;
-    }
-    int bad = fflush(f->fp) != 0 || ferror(f->fp);
-    bad |= fclose(f->fp) != 0;
+    FILE *fp = f->fp;
     f->fp = NULL;
-    if (bad || rename(f->tmp, f->path) != 0) {
-        int e = errno;
-        unlink(f->tmp);
+    if (fp == stdout) {
+        int e = finish_stream(fp, 0);
+        return e ? pl_fail(err, PL_E_IO, "standard output: write failed: %s", strerror(e)) : PL_OK;
+    }
+    int e = finish_stream(fp, 1);
+    if (!e && !f->direct && rename(f->tmp, f->path) != 0) e = errno;
+    if (e) {
+        if (!f->direct) unlink(f->tmp);
         return pl_fail(err, PL_E_IO, "%s: write failed: %s", f->path, strerror(e));
     }
     return PL_OK;
 }
 
-void pl_outfile_abort(pl_outfile *f)
+void pl_atomic_abort(pl_atomic_file *f)
 {
     if (!f->fp) return;
     if (f->fp != stdout) {
         fclose(f->fp);
-        unlink(f->tmp);
+        if (!f->direct) unlink(f->tmp);
     }
     f->fp = NULL;
+}
+
+/* ---- the public handle -------------------------------------------------------------------- */
+
+struct pl_outfile {
+    pl_atomic_file f;
+};
+
+pl_status pl_outfile_open(const char *path, pl_outfile **out, pl_error *err)
+{
+    if (!out) return pl_fail(err, PL_E_INVALID, "pl_outfile_open: out is NULL");
+    *out = NULL;
+    pl_outfile *f = pl_malloc(sizeof *f);
+    if (!f) return pl_fail(err, PL_E_NOMEM, "out of memory opening %s", path ? path : "an output file");
+    pl_status st = pl_atomic_open(&f->f, path, err);
+    if (st) {
+        pl_free(f);
+        return st;
+    }
+    *out = f;
+    return PL_OK;
+}
+
+FILE *pl_outfile_stream(pl_outfile *f) { return f ? f->f.fp : NULL; }
+
+pl_status pl_outfile_commit(pl_outfile *f, pl_error *err)
+{
+    if (!f) return pl_fail(err, PL_E_INVALID, "pl_outfile_commit: no file (NULL)");
+    pl_status st = pl_atomic_commit(&f->f, err);
+    pl_free(f);
+    return st;
+}
+
+void pl_outfile_abort(pl_outfile *f)
+{
+    if (!f) return;
+    pl_atomic_abort(&f->f);
+    pl_free(f);
 }

@@ -1,16 +1,18 @@
 /* Output files written atomically: a temporary file in the same folder, renamed into place on
- * success and removed on failure, so a failed run never leaves a truncated file. */
+ * success and removed on failure, so a failed run never leaves a truncated file. The public
+ * pl_outfile (piezolink.h) wraps pl_atomic_file, which the library keeps on the stack. */
 #ifndef PL_OUTFILE_H
 #define PL_OUTFILE_H
 
 #include "internal.h"
 #include <stdio.h>
 
-typedef struct pl_outfile {
+typedef struct pl_atomic_file {
     FILE *fp;
+    int direct;     /* 1: written in place (standard output, a device or a pipe): no rename */
     char path[4096];
     char tmp[4160];
-} pl_outfile;
+} pl_atomic_file;
 
 /* Creates the temporary file named by tmpl (ending in XXXXXX) like mkstemp, but with the
  * permissions of an ordinary new file (0666 less the umask) instead of mkstemp's 0600, so the
@@ -19,11 +21,13 @@ int pl_temp_file(char *tmpl);
 /* The same for a folder (0777 less the umask; mkdtemp's is 0700). Returns 0 or -1. */
 int pl_temp_dir(char *tmpl);
 
-/* Opens a temporary beside `path` ("-" means stdout, written directly). */
-pl_status pl_outfile_open(pl_outfile *f, const char *path, pl_error *err);
-/* Flushes, closes and renames into place; PL_E_IO if any write failed. */
-pl_status pl_outfile_commit(pl_outfile *f, pl_error *err);
+/* Opens a temporary beside `path`; "-" (standard output) and an existing path that is not a
+ * regular file (/dev/null, /dev/full, a pipe) are written directly. */
+pl_status pl_atomic_open(pl_atomic_file *f, const char *path, pl_error *err);
+/* Flushes, closes and renames into place; PL_E_IO "PATH: write failed: REASON" if any write,
+ * the flush, the close or the rename failed (the temporary is then removed). */
+pl_status pl_atomic_commit(pl_atomic_file *f, pl_error *err);
 /* Closes and removes the temporary. */
-void pl_outfile_abort(pl_outfile *f);
+void pl_atomic_abort(pl_atomic_file *f);
 
 #endif

@@ -72,6 +72,14 @@ int pl_sys_q_index(const pl_system *s, int j);
  * indexing: a state or a rate of the public coordinates), in z order. */
 double pl_sys_output_dot_q(const pl_system *s, int k, const double *x);
 
+/* The rigid rotation in z (zr, nz values: theta = 1, the beam following rigidly; 0 on condensed
+ * coordinates), m = M0 zr (0 on condensed rows), J = zr^T M0 zr (kg m^2), and whether it stores
+ * no energy (K zr at rounding level) (state_space.c). */
+void pl_sys_rigid(const pl_system *s, double *zr, double *m, double *J, int *free_rot);
+/* Cq (ny x nq, column-major): the outputs y = Cq q, the hub column being C zr (zr of
+ * pl_sys_rigid). work has nz. */
+void pl_sys_output_matrix(const pl_system *s, const double *zr, double *Cq, double *work);
+
 /* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0). */
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work);
 /* f = B u - K z - D zdot on dynamic rows (0 on condensed rows); z condensed; zdot, u may be NULL.

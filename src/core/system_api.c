@@ -1,61 +1,8 @@
-/* Public face of the common system: build dispatch, accessors, dense copies, products. */
-#include "models.h"
+/* Public face of the common system: accessors, dense copies, products. */
+#include "system.h"
 
 #include <math.h>
 #include <string.h>
-
-static pl_status check_options(const pl_params *p, const pl_model_options *o, pl_error *err)
-{
-    pl_status st = pl_params_validate(p, err);
-    if (st) return st;
-    switch (o->kind) {
-    case PL_MODEL_AMM:
-        if (o->size < 1 || o->size > PL_MAX_MODES)
-            return pl_fail(err, PL_E_INVALID, "modes = %d: out of range (allowed: 1 to %d)", o->size,
-                           PL_MAX_MODES);
-        return PL_OK;
-    case PL_MODEL_FEM:
-    case PL_MODEL_FEM_FULL:
-        if (o->size < 1)
-            return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: 1 to %d)",
-                           o->size, PL_MAX_ELEMENTS);
-        if (o->size > PL_MAX_ELEMENTS)
-            return pl_fail(err, PL_E_NOMEM,
-                           "elements = %d: too large, the model would need %.3g GB (allowed: 1 to %d)",
-                           o->size, pl_fem_estimate_bytes(o, p->n_patches) / 1e9, PL_MAX_ELEMENTS);
-        if (o->magnetic != PL_MAGNETIC_ELEMENT && o->magnetic != PL_MAGNETIC_ROOT)
-            return pl_fail(err, PL_E_INVALID, "magnetic = %d: unknown (allowed: element, root)",
-                           (int)o->magnetic);
-        return PL_OK;
-    case PL_MODEL_PDE:
-        return pl_fail(err, PL_E_INVALID,
-                       "model = pde: the exact PDE has no finite system (allowed here: amm, fem, fem-full)");
-    }
-    return pl_fail(err, PL_E_INVALID, "model = %d: unknown (allowed: amm, fem, fem-full)", (int)o->kind);
-}
-
-pl_status pl_system_estimate(const pl_params *p, const pl_model_options *o, double *bytes,
-                             pl_error *err)
-{
-    pl_status st = check_options(p, o, err);
-    if (st) return st;
-    if (o->kind == PL_MODEL_AMM) {
-        double n = o->size + 1.0;
-        *bytes = 8.0 * n * n * 12.0 + 8.0 * n * (p->n_patches + 8.0);
-    } else {
-        *bytes = pl_fem_estimate_bytes(o, p->n_patches);
-    }
-    return PL_OK;
-}
-
-pl_status pl_system_build(const pl_params *p, const pl_model_options *o, pl_system **out,
-                          pl_error *err)
-{
-    *out = NULL;
-    pl_status st = check_options(p, o, err);
-    if (st) return st;
-    return o->kind == PL_MODEL_AMM ? pl_amm_build(p, o, out, err) : pl_fem_build(p, o, out, err);
-}
 
 pl_model_kind pl_system_kind(const pl_system *s) { return s->opt.kind; }
 int pl_system_size(const pl_system *s) { return s->opt.size; }

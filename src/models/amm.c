@@ -1,4 +1,4 @@
-/* Assumed-modes model (paper eqs. 28-78, with the corrections of NOTES.md).
+/* Assumed-modes model (paper eqs. 28-78, with the corrections of docs/errata.md).
  *
  * The deflection is expanded in the constrained (clamped-base, tip-mass) modes of the beam,
  * w(x, t) = sum_i psi_i(x) q_i(t) (eq. 66), and the generalized coordinates are
@@ -182,6 +182,12 @@ static const char *amm_dof_unit(const pl_system *s, int j)
 {
     (void)s;
     return j == 0 ? "rad" : "m^1.5";
+}
+
+double pl_amm_estimate_bytes(const pl_model_options *o, int n_patches)
+{
+    double n = o->size + 1.0;
+    return 8.0 * n * n * 12.0 + 8.0 * n * (n_patches + 8.0);
 }
 
 #define AMM_QPTS 24 /* Gauss-Legendre points per panel */

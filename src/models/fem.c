@@ -1,5 +1,5 @@
 /* The finite-element model (paper eqs. 79-96 and the Appendix), full (eq. 95) and reduced
- * (eq. 96), with the factors of NOTES.md: K_i^M = c_L P^M, K_i^E = beta_L P^E, K_i^C = h_L P^C,
+ * (eq. 96), with the factors of docs/errata.md: K_i^M = c_L P^M, K_i^E = beta_L P^E, K_i^C = h_L P^C,
  * M_i^M = rho_L N^M, M_i^E = mu_L N^E, and the coupling energy Q2^T K^C Q1 without a 1/2.
  *
  * N equal elements of length h = L/N. Solver coordinates z (see system.h), node by node:
@@ -13,7 +13,7 @@
  * band with the d rows of K applies K^M - K^CT K^E^-1 K^C without forming it.
  *
  * The option PL_MAGNETIC_ROOT replaces the element-local magnetic field of eq. (81) by
- * H_z(x) = -int_0^x D-dot (eq. 9, NOTES.md). That field couples every d to all others, so the
+ * H_z(x) = -int_0^x D-dot (eq. 9, docs/errata.md). That field couples every d to all others, so the
  * electrical mass is dense: the band widens to 3N, memory grows as N^2 and the build is refused
  * above PL_FEM_ROOT_MAX_ELEMENTS elements.
  */
@@ -255,11 +255,11 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
         }
     }
     if (root) root_electrical_mass(&s->M0, N, h, d->mu_L);
-    /* tip mass m3 at x = L (NOTES): kinetic 1/2 m3 y'(L)^2 + 1/2 m3 theta'^2 w(L)^2 */
+    /* tip mass m3 at x = L (docs/errata.md): kinetic 1/2 m3 y'(L)^2 + 1/2 m3 theta'^2 w(L)^2 */
     pl_band_add(&s->M0, iy(N), iy(N), p->tip_mass);
     pl_band_add(&s->G, iy(N), iy(N), p->tip_mass);
 
-    /* inputs: torque on theta only (F_1^M, NOTES), voltages b V int P_D over the patch on the
+    /* inputs: torque on theta only (F_1^M, docs/errata.md), voltages b V int P_D over the patch on the
      * d's (eq. 88), tip force on y_N (L on theta and 1 on v_N in relative coordinates); each
      * column and output row is filled densely in col (nz) and compressed */
     int nu = s->nu;

@@ -1,4 +1,4 @@
-/* Exact linearized PDE, natural frequencies (issue 4, item 2).
+/* Exact linearized PDE, natural frequencies.
  *
  * Free vibration of the linearized eqs. 29-32 (mu_L = 0, V = 0): with y = w + x theta and
  * EI* = c_L - h_L^2/beta_L, rho_L y'' + EI* y'''' = 0, y(0) = 0, I_h theta'' = EI* y''(0) with

@@ -1,4 +1,4 @@
-/* Exact linearized PDE, transfer functions (issue 4, items 1, 3 and 4).
+/* Exact linearized PDE, transfer functions.
  *
  * The beam is split at the patch edges into segments on which the voltage V is constant. On
  * each, the fields obey a linear ODE with constant coefficients in x, written as a
@@ -8,11 +8,11 @@
  *   mu_L > 0 (item 4):  u = [Y, m, G],  m = c_L Y'' + h_L D,  G = beta_L D + h_L Y'' - b V
  *       Y'' = (beta_L m - h_L G - h_L b V)/Delta,  m'' = rho_L omega^2 Y,
  *       G'' = -mu_L omega^2 D = -mu_L omega^2 (c_L (G + b V) - h_L m)/Delta,
- *       Delta = c_L beta_L - h_L^2 = beta_L EI*  (NOTES: the corrected form of eqs. 22, 27).
+ *       Delta = c_L beta_L - h_L^2 = beta_L EI*  (docs/errata.md: the corrected form of eqs. 22, 27).
  * Y = w + x theta is the absolute deflection at y = Y e^{j omega t}. u and u' are continuous at
  * the patch edges (Y, Y', moment, shear, G, G'), so a voltage enters only through f: this is
  * the concentrated moment (b h_L/beta_L) V at each patch edge, the jump of EI* Y'' there.
- * Boundary conditions (eqs. 23-26 linearized, tip moment sign of NOTES):
+ * Boundary conditions (eqs. 23-26 linearized, tip moment sign of docs/errata.md):
  *   x = 0:  Y = 0,  m + omega^2 I_h Y' = -tau  (hub: I_h theta'' = tau + m(0), theta = Y'(0)),
  *           [G' = 0];
  *   x = L:  m = 0,  m' + m3 omega^2 Y = -F_tip,  [G = 0].

@@ -1,13 +1,12 @@
-/* Export of the linearized model at rest (issue 6, item 3): second-order matrices in the paper's
- * coordinates q and the first-order state space, to MAT5 (matio), JSON (cJSON) or CSV.
+/* Export of the linearized model at rest: the second-order matrices in the paper's coordinates q
+ * and the first-order state space (pl_system_state_space), to MAT5 (matio), JSON (cJSON) or CSV.
  *
  * In q the FEM matrices are the z bands (T leaves the elastic block unchanged) plus a dense hub
  * row and column: M z_rigid for the mass, zero for the stiffness (a rigid rotation stores no
  * energy; K z_rigid is rounding, and it is set to exactly zero, as in freq.c). The reduced FEM's
  * K_red = KM - KC' KE^-1 KC is dense: it is written dense only for small models and always in
- * its augmented form KM, KC, KE (sparse). The first-order form x = [q; q'] is
- *     A = [0 I; -Mq^-1 Kq, -Mq^-1 Dq],  B = [0; Mq^-1 Bq],  C = [Cq 0],  D = 0,
- * dense, and refused above a stated number of states.
+ * its augmented form KM, KC, KE (sparse). The first-order form is dense, and refused above a
+ * stated number of states.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "outfile.h"
@@ -15,7 +14,6 @@
 
 #include <cjson/cJSON.h>
 #include <errno.h>
-#include <lapacke.h>
 #include <math.h>
 #include <matio.h>
 #include <stdio.h>
@@ -25,7 +23,6 @@
 #include <unistd.h>
 
 #define EX_MAX_ITEMS 48
-#define EX_RIGID_TOL 1e-9
 
 enum { EX_DENSE, EX_SPARSE, EX_STRINGS, EX_TEXT };
 
@@ -111,31 +108,6 @@ static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, in
     return PL_OK;
 }
 
-/* Rigid rotation in z, and whether it stores no energy (K z_rigid at rounding level). */
-static void rigid(const pl_system *s, double *zr, double *m, double *Jout, int *free_rot)
-{
-    int nz = s->nz, k = s->k;
-    for (int i = 0; i < nz; i++) zr[i] = (i == s->hub ? 1.0 : 0.0) - (s->t ? s->t[i] : 0.0);
-    for (int i = 0; i < nz; i++)
-        if (is_alg(s, i)) zr[i] = 0.0;
-    double kmax = 0.0, kabs = 0.0, J = 0.0;
-    for (int i = 0; i < nz; i++) {
-        double mi = 0.0, ki = 0.0, ka = 0.0;
-        for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
-            double kij = PL_BAND_AT(&s->K, i, j);
-            ki += kij * zr[j];
-            ka += fabs(kij * zr[j]);
-            if (!is_alg(s, i) && !is_alg(s, j)) mi += PL_BAND_AT(&s->M0, i, j) * zr[j];
-        }
-        m[i] = mi;
-        J += zr[i] * mi;
-        kmax = fmax(kmax, fabs(ki));
-        kabs = fmax(kabs, ka);
-    }
-    *Jout = J;
-    *free_rot = kmax <= EX_RIGID_TOL * kabs;
-}
-
 /* Sparse block of a q-space matrix: rows/cols are the dynamic (set 0) or condensed (set 1)
  * coordinates; band entries from `b` scaled by `fac`, hub column/row from hubv, hub-hub hubhub. */
 static pl_status add_sparse(ex_doc *d, const char *name, const pl_system *s, const pl_band *b, double fac,
@@ -202,13 +174,6 @@ static pl_status densify(ex_item *it, pl_error *err)
     return PL_OK;
 }
 
-static ex_item *find(ex_doc *d, const char *name)
-{
-    for (int i = 0; i < d->n; i++)
-        if (!strcmp(d->it[i].name, name)) return &d->it[i];
-    return NULL;
-}
-
 /* Collects every variable of the export. */
 static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc *d, pl_error *err)
 {
@@ -232,7 +197,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     }
     double *m = zr + nz, *zero = m + nz, *col = zero + nz, J = 0.0; /* col: a dense B or C */
     int free_rot = 0;
-    rigid(s, zr, m, &J, &free_rot);
+    pl_sys_rigid(s, zr, m, &J, &free_rot);
     if (!free_rot) {
         st = pl_fail(err, PL_E_NUMERIC, "export: the rigid rotation is not free of stiffness (K z_rigid != 0)");
         goto out;
@@ -276,15 +241,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = pl_system_dense(s, n, NULL, NULL, NULL, Bq->v, NULL, err))) goto out;
     if ((st = add_dense(d, "Cq", ny, n, NULL, err))) goto out;
     Cq = &d->it[d->n - 1];
-    for (int kk = 0; kk < ny; kk++) {
-        const double *c = col;
-        pl_spvec_to_dense(&s->C[kk], col, nz);
-        double ch = 0.0;
-        for (int i = 0; i < nz; i++)
-            if (!is_alg(s, i)) ch += c[i] * zr[i];
-        for (int i = 0; i < nz; i++)
-            if (!is_alg(s, i)) Cq->v[(size_t)kk + (size_t)ny * (size_t)idx[i]] = i == s->hub ? ch : c[i];
-    }
+    pl_sys_output_matrix(s, zr, Cq->v, col);
     if (reduced) { /* BM, BE: the uncondensed load */
         ex_item *BM, *BE;
         if ((st = add_dense(d, "BM", n, nu, NULL, err))) goto out;
@@ -338,49 +295,16 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
             if (d->it[i].kind == EX_SPARSE && (st = densify(&d->it[i], err))) goto out;
 
     if (!o->second_order_only) { /* first order, dense */
-        size_t nn = (size_t)n * (size_t)n, n2 = 2 * (size_t)n;
-        double *Md = pl_dalloc(nn, err), *X = pl_dalloc(nn * 2 + (size_t)n * (size_t)nu, err);
-        if (!Md || !X) {
-            pl_free(Md);
-            pl_free(X);
-            st = PL_E_NOMEM;
-            goto out;
-        }
-        ex_item *Mi = find(d, "Mq"), *Ki = find(d, "Kq"), *Di = find(d, "Dq");
-        if (Mi->kind == EX_SPARSE) sparse_to_dense(Mi, Md); else memcpy(Md, Mi->v, sizeof(double) * nn);
-        if (Ki->kind == EX_SPARSE) sparse_to_dense(Ki, X); else memcpy(X, Ki->v, sizeof(double) * nn);
-        if (Di->kind == EX_SPARSE) sparse_to_dense(Di, X + nn); else memcpy(X + nn, Di->v, sizeof(double) * nn);
-        memcpy(X + 2 * nn, Bq->v, sizeof(double) * (size_t)n * (size_t)nu);
-        lapack_int info = LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', n, 2 * n + nu, Md, n, X, n);
-        pl_free(Md);
-        if (info != 0) {
-            pl_free(X);
-            st = pl_fail(err, PL_E_NUMERIC, "export: the mass matrix is not positive definite (dposv %d)", (int)info);
-            goto out;
-        }
-        ex_item *A, *B, *C;
-        if ((st = add_dense(d, "A", 2 * n, 2 * n, NULL, err)) == PL_OK) {
-            A = &d->it[d->n - 1];
-            for (size_t i = 0; i < (size_t)n; i++) {
-                A->v[i + n2 * ((size_t)n + i)] = 1.0;
-                for (size_t j = 0; j < (size_t)n; j++) {
-                    A->v[(size_t)n + i + n2 * j] = -X[i + (size_t)n * j];
-                    A->v[(size_t)n + i + n2 * ((size_t)n + j)] = -X[nn + i + (size_t)n * j];
-                }
-            }
-        }
-        if (!st && (st = add_dense(d, "B", 2 * n, nu, NULL, err)) == PL_OK) {
-            B = &d->it[d->n - 1];
-            for (size_t j = 0; j < (size_t)nu; j++)
-                for (size_t i = 0; i < (size_t)n; i++) B->v[(size_t)n + i + n2 * j] = X[2 * nn + i + (size_t)n * j];
-        }
-        if (!st && (st = add_dense(d, "C", ny, 2 * n, NULL, err)) == PL_OK) {
-            C = &d->it[d->n - 1];
-            memcpy(C->v, Cq->v, sizeof(double) * (size_t)ny * (size_t)n);
-        }
-        if (!st) st = add_dense(d, "D", ny, nu, NULL, err);
-        pl_free(X);
-        if (st) goto out;
+        ex_item *A, *B, *C, *D;
+        if ((st = add_dense(d, "A", 2 * n, 2 * n, NULL, err))) goto out;
+        A = &d->it[d->n - 1];
+        if ((st = add_dense(d, "B", 2 * n, nu, NULL, err))) goto out;
+        B = &d->it[d->n - 1];
+        if ((st = add_dense(d, "C", ny, 2 * n, NULL, err))) goto out;
+        C = &d->it[d->n - 1];
+        if ((st = add_dense(d, "D", ny, nu, NULL, err))) goto out;
+        D = &d->it[d->n - 1];
+        if ((st = pl_system_state_space(s, limit, A->v, B->v, C->v, D->v, err))) goto out;
         if ((st = add_strings(d, "state_names", s, n, NULL, "_dot", 1, err))) goto out;
         if ((st = add_strings(d, "state_units", s, n, pl_system_dof_unit, "unit/s", 1, err))) goto out;
     }
@@ -447,27 +371,59 @@ static int mat_write_item(mat_t *mat, const ex_item *it)
     return rc;
 }
 
+/* An existing path that is neither a regular file nor a folder (a device, a pipe). */
+static int is_special(const char *path)
+{
+    struct stat sb;
+    return stat(path, &sb) == 0 && !S_ISREG(sb.st_mode) && !S_ISDIR(sb.st_mode);
+}
+
+/* Copies the file src to the special file path (matio writes only to a named regular file). */
+static pl_status copy_to(const char *src, const char *path, pl_error *err)
+{
+    FILE *in = fopen(src, "rb");
+    if (!in) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
+    pl_atomic_file of;
+    pl_status st = pl_atomic_open(&of, path, err);
+    if (!st) {
+        char buf[65536];
+        size_t n;
+        while ((n = fread(buf, 1, sizeof buf, in)) > 0)
+            if (fwrite(buf, 1, n, of.fp) != n) break;
+        st = pl_atomic_commit(&of, err);
+    }
+    fclose(in);
+    return st;
+}
+
 static pl_status write_mat(const ex_doc *d, const char *path, pl_error *err)
 {
-    size_t len = strlen(path);
-    char *tmp = pl_malloc(len + 16);
+    /* a temporary beside the file, renamed into place; for a device or a pipe, one in TMPDIR */
+    int special = is_special(path);
+    const char *tdir = special && getenv("TMPDIR") && *getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
+    size_t len = strlen(path) + strlen(tdir);
+    char *tmp = pl_malloc(len + 32);
     if (!tmp) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
-    snprintf(tmp, len + 16, "%s.tmpXXXXXX", path);
+    if (special) snprintf(tmp, len + 32, "%s/piezolink-matXXXXXX", tdir);
+    else snprintf(tmp, len + 32, "%s.tmpXXXXXX", path);
     int fd = pl_temp_file(tmp);
     if (fd < 0) {
-        pl_status st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
+        pl_status st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", special ? tmp : path, strerror(errno));
         pl_free(tmp);
         return st;
     }
     close(fd);
+    errno = 0;
     mat_t *mat = Mat_CreateVer(tmp, NULL, MAT_FT_MAT5);
     int bad = mat == NULL;
     for (int i = 0; !bad && i < d->n; i++) bad = mat_write_item(mat, &d->it[i]) != 0;
     if (mat && Mat_Close(mat) != 0) bad = 1;
+    int e = errno;
     pl_status st = PL_OK;
-    if (bad) st = pl_fail(err, PL_E_IO, "%s: writing the MAT file failed", path);
+    if (bad) st = pl_fail(err, PL_E_IO, "%s: writing the MAT file failed%s%s", path, e ? ": " : "", e ? strerror(e) : "");
+    else if (special) st = copy_to(tmp, path, err);
     else if (rename(tmp, path) != 0) st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
-    if (st) unlink(tmp);
+    if (st || special) unlink(tmp);
     pl_free(tmp);
     return st;
 }
@@ -537,12 +493,12 @@ static pl_status write_json(const ex_doc *d, const char *path, pl_error *err)
     char *text = cJSON_PrintUnformatted(doc);
     cJSON_Delete(doc);
     if (!text) return pl_fail(err, PL_E_NOMEM, "export: out of memory writing JSON");
-    pl_outfile of;
-    pl_status st = pl_outfile_open(&of, path, err);
+    pl_atomic_file of;
+    pl_status st = pl_atomic_open(&of, path, err);
     if (!st) {
         fputs(text, of.fp);
         fputc('\n', of.fp);
-        st = pl_outfile_commit(&of, err);
+        st = pl_atomic_commit(&of, err);
     }
     cJSON_free(text);
     return st;
@@ -590,6 +546,9 @@ static pl_status write_csv(const ex_doc *d, const char *path, pl_error *err)
     size_t len = strlen(path);
     if (len == 0 || len > 3900) return pl_fail(err, PL_E_INVALID, "export: bad output folder name");
     char tmp[4096], file[4200];
+    struct stat sb;
+    if (stat(path, &sb) == 0 && !S_ISDIR(sb.st_mode)) /* CSV writes a folder */
+        return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(ENOTDIR));
     snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
     if (pl_temp_dir(tmp) != 0) return pl_fail(err, PL_E_IO, "%s: cannot create the folder: %s", path, strerror(errno));
     pl_status st = PL_OK;
@@ -664,4 +623,11 @@ pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *
     doc_free(d);
     pl_free(d);
     return st;
+}
+
+void pl_export_options_default(pl_export_options *o)
+{
+    o->format = PL_EXPORT_MAT;
+    o->max_dense_states = PL_EXPORT_MAX_DENSE;
+    o->second_order_only = 0;
 }

@@ -472,17 +472,17 @@ static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *
 
     int *cols = pl_calloc((size_t)ns * 3, sizeof *cols);
     if (!cols) return pl_fail(err, PL_E_NOMEM, "plot %s: out of memory", path);
-    pl_outfile f;
-    st = pl_outfile_open(&f, csv, err);
+    pl_atomic_file f;
+    st = pl_atomic_open(&f, csv, err);
     if (!st) {
         write_csv(f.fp, s, ns, kind, kind == PLOT_BODE ? "f_Hz" : (o->xlabel ? o->xlabel : "x"), cols, cols + ns,
                   cols + 2 * ns);
-        st = pl_outfile_commit(&f, err);
+        st = pl_atomic_commit(&f, err);
     }
-    if (!st) st = pl_outfile_open(&f, gp, err);
+    if (!st) st = pl_atomic_open(&f, gp, err);
     if (!st) {
         write_script(f.fp, s, ns, o, kind, fmt, name, csv_name, cols, cols + ns, cols + 2 * ns);
-        st = pl_outfile_commit(&f, err);
+        st = pl_atomic_commit(&f, err);
     }
     pl_free(cols);
     if (st) return st;
@@ -636,7 +636,7 @@ done:
 /* The lowest eigenvalue of K apart from the rigid rotation's zero (the one nearest 0). */
 static pl_status lowest_nonzero(const pl_params *p, pl_model_kind kind, int elements, double *out, pl_error *err)
 {
-    pl_model_options mo = {kind, elements, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo = {.kind = kind, .size = elements, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_status st = pl_system_build(p, &mo, &s, err);
     if (st) return st;

@@ -120,11 +120,11 @@ pl_status pl_report_write_text(pl_report *r, const char *name, const pl_sbuf *te
     if (text->oom) return pl_fail(err, PL_E_NOMEM, "report: out of memory writing %s", name);
     char path[4400];
     pl_report_path(r, name, path, sizeof path);
-    pl_outfile f;
-    pl_status st = pl_outfile_open(&f, path, err);
+    pl_atomic_file f;
+    pl_status st = pl_atomic_open(&f, path, err);
     if (st) return st;
     if (text->len) fwrite(text->s, 1, text->len, f.fp);
-    return pl_outfile_commit(&f, err);
+    return pl_atomic_commit(&f, err);
 }
 
 void pl_report_options_plot(const pl_report *r, pl_plot_options *po)

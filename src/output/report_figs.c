@@ -37,7 +37,7 @@ static int collect(const pl_sim_row *row, void *user)
 static pl_status run_curve(const pl_report *r, const pl_sim_options *so, const pl_signal *torque, sim_curve *c,
                            pl_error *err)
 {
-    pl_model_options mo = {c->kind, c->size, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo = {.kind = c->kind, .size = c->size, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_status st = pl_system_build(r->p, &mo, &s, err);
     if (st) return st;
@@ -235,7 +235,8 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
                                                                                : (double)(k + 1) / band_n[b]);
     pl_status st = PL_OK;
     for (int m = 0; m < 3 && !st; m++) {
-        pl_model_options mo = {kinds[m], kinds[m] == PL_MODEL_AMM ? BODE_MODES : BODE_ELEMENTS, PL_MAGNETIC_ELEMENT};
+        pl_model_options mo = {.kind = kinds[m], .size = kinds[m] == PL_MODEL_AMM ? BODE_MODES : BODE_ELEMENTS,
+                               .magnetic = PL_MAGNETIC_ELEMENT};
         st = pl_system_build(p, &mo, &sys[m], err);
     }
     int npde = 0;
@@ -359,7 +360,7 @@ pl_status pl_report_stability(pl_report *r, pl_error *err)
 pl_status pl_report_shapes(pl_report *r, pl_error *err)
 {
     double t0 = pl_report_clock();
-    pl_model_options mo = {PL_MODEL_FEM, 16, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo = {.kind = PL_MODEL_FEM, .size = 16, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_status st = pl_system_build(r->p, &mo, &s, err);
     if (st) return st;

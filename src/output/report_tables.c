@@ -149,7 +149,7 @@ static agreement compare(double computed, double value, double digit)
  * (the one nearest 0), ascending. */
 static pl_status tables_eigs(const pl_params *p, pl_model_kind kind, double *out, int max, int *n, pl_error *err)
 {
-    pl_model_options mo = {kind, 1, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo = {.kind = kind, .size = 1, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_status st = pl_system_build(p, &mo, &s, err);
     if (st) return st;
@@ -266,7 +266,7 @@ pl_status pl_report_tables23(pl_report *r, pl_error *err)
 static pl_status model_hz(const pl_params *p, pl_model_kind kind, int size, int count, double *hz, int *got,
                           pl_error *err)
 {
-    pl_model_options mo = {kind, size, PL_MAGNETIC_ELEMENT};
+    pl_model_options mo = {.kind = kind, .size = size, .magnetic = PL_MAGNETIC_ELEMENT};
     pl_system *s = NULL;
     pl_status st = pl_system_build(p, &mo, &s, err);
     if (st) return st;

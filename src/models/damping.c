@@ -1,4 +1,4 @@
-/* Optional damping of a system (none by default, as in the paper): stiffness-proportional
+/* The damping of a build (none by default, as in the paper): stiffness-proportional
  * D = beta K (beta in s; for the reduced FEM the condensation makes it beta K_red, see
  * pl_sys_force) and modal damping with ratio zeta on the first n_modes elastic modes.
  *
@@ -8,26 +8,16 @@
  * solver coordinates (pl_sys_q_to_z), so U = M0_z Phi_z and c_i = 2 zeta omega_i (1/s). In the
  * modal coordinate eta_i this gives eta'' + 2 zeta omega_i eta' + omega_i^2 eta = 0: the mode
  * decays as exp(-zeta omega_i t). The rigid rotation (omega = 0) is never damped; electrical
- * modes of the full FEM are skipped. */
-#include "system.h"
+ * modes of the full FEM are skipped. The modes are those of the undamped system just built. */
+#include "models.h"
 
 #include <math.h>
 #include <string.h>
 
-pl_status pl_system_set_damping(pl_system *s, double beta, double zeta, int n_modes, pl_error *err)
+pl_status pl_model_damp(pl_system *s, const pl_damping *d, pl_error *err)
 {
-    if (!(isfinite(beta) && beta >= 0.0))
-        return pl_fail(err, PL_E_INVALID, "damping beta = %g: out of range (allowed: >= 0 s)", beta);
-    if (!(isfinite(zeta) && zeta >= 0.0))
-        return pl_fail(err, PL_E_INVALID, "damping zeta = %g: out of range (allowed: >= 0)", zeta);
-    if (n_modes < 0 || n_modes > s->nq - 1)
-        return pl_fail(err, PL_E_INVALID,
-                       "damping modes = %d: out of range (allowed: 0 to %d, the elastic modes)", n_modes,
-                       s->nq - 1);
-    if (zeta > 0.0 && n_modes == 0)
-        return pl_fail(err, PL_E_INVALID,
-                       "damping zeta = %g needs the number of damped modes (allowed: 1 to %d)", zeta,
-                       s->nq - 1);
+    double beta = d->beta, zeta = d->zeta;
+    int n_modes = d->n_modes;
     double *U = NULL, *c = NULL;
     int nr = 0;
     if (zeta > 0.0) {
@@ -85,8 +75,6 @@ pl_status pl_system_set_damping(pl_system *s, double beta, double zeta, int n_mo
         pl_free(phz);
         pl_mode_result_free(&mr);
     }
-    pl_free(s->U);
-    pl_free(s->c);
     s->U = U;
     s->c = c;
     s->nr = nr;
