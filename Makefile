@@ -1,4 +1,6 @@
 # Thin wrapper around CMake. `make demo` and `make check` install the Debian packages first.
+# Every build re-runs the (cheap) CMake configure step with the flags below, so WERROR,
+# SANITIZE and PREFIX always take effect, whatever the build folder was configured with before.
 BUILD    ?= build
 SANITIZE ?= 0
 WERROR   ?= 0
@@ -12,10 +14,15 @@ ifeq ($(SANITIZE),1)
   # LeakSanitizer on, every ASan/UBSan report fatal (also in the CLI runs the tests start)
   TEST_ENV := ASAN_OPTIONS=detect_leaks=1 \
               UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
+else
+  CMAKE_FLAGS += -DPL_SANITIZE=OFF
 endif
 ifeq ($(WERROR),1)
   CMAKE_FLAGS += -DPL_WERROR=ON
+else
+  CMAKE_FLAGS += -DPL_WERROR=OFF
 endif
+CMAKE_FLAGS += -DCMAKE_INSTALL_PREFIX=$(PREFIX)
 
 .PHONY: all deps build demo check bench install clean fuzz
 
@@ -24,10 +31,8 @@ all: build
 deps:
 	@scripts/install-deps
 
-$(BUILD)/Makefile: CMakeLists.txt
-	cmake -S . -B $(BUILD) $(CMAKE_FLAGS) -DCMAKE_INSTALL_PREFIX=$(PREFIX)
-
-build: $(BUILD)/Makefile
+build:
+	cmake -S . -B $(BUILD) $(CMAKE_FLAGS)
 	cmake --build $(BUILD) -j $(JOBS)
 
 demo: deps build
@@ -45,8 +50,9 @@ fuzz:
 	@scripts/install-deps --fuzz
 	FUZZ_SECONDS=$(FUZZ_SECONDS) scripts/fuzz
 
+# Installs into PREFIX (default /usr/local), whatever prefix the build folder had before.
 install: build
-	cmake --install $(BUILD)
+	cmake --install $(BUILD) --prefix $(PREFIX)
 
 clean:
 	rm -rf build build-sanitize build-fuzz report

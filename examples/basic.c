@@ -5,9 +5,17 @@
 
 #include <math.h>
 #include <stdio.h>
+#include <string.h>
 
 int main(void)
 {
+    /* the library loaded is the one the header describes */
+    char version[32];
+    snprintf(version, sizeof version, "%d.%d.%d", PL_VERSION_MAJOR, PL_VERSION_MINOR, PL_VERSION_PATCH);
+    if (strcmp(version, pl_version()) != 0) {
+        fprintf(stderr, "basic: header %s, library %s\n", version, pl_version());
+        return 1;
+    }
     pl_params p;
     pl_params_default(&p); /* Table 1 */
     pl_error err = {0};

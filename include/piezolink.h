@@ -7,15 +7,36 @@
  * message. The library never prints and never exits. Objects are built once (a model, pl_system)
  * and used read-only by the solvers; everything that evolves lives in the caller's arrays.
  *
- * Threads: a pl_system is immutable after pl_system_build (its damping is a build option), so a
+ * Ownership and lifetime. The caller owns what a pl_*_build / _parse / _open call returns and
+ * gives it back with the matching _free / _commit / _abort (each accepts NULL, except commit).
+ * Pointers the library returns into an object (names, units, parameters) live as long as that
+ * object; static strings (pl_version, pl_status_name) live forever; arrays and strings passed to a
+ * callback (sink, controller, progress) live until the callback returns. Pointers the caller
+ * passes in (options, signals, initial states, labels) are only read during the call: nothing
+ * keeps them afterwards. On failure an output pointer is NULL and there is nothing to free.
+ *
+ * Threads. A pl_system is immutable after pl_system_build (its damping is a build option), so a
  * `const pl_system *` may be shared by any number of threads: every function taking one is
- * reentrant and does not modify it (no caches, no hidden state).
+ * reentrant and does not modify it (no caches, no hidden state; the work arrays of a call are its
+ * own). The same holds for `const pl_signal *` and `const pl_params *`. Different threads may
+ * build, simulate, export and plot at the same time; the one exception is pl_set_allocator, a
+ * process-wide setting. BLAS/LAPACK must be a thread-safe build (Debian's OpenBLAS is).
  */
 #ifndef PIEZOLINK_H
 #define PIEZOLINK_H
 
 #include <stddef.h>
 #include <stdio.h>
+
+#include "piezolink_version.h" /* PL_VERSION_MAJOR, PL_VERSION_MINOR, PL_VERSION_PATCH */
+
+/* Marks the exported functions: the shared library is built with -fvisibility=hidden, so its
+ * dynamic symbols are exactly the functions declared here. */
+#if defined(__GNUC__) || defined(__clang__)
+#define PL_API __attribute__((visibility("default")))
+#else
+#define PL_API
+#endif
 
 #ifdef __cplusplus
 extern "C" {
@@ -43,14 +64,21 @@ typedef struct pl_error {
     char message[PL_ERROR_LEN];
 } pl_error;
 
-const char *pl_version(void);
-const char *pl_status_name(pl_status s);
+/* "MAJOR.MINOR.PATCH" of the library actually loaded (compare with the PL_VERSION_* macros of
+ * the header compiled against); a static string. */
+PL_API const char *pl_version(void);
+/* A short static name of a status ("ok", "invalid input", ...). */
+PL_API const char *pl_status_name(pl_status s);
 
-/* Allocator hook (the one process-wide setting, as in Box2D): every allocation the library makes
- * goes through it. Set it before building objects; NULL functions restore malloc/free. */
+/* Allocator hook (the one process-wide setting, as in Box2D): every allocation piezolink itself
+ * makes goes through it (systems, mode results, signals, work arrays). The libraries it calls
+ * allocate on their own with malloc: SUNDIALS (integrator memory), LAPACK/OpenBLAS (workspace),
+ * matio (MAT files), cJSON (JSON documents) and inih (the parameter file reader). Not thread-safe:
+ * set it before any other call, and keep it while objects allocated under it are alive (they are
+ * freed through it). NULL functions restore malloc/free. */
 typedef void *(*pl_alloc_fn)(size_t size, void *user);
 typedef void (*pl_free_fn)(void *ptr, void *user);
-void pl_set_allocator(pl_alloc_fn alloc_fn, pl_free_fn free_fn, void *user);
+PL_API void pl_set_allocator(pl_alloc_fn alloc_fn, pl_free_fn free_fn, void *user);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Parameters (params.c): the paper's Table 1 and what follows from it                        */
@@ -96,28 +124,28 @@ typedef struct pl_derived {
 } pl_derived;
 
 /* Table 1 exactly, with the default actuator patches (4 equal patches from the root). */
-void pl_params_default(pl_params *p);
+PL_API void pl_params_default(pl_params *p);
 /* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping). */
-pl_status pl_params_validate(const pl_params *p, pl_error *err);
-void pl_params_derive(const pl_params *p, pl_derived *d);
+PL_API pl_status pl_params_validate(const pl_params *p, pl_error *err);
+PL_API void pl_params_derive(const pl_params *p, pl_derived *d);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
 /* ------------------------------------------------------------------------------------------ */
 
-/* Reads FILE (format: README, "Parameter files") over the values already in *p; keys not in the file keep
- * their values. If the file has any [patch.N] (N = 1..32, gaps allowed) or [patches] count,
- * its patches, in increasing N, replace those in *p. Errors (PL_E_INVALID) read
- * "FILE:LINE: section.key = value: why (allowed: ...)"; an unreadable file is PL_E_IO
- * "FILE: cannot read: reason". *p is left unchanged on failure. */
-pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
+/* Reads FILE (the sections above, each key as pl_config_write writes it) over the values already
+ * in *p; keys not in the file keep their values. If the file has any [patch.N] (N = 1..32, gaps
+ * allowed) or [patches] count, its patches, in increasing N, replace those in *p. Errors
+ * (PL_E_INVALID) read "FILE:LINE: section.key = value: why (allowed: ...)"; an unreadable file
+ * is PL_E_IO "FILE: cannot read: reason". *p is left unchanged on failure. */
+PL_API pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
 /* Applies one "section.key=value" override (as --set gives it): the keys of the file, with
  * patch.N.start/end for the existing patch N (1-based) and patches.count=K keeping the first K.
  * Errors read "--set ASSIGNMENT: why (allowed: ...)"; *p is left unchanged on failure. */
-pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
+PL_API pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
 /* Writes *p (validated first) as an INI file that pl_config_load reads back to the same values
  * (%.17g), atomically ("-" writes to standard output). */
-pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
+PL_API pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Models and the common system (system.c, amm.c, fem.c)                                       */
@@ -153,7 +181,7 @@ typedef struct pl_model_options {
 
 /* kind PL_MODEL_FEM (the reduced FEM), size 16 elements, magnetic PL_MAGNETIC_ELEMENT, no
  * damping. For the AMM set kind PL_MODEL_AMM and size (10 modes is the CLI's default). */
-void pl_model_options_default(pl_model_options *o);
+PL_API void pl_model_options_default(pl_model_options *o);
 
 /* Limits that a model build refuses beyond (with the memory it would need). */
 #define PL_MAX_MODES 100
@@ -171,69 +199,84 @@ typedef struct pl_system pl_system;
 enum { PL_IN_TORQUE = 0 };       /* then PL_IN_TORQUE + k for patch k (1-based), then tip force */
 enum { PL_OUT_THETA = 0, PL_OUT_TIP = 1, PL_OUT_STRAIN = 2 }; /* then charges (full FEM) */
 
-/* Memory a build would take, bytes (for --dry-run and the refusal of absurd sizes). */
-pl_status pl_system_estimate(const pl_params *p, const pl_model_options *o, double *bytes,
-                             pl_error *err);
-pl_status pl_system_build(const pl_params *p, const pl_model_options *o, pl_system **out,
-                          pl_error *err);
-void pl_system_free(pl_system *s);
+/* Memory a build would take, bytes (for --dry-run and the refusal of absurd sizes), after the
+ * same checks as pl_system_build (nothing is built). */
+PL_API pl_status pl_system_estimate(const pl_params *p, const pl_model_options *o, double *bytes,
+                                    pl_error *err);
+/* Builds the model o->kind of o->size modes or elements for the parameters p, with the damping
+ * o->damping. Everything is checked first: p (pl_params_validate), the size (PL_E_INVALID, or
+ * PL_E_NOMEM naming the memory a too large model would need), the magnetic field, and the
+ * damping ("damping beta = B: out of range (allowed: >= 0 s)", "damping zeta = Z: ...",
+ * "damping modes = N: out of range (allowed: 0 to ndof - 1, the elastic modes)", a zeta > 0
+ * without modes). Modal damping computes the first modes of the undamped model (pl_modes); a
+ * divergent one (stability case 2) is refused. *out is the new system, owned by the caller
+ * (pl_system_free); NULL on failure. */
+PL_API pl_status pl_system_build(const pl_params *p, const pl_model_options *o, pl_system **out,
+                                 pl_error *err);
+PL_API void pl_system_free(pl_system *s); /* NULL is ignored */
 
-pl_model_kind pl_system_kind(const pl_system *s);
-int pl_system_size(const pl_system *s);     /* modes or elements */
-int pl_system_ndof(const pl_system *s);     /* dynamic coordinates q */
-int pl_system_ninputs(const pl_system *s);  /* 1 + patches + 1 */
-int pl_system_noutputs(const pl_system *s);
-int pl_system_input_tipforce(const pl_system *s); /* index of the tip force input */
+PL_API pl_model_kind pl_system_kind(const pl_system *s);
+PL_API int pl_system_size(const pl_system *s);     /* modes or elements */
+PL_API int pl_system_ndof(const pl_system *s);     /* dynamic coordinates q */
+PL_API int pl_system_ninputs(const pl_system *s);  /* 1 + patches + 1 */
+PL_API int pl_system_noutputs(const pl_system *s);
+PL_API int pl_system_input_tipforce(const pl_system *s); /* index of the tip force input */
 /* Name of coordinate q_i ("theta", "v3", "phi3", "d3", "q2"; "" out of range), written to buf
- * (computed on demand, the system stores no names); returns buf. */
+ * (computed on demand, the system stores no names); returns buf. The units, input and output
+ * names and units below are strings owned by the system ("" out of range), valid until
+ * pl_system_free; pl_system_params points at the system's copy of the parameters. */
 #define PL_NAME_LEN 16
-const char *pl_system_dof_name(const pl_system *s, int i, char buf[PL_NAME_LEN]);
-const char *pl_system_dof_unit(const pl_system *s, int i); /* "rad", "m", "C/m^2", "m^1.5" */
-int pl_system_dof_is_electrical(const pl_system *s, int i);
-const char *pl_system_input_name(const pl_system *s, int j);  /* "tau", "V1", ..., "F_tip" */
-const char *pl_system_input_unit(const pl_system *s, int j);
-const char *pl_system_output_name(const pl_system *s, int k); /* "theta", "tip", "strain", "charge1" */
-const char *pl_system_output_unit(const pl_system *s, int k);
-const pl_params *pl_system_params(const pl_system *s);
+PL_API const char *pl_system_dof_name(const pl_system *s, int i, char buf[PL_NAME_LEN]);
+PL_API const char *pl_system_dof_unit(const pl_system *s, int i); /* "rad", "m", "C/m^2", "m^1.5" */
+PL_API int pl_system_dof_is_electrical(const pl_system *s, int i);
+PL_API const char *pl_system_input_name(const pl_system *s, int j);  /* "tau", "V1", ..., "F_tip" */
+PL_API const char *pl_system_input_unit(const pl_system *s, int j);
+/* "theta", "tip", "strain", "charge1" */
+PL_API const char *pl_system_output_name(const pl_system *s, int k);
+PL_API const char *pl_system_output_unit(const pl_system *s, int k);
+PL_API const pl_params *pl_system_params(const pl_system *s);
 
 /* Dense copies of the linearized matrices at rest, in the paper's coordinates q (n = ndof):
  * M, D, K are n x n (reduced FEM: K = K^M - K^CT K^E^-1 K^C), B is n x ninputs, C is
  * noutputs x n, all column-major. Any pointer may be NULL. Refused above max_n. */
-pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, double *K,
-                          double *B, double *C, pl_error *err);
+PL_API pl_status pl_system_dense(const pl_system *s, int max_n, double *M, double *D, double *K,
+                                 double *B, double *C, pl_error *err);
 /* The first-order state space of the linearized model at rest, x = [q; q'] (2 ndof states):
  *     x' = A x + B u,  y = C x + D u,
  *     A = [0 I; -M^-1 K, -M^-1 D],  B = [0; M^-1 Bq],  C = [Cq 0],  D = 0,
- * with M, D, K, Bq, Cq the matrices of pl_system_dense (the rigid rotation's row and column of K
- * and D exactly zero). Column-major: A is 2n x 2n, B 2n x ninputs, C noutputs x 2n, D noutputs x
- * ninputs (n = ndof). Any pointer may be NULL. Refused (PL_E_INVALID) above max_states states. */
-pl_status pl_system_state_space(const pl_system *s, int max_states, double *A, double *B,
-                                double *C, double *D, pl_error *err);
+ * with the linearized M, D, K, Bq, Cq of pl_system_dense (the rigid rotation's row and column of
+ * K and D exactly zero); pl_export writes these. Column-major: A is 2n x 2n, B 2n x ninputs,
+ * C noutputs x 2n, D noutputs x ninputs (n = ndof). Any pointer may be NULL. Refused
+ * (PL_E_INVALID) above max_states states. */
+PL_API pl_status pl_system_state_space(const pl_system *s, int max_states, double *A, double *B,
+                                       double *C, double *D, pl_error *err);
 /* Products in the paper's coordinates, O(n): out = M0 x, K x (condensed for the reduced FEM). */
-pl_status pl_system_mass_apply(const pl_system *s, const double *x, double *out, pl_error *err);
-pl_status pl_system_stiffness_apply(const pl_system *s, const double *x, double *out,
-                                    pl_error *err);
+PL_API pl_status pl_system_mass_apply(const pl_system *s, const double *x, double *out,
+                                      pl_error *err);
+PL_API pl_status pl_system_stiffness_apply(const pl_system *s, const double *x, double *out,
+                                           pl_error *err);
 /* Outputs y = C q (noutputs values). */
-void pl_system_outputs(const pl_system *s, const double *q, double *y);
+PL_API void pl_system_outputs(const pl_system *s, const double *q, double *y);
 /* Deflection w(x) (m) and curvature w''(x) (1/m) of the configuration q at x in [0, L]. */
-pl_status pl_system_deflection(const pl_system *s, const double *q, double x, double *w,
-                               double *curvature, pl_error *err);
+PL_API pl_status pl_system_deflection(const pl_system *s, const double *q, double x, double *w,
+                                      double *curvature, pl_error *err);
 /* Energies of a state (q, q'): kinetic (mechanical + magnetic) and potential, J. For the reduced
  * FEM the condensed electrical energy is included in the potential. */
-pl_status pl_system_energy(const pl_system *s, const double *q, const double *qdot,
-                           const double *u, double *kinetic, double *potential, pl_error *err);
+PL_API pl_status pl_system_energy(const pl_system *s, const double *q, const double *qdot,
+                                  const double *u, double *kinetic, double *potential,
+                                  pl_error *err);
 
 
 /* FEM element matrices of the Appendix for element i (1-based) of length h (m), in the
  * element's coordinates [theta, v_a, phi_a, v_b, phi_b] and [d_a, d_b]; alpha = [v_a, phi_a,
  * v_b, phi_b] enters N_11 (eq. 82). Unscaled: K_i^M = c_L P^M, K_i^E = beta_L P^E,
  * K_i^C = h_L P^C, M_i^E = mu_L N^E, M_i^M = rho_L N^M. Row-major 5x5, 2x2, 2x5. */
-void pl_fem_element(int i, double h, const double alpha[4], double NM[25], double NE[4],
-                    double PM[25], double PE[4], double PC[10]);
+PL_API void pl_fem_element(int i, double h, const double alpha[4], double NM[25], double NE[4],
+                           double PM[25], double PE[4], double PC[10]);
 
 /* AMM: the first n roots v_i of the frequency equation (46) for mass ratio
  * m3/(rho_L L) >= 0, by bracketing (none missed or repeated). */
-pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err);
+PL_API pl_status pl_amm_roots(double mass_ratio, int n, double *v, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Modes and stiffness eigenvalues (modes.c)                                                   */
@@ -254,16 +297,19 @@ typedef struct pl_mode_result {
  * refined with the structured band factor. In stability case 2 (EI* < 0) elastic eigenvalues
  * are negative: such a mode has omega_rad_s = -sqrt(-w^2), a divergence rate (1/s), and
  * freq_hz = omega_rad_s / (2 pi) is negative too. Works for any model and size (O(ndof) per
- * iteration above 400 coordinates). */
-pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_result *out,
-                   pl_error *err);
-void pl_mode_result_free(pl_mode_result *r);
+ * iteration above 400 coordinates). The arrays of *out are allocated for the caller and live
+ * until pl_mode_result_free; on failure *out holds no arrays. */
+PL_API pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_result *out,
+                          pl_error *err);
+/* Frees the arrays of r (owned by r from a successful pl_modes until this call) and clears it. */
+PL_API void pl_mode_result_free(pl_mode_result *r);
 
 /* All eigenvalues of the stiffness K (ascending, N/m or N m per coordinate, as in Tables 2-3),
- * dense (LAPACKE_dsyev), refused above 2000 coordinates. *n is set to the count; the caller
- * frees *values with pl_free. */
-pl_status pl_stiffness_eigenvalues(const pl_system *s, double **values, int *n, pl_error *err);
-void pl_free(void *p);
+ * dense (LAPACKE_dsyev), refused above 2000 coordinates. *n is set to the count; *values is
+ * allocated for the caller, who frees it with pl_free (NULL on failure). */
+PL_API pl_status pl_stiffness_eigenvalues(const pl_system *s, double **values, int *n,
+                                          pl_error *err);
+PL_API void pl_free(void *p); /* frees memory the library allocated for the caller; NULL ok */
 
 /* ------------------------------------------------------------------------------------------ */
 /* Exact linearized PDE (pde.c)                                                                 */
@@ -274,13 +320,14 @@ void pl_free(void *p);
  * moment); they do not depend on the patches. In stability case 2 (EI* = c_L - h_L^2/beta_L < 0)
  * the elastic entries are negative: -sigma, the divergence rates (1/s), as in pl_modes.
  * PL_E_INVALID in case 3 (EI* = 0). */
-pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s, pl_error *err);
+PL_API pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s,
+                                    pl_error *err);
 /* The first `count` nonzero roots bL of the characteristic equation
  *   eta (bL)^3 [1 + cos bL cosh bL + m (cos bL sinh bL - sin bL cosh bL)]
  *     + sin bL cosh bL - cos bL sinh bL + 2 m bL sin bL sinh bL = 0
  * for the hub ratio eta = I_h/(rho_L L^3) and tip mass ratio m = m3/(rho_L L), ascending;
  * eta = INFINITY gives the clamped-free case. omega = (bL)^2 sqrt(EI* / rho_L) / L^2. */
-pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_error *err);
+PL_API pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_error *err);
 
 /* Exact transfer functions G(j omega) of the PDE linearized at rest, from input `input`
  * (0 = torque N m, 1..n_patches = patch voltage V, n_patches + 1 = transverse tip force N) to
@@ -291,12 +338,12 @@ pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_
  * resonance (reciprocal condition below 64 eps) it is NaN and singular[i] is set to 1, as in
  * pl_freqresp; singular may be NULL: such a point then makes the call return PL_E_NUMERIC
  * naming the first one (every other frequency is still computed). */
-pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu,
-                          const double *f_hz, int n, double *re, double *im, int *singular,
-                          pl_error *err);
+PL_API pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu,
+                                 const double *f_hz, int n, double *re, double *im, int *singular,
+                                 pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
-/* Time simulation (sim.c, signal.c, damping.c)                                                */
+/* Time simulation (sim.c, signal.c)                                                           */
 /* ------------------------------------------------------------------------------------------ */
 
 /* An input signal u(t), in the unit of its input (N m, V, N): parsed from "pulse:AMP,DURATION"
@@ -304,26 +351,30 @@ pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu
  * (AMP sin(2 pi f t + PHASE), PHASE in rad), "chirp:AMP,F0,F1,DURATION" (linear chirp from F0 to
  * F1 Hz over DURATION, 0 after), "table:FILE.csv" (rows t_s,value, an optional header line;
  * strictly increasing times; piecewise linear, the first value before the first row and the last
- * after the last), or "0". Errors read "SPEC: why (allowed: ...)", for tables "FILE:LINE: why". */
+ * after the last), or "0". Errors read "SPEC: why (allowed: ...)", for tables "FILE:LINE: why".
+ * *out is owned by the caller (pl_signal_free; a table's rows are copied in, the file is not
+ * kept) and immutable: it may be shared by threads and simulations. */
 typedef struct pl_signal pl_signal;
-pl_status pl_signal_parse(const char *spec, pl_signal **out, pl_error *err);
-void pl_signal_free(pl_signal *sig);
-double pl_signal_eval(const pl_signal *sig, double t); /* NULL means 0 */
+PL_API pl_status pl_signal_parse(const char *spec, pl_signal **out, pl_error *err);
+PL_API void pl_signal_free(pl_signal *sig); /* NULL is ignored */
+PL_API double pl_signal_eval(const pl_signal *sig, double t); /* NULL means 0 */
 /* Times in (t0, t1) where the signal or its slope jumps (pulse end, step time, chirp end, table
  * knots): the integrator stops and restarts there. Stores at most max (times may be NULL) and
  * returns the number of such times. */
-int pl_signal_breaks(const pl_signal *sig, double t0, double t1, double *times, int max);
+PL_API int pl_signal_breaks(const pl_signal *sig, double t0, double t1, double *times, int max);
 
 /* Closed loop: u (ninputs values, zeroed before the call) from time, state (q, q') in the
  * paper's coordinates and outputs y; it is added to the signal inputs. Evaluated inside the
- * right-hand side. Return nonzero to stop the run (PL_E_INTERRUPTED). */
+ * right-hand side, on the thread that called pl_simulate; q, qdot, y and u are the library's
+ * arrays, valid until the callback returns. Return nonzero to stop the run (PL_E_INTERRUPTED). */
 typedef int (*pl_control_fn)(double t, const double *q, const double *qdot, const double *y,
                              double *u, void *user);
 
 typedef enum pl_sim_method {
     PL_SIM_BDF = 0,  /* BDF with Newton iterations on the structured Newton matrix (stiff) */
     PL_SIM_ADAMS = 1, /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
-    PL_SIM_ESDIRK = 2 /* ARKODE's L-stable 5th-order ESDIRK (7 stages), same Newton matrix */
+    PL_SIM_ESDIRK = 2 /* ARKODE's ESDIRK436L2SA: L-stable, stiffly accurate, 4th order, 6 stages;
+                         same Newton matrix */
 } pl_sim_method;
 
 typedef struct pl_sim_options {
@@ -348,9 +399,10 @@ typedef struct pl_sim_options {
 } pl_sim_options;
 
 /* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, ESDIRK */
-void pl_sim_options_default(pl_sim_options *o);
+PL_API void pl_sim_options_default(pl_sim_options *o);
 
-/* One output row, handed to the sink as soon as it is computed. */
+/* One output row, handed to the sink as soon as it is computed. The row and every array it
+ * points to belong to the library and live until the sink returns: copy what you keep. */
 typedef struct pl_sim_row {
     double t;
     const double *q, *qdot; /* ndof each */
@@ -373,17 +425,19 @@ typedef struct pl_sim_stats {
     double wall_seconds;
 } pl_sim_stats;
 
-/* Integrates from t = 0 to o->t_end. Rows go to sink (may be NULL) at 0, dt_out, 2 dt_out, ...
- * and t_end. Extrema of w(L) are located by root finding on the tip rate, not on the output
- * grid. On failure (PL_E_SOLVER, PL_E_NUMERIC with the time reached, PL_E_INTERRUPTED) the rows
- * already delivered stay valid and stats holds the run so far. */
-pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
-                      void *sink_user, pl_sim_stats *stats, pl_error *err);
+/* Integrates from t = 0 to o->t_end. The options and everything they point to (signals, initial
+ * state, controller data) are read during the call only. Rows go to sink (may be NULL) at 0,
+ * dt_out, 2 dt_out, ... and t_end. Extrema of w(L) are located by root finding on the tip rate,
+ * not on the output grid. On failure (PL_E_SOLVER, PL_E_NUMERIC with the time reached,
+ * PL_E_INTERRUPTED) the rows already delivered stay valid and stats holds the run so far. */
+PL_API pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
+                             void *sink_user, pl_sim_stats *stats, pl_error *err);
 
 /* Static configuration under constant inputs u (ninputs values) with the hub pinned at
  * theta = 0: K q = B u on the elastic rows (reduced FEM: K_red), solved with the band factor.
  * q has ndof values. An initial deflection "the static shape under a tip force". */
-pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *q, pl_error *err);
+PL_API pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *q,
+                                          pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Frequency responses (freq.c)                                                                */
@@ -393,8 +447,8 @@ pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *
  * by a structured O(n) solve per frequency. singular[i] is set to 1 where the point is an
  * undamped resonance (the value is then NaN). singular may be NULL: a singular point then
  * makes the call return PL_E_NUMERIC naming its frequency (every point is still computed). */
-pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
-                      double *re, double *im, int *singular, pl_error *err);
+PL_API pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
+                             double *re, double *im, int *singular, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */
@@ -409,13 +463,16 @@ typedef struct pl_export_options {
 } pl_export_options;
 /* Writes the linearized model at rest: the second-order matrices Mq, Dq, Kq, Bq, Cq in the
  * paper's coordinates q (FEM: Mq, Kq, Dq sparse; reduced FEM: also the augmented KM, KC, KE,
- * sparse) and the first-order state space A, B, C, D with x = [q; q'], with the names and units
- * of states, inputs and outputs. MAT5 (matio), JSON (one file) or CSV (a folder of files, one per
- * matrix). The file appears atomically (nothing is left behind on failure). A dense A larger
- * than max_dense_states is refused with PL_E_INVALID (use second_order_only). */
-pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *path, pl_error *err);
-/* format PL_EXPORT_MAT, max_dense_states PL_EXPORT_MAX_DENSE, second_order_only 0. */
-void pl_export_options_default(pl_export_options *o);
+ * sparse) and the first-order state space of pl_system_state_space, with the names and units
+ * of states, inputs and outputs. MAT5 (matio), JSON (one file; "-" is standard output) or CSV (a
+ * folder of files, one per matrix). The file appears atomically (nothing is left behind on
+ * failure; a device or a pipe, such as /dev/stdout, is written directly). A dense A larger than
+ * max_dense_states is refused with PL_E_INVALID (use second_order_only). */
+PL_API pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *path,
+                           pl_error *err);
+/* format PL_EXPORT_MAT, max_dense_states PL_EXPORT_MAX_DENSE, second_order_only 0 (the
+ * limit the CLI uses too). */
+PL_API void pl_export_options_default(pl_export_options *o);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Atomic output files (outfile.c)                                                             */
@@ -424,15 +481,18 @@ void pl_export_options_default(pl_export_options *o);
 /* A file written through a temporary in the same folder and renamed into place by
  * pl_outfile_commit, so readers never see a partial file and a failed write leaves the old one.
  * "-" is standard output; an existing path that is not a regular file (/dev/null, a pipe) is
- * written directly. */
+ * written directly. The handle is the caller's from a successful open until exactly one commit
+ * or abort, which frees it; *out is NULL when the open fails ("PATH: cannot write: REASON"). */
 typedef struct pl_outfile pl_outfile;
-pl_status pl_outfile_open(const char *path, pl_outfile **out, pl_error *err);
-FILE *pl_outfile_stream(pl_outfile *f);
+PL_API pl_status pl_outfile_open(const char *path, pl_outfile **out, pl_error *err);
+/* The stream to write to (fprintf, fwrite), owned by f: never fclose it; valid until commit or
+ * abort. */
+PL_API FILE *pl_outfile_stream(pl_outfile *f);
 /* Flushes, closes and renames into place; frees f. PL_E_IO "PATH: write failed: REASON" if any
  * write, the flush (a full disk, /dev/full), the close or the rename failed. */
-pl_status pl_outfile_commit(pl_outfile *f, pl_error *err);
+PL_API pl_status pl_outfile_commit(pl_outfile *f, pl_error *err);
 /* Closes and removes the temporary, frees f; NULL is ignored. */
-void pl_outfile_abort(pl_outfile *f);
+PL_API void pl_outfile_abort(pl_outfile *f);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Plots and report (plot.c, report.c)                                                         */
@@ -445,7 +505,7 @@ void pl_outfile_abort(pl_outfile *f);
 
 /* One curve: n points (x[i], y[i]); a NaN leaves a gap (a singular frequency, say). For Bode
  * plots x is the frequency (Hz), y the magnitude (dB) and y2 the phase (deg); y2 is NULL in
- * other plots. */
+ * other plots. The arrays and strings of series and options are read during the call only. */
 typedef struct pl_plot_series {
     const char *label; /* legend entry (printed literally) */
     const double *x, *y, *y2;
@@ -470,28 +530,30 @@ typedef struct pl_plot_options {
     const char *gnuplot;         /* the program; NULL: "gnuplot" found on PATH */
 } pl_plot_options;
 
-void pl_plot_options_default(pl_plot_options *o); /* 1000 x 700, linear axes, automatic ranges */
+/* 1000 x 700, linear axes, automatic ranges */
+PL_API void pl_plot_options_default(pl_plot_options *o);
 /* Curves against x in one panel. */
-pl_status pl_plot_xy(const pl_plot_series *series, int n_series, const pl_plot_options *o,
-                     const char *path, pl_error *err);
+PL_API pl_status pl_plot_xy(const pl_plot_series *series, int n_series, const pl_plot_options *o,
+                            const char *path, pl_error *err);
 /* Bode diagram: two aligned panels, magnitude (o->ylabel, dB) over phase (deg), log frequency. */
-pl_status pl_plot_bode(const pl_plot_series *series, int n_series, const pl_plot_options *o,
-                       const char *path, pl_error *err);
+PL_API pl_status pl_plot_bode(const pl_plot_series *series, int n_series, const pl_plot_options *o,
+                              const char *path, pl_error *err);
 /* Magnitude (dB) and unwrapped phase (deg) of n complex values; NaN where re or im is NaN. */
-void pl_bode_mag_phase(const double *re, const double *im, int n, double *mag_db,
-                       double *phase_deg);
+PL_API void pl_bode_mag_phase(const double *re, const double *im, int n, double *mag_db,
+                              double *phase_deg);
 /* The first `count` elastic mode shapes w(x) of s (each scaled to max |w| = 1) on `points`
  * positions along the beam, plotted against x (m). */
-pl_status pl_plot_mode_shapes(const pl_system *s, int count, int points,
-                              const pl_plot_options *o, const char *path, pl_error *err);
+PL_API pl_status pl_plot_mode_shapes(const pl_system *s, int count, int points,
+                                     const pl_plot_options *o, const char *path, pl_error *err);
 /* Stability map: the lowest nonzero eigenvalue of K (full FEM) and of K_red (reduced FEM) with
  * `elements` elements against h12 on [h12_min, h12_max] (V/m, log spaced, `points` values),
  * with the zero line and the critical h12 of pl_params_derive marked. */
-pl_status pl_plot_stability_map(const pl_params *p, int elements, double h12_min,
-                                double h12_max, int points, const pl_plot_options *o,
-                                const char *path, pl_error *err);
+PL_API pl_status pl_plot_stability_map(const pl_params *p, int elements, double h12_min,
+                                       double h12_max, int points, const pl_plot_options *o,
+                                       const char *path, pl_error *err);
 
-/* `piezolink reproduce`: every table and figure of the paper, regenerated, into one folder. */
+/* `piezolink reproduce`: every table and figure of the paper, regenerated, into one folder. The
+ * progress callback's artefact name lives until it returns. */
 typedef void (*pl_progress_fn)(const char *artefact, double seconds, void *user);
 typedef struct pl_report_options {
     const char *out_dir;       /* created if missing (its parent must exist); NULL: "report" */
@@ -502,11 +564,11 @@ typedef struct pl_report_options {
     void *progress_user;
 } pl_report_options;
 
-void pl_report_options_default(pl_report_options *o);
+PL_API void pl_report_options_default(pl_report_options *o);
 /* Writes index.html, summary.json, the tables and every figure (PNG + CSV + gnuplot script)
  * into o->out_dir. An unwritable folder fails before anything is written. Without gnuplot the
  * data, scripts and the page are still written and PL_E_EXTERNAL is returned. */
-pl_status pl_reproduce(const pl_params *p, const pl_report_options *o, pl_error *err);
+PL_API pl_status pl_reproduce(const pl_params *p, const pl_report_options *o, pl_error *err);
 
 #ifdef __cplusplus
 }

@@ -12,6 +12,7 @@
 #include <string.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 static const char GOOD[] = "a good file from an earlier run\n";
 
@@ -104,6 +105,30 @@ static void outputs_have_ordinary_permissions(void **state)
     assert_int_equal(stat(path, &st), 0);
     assert_int_equal(st.st_mode & 0777, 0600);
     umask(old);
+    pl_test_rmdir(dir);
+}
+
+/* Through a symbolic link the file it names is replaced, and the link stays. */
+static void outfile_symlink(void **state)
+{
+    (void)state;
+    char dir[256], real[320], link[320], buf[256];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(real, sizeof real, "%s/real.csv", dir);
+    snprintf(link, sizeof link, "%s/link.csv", dir);
+    assert_int_equal(pl_test_write_file(real, GOOD), 0);
+    assert_int_equal(symlink("real.csv", link), 0);
+    pl_outfile *f = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_outfile_open(link, &f, &e), PL_OK);
+    fputs("new\n", pl_outfile_stream(f));
+    assert_int_equal(pl_outfile_commit(f, &e), PL_OK);
+    struct stat st;
+    assert_int_equal(lstat(link, &st), 0);
+    assert_true(S_ISLNK(st.st_mode));
+    read_text(real, buf, sizeof buf);
+    assert_string_equal(buf, "new\n");
+    assert_int_equal(pl_test_count_entries(dir), 2);
     pl_test_rmdir(dir);
 }
 
@@ -263,6 +288,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(outfile_abort_and_commit),
         cmocka_unit_test(outfile_devices),
+        cmocka_unit_test(outfile_symlink),
         cmocka_unit_test(outputs_have_ordinary_permissions),
         cmocka_unit_test(export_refused_leaves_nothing),
         cmocka_unit_test(bode_write_failure_midway),

@@ -1,5 +1,5 @@
 /* Atomic output files (see outfile.h), and the public pl_outfile around them. */
-#define _POSIX_C_SOURCE 200809L
+#define _XOPEN_SOURCE 700 /* POSIX 2008 with realpath */
 #include "outfile.h"
 
 #include <errno.h>
@@ -47,6 +47,37 @@ int pl_temp_dir(char *tmpl)
     return chmod(tmpl, (mode_t)(0777 & ~mask)) == 0 ? 0 : -1;
 }
 
+int pl_output_kind(const char *path, char *target, size_t len)
+{
+    struct stat sb;
+    if (strncmp(path, "/dev/", 5) == 0 || strncmp(path, "/proc/", 6) == 0) return PL_OUTPUT_DIRECT;
+    if (stat(path, &sb) == 0) {
+        if (S_ISDIR(sb.st_mode)) return PL_OUTPUT_FOLDER;
+        if (!S_ISREG(sb.st_mode)) return PL_OUTPUT_DIRECT;
+    }
+    if (lstat(path, &sb) == 0 && S_ISLNK(sb.st_mode)) {
+        char *real = realpath(path, NULL); /* an existing file (stat succeeded above) */
+        if (!real) {
+            if (errno != ENOENT) return -1;
+            /* a dangling link: its (relative) target is created; keep the link itself */
+            if (strlen(path) >= len) return errno = ENAMETOOLONG, -1;
+            strcpy(target, path);
+            return PL_OUTPUT_ATOMIC;
+        }
+        size_t n = strlen(real);
+        if (n >= len) {
+            free(real);
+            return errno = ENAMETOOLONG, -1;
+        }
+        memcpy(target, real, n + 1);
+        free(real);
+        return PL_OUTPUT_ATOMIC;
+    }
+    if (strlen(path) >= len) return errno = ENAMETOOLONG, -1;
+    strcpy(target, path);
+    return PL_OUTPUT_ATOMIC;
+}
+
 pl_status pl_atomic_open(pl_atomic_file *f, const char *path, pl_error *err)
 {
     memset(f, 0, sizeof *f);
@@ -60,16 +91,16 @@ pl_status pl_atomic_open(pl_atomic_file *f, const char *path, pl_error *err)
     if (strlen(path) >= sizeof f->path)
         return pl_fail(err, PL_E_INVALID, "output path is too long (allowed: < %zu characters)", sizeof f->path);
     strcpy(f->path, path);
-    struct stat sb;
-    if (stat(path, &sb) == 0 && !S_ISREG(sb.st_mode)) {
-        /* a device or a pipe cannot be replaced by a rename (nor should it be): write to it */
-        if (S_ISDIR(sb.st_mode)) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(EISDIR));
+    int kind = pl_output_kind(path, f->target, sizeof f->target);
+    if (kind < 0) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
+    if (kind == PL_OUTPUT_FOLDER) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(EISDIR));
+    if (kind == PL_OUTPUT_DIRECT) { /* a device or a pipe is not replaced by a rename: written to */
         f->fp = fopen(path, "w");
         if (!f->fp) return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
         f->direct = 1;
         return PL_OK;
     }
-    snprintf(f->tmp, sizeof f->tmp, "%s.tmpXXXXXX", path);
+    snprintf(f->tmp, sizeof f->tmp, "%s.tmpXXXXXX", f->target);
     int fd = pl_temp_file(f->tmp);
     if (fd < 0)
         return pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
@@ -109,7 +140,7 @@ pl_status pl_atomic_commit(pl_atomic_file *f, pl_error *err)
         return e ? pl_fail(err, PL_E_IO, "standard output: write failed: %s", strerror(e)) : PL_OK;
     }
     int e = finish_stream(fp, 1);
-    if (!e && !f->direct && rename(f->tmp, f->path) != 0) e = errno;
+    if (!e && !f->direct && rename(f->tmp, f->target) != 0) e = errno;
     if (e) {
         if (!f->direct) unlink(f->tmp);
         return pl_fail(err, PL_E_IO, "%s: write failed: %s", f->path, strerror(e));

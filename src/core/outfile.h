@@ -9,10 +9,22 @@
 
 typedef struct pl_atomic_file {
     FILE *fp;
-    int direct;     /* 1: written in place (standard output, a device or a pipe): no rename */
-    char path[4096];
+    int direct;       /* 1: written in place (standard output, a device or a pipe): no rename */
+    char path[4096];  /* as given (for messages) */
+    char target[4096]; /* what the rename replaces: path, or the file a symbolic link names */
     char tmp[4160];
 } pl_atomic_file;
+
+/* How an output path is written: */
+enum {
+    PL_OUTPUT_ATOMIC = 0, /* a temporary beside target (path, or the file a symbolic link at path
+                             names: the link stays), renamed onto it */
+    PL_OUTPUT_DIRECT = 1, /* in place: an existing device or pipe, or anything under /dev, /proc */
+    PL_OUTPUT_FOLDER = 2  /* an existing folder */
+};
+/* The kind of path; target (len bytes) receives the rename target of PL_OUTPUT_ATOMIC. -1 (errno
+ * set) when a symbolic link cannot be resolved or target is too short. */
+int pl_output_kind(const char *path, char *target, size_t len);
 
 /* Creates the temporary file named by tmpl (ending in XXXXXX) like mkstemp, but with the
  * permissions of an ordinary new file (0666 less the umask) instead of mkstemp's 0600, so the

@@ -6,8 +6,10 @@
 #include <stdlib.h>
 #include <string.h>
 
+#define PL_STR_(x) #x
+#define PL_STR(x) PL_STR_(x)
 #ifndef PL_VERSION_STRING
-#define PL_VERSION_STRING "0.0.0"
+#define PL_VERSION_STRING PL_STR(PL_VERSION_MAJOR) "." PL_STR(PL_VERSION_MINOR) "." PL_STR(PL_VERSION_PATCH)
 #endif
 
 const char *pl_version(void) { return PL_VERSION_STRING; }

@@ -371,13 +371,6 @@ static int mat_write_item(mat_t *mat, const ex_item *it)
     return rc;
 }
 
-/* An existing path that is neither a regular file nor a folder (a device, a pipe). */
-static int is_special(const char *path)
-{
-    struct stat sb;
-    return stat(path, &sb) == 0 && !S_ISREG(sb.st_mode) && !S_ISDIR(sb.st_mode);
-}
-
 /* Copies the file src to the special file path (matio writes only to a named regular file). */
 static pl_status copy_to(const char *src, const char *path, pl_error *err)
 {
@@ -399,17 +392,29 @@ static pl_status copy_to(const char *src, const char *path, pl_error *err)
 static pl_status write_mat(const ex_doc *d, const char *path, pl_error *err)
 {
     /* a temporary beside the file, renamed into place; for a device or a pipe, one in TMPDIR */
-    int special = is_special(path);
+    char *target = pl_malloc(4096);
+    if (!target) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
+    int kind = pl_output_kind(path, target, 4096);
+    if (kind < 0 || kind == PL_OUTPUT_FOLDER) {
+        pl_status st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(kind < 0 ? errno : EISDIR));
+        pl_free(target);
+        return st;
+    }
+    int special = kind == PL_OUTPUT_DIRECT;
     const char *tdir = special && getenv("TMPDIR") && *getenv("TMPDIR") ? getenv("TMPDIR") : "/tmp";
-    size_t len = strlen(path) + strlen(tdir);
+    size_t len = strlen(target) + strlen(tdir);
     char *tmp = pl_malloc(len + 32);
-    if (!tmp) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
+    if (!tmp) {
+        pl_free(target);
+        return pl_fail(err, PL_E_NOMEM, "export: out of memory");
+    }
     if (special) snprintf(tmp, len + 32, "%s/piezolink-matXXXXXX", tdir);
-    else snprintf(tmp, len + 32, "%s.tmpXXXXXX", path);
+    else snprintf(tmp, len + 32, "%s.tmpXXXXXX", target);
     int fd = pl_temp_file(tmp);
     if (fd < 0) {
         pl_status st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", special ? tmp : path, strerror(errno));
         pl_free(tmp);
+        pl_free(target);
         return st;
     }
     close(fd);
@@ -422,9 +427,10 @@ static pl_status write_mat(const ex_doc *d, const char *path, pl_error *err)
     pl_status st = PL_OK;
     if (bad) st = pl_fail(err, PL_E_IO, "%s: writing the MAT file failed%s%s", path, e ? ": " : "", e ? strerror(e) : "");
     else if (special) st = copy_to(tmp, path, err);
-    else if (rename(tmp, path) != 0) st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
+    else if (rename(tmp, target) != 0) st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(errno));
     if (st || special) unlink(tmp);
     pl_free(tmp);
+    pl_free(target);
     return st;
 }
 

@@ -29,9 +29,17 @@ pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
 
+# the version macros of piezolink.h, from the version of the main project
+file(STRINGS ${PL_ROOT}/CMakeLists.txt PL_PROJECT_LINE REGEX "^project\\(piezolink VERSION ")
+string(REGEX MATCH "VERSION ([0-9]+)\\.([0-9]+)\\.([0-9]+)" PL_MATCH "${PL_PROJECT_LINE}")
+set(PROJECT_VERSION_MAJOR ${CMAKE_MATCH_1})
+set(PROJECT_VERSION_MINOR ${CMAKE_MATCH_2})
+set(PROJECT_VERSION_PATCH ${CMAKE_MATCH_3})
+configure_file(${PL_ROOT}/cmake/piezolink_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/piezolink_version.h @ONLY)
+
 file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PL_ROOT}/src/*/*.c)
 add_library(pl_fuzz_lib STATIC ${PL_SOURCES} ${PL_ROOT}/cli/common.c)
-target_include_directories(pl_fuzz_lib PUBLIC ${PL_ROOT}/include ${PL_ROOT}/src/core
+target_include_directories(pl_fuzz_lib PUBLIC ${PL_ROOT}/include ${CMAKE_CURRENT_BINARY_DIR}/include ${PL_ROOT}/src/core
   ${PL_ROOT}/src/models ${PL_ROOT}/src/solvers ${PL_ROOT}/src/output ${PL_ROOT}/cli)
 target_compile_definitions(pl_fuzz_lib PRIVATE PL_VERSION_STRING="fuzz")
 target_link_libraries(pl_fuzz_lib PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
