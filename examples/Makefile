@@ -1,12 +1,13 @@
 # Example C programs, built against the INSTALLED piezolink (pkg-config piezolink).
 # make -C examples            build
 # make -C examples run        build and run (exit status 0 when the loop reached its target)
-# PKG_CONFIG_PATH=PREFIX/lib/pkgconfig if piezolink is installed outside the default prefix
+# PKG_CONFIG_PATH=PREFIX/lib/pkgconfig if piezolink is installed outside the default prefix; the
+# programs then find the library there by their RPATH (no LD_LIBRARY_PATH needed)
 PKG_CONFIG ?= pkg-config
 CC      ?= cc
 CFLAGS  ?= -O2 -std=c17 -Wall -Wextra -Wpedantic
 PC_CFLAGS := $(shell $(PKG_CONFIG) --cflags piezolink)
-PC_LIBS   := $(shell $(PKG_CONFIG) --libs piezolink)
+PC_LIBS   := $(shell $(PKG_CONFIG) --libs piezolink) -Wl,-rpath,$(shell $(PKG_CONFIG) --variable=libdir piezolink)
 
 PROGRAMS = basic closed_loop
 

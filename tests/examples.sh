@@ -23,7 +23,8 @@ mv "$tmp/moved" "$tmp/prefix"
 [ -f "$tmp/prefix/include/piezolink_version.h" ] || { echo "piezolink_version.h was not installed"; exit 1; }
 # a sanitizer build installs an instrumented library: the examples need the same flags
 extra=${PL_EXAMPLE_CFLAGS:-}
-PKG_CONFIG_PATH=$(dirname "$pc") LD_LIBRARY_PATH=$libdir \
+# (run without LD_LIBRARY_PATH: the Makefile sets the RPATH from the .pc's libdir)
+PKG_CONFIG_PATH=$(dirname "$pc") env -u LD_LIBRARY_PATH \
   make -s -C "$tmp/examples" run CFLAGS="-O2 -std=c17 -Wall -Wextra -Wpedantic $extra"
 # the CMake package: find_package(piezolink) -> piezolink::piezolink
 mkdir -p "$tmp/cm"
