@@ -77,22 +77,13 @@ typedef struct cli_spec {
     const cli_option *options; /* ended by a row of zeros */
 } cli_spec;
 
-/* Damping of the linearized model (none by default): D = beta K plus modal damping zeta on the
- * first n_modes elastic modes. */
-typedef struct cli_damping {
-    double beta; /* s */
-    double zeta;
-    int n_modes;
-} cli_damping;
-
 #define CLI_MAX_SETS 256
 typedef struct cli_setup {
     const cli_spec *spec;
     const char *config;
     const char *sets[CLI_MAX_SETS];
     int n_sets;
-    pl_model_options model;
-    cli_damping damping;
+    pl_model_options model; /* with the damping options */
     const char *out;  /* -o, NULL when not given */
     const char *plot; /* --plot, NULL when not given */
     int json;
@@ -135,21 +126,10 @@ int cli_setup_params(const cli_setup *c, pl_params *p);
  * CLI_DONE (a model refused as too large is an error naming the memory it would need). */
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out);
 
-/* Atomic output files: a temporary beside the target renamed into place by the commit (nothing
- * is left behind on failure); "-" is standard output, and an existing file that is not a regular
- * file (a device such as /dev/null or /dev/full, a FIFO) is written directly. Each function
- * prints its error, naming the file and the reason, and returns an exit status; commit and
- * abort free the handle. */
-typedef struct cli_outfile cli_outfile;
-int cli_outfile_open(const char *path, cli_outfile **f);
-FILE *cli_outfile_stream(cli_outfile *f);
-int cli_outfile_commit(cli_outfile *f);
-void cli_outfile_abort(cli_outfile *f);
-/* Whether path names an existing file that is neither a regular file nor a folder. */
-int cli_is_special_file(const char *path);
-/* For a symbolic link to an existing file the file it points to (into buf), so that an atomic
- * rename replaces that file and keeps the link; else path itself. */
-const char *cli_link_target(const char *path, char *buf, size_t len);
+/* pl_outfile_open and pl_outfile_commit (atomic files; "-", devices and pipes written in place)
+ * that print the library's error, naming the file and the reason, and return an exit status. */
+int cli_outfile_open(const char *path, pl_outfile **f);
+int cli_outfile_commit(pl_outfile *f);
 /* Flushes standard output; a write error is reported with its reason (exit status 2). */
 int cli_stdout_done(void);
 /* "PATH: write failed: REASON" for an error errnum on path (0: an I/O error); returns 2. */

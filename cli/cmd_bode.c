@@ -310,7 +310,7 @@ int cmd_bode(int argc, char **argv)
         }
         char *text = cJSON_Print(doc);
         cJSON_Delete(doc);
-        cli_outfile *of = NULL;
+        pl_outfile *of = NULL;
         if (!text) {
             rc = cli_fail(CLI_RUNTIME, "out of memory writing JSON");
             goto done;
@@ -319,15 +319,15 @@ int cmd_bode(int argc, char **argv)
             cJSON_free(text);
             goto done;
         }
-        fprintf(cli_outfile_stream(of), "%s\n", text);
+        fprintf(pl_outfile_stream(of), "%s\n", text);
         cJSON_free(text);
         rc = cli_outfile_commit(of);
         goto done;
     }
     if (path || !summary) {
-        cli_outfile *of = NULL;
+        pl_outfile *of = NULL;
         if ((rc = cli_outfile_open(path ? path : "-", &of)) != 0) goto done;
-        FILE *fp = cli_outfile_stream(of);
+        FILE *fp = pl_outfile_stream(of);
         fprintf(fp, "f_Hz,mag_dB,phase_deg,re,im\n");
         for (int i = 0; i < points; i++) {
             if (sing[i]) fprintf(fp, "%.17g,nan,nan,nan,nan\n", f[i]);

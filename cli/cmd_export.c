@@ -80,30 +80,6 @@ static int export_option(void *user, int id, const char *arg)
 
 /* A device, FIFO or stdout as the target: the library writes a private temporary file, which
  * is then copied to the target, so that a write error names it with its reason. */
-static int export_through_copy(const pl_system *s, const pl_export_options *eo, const char *path)
-{
-    const char *base = getenv("TMPDIR");
-    char dir[4096], tmp[4200];
-    snprintf(dir, sizeof dir, "%s/piezolink-export-XXXXXX", base && *base ? base : "/tmp");
-    if (!mkdtemp(dir)) return cli_fail(CLI_RUNTIME, "%s: cannot create a temporary folder: %s", dir, strerror(errno));
-    snprintf(tmp, sizeof tmp, "%s/model", dir);
-    pl_error e = {0};
-    int rc = pl_export(s, eo, tmp, &e) ? cli_report(&e) : CLI_OK;
-    FILE *in = rc ? NULL : fopen(tmp, "rb");
-    if (!rc && !in) rc = cli_fail(CLI_RUNTIME, "%s: cannot read: %s", tmp, strerror(errno));
-    cli_outfile *of = NULL;
-    if (!rc && (rc = cli_outfile_open(path, &of)) == 0) {
-        FILE *out = cli_outfile_stream(of);
-        char buf[1 << 16];
-        size_t n;
-        while ((n = fread(buf, 1, sizeof buf, in)) > 0 && fwrite(buf, 1, n, out) == n) {}
-        rc = cli_outfile_commit(of);
-    }
-    if (in) fclose(in);
-    unlink(tmp);
-    rmdir(dir);
-    return rc;
-}
 
 int cmd_export(int argc, char **argv)
 {
@@ -129,11 +105,7 @@ int cmd_export(int argc, char **argv)
     rc = cli_setup_system(&c, &p, &s);
     if (rc) return rc;
     pl_error e = {0};
-    char real[PATH_MAX];
-    int copy = eo->format != PL_EXPORT_CSV &&
-               (cli_is_special_file(path) || (!strcmp(path, "-") && eo->format == PL_EXPORT_JSON));
-    if (copy) rc = export_through_copy(s, eo, path);
-    else if (pl_export(s, eo, cli_link_target(path, real, sizeof real), &e)) rc = cli_report(&e);
+    if (pl_export(s, eo, path, &e)) rc = cli_report(&e);
     if (!rc && strcmp(path, "-")) {
         int n = pl_system_ndof(s);
         fprintf(stderr, "piezolink: wrote %s: %d coordinates q%s, %d inputs, %d outputs\n", path, n,

@@ -1,6 +1,6 @@
 /* Shared by the CLI's commands: error reporting, strict number parsing, the parameters and the
  * system of the chosen model, atomic output files and JSON output. */
-#define _XOPEN_SOURCE 700 /* realpath, lstat */
+#define _POSIX_C_SOURCE 200809L
 #include "cli.h"
 
 #include <errno.h>
@@ -9,11 +9,6 @@
 #include <stdarg.h>
 #include <stdlib.h>
 #include <string.h>
-#include <fcntl.h>
-#include <sys/stat.h>
-#include <unistd.h>
-
-#include "outfile.h"
 
 int cli_fail(int code, const char *fmt, ...)
 {
@@ -116,26 +111,12 @@ int cli_setup_params(const cli_setup *c, pl_params *p)
 
 void cli_model_options(pl_model_options *o, pl_model_kind kind, int size)
 {
-    memset(o, 0, sizeof *o);
+    pl_model_options_default(o);
     o->kind = kind;
     o->size = size;
-    o->magnetic = PL_MAGNETIC_ELEMENT;
 }
 
-void cli_export_options(pl_export_options *o)
-{
-    memset(o, 0, sizeof *o);
-    o->format = PL_EXPORT_MAT;
-    o->max_dense_states = PL_EXPORT_MAX_DENSE;
-}
-
-/* The one place the CLI gives a system its damping (none unless asked for). */
-static int apply_damping(const cli_damping *d, pl_system *s)
-{
-    if (!(d->beta > 0.0 || d->zeta > 0.0 || d->n_modes > 0)) return CLI_OK;
-    pl_error e = {0};
-    return pl_system_set_damping(s, d->beta, d->zeta, d->n_modes, &e) ? cli_report(&e) : CLI_OK;
-}
+void cli_export_options(pl_export_options *o) { pl_export_options_default(o); }
 
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
 {
@@ -154,39 +135,7 @@ int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
         int rc = cli_stdout_done();
         return rc ? rc : CLI_DONE;
     }
-    if (pl_system_build(p, &c->model, out, &e)) return cli_report(&e);
-    int rc = apply_damping(&c->damping, *out);
-    if (rc) {
-        pl_system_free(*out);
-        *out = NULL;
-    }
-    return rc;
-}
-
-struct cli_outfile {
-    pl_outfile atomic; /* a regular file: temporary + rename */
-    int fd;            /* >= 0: standard output or an existing special file, written in place */
-    FILE *mem;         /* its text, collected and written at the commit (a write error keeps errno) */
-    char *buf;
-    size_t size;
-    char path[4096];
-};
-
-int cli_is_special_file(const char *path)
-{
-    struct stat st;
-    return strcmp(path, "-") != 0 && stat(path, &st) == 0 && !S_ISREG(st.st_mode) && !S_ISDIR(st.st_mode);
-}
-
-const char *cli_link_target(const char *path, char *buf, size_t len)
-{
-    struct stat ls;
-    char real[PATH_MAX];
-    if (lstat(path, &ls) == 0 && S_ISLNK(ls.st_mode) && realpath(path, real) && strlen(real) < len) {
-        strcpy(buf, real);
-        return buf;
-    }
-    return path;
+    return pl_system_build(p, &c->model, out, &e) ? cli_report(&e) : CLI_OK;
 }
 
 int cli_write_failed(const char *path, int errnum)
@@ -204,87 +153,18 @@ int cli_stdout_done(void)
     return CLI_OK;
 }
 
-int cli_outfile_open(const char *path, cli_outfile **out)
+/* Output files are the library's atomic pl_outfile (devices, pipes and stdout written in place);
+ * these only turn its errors into the CLI's exit status. */
+int cli_outfile_open(const char *path, pl_outfile **out)
 {
-    *out = NULL;
-    cli_outfile *f = calloc(1, sizeof *f);
-    if (!f) return cli_fail(CLI_RUNTIME, "%s: out of memory", path);
-    f->fd = -1;
-    if (strlen(path) >= sizeof f->path) {
-        free(f);
-        return cli_fail(CLI_USAGE, "-o %.40s...: path too long (allowed: < %zu characters)", path, sizeof f->path);
-    }
-    strcpy(f->path, path);
-    char real[PATH_MAX];
-    if (!strcmp(path, "-") || cli_is_special_file(path)) {
-        f->fd = strcmp(path, "-") ? open(path, O_WRONLY) : STDOUT_FILENO;
-        if (f->fd < 0) {
-            int en = errno;
-            free(f);
-            return cli_fail(CLI_USAGE, "%s: cannot write: %s", path, strerror(en));
-        }
-        f->mem = open_memstream(&f->buf, &f->size);
-        if (!f->mem) {
-            if (f->fd != STDOUT_FILENO) close(f->fd);
-            free(f);
-            return cli_fail(CLI_RUNTIME, "%s: out of memory", path);
-        }
-    } else {
-        pl_error e = {0};
-        if (pl_outfile_open(&f->atomic, cli_link_target(path, real, sizeof real), &e)) {
-            free(f);
-            return cli_report(&e);
-        }
-    }
-    *out = f;
-    return CLI_OK;
+    pl_error e = {0};
+    return pl_outfile_open(path, out, &e) ? cli_report(&e) : CLI_OK;
 }
 
-FILE *cli_outfile_stream(cli_outfile *f)
+int cli_outfile_commit(pl_outfile *f)
 {
-    return f->mem ? f->mem : f->atomic.fp;
-}
-
-/* Writes the collected text of a special file or standard output in place. */
-static int write_direct(cli_outfile *f)
-{
-    int is_stdout = f->fd == STDOUT_FILENO, en = 0;
-    if (fclose(f->mem) != 0) return cli_fail(CLI_RUNTIME, "%s: out of memory", f->path);
-    if (is_stdout && cli_stdout_done()) return CLI_USAGE; /* what was printed before goes first */
-    for (size_t done = 0; done < f->size && !en;) {
-        ssize_t n = write(f->fd, f->buf + done, f->size - done);
-        if (n < 0 && errno != EINTR) en = errno;
-        else if (n > 0) done += (size_t)n;
-    }
-    return en ? cli_write_failed(is_stdout ? "standard output" : f->path, en) : CLI_OK;
-}
-
-int cli_outfile_commit(cli_outfile *f)
-{
-    int rc = CLI_OK;
-    if (f->mem) {
-        rc = write_direct(f);
-        if (f->fd != STDOUT_FILENO && close(f->fd) != 0 && !rc) rc = cli_write_failed(f->path, errno);
-        free(f->buf);
-    } else {
-        pl_error e = {0};
-        if (pl_outfile_commit(&f->atomic, &e)) rc = cli_report(&e);
-    }
-    free(f);
-    return rc;
-}
-
-void cli_outfile_abort(cli_outfile *f)
-{
-    if (!f) return;
-    if (f->mem) {
-        fclose(f->mem);
-        free(f->buf);
-        if (f->fd != STDOUT_FILENO) close(f->fd);
-    } else {
-        pl_outfile_abort(&f->atomic);
-    }
-    free(f);
+    pl_error e = {0};
+    return pl_outfile_commit(f, &e) ? cli_report(&e) : CLI_OK;
 }
 
 /* ---- JSON ---------------------------------------------------------------------------------- */

@@ -210,9 +210,9 @@ static int shared_value(cli_setup *c, int id, const char *arg)
         else if (!strcmp(arg, "root")) c->model.magnetic = PL_MAGNETIC_ROOT;
         else return cli_fail(CLI_USAGE, "--magnetic = %s: unknown (allowed: element, root)", arg);
         return 0;
-    case CLI_OPT_DBETA: return cli_parse_double("--damping-beta", arg, 0.0, 1e6, &c->damping.beta);
-    case CLI_OPT_DZETA: return cli_parse_double("--damping-zeta", arg, 0.0, 1e6, &c->damping.zeta);
-    case CLI_OPT_DMODES: return cli_parse_int("--damping-modes", arg, 0, 1000000, &c->damping.n_modes);
+    case CLI_OPT_DBETA: return cli_parse_double("--damping-beta", arg, 0.0, 1e6, &c->model.damping.beta);
+    case CLI_OPT_DZETA: return cli_parse_double("--damping-zeta", arg, 0.0, 1e6, &c->model.damping.zeta);
+    case CLI_OPT_DMODES: return cli_parse_int("--damping-modes", arg, 0, 1000000, &c->model.damping.n_modes);
     case CLI_OPT_OUTPUT:
         if (!*arg) return cli_fail(CLI_USAGE, "-o = '': empty name (allowed: a path)");
         c->out = arg;

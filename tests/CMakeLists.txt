@@ -35,6 +35,7 @@ set(PL_TEST_LABELS
   test_signal:unit
   test_sim:unit,cli,slow
   test_sparse:unit
+  test_state_space:unit
   test_system:unit
   interop:interop,cli,slow
   examples:examples)

@@ -339,16 +339,13 @@ static void dense_symmetric(void **state)
                         pl_model_options o = {.kind = kind == 0 ? PL_MODEL_FEM : PL_MODEL_FEM_FULL,
                                               .size = Ns[c],
                                               .magnetic = kind == 2 ? PL_MAGNETIC_ROOT : PL_MAGNETIC_ELEMENT};
+                        /* elastic mechanical modes (v, phi at N nodes), at most 3 damped */
+                        int nm = 2 * Ns[c] < 3 ? 2 * Ns[c] : 3;
+                        if (damped) o.damping = (pl_damping){.beta = 1e-4, .zeta = 0.02, .n_modes = nm};
                         pl_system *s = NULL;
                         pl_error e = {0};
-                        assert_int_equal(pl_system_build(&p, &o, &s, &e), PL_OK);
-                        int n = pl_system_ndof(s), nm = -1; /* elastic mechanical modes, at most 3 */
-                        for (int i = 0; i < n; i++) nm += !pl_system_dof_is_electrical(s, i);
-                        if (nm > 3) nm = 3;
-                        if (damped) {
-                            pl_status st = pl_system_set_damping(s, 1e-4, 0.02, nm, &e);
-                            if (st) fail_msg("damping: %s", e.message);
-                        }
+                        if (pl_system_build(&p, &o, &s, &e)) fail_msg("build: %s", e.message);
+                        int n = pl_system_ndof(s);
                         size_t nn = (size_t)n * (size_t)n;
                         double *M = malloc(3 * nn * sizeof(double)), *D = M + nn, *K = D + nn;
                         assert_int_equal(pl_system_dense(s, n, M, D, K, NULL, NULL, &e), PL_OK);

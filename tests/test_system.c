@@ -45,18 +45,21 @@ static const model_case cases[] = {
 };
 #define NCASES ((int)(sizeof cases / sizeof cases[0]))
 
-static pl_system *build_case(const model_case *c)
+static pl_system *build_damped_case(const model_case *c, double beta)
 {
     pl_params p;
     pl_params_default(&p);
     p.tip_mass = c->m3;
-    pl_model_options o = {.kind = c->kind, .size = c->size, .magnetic = c->magnetic};
+    pl_model_options o = {.kind = c->kind, .size = c->size, .magnetic = c->magnetic,
+                          .damping = {.beta = beta}};
     pl_system *s = NULL;
     pl_error e = {0};
     pl_status st = pl_system_build(&p, &o, &s, &e);
     if (st) fail_msg("build kind %d, size %d: %s", (int)c->kind, c->size, e.message);
     return s;
 }
+
+static pl_system *build_case(const model_case *c) { return build_damped_case(c, 0.0); }
 
 static const char *case_name(const model_case *c, char buf[64])
 {
@@ -376,11 +379,10 @@ static void dense_matrices(void **state)
     for (int c = 0; c < NCASES; c++) {
         char nm[64];
         case_name(&cases[c], nm);
-        pl_system *s = build_case(&cases[c]);
-        int nz = s->nz, n = s->nq, na = s->n_alg, nu = pl_system_ninputs(s), ny = pl_system_noutputs(s);
         const double beta = 1e-3; /* stiffness-proportional damping, s */
+        pl_system *s = build_damped_case(&cases[c], beta);
+        int nz = s->nz, n = s->nq, na = s->n_alg, nu = pl_system_ninputs(s), ny = pl_system_noutputs(s);
         pl_error e = {0};
-        assert_int_equal(pl_system_set_damping(s, beta, 0.0, 0, &e), PL_OK);
         size_t nn = (size_t)n * (size_t)n;
         double *M = dvec(nn), *D = dvec(nn), *K = dvec(nn), *B = dvec((size_t)n * nu), *C = dvec((size_t)ny * n);
         assert_int_equal(pl_system_dense(s, n, M, D, K, B, C, &e), PL_OK);

@@ -18,7 +18,10 @@ static const pl_system *ctl_system(void)
     if (!sys) {
         pl_params p;
         pl_params_default(&p);
-        pl_model_options o = {PL_MODEL_AMM, 2, PL_MAGNETIC_ELEMENT};
+        pl_model_options o;
+        pl_model_options_default(&o);
+        o.kind = PL_MODEL_AMM;
+        o.size = 2;
         pl_error e;
         if (pl_system_build(&p, &o, &sys, &e) != PL_OK) abort();
     }
