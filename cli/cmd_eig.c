@@ -137,7 +137,7 @@ static void print_set(const char *title, const eig_set *e)
         else if (isnan(pv)) printf("    %.10g\n", e->v[i]);
         else
             printf("    %-18.10g %-12g %-10.2e %s\n", e->v[i], pv, (e->v[i] - pv) / fabs(pv),
-                   agrees(e->v[i], pv, ulp) ? "agrees with the printed digits" : "DIFFERS (see README, Errata)");
+                   agrees(e->v[i], pv, ulp) ? "agrees with the printed digits" : "DIFFERS (see docs/errata.md)");
     }
     printf("  open loop: %s (%s)\n", e->status,
            !strcmp(e->status, "stable") ? "all nonzero eigenvalues > 0"

@@ -1,4 +1,4 @@
-/* Allocation failure (issue 8, item 3): a counting allocator installed with pl_set_allocator
+/* Allocation failure: a counting allocator installed with pl_set_allocator
  * fails the k-th allocation, for every k, of a model build (AMM 4 modes, FEM reduced and full
  * 4 elements), modes, damping, a simulation, a frequency response, an export, the parameter
  * file and table readers. Each call must then return PL_E_NOMEM with a message, leave its

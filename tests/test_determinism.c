@@ -1,4 +1,4 @@
-/* Determinism (issue 8, item 5): the same inputs on the same build give bit-identical CSV and
+/* Determinism: the same inputs on the same build give bit-identical CSV and
  * JSON. The CLI runs a simulation and a Bode sweep twice each (ctest sets
  * OPENBLAS_NUM_THREADS=1) and the outputs are compared byte for byte; the only field allowed
  * to differ is the wall-clock time "wall_s" of simulate --json. */

@@ -1,4 +1,4 @@
-/* Export (issue 6, item 3): .mat read back with matio equals pl_system_dense, the state space
+/* Export: .mat read back with matio equals pl_system_dense, the state space
  * is consistent with it, JSON parses, CSV folder, refusal of a huge dense A, failures leave no file. */
 #include "support.h"
 

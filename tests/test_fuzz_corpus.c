@@ -1,4 +1,4 @@
-/* The libFuzzer harnesses of tests/fuzz/, run briefly inside `make check` (issue 8, item 2):
+/* The libFuzzer harnesses of tests/fuzz/, run briefly inside `make check`:
  * every seed of tests/fuzz/corpus/<harness>/ and a fixed set of deterministic mutations of it
  * (bit flips, byte changes, insertions, deletions, splices of two seeds) go through the same
  * contract checks as under libFuzzer; a broken contract aborts the harness and fails the test.

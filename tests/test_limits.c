@@ -1,4 +1,4 @@
-/* Resource limits (issue 8, item 6): a model whose matrices would not fit is refused up front,
+/* Resource limits: a model whose matrices would not fit is refused up front,
  * before any allocation, with the memory it would need; the estimate grows linearly with N and
  * bounds what a build really takes; `--dry-run` prints it and exits 0. */
 #define _POSIX_C_SOURCE 200809L

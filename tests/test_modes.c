@@ -57,7 +57,7 @@ static void modes_of(const pl_params *p, pl_model_kind kind, int size, int count
     pl_system_free(s);
 }
 
-/* Table 1: 3.386, 16.73, 46.52 Hz (NOTES.md), and the exact values to 1e-12 with 30 modes. */
+/* Table 1: 3.386, 16.73, 46.52 Hz (docs/models.md), and the exact values to 1e-12 with 30 modes. */
 static void amm_table1(void **state)
 {
     (void)state;

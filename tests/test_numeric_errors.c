@@ -1,4 +1,4 @@
-/* Numerical failures are errors, never silent (issue 8, item 4). Each test forces one failure
+/* Numerical failures are errors, never silent. Each test forces one failure
  * and checks its status and that the message says what failed and where (row, time, frequency,
  * bracket). Regression tests for inputs that produced a wrong number are at the end. */
 #include "support.h"

@@ -1,4 +1,4 @@
-/* Exact linearized PDE (issue 4): characteristic roots in their limits, natural frequencies
+/* Exact linearized PDE: characteristic roots in their limits, natural frequencies
  * and transfer functions against the FEM, closed-form quasi-static limits, reciprocity, the
  * electrical kinetic energy (mu_L) model and its electrical resonance. */
 #include "support.h"
@@ -158,7 +158,7 @@ static void table1_vs_fem(void **state)
     pl_error e = {0};
     double ex[41], fem[41];
     assert_int_equal(pl_pde_frequencies(&p, 41, ex, &e), PL_OK);
-    /* the paper's hub-beam system: 3.386, 16.73, 46.52 Hz (NOTES) */
+    /* the paper's hub-beam system: 3.386, 16.73, 46.52 Hz (docs/models.md) */
     assert_rel(ex[1] / TWO_PI, 3.386, 2e-4);
     assert_rel(ex[2] / TWO_PI, 16.73, 3e-4);
     assert_rel(ex[3] / TWO_PI, 46.52, 2e-4);

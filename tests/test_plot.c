@@ -1,4 +1,4 @@
-/* Plots (issue 7, item 1): data as CSV and a gnuplot script beside every figure, gnuplot run as
+/* Plots: data as CSV and a gnuplot script beside every figure, gnuplot run as
  * a child process, PNG/SVG/PDF by extension, the Bode layout, and the missing-gnuplot error. */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"

@@ -1,4 +1,4 @@
-/* `piezolink reproduce` (issue 7, item 2): every file of the report, a well-formed index.html
+/* `piezolink reproduce`: every file of the report, a well-formed index.html
  * that references only files that exist, valid non-blank PNGs of the requested size, summary.json
  * equal to what the individual commands print, the paper's Tables 2-3 against closed forms, the
  * missing-gnuplot error and the unwritable output folder. */
@@ -375,7 +375,7 @@ static void peaks_match_simulate(void **state)
             static const char *const keys[] = {"peak_tip_m", "peak_tip_time_s", "first_extremum_tip_m",
                                                "first_extremum_time_s"};
             for (int k = 0; k < 4; k++) assert_rel(num(e, keys[k]), num(j, keys[k]), 1e-12);
-            /* The paper's scenario: the first swing is about 8.7 mm, near t = 0.124 s (NOTES.md). */
+            /* The paper's scenario: the first swing is about 8.7 mm, near t = 0.124 s. */
             double first = fabs(num(e, "first_extremum_tip_m"));
             assert_true(first > 5e-3 && first < 12e-3);
             assert_true(fabs(num(e, "first_extremum_time_s") - 0.124) < 0.01);

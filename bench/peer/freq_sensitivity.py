@@ -7,7 +7,7 @@ zeros kept.
     freq_sensitivity.py MODEL.mat FREQS.txt [--seeds S] [--at F1,F2,...]
 
 Prints, per frequency (the grid points nearest F1, F2, ...), the largest relative change of G
-over S perturbed copies. A one-off measurement for the README, not run by make bench.
+over S perturbed copies. A one-off measurement for docs/performance.md, not run by make bench.
 """
 import argparse
 import os

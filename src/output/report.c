@@ -268,8 +268,8 @@ static void html_errata(pl_report *r)
         "&#8220;-100 dB&#8221; quoted for the voltage responses is about -190 to -200 dB from Table 1.</li>\n"
         "<li>The paper's FEM integrates the magnetic field within each element (eq. 81), eq. (9) from the root; "
         "piezolink uses the paper's version here (the other is <code>--magnetic root</code>).</li>\n"
-        "</ul>\n<p class=\"note\">The full list, with the reasoning, is in NOTES.md of the paper folder and in the "
-        "README's errata section.</p>\n");
+        "</ul>\n<p class=\"note\">The full list, with the reasoning, is in docs/errata.md of the piezolink "
+        "sources.</p>\n");
 }
 
 static void html_files(pl_report *r)

@@ -10,8 +10,8 @@
  *    swamp the mechanical ones in a dense solve): shift-invert block subspace iteration on the
  *    structured band factor of K - sigma M0 (pl_sys_factor), O(ndof) per iteration.
  * Every eigenpair is then refined by inverse iteration with the structured factor shifted to
- * the eigenvalue, and its Rayleigh quotient is summed in long double (NOTES.md, "Numerical
- * cautions": dense eigenvalues carry a noise floor of about 1e-16 N^4 relative).
+ * the eigenvalue, and its Rayleigh quotient is summed in long double (docs/models.md: dense
+ * eigenvalues carry a noise floor of about 1e-16 N^4 relative).
  *
  * Modes are ordered by |lambda|. In stability case 2 (EI* < 0) the elastic lambda are negative:
  * such a mode is reported with omega_rad_s = -sqrt(-lambda), its divergence rate (1/s), not a

@@ -1,4 +1,4 @@
-# libFuzzer harnesses (issue 8, item 2). A project of its own, built by scripts/fuzz (make fuzz):
+# libFuzzer harnesses. A project of its own, built by scripts/fuzz (make fuzz):
 #   cmake -S tests/fuzz -B build-fuzz -DCMAKE_C_COMPILER=clang && cmake --build build-fuzz
 # The library and the CLI helpers are compiled with coverage instrumentation and ASan + UBSan
 # (-fsanitize=fuzzer-no-link,address,undefined, every UB report fatal); each harness fuzz_*.c is

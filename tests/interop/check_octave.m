@@ -1,4 +1,4 @@
-% Interop check with GNU Octave + control (issue 6, item 4). Arguments: a folder holding
+% Interop check with GNU Octave + control. Arguments: a folder holding
 % model.mat, modes.txt (omega_rad_s of the nonzero modes), bode_J_K.csv (input J, output K,
 % 1-based) and sim.csv (piezolink simulate --linear with a torque pulse of 0.01 N m for 0.05 s).
 % Prints one line per check; exits 1 on the first failure.

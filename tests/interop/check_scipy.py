@@ -1,4 +1,4 @@
-"""Interop check with Debian's python3 + scipy (issue 6, item 4): the same checks as
+"""Interop check with Debian's python3 + scipy: the same checks as
 check_octave.m on the folder given as argv[1]. The frequency response is computed directly as
 C (jwI - A)^-1 B (scipy.signal.freqresp goes through a transfer function, which loses digits).
 Exits 1 on the first failure."""

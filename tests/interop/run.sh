@@ -1,5 +1,5 @@
 #!/bin/sh
-# Interop test (issue 6, item 4): export models with piezolink, then check them with GNU Octave
+# Interop test: export models with piezolink, then check them with GNU Octave
 # (+ control) and with Debian's python3 + scipy against piezolink modes, bode and simulate, and run
 # the examples. usage: run.sh PIEZOLINK SOURCE_DIR
 # Exit 0 when every available client passed, 1 on a failure, 77 (ctest: skipped) when neither
