@@ -1,8 +1,9 @@
 # Thin wrapper around CMake. `make demo` and `make check` install the Debian packages first.
 # Every build re-runs the (cheap) CMake configure step with the flags below, so WERROR,
-# SANITIZE and PREFIX always take effect, whatever the build folder was configured with before.
+# SANITIZE, TSAN and PREFIX always take effect, whatever the build folder was configured with before.
 BUILD    ?= build
 SANITIZE ?= 0
+TSAN     ?= 0
 WERROR   ?= 0
 PREFIX   ?= /usr/local
 FUZZ_SECONDS ?= 60
@@ -16,6 +17,15 @@ ifeq ($(SANITIZE),1)
               UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1
 else
   CMAKE_FLAGS += -DPL_SANITIZE=OFF
+endif
+ifeq ($(TSAN),1)
+  BUILD := build-tsan
+  CMAKE_FLAGS += -DPL_TSAN=ON -DCMAKE_BUILD_TYPE=Debug
+  TEST_ENV := TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1
+  # only the tests that run several threads
+  CTEST_ARGS := -L threads
+else
+  CMAKE_FLAGS += -DPL_TSAN=OFF
 endif
 ifeq ($(WERROR),1)
   CMAKE_FLAGS += -DPL_WERROR=ON
@@ -39,7 +49,7 @@ demo: deps build
 	OPENBLAS_NUM_THREADS=1 scripts/demo $(BUILD)/piezolink
 
 check: deps build
-	cd $(BUILD) && OPENBLAS_NUM_THREADS=1 $(TEST_ENV) ctest --output-on-failure -j $(JOBS)
+	cd $(BUILD) && OPENBLAS_NUM_THREADS=1 $(TEST_ENV) ctest --output-on-failure -j $(JOBS) $(CTEST_ARGS)
 
 bench: deps build
 	@scripts/install-deps --interop
@@ -55,4 +65,4 @@ install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)
 
 clean:
-	rm -rf build build-sanitize build-fuzz report
+	rm -rf build build-sanitize build-tsan build-fuzz report
