@@ -53,6 +53,12 @@ foreach(t piezolink_static piezolink_shared)
   target_link_libraries(${t} PRIVATE SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
     PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
 endforeach()
+# SLICOT (Debian libslicot-dev; Fortran, no pkg-config file) for src/design: Riccati equations,
+# staircase forms, balanced truncation. The shared libslicot brings its own gfortran runtime.
+find_library(SLICOT_LIB slicot REQUIRED)
+target_link_libraries(pl_objects PUBLIC ${SLICOT_LIB})
+target_link_libraries(piezolink_static PRIVATE ${SLICOT_LIB})
+target_link_libraries(piezolink_shared PRIVATE ${SLICOT_LIB})
 set_target_properties(piezolink_shared PROPERTIES VERSION ${PROJECT_VERSION} SOVERSION ${PROJECT_VERSION_MAJOR})
 add_library(piezolink::piezolink ALIAS piezolink_shared)
 

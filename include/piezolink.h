@@ -467,6 +467,74 @@ void pl_report_options_default(pl_report_options *o);
  * data, scripts and the page are still written and PL_E_EXTERNAL is returned. */
 pl_status pl_reproduce(const pl_params *p, const pl_report_options *o, pl_error *err);
 
+#ifndef PL_API
+#define PL_API
+#endif
+
+/* ------------------------------------------------------------------------------------------ */
+/* Control design (src/design): LQR, Kalman filter, LQG, balanced truncation                   */
+/* ------------------------------------------------------------------------------------------ */
+
+/* On dense state-space matrices, column-major, sizes explicit (n states, m inputs, p outputs);
+ * continuous time for Ts == 0, discrete time with sample time Ts (s) for Ts > 0. Weights must be
+ * symmetric (to 1e-10 of their largest entry) and every entry finite. Poles are returned sorted
+ * by modulus, then imaginary part; pole arrays may be NULL. A problem without a stabilizing
+ * solution (not stabilizable, not detectable) is refused with PL_E_INVALID naming the mode, its
+ * pole and the state x[k] (0-based) that moves most in it. */
+
+/* Linear quadratic regulator u = -K x minimizing the integral (or sum) of x'Qx + u'Ru + 2x'Nu.
+ * A n x n, B n x m, Q n x n (>= 0), R m x m (> 0), N n x m or NULL (zero), [Q N; N' R] >= 0.
+ * (A, B) must be stabilizable and (Q - N R^-1 N', A - B R^-1 N') detectable.
+ * Out: K m x n; X n x n (may be NULL) the stabilizing solution of
+ *   continuous  A'X + XA - (XB + N) R^-1 (B'X + N') + Q = 0,      K = R^-1 (B'X + N'),
+ *   discrete    A'XA - X - (A'XB + N)(R + B'XB)^-1 (B'XA + N') + Q = 0,
+ *               K = (R + B'XB)^-1 (B'XA + N');
+ * poles_re, poles_im n values: the eigenvalues of A - B K. SLICOT SB02OD solves the equation. */
+PL_API pl_status pl_lqr(int n, int m, const double *A, const double *B, const double *Q,
+                        const double *R, const double *N, double Ts, double *K, double *X,
+                        double *poles_re, double *poles_im, pl_error *err);
+
+/* Steady-state Kalman filter of x' = A x + B u + G w, y = C x + D u + v (or x[k+1] = ...), with
+ * E[w w'] = Qn (mw x mw, >= 0), E[v v'] = Rn (p x p, > 0), E[w v'] = Nn (mw x p, or NULL).
+ * A n x n, G n x mw, C p x n. (C, A) must be detectable and (A, G Qn^1/2) stabilizable.
+ * Out: L n x p, the estimator x^' = A x^ + B u + L (y - C x^ - D u) (in discrete time the one-step
+ * predictor x^[k+1] = A x^[k] + B u[k] + L (y[k] - C x^[k] - D u[k]));
+ *   continuous  L = (P C' + G Nn) Rn^-1,   discrete  L = (A P C' + G Nn)(Rn + C P C')^-1,
+ * P n x n (may be NULL) the steady error covariance (a priori in discrete time), the solution of
+ * the dual Riccati equation of pl_lqr(A', C', G Qn G', Rn, G Nn); poles: eig(A - L C). */
+PL_API pl_status pl_kalman(int n, int mw, int p, const double *A, const double *G,
+                           const double *C, const double *Qn, const double *Rn, const double *Nn,
+                           double Ts, double *L, double *P, double *poles_re, double *poles_im,
+                           pl_error *err);
+
+/* The LQG controller of the plant (A n x n, B n x m, C p x n, D p x m or NULL) from the gains
+ * K (m x n, pl_lqr) and L (n x p, pl_kalman), from the measurements y to the inputs u:
+ *   xc' = Ac xc + Bc y (discrete: xc[k+1] = Ac xc[k] + Bc y[k]),  u = Cc xc + Dc y,
+ *   Ac = A - B K - L C + L D K (n x n),  Bc = L (n x p),  Cc = -K (m x n),  Dc = 0 (m x p, may be
+ *   NULL).
+ * poles_re, poles_im 2n values (may be NULL): the closed loop of plant and controller (those of
+ * A - B K and A - L C); an unstable closed loop is refused. */
+PL_API pl_status pl_lqg(int n, int m, int p, const double *A, const double *B, const double *C,
+                        const double *D, const double *K, const double *L, double Ts, double *Ac,
+                        double *Bc, double *Cc, double *Dc, double *poles_re, double *poles_im,
+                        pl_error *err);
+
+/* Balanced truncation of the stable part of (A n x n, B n x m, C p x n, D p x m or NULL), the
+ * unstable and marginal part (poles with Re s >= alpha, or |z| >= alpha in discrete time; the
+ * rigid mode) kept exactly. alpha: < 0 (continuous) or in (0, 1) (discrete); 0 selects the
+ * default -sqrt(eps max(1, ||A||_1)) (1 - that in discrete time).
+ * order >= 0: the order nr of the reduced model, counting the kept unstable states (refused below
+ * their number; lowered to a minimal realization of the stable part if above it); order < 0: keep
+ * the stable states whose Hankel singular value is above tol (tol <= 0: a minimal realization).
+ * Out: nr, ns (order of the stable part); Ar (room n x n, nr x nr written), Br (room n x m, nr x m),
+ * Cr (room p x n, p x nr), each with leading dimension nr; Dr = D (p x m, may be NULL); hsv (room
+ * n, ns written, decreasing) the Hankel singular values of the stable part; bound (may be NULL)
+ * = 2 sum(discarded hsv) >= ||G - Gr||_inf >= the first discarded one. SLICOT AB09MD. */
+PL_API pl_status pl_balred(int n, int m, int p, const double *A, const double *B,
+                           const double *C, const double *D, double Ts, double alpha, int order,
+                           double tol, int *nr, int *ns, double *Ar, double *Br, double *Cr,
+                           double *Dr, double *hsv, double *bound, pl_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -18,6 +18,7 @@ set(PL_TEST_LABELS
   test_cli:cli
   test_cli_plot:cli,slow
   test_config:unit
+  test_design:unit
   test_determinism:cli
   test_export:unit,cli
   test_fem:unit,cli
