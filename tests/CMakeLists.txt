@@ -36,6 +36,7 @@ set(PL_TEST_LABELS
   test_sparse:unit
   test_system:unit
   interop:interop,cli,slow
+  interop_design:interop,cli,slow
   examples:examples)
 set(PL_LABELED_TESTS "")
 foreach(entry ${PL_TEST_LABELS})
@@ -70,6 +71,14 @@ endforeach()
 add_test(NAME interop COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run.sh $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
 set_tests_properties(interop PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
+# Control design against Octave (+ control): design_dump solves the problems check_design.m poses
+# on exported models; skipped (77) without Octave.
+add_executable(design_dump ${CMAKE_CURRENT_SOURCE_DIR}/interop/design_dump.c)
+target_link_libraries(design_dump PRIVATE pl_objects)
+add_test(NAME interop_design COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run_design.sh
+  $<TARGET_FILE:piezolink> $<TARGET_FILE:design_dump> ${PROJECT_SOURCE_DIR})
+set_tests_properties(interop_design PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
 # The C examples, built against the INSTALLED library (pkg-config and find_package) and run.
 add_test(NAME examples COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/examples.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 if(PL_SANITIZE)
@@ -79,6 +88,7 @@ set_tests_properties(examples PROPERTIES TIMEOUT 300
   ENVIRONMENT "OPENBLAS_NUM_THREADS=1;PL_EXAMPLE_CFLAGS=${PL_EXAMPLE_CFLAGS}")
 
 pl_label_test(interop)
+pl_label_test(interop_design)
 pl_label_test(examples)
 foreach(name ${PL_LABELED_TESTS})
   if(NOT TEST ${name})
