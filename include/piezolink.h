@@ -527,9 +527,10 @@ PL_API pl_status pl_lqg(int n, int m, int p, const double *A, const double *B, c
  * their number; lowered to a minimal realization of the stable part if above it); order < 0: keep
  * the stable states whose Hankel singular value is above tol (tol <= 0: a minimal realization).
  * Out: nr, ns (order of the stable part); Ar (room n x n, nr x nr written), Br (room n x m, nr x m),
- * Cr (room p x n, p x nr), each with leading dimension nr; Dr = D (p x m, may be NULL); hsv (room
- * n, ns written, decreasing) the Hankel singular values of the stable part; bound (may be NULL)
- * = 2 sum(discarded hsv) >= ||G - Gr||_inf >= the first discarded one. SLICOT AB09MD. */
+ * Cr (room p x n, p x nr), each with leading dimension nr; Ar = blockdiag(Au, Asr) with the
+ * n - ns kept states first (Au in real Schur form); Dr = D (p x m, may be NULL);
+ * hsv (room n, ns written, decreasing) the Hankel singular values of the stable part; bound (may
+ * be NULL) = 2 sum(discarded hsv) >= ||G - Gr||_inf >= the first discarded one. SLICOT AB09MD. */
 PL_API pl_status pl_balred(int n, int m, int p, const double *A, const double *B,
                            const double *C, const double *D, double Ts, double alpha, int order,
                            double tol, int *nr, int *ns, double *Ar, double *Br, double *Cr,

@@ -164,6 +164,41 @@ void pl_design_format_pole(char *buf, size_t len, double re, double im, double T
     snprintf(buf, len, "%s = %.6g%+.6gi", Ts > 0.0 ? "z" : "s", re + 0.0, im + 0.0);
 }
 
+/* The least stable of the nu eigenvalues (wr, wi) outside the stable region, or -1. */
+static int least_stable(int nu, const double *wr, const double *wi, double Ts, double margin)
+{
+    int worst = -1;
+    double wkey = -INFINITY;
+    for (int k = 0; k < nu; k++) {
+        if (pl_design_is_stable(wr[k], wi[k], Ts, margin)) continue;
+        double key = Ts > 0.0 ? hypot(wr[k], wi[k]) : wr[k];
+        if (worst < 0 || key > wkey || (key == wkey && wi[k] > wi[worst])) worst = k, wkey = key;
+    }
+    return worst;
+}
+
+/* The state in which the mode k of Au moves most: its left eigenvector in the staircase
+ * coordinates is [0; u] (u from dgeev's left vectors: u = left(:, j) + i left(:, j + 1) for a
+ * complex pair, j the first of the pair), in x it is Z [0; u], weighted by unscale. */
+static int largest_state(int n, int ncont, const double *z, const double *left, const double *wi,
+                         int k, const double *unscale)
+{
+    int nu = n - ncont, j = k, cplx = wi[k] != 0.0;
+    if (cplx && wi[k] < 0.0) j = k - 1;
+    int big = 0;
+    double bigv = -1.0;
+    for (int i = 0; i < n; i++) {
+        double re = 0.0, im = 0.0;
+        for (int l = 0; l < nu; l++) {
+            re += PL_AT(z, n, i, ncont + l) * PL_AT(left, nu, l, j);
+            if (cplx) im += PL_AT(z, n, i, ncont + l) * PL_AT(left, nu, l, j + 1);
+        }
+        double v = hypot(re, im) * (unscale ? unscale[i] : 1.0);
+        if (v > bigv * (1.0 + 1e-12)) bigv = v, big = i;
+    }
+    return big;
+}
+
 int pl_design_unreachable_mode(const char *who, int n, int m, const double *A, const double *B,
                                double Ts, const double *unscale, char *desc, size_t desc_len,
                                pl_error *err)
@@ -171,16 +206,16 @@ int pl_design_unreachable_mode(const char *who, int n, int m, const double *A, c
     size_t nn = (size_t)n * (size_t)n, nm = (size_t)n * (size_t)m;
     int ldwork = 3 * m > n ? 3 * m : n;
     ldwork = (ldwork > 1 ? ldwork : 1) * 32;
-    double *w = pl_dalloc(2 * nn + nm + 4 * (size_t)n + (size_t)ldwork, err);
+    double *w = pl_dalloc(4 * nn + nm + 4 * (size_t)n + (size_t)ldwork, err);
     int *iw = pl_calloc((size_t)n + (size_t)m + 1, sizeof *iw);
     if (!w || !iw) {
         pl_free(w);
         pl_free(iw);
-        if (iw == NULL) pl_fail(err, PL_E_NOMEM, "%s: out of memory", who);
+        if (w) pl_fail(err, PL_E_NOMEM, "%s: out of memory", who);
         return -1;
     }
-    double *a = w, *z = a + nn, *b = z + nn, *tau = b + nm, *wr = tau + n,
-           *wi = wr + n, *dwork = wi + 2 * (size_t)n;
+    double *a = w, *z = a + nn, *au = z + nn, *left = au + nn, *b = left + nn, *tau = b + nm,
+           *wr = tau + n, *wi = wr + n, *dwork = wi + 2 * (size_t)n;
     int *nblk = iw, *iwork = iw + n;
     memcpy(a, A, nn * sizeof *a);
     /* The staircase decides ranks relative to the norm of [B A]: scale B to the norm of A so
@@ -189,70 +224,35 @@ int pl_design_unreachable_mode(const char *who, int n, int m, const double *A, c
     double fb = LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, m, B, n);
     double sb = (fa > 0.0 && fb > 0.0) ? fa / fb : 1.0;
     for (size_t k = 0; k < nm; k++) b[k] = sb * B[k];
-    int ncont = 0, indcon = 0, info = 0;
+    int ncont = 0, indcon = 0, info = 0, found = 0;
     double tol = 0.0; /* SLICOT default: n^2 eps */
     ab01nd_("I", &n, &m, a, &n, b, &n, &ncont, &indcon, nblk, z, &n, tau, &tol, iwork, dwork,
             &ldwork, &info, 1);
-    int found = 0;
     if (info != 0) {
-        pl_fail(err, PL_E_NUMERIC, "%s: the staircase form failed (SLICOT AB01ND info %d)", who,
-                info);
+        pl_fail(err, PL_E_NUMERIC, "%s: the staircase form failed (SLICOT AB01ND info %d)", who, info);
         found = -1;
     } else if (ncont < n) {
+        /* Z' A Z = [Ac *; 0 Au]: the modes of Au are those no input reaches */
         int nu = n - ncont;
-        /* Au = a(ncont:, ncont:) and its left eigenvectors */
-        double *tmp = pl_dalloc((size_t)nu * (size_t)nu * 2, err);
-        if (!tmp) {
+        for (int j = 0; j < nu; j++)
+            for (int i = 0; i < nu; i++) PL_AT(au, nu, i, j) = PL_AT(a, n, ncont + i, ncont + j);
+        lapack_int li = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'V', 'N', nu, au, nu, wr, wi, left, nu,
+                                      NULL, 1);
+        int k = li == 0 ? least_stable(nu, wr, wi, Ts, pl_design_margin(n, A)) : -1;
+        if (li != 0) {
+            pl_fail(err, PL_E_NUMERIC, "%s: the eigenvalues failed (LAPACK dgeev info %d)", who, (int)li);
             found = -1;
-        } else {
-            for (int j = 0; j < nu; j++)
-                for (int i = 0; i < nu; i++) PL_AT(tmp, nu, i, j) = PL_AT(a, n, ncont + i, ncont + j);
-            double *left = tmp + (size_t)nu * (size_t)nu;
-            lapack_int li = LAPACKE_dgeev(LAPACK_COL_MAJOR, 'V', 'N', nu, tmp, nu, wr, wi, left,
-                                          nu, NULL, 1);
-            if (li != 0) {
-                pl_fail(err, PL_E_NUMERIC, "%s: the eigenvalues failed (LAPACK dgeev info %d)",
-                        who, (int)li);
-                found = -1;
-            } else {
-                double margin = pl_design_margin(n, A);
-                int worst = -1;
-                for (int k = 0; k < nu; k++) {
-                    if (pl_design_is_stable(wr[k], wi[k], Ts, margin)) continue;
-                    double key = Ts > 0.0 ? hypot(wr[k], wi[k]) : wr[k];
-                    double wkey = worst < 0 ? -INFINITY
-                                            : (Ts > 0.0 ? hypot(wr[worst], wi[worst]) : wr[worst]);
-                    if (key > wkey || (key == wkey && wi[k] > wi[worst])) worst = k;
-                }
-                if (worst >= 0) {
-                    /* The left eigenvector of A is Z [0; u] with u the left eigenvector of Au;
-                     * a complex pair stores u = left(:, j) + i left(:, j + 1), j the first. */
-                    int j = worst, cplx = wi[worst] != 0.0;
-                    if (cplx && wi[worst] < 0.0) j = worst - 1;
-                    int big = 0;
-                    double bigv = -1.0;
-                    for (int i = 0; i < n; i++) {
-                        double re = 0.0, im = 0.0;
-                        for (int k = 0; k < nu; k++) {
-                            re += PL_AT(z, n, i, ncont + k) * PL_AT(left, nu, k, j);
-                            if (cplx) im += PL_AT(z, n, i, ncont + k) * PL_AT(left, nu, k, j + 1);
-                        }
-                        double v = hypot(re, im) * (unscale ? unscale[i] : 1.0);
-                        if (v > bigv * (1.0 + 1e-12)) bigv = v, big = i;
-                    }
-                    /* parts below the rounding of a double eigenvalue, sqrt(eps ||A||), print
-                     * as 0: the rigid mode reads s = 0, not s = 2e-07 */
-                    double flush = sqrt(DBL_EPSILON * fmax(1.0, fa));
-                    double pre = fabs(wr[worst] - (Ts > 0.0 ? 1.0 : 0.0)) < flush
-                                     ? (Ts > 0.0 ? 1.0 : 0.0) : wr[worst];
-                    double pim = fabs(wi[worst]) < flush ? 0.0 : wi[worst];
-                    char pole[64];
-                    pl_design_format_pole(pole, sizeof pole, pre, pim, Ts);
-                    snprintf(desc, desc_len, "%s (largest in state x[%d])", pole, big);
-                    found = 1;
-                }
-            }
-            pl_free(tmp);
+        } else if (k >= 0) {
+            /* parts below the rounding of a double eigenvalue, sqrt(eps ||A||), print as 0:
+             * the rigid mode reads s = 0, not s = 2e-07 */
+            double flush = sqrt(DBL_EPSILON * fmax(1.0, fa)), one = Ts > 0.0 ? 1.0 : 0.0;
+            double re = fabs(wr[k] - one) < flush ? one : wr[k];
+            double im = fabs(wi[k]) < flush ? 0.0 : wi[k];
+            char pole[64];
+            pl_design_format_pole(pole, sizeof pole, re, im, Ts);
+            snprintf(desc, desc_len, "%s (largest in state x[%d])", pole,
+                     largest_state(n, ncont, z, left, wi, k, unscale));
+            found = 1;
         }
     }
     pl_free(w);

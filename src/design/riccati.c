@@ -15,23 +15,24 @@
 #include <stdio.h>
 #include <string.h>
 
-/* How one Riccati problem names its failures (the regulator, or the filter as its dual). */
+/* How one Riccati problem names its failures (the regulator, or the filter as its dual): the
+ * pair that is not stabilizable (detectable) and what the mode lacks. */
 typedef struct are_words {
     const char *who;
-    const char *unstabilizable; /* "%s": the mode, the pair (A, B) of the equation */
-    const char *undetectable;   /* "%s": the mode, the pair (Qt, A) of the equation */
+    const char *unstabilizable, *unreached;
+    const char *undetectable, *unseen;
 } are_words;
 
 static const are_words LQR_WORDS = {
     "lqr",
-    "lqr: (A, B) is not stabilizable: the mode at %s is not reached by any input",
-    "lqr: (Q, A) is not detectable: the mode at %s has no weight in Q (weight a state or an "
-    "output that moves with it)",
+    "(A, B) is not stabilizable", "is not reached by any input",
+    "(Q, A) is not detectable",
+    "has no weight in Q (weight a state or an output that moves with it)",
 };
 static const are_words KALMAN_WORDS = {
     "kalman",
-    "kalman: (C, A) is not detectable: the mode at %s is not seen by any measurement",
-    "kalman: (A, G) is not stabilizable: the mode at %s is not driven by the process noise G w",
+    "(C, A) is not detectable", "is not seen by any measurement",
+    "(A, G) is not stabilizable", "is not driven by the process noise G w",
 };
 
 /* Solves the ARE of (A, B, Q, R, N) (all checked) in the coordinates x = diag(d) x~, writes K
@@ -106,7 +107,8 @@ static pl_status are_solve_scaled(const are_words *words, int n, int m, const do
         goto done;
     }
     if (f > 0) {
-        st = pl_fail(err, PL_E_INVALID, words->unstabilizable, mode);
+        st = pl_fail(err, PL_E_INVALID, "%s: %s: the mode at %s %s", who, words->unstabilizable,
+                     mode, words->unreached);
         goto done;
     }
     /* Detectable: the same for the dual pair (At', Cq'). With no weight at all, every mode of At
@@ -124,7 +126,8 @@ static pl_status are_solve_scaled(const are_words *words, int n, int m, const do
         goto done;
     }
     if (f > 0) {
-        st = pl_fail(err, PL_E_INVALID, words->undetectable, mode);
+        st = pl_fail(err, PL_E_INVALID, "%s: %s: the mode at %s %s", who, words->undetectable, mode,
+                     words->unseen);
         goto done;
     }
 
