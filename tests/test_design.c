@@ -610,6 +610,40 @@ static void lqg_controller_and_separation(void **state)
     }
 }
 
+/* The flexible link: a Kalman filter on the measured outputs and the LQG controller. Without
+ * theta among the measurements the rigid mode cannot be estimated. */
+static void lqg_plant(void **state)
+{
+    (void)state;
+    plant P = plant_build(4, 1e-4);
+    int n = P.n, p = P.p;
+    double *Q = dnew((size_t)n * n), *K = dnew((size_t)n), *L = dnew((size_t)n * p), *Gw = dnew((size_t)n),
+           *Ac = dnew((size_t)n * n), *Bc = dnew((size_t)n * p), *Cc = dnew((size_t)n), *pr = dnew(2 * (size_t)n),
+           *pi = dnew(2 * (size_t)n), *lr = dnew(n), *li = dnew(n), *kr = dnew(n), *ki = dnew(n), r = 1.0;
+    const double w[3] = {1.0, 1e4, 0.0};
+    output_weight(&P, w, Q);
+    pl_error e;
+    assert_int_equal(pl_lqr(n, 1, P.A, P.B, Q, &r, NULL, 0.0, K, NULL, kr, ki, &e), PL_OK);
+    /* torque noise, every output measured */
+    memcpy(Gw, P.B, sizeof(double) * (size_t)n);
+    double qn = 1e-2, Rn[9] = {1e-6, 0, 0, 0, 1e-8, 0, 0, 0, 1e-6};
+    pl_status st = pl_kalman(n, 1, p, P.A, Gw, P.C, &qn, Rn, NULL, 0.0, L, NULL, lr, li, &e);
+    if (st != PL_OK) print_error("%s\n", e.message);
+    assert_int_equal(st, PL_OK);
+    for (int k = 0; k < n; k++) assert_true(lr[k] < 0.0);
+    assert_int_equal(pl_lqg(n, 1, p, P.A, P.B, P.C, NULL, K, L, 0.0, Ac, Bc, Cc, NULL, pr, pi, &e), PL_OK);
+    for (int k = 0; k < 2 * n; k++) assert_true(pr[k] < 0.0);
+    /* tip and strain only (rows 1, 2 of C): theta is not detectable */
+    double *C2 = dnew(2 * (size_t)n), R2[4] = {1e-8, 0, 0, 1e-6};
+    for (int j = 0; j < n; j++) AT(C2, 2, 0, j) = AT(P.C, p, 1, j), AT(C2, 2, 1, j) = AT(P.C, p, 2, j);
+    assert_int_equal(pl_kalman(n, 1, 2, P.A, Gw, C2, &qn, R2, NULL, 0.0, L, NULL, NULL, NULL, &e), PL_E_INVALID);
+    print_message("tip and strain measured: %s\n", e.message);
+    assert_non_null(strstr(e.message, "kalman: (C, A) is not detectable: the mode at s = 0+0i (largest in state x[0])"));
+    free(Q), free(K), free(L), free(Gw), free(Ac), free(Bc), free(Cc), free(pr), free(pi), free(lr), free(li);
+    free(kr), free(ki), free(C2);
+    plant_free(&P);
+}
+
 /* ---- balanced truncation ----------------------------------------------------------------- */
 
 /* Gramians of a stable (A, B, C) by Kronecker products, then the Hankel singular values
@@ -956,6 +990,7 @@ int main(void)
         cmocka_unit_test(kalman_closed_forms_and_duality),
         cmocka_unit_test(kalman_refusals),
         cmocka_unit_test(lqg_controller_and_separation),
+        cmocka_unit_test(lqg_plant),
         cmocka_unit_test(balred_hankel_values_and_bound),
         cmocka_unit_test(balred_plant),
         cmocka_unit_test(balred_refusals),
