@@ -35,42 +35,25 @@ static const are_words KALMAN_WORDS = {
     "(A, G) is not stabilizable", "is not driven by the process noise G w",
 };
 
-/* Solves the ARE of (A, B, Q, R, N) (all checked) in the coordinates x = diag(d) x~, writes K
- * (m x n), X (n x n) and the sorted closed-loop poles (may be NULL), all of the scaled problem;
- * d names the modes in the original states. */
-static pl_status are_solve_scaled(const are_words *words, int n, int m, const double *A,
-                                  const double *B, const double *Q, const double *R,
-                                  const double *N, double Ts, const double *d, double *K,
-                                  double *X, double *pre, double *pim, pl_error *err)
+/* Stabilizability of (A, B) and detectability of (Qt, At), Qt = Q - N R^-1 N', At = A - B R^-1 N'
+ * (the weight and dynamics once the cross term is completed to a square): no mode outside the
+ * stable region may be unreachable, by the staircase form. Modes are named in the caller's
+ * states x = diag(d) x~: a left eigenvector w~ of the scaled A is w = w~ / d there, a right one
+ * v~ is v = d v~. */
+static pl_status are_check(const are_words *words, int n, int m, const double *A, const double *B,
+                           const double *Q, const double *R, const double *N, double Ts,
+                           const double *d, pl_error *err)
 {
     const char *who = words->who;
     size_t nn = (size_t)n * (size_t)n, nm = (size_t)n * (size_t)m, mm = (size_t)m * (size_t)m;
-    int n2 = 2 * n, nnm = 2 * n + m;
-    int ldwork = 7 * (2 * n + 1) + 16;
-    if (16 * n > ldwork) ldwork = 16 * n;
-    if (nnm > ldwork) ldwork = nnm;
-    if (3 * m > ldwork) ldwork = 3 * m;
-    ldwork += 64 * nnm; /* room for blocked QZ */
-    size_t total = 6 * nn + 4 * nm + 2 * mm + 3 * (size_t)n2 + (size_t)nnm * (size_t)nnm * 2 +
-                   (size_t)n2 * (size_t)n2 + (size_t)ldwork + (size_t)n;
-    double *w = pl_dalloc(total, err);
-    int liwork = (m > n2 ? m : n2) + 1;
-    int *iw = pl_calloc((size_t)liwork + (size_t)n2, sizeof *iw);
-    if (!w || !iw) {
-        pl_free(w);
-        pl_free(iw);
-        return pl_fail(err, PL_E_NOMEM, "%s: out of memory (n = %d, m = %d)", who, n, m);
-    }
-    double *Qc = w, *Rc = Qc + nn, *Nc = Rc + mm, *Xs = Nc + nm, *At = Xs + nn, *Qt = At + nn,
-           *Cq = Qt + nn, *Y = Cq + nn, *M = Y + nm, *H = M + nm, *Acl = H + mm,
-           *alfar = Acl + nn, *alfai = alfar + n2, *beta = alfai + n2, *S = beta + n2,
-           *T = S + (size_t)nnm * (size_t)nnm, *U = T + (size_t)nnm * (size_t)nnm,
-           *dwork = U + (size_t)n2 * (size_t)n2, *ev = dwork + ldwork;
-    int *iwork = iw, *bwork = iw + liwork;
+    double *w = pl_dalloc(4 * nn + nm + mm + 2 * (size_t)n, err);
+    if (!w) return PL_E_NOMEM;
+    double *Rc = w, *Y = Rc + mm, *At = Y + nm, *Qt = At + nn, *Cq = Qt + nn, *Att = Cq + nn,
+           *ev = Att + nn, *inv_d = ev + n;
     pl_status st = PL_OK;
     char mode[160];
 
-    /* Rc = chol(R); Y = R^-1 N'; At = A - B Y; Qt = Q - N Y (Q with the cross term removed). */
+    /* Rc = chol(R); Y = R^-1 N'; At = A - B Y; Qt = Q - N Y */
     memcpy(Rc, R, mm * sizeof *Rc);
     LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'U', m, Rc, m);
     memcpy(At, A, nn * sizeof *At);
@@ -82,7 +65,7 @@ static pl_status are_solve_scaled(const are_words *words, int n, int m, const do
         cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, m, -1.0, B, n, Y, m, 1.0, At, n);
         cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, m, -1.0, N, n, Y, m, 1.0, Qt, n);
     }
-    /* Cq' (n x r): Qt = Cq' Cq from the eigenvectors of Qt with eigenvalues above the noise. */
+    /* Cq' (n x r): Qt = Cq' Cq from the eigenvectors of Qt with eigenvalues above the noise */
     if (LAPACKE_dsyev(LAPACK_COL_MAJOR, 'V', 'U', n, Qt, n, ev) != 0) {
         st = pl_fail(err, PL_E_NUMERIC, "%s: the eigenvalues of the state weight failed", who);
         goto done;
@@ -95,41 +78,65 @@ static pl_status are_solve_scaled(const are_words *words, int n, int m, const do
         for (int i = 0; i < n; i++) PL_AT(Cq, n, i, r) = s * PL_AT(Qt, n, i, k);
         r++;
     }
-
-    /* Stabilizable: no mode of A outside the stable region is unreachable from B. Modes are
-     * named in the caller's states: a left eigenvector w~ of the scaled A is w = w~ / d there,
-     * a right one v~ is v = d v~. */
-    double *inv_d = ev; /* ev is free until the solve */
+    if (r == 0) { /* no weight at all: every mode of At must be stable */
+        memset(Cq, 0, (size_t)n * sizeof *Cq);
+        r = 1;
+    }
     for (int i = 0; i < n; i++) inv_d[i] = 1.0 / d[i];
     int f = pl_design_unreachable_mode(who, n, m, A, B, Ts, inv_d, mode, sizeof mode, err);
-    if (f < 0) {
-        st = err ? err->status : PL_E_NUMERIC;
-        goto done;
-    }
-    if (f > 0) {
+    if (f > 0)
         st = pl_fail(err, PL_E_INVALID, "%s: %s: the mode at %s %s", who, words->unstabilizable,
                      mode, words->unreached);
-        goto done;
+    if (f == 0) { /* the dual pair (At', Cq') */
+        for (int j = 0; j < n; j++)
+            for (int i = 0; i < n; i++) PL_AT(Att, n, i, j) = PL_AT(At, n, j, i);
+        f = pl_design_unreachable_mode(who, n, r, Att, Cq, Ts, d, mode, sizeof mode, err);
+        if (f > 0)
+            st = pl_fail(err, PL_E_INVALID, "%s: %s: the mode at %s %s", who, words->undetectable,
+                         mode, words->unseen);
     }
-    /* Detectable: the same for the dual pair (At', Cq'). With no weight at all, every mode of At
-     * must be stable. */
-    for (int j = 0; j < n; j++)
-        for (int i = 0; i < n; i++) PL_AT(Acl, n, i, j) = PL_AT(At, n, j, i);
-    if (r > 0) {
-        f = pl_design_unreachable_mode(who, n, r, Acl, Cq, Ts, d, mode, sizeof mode, err);
-    } else {
-        memset(Cq, 0, (size_t)n * sizeof *Cq);
-        f = pl_design_unreachable_mode(who, n, 1, Acl, Cq, Ts, d, mode, sizeof mode, err);
+    if (f < 0) st = err ? err->status : PL_E_NUMERIC;
+done:
+    pl_free(w);
+    return st;
+}
+
+/* Solves the ARE of (A, B, Q, R, N) (all checked) in the coordinates x = diag(d) x~, writes K
+ * (m x n), X (n x n) and the sorted closed-loop poles (may be NULL), all of the scaled problem;
+ * d names the modes in the original states. checks: test stabilizability and detectability
+ * first (they do not depend on the scaling). */
+static pl_status are_solve_scaled(const are_words *words, int checks, int n, int m, const double *A,
+                                  const double *B, const double *Q, const double *R,
+                                  const double *N, double Ts, const double *d, double *K,
+                                  double *X, double *pre, double *pim, pl_error *err)
+{
+    const char *who = words->who;
+    size_t nn = (size_t)n * (size_t)n, nm = (size_t)n * (size_t)m, mm = (size_t)m * (size_t)m;
+    int n2 = 2 * n, nnm = 2 * n + m;
+    int ldwork = 7 * (2 * n + 1) + 16;
+    if (16 * n > ldwork) ldwork = 16 * n;
+    if (nnm > ldwork) ldwork = nnm;
+    if (3 * m > ldwork) ldwork = 3 * m;
+    ldwork += 64 * nnm; /* room for blocked QZ */
+    size_t total = 3 * nn + 3 * nm + 2 * mm + 2 * (size_t)n + 3 * (size_t)n2 +
+                   (size_t)nnm * (size_t)nnm * 2 + (size_t)n2 * (size_t)n2 + (size_t)ldwork;
+    double *w = pl_dalloc(total, err);
+    int liwork = (m > n2 ? m : n2) + 1;
+    int *iw = pl_calloc((size_t)liwork + (size_t)n2, sizeof *iw);
+    if (!w || !iw) {
+        pl_free(w);
+        pl_free(iw);
+        return pl_fail(err, PL_E_NOMEM, "%s: out of memory (n = %d, m = %d)", who, n, m);
     }
-    if (f < 0) {
-        st = err ? err->status : PL_E_NUMERIC;
-        goto done;
-    }
-    if (f > 0) {
-        st = pl_fail(err, PL_E_INVALID, "%s: %s: the mode at %s %s", who, words->undetectable, mode,
-                     words->unseen);
-        goto done;
-    }
+    double *Qc = w, *Rc = Qc + nn, *Nc = Rc + mm, *Xs = Nc + nm, *Y = Xs + nn, *M = Y + nm,
+           *H = M + nm, *Acl = H + mm, *re = Acl + nn, *im = re + n, *alfar = im + n,
+           *alfai = alfar + n2, *beta = alfai + n2, *S = beta + n2,
+           *T = S + (size_t)nnm * (size_t)nnm, *U = T + (size_t)nnm * (size_t)nnm,
+           *dwork = U + (size_t)n2 * (size_t)n2;
+    int *iwork = iw, *bwork = iw + liwork;
+    pl_status st = PL_OK;
+
+    if (checks && (st = are_check(words, n, m, A, B, Q, R, N, Ts, d, err)) != PL_OK) goto done;
 
     /* SB02OD modifies Q, R and N internally (restored on exit): pass copies. */
     memcpy(Qc, Q, nn * sizeof *Qc);
@@ -186,7 +193,6 @@ static pl_status are_solve_scaled(const are_words *words, int n, int m, const do
     memcpy(Acl, A, nn * sizeof *Acl);
     cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, m, -1.0, B, n, M, m, 1.0, Acl, n);
     double margin = fmax(pl_design_margin(n, A), pl_design_margin(n, Acl));
-    double *re = Qt, *im = Qt + n; /* Qt is free now */
     if ((st = pl_design_eig(who, n, Acl, re, im, err)) != PL_OK) goto done;
     for (int k = 0; k < n; k++)
         if (!pl_design_is_stable(re[k], im[k], Ts, margin)) {
@@ -208,36 +214,71 @@ done:
     return st;
 }
 
-/* The same problem balanced first: x = D x~ with D = diag(d) the powers of 2 of LAPACK dgebal
- * (exact in binary), so that A~ = D^-1 A D has rows and columns of comparable norms; then
- * B~ = D^-1 B, Q~ = D Q D, N~ = D N, and back X = D^-1 X~ D^-1, K = K~ D^-1. The Schur method is
- * backward stable for the problem it is given: on the flexible link (states of very different
- * scales) this brings the Riccati residual from about 1e-9 to 1e-12 of its terms. */
+/* A~ = D^-1 A D, B~ = D^-1 B, Q~ = D Q D, N~ = D N for x = D x~, D = diag(d). */
+static void scale_problem(int n, int m, const double *A, const double *B, const double *Q,
+                          const double *N, const double *d, double *As, double *Bs, double *Qs,
+                          double *Ns)
+{
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            PL_AT(As, n, i, j) = PL_AT(A, n, i, j) / d[i] * d[j];
+            PL_AT(Qs, n, i, j) = d[i] * PL_AT(Q, n, i, j) * d[j];
+        }
+    for (int j = 0; j < m; j++)
+        for (int i = 0; i < n; i++) {
+            PL_AT(Bs, n, i, j) = PL_AT(B, n, i, j) / d[i];
+            if (N) PL_AT(Ns, n, i, j) = PL_AT(N, n, i, j) * d[i];
+        }
+}
+
+/* The problem solved in scaled states x = D x~ (then X = D^-1 X~ D^-1, K = K~ D^-1), D = diag(d)
+ * of powers of 2 (exact in binary). The Schur method is backward stable for the problem it is
+ * given, so the scaling decides the accuracy on the flexible link, whose states differ in scale
+ * by many decades: first LAPACK dgebal (rows and columns of A of comparable norms), then, from
+ * that solution, the scaling that gives X~ a unit diagonal (an equilibrated solution), and the
+ * problem is solved again. On the assumed-modes model (4 modes, theta and tip weighted) the
+ * Riccati residual is 1e-9 of its terms unscaled and 1e-12 scaled; on the reduced FEM (8
+ * elements, ||A|| = 5e9) 1e-8 after dgebal and 1e-11 equilibrated. Should the second solve fail,
+ * the first stands. */
 static pl_status are_solve(const are_words *words, int n, int m, const double *A, const double *B,
                            const double *Q, const double *R, const double *N, double Ts,
                            double *K, double *X, double *pre, double *pim, pl_error *err)
 {
     size_t nn = (size_t)n * (size_t)n, nm = (size_t)n * (size_t)m;
-    double *w = pl_dalloc(3 * nn + 3 * nm + (size_t)n, err);
+    double *w = pl_dalloc(4 * nn + 4 * nm + 4 * (size_t)n, err);
     if (!w) return PL_E_NOMEM;
-    double *As = w, *Qs = As + nn, *Xs = Qs + nn, *Bs = Xs + nn, *Ns = Bs + nm, *Ks = Ns + nm,
-           *d = Ks + nm;
+    double *As = w, *Qs = As + nn, *Xs = Qs + nn, *X2 = Xs + nn, *Bs = X2 + nn, *Ns = Bs + nm,
+           *Ks = Ns + nm, *K2 = Ks + nm, *d = K2 + nm, *d2 = d + n, *p2r = d2 + n, *p2i = p2r + n;
     memcpy(As, A, nn * sizeof *As);
     lapack_int ilo = 1, ihi = n;
     if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n, As, n, &ilo, &ihi, d) != 0) {
         pl_free(w);
         return pl_fail(err, PL_E_NUMERIC, "%s: balancing A failed (LAPACK dgebal)", words->who);
     }
-    for (int j = 0; j < m; j++)
-        for (int i = 0; i < n; i++) {
-            PL_AT(Bs, n, i, j) = PL_AT(B, n, i, j) / d[i];
-            if (N) PL_AT(Ns, n, i, j) = PL_AT(N, n, i, j) * d[i];
-        }
-    for (int j = 0; j < n; j++)
-        for (int i = 0; i < n; i++) PL_AT(Qs, n, i, j) = d[i] * PL_AT(Q, n, i, j) * d[j];
-    pl_status st = are_solve_scaled(words, n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts, d, Ks, Xs, pre,
-                                    pim, err);
+    scale_problem(n, m, A, B, Q, N, d, As, Bs, Qs, Ns);
+    pl_status st = are_solve_scaled(words, 1, n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts, d, Ks, Xs,
+                                    pre, pim, err);
     if (st == PL_OK) {
+        int rescale = 0;
+        for (int i = 0; i < n; i++) {
+            double x = PL_AT(Xs, n, i, i);
+            int e = x > 0.0 && isfinite(x) ? (int)lround(-0.5 * log2(x)) : 0;
+            e = e > 40 ? 40 : e < -40 ? -40 : e;
+            d2[i] = ldexp(d[i], e);
+            rescale |= e != 0;
+        }
+        if (rescale) {
+            pl_error e2;
+            scale_problem(n, m, A, B, Q, N, d2, As, Bs, Qs, Ns);
+            if (are_solve_scaled(words, 0, n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts, d2, K2, X2,
+                                 p2r, p2i, &e2) == PL_OK) {
+                memcpy(d, d2, (size_t)n * sizeof *d);
+                memcpy(Ks, K2, nm * sizeof *Ks);
+                memcpy(Xs, X2, nn * sizeof *Xs);
+                if (pre) memcpy(pre, p2r, (size_t)n * sizeof *pre);
+                if (pim) memcpy(pim, p2i, (size_t)n * sizeof *pim);
+            }
+        }
         for (int j = 0; j < n; j++)
             for (int i = 0; i < m; i++) PL_AT(K, m, i, j) = PL_AT(Ks, m, i, j) / d[j];
         if (X)

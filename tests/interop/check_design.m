@@ -52,6 +52,13 @@ function prepare(dir)
   gd = c2d(ss(g.A, g.B, g.C, g.D), Ts, 'zoh');
   [a, b, c, dd] = ssdata(gd);
   k = k + 1; S = balred_case(S, k, a, b, c, dd, 1 - 1e-6, 6, Ts);
+  % 10: the reduced FEM (8 elements), theta and tip weighted: ||A|| = 5e9 with poles up to 2e4
+  % rad/s, an ill-conditioned equation: Octave's lqr fails on the raw matrices, and solutions of
+  % small residual under different scalings of the states differ by 1e-7 in the gain and 1e-6 in
+  % the Riccati solution; checked to 1e-6 and 1e-5, with the residual no larger than Octave's
+  f = load(fullfile(dir, 'fem.mat'));
+  k = k + 1; S = lqr_case(S, k, f.A, f.B(:, 1), f.C' * diag([1 1e4 zeros(1, rows(f.C) - 2)]) * f.C, 1, [], 0);
+  S.(sprintf('c%d_tol', k)) = [1e-6 1e-5];
   S.ncase = k;
   save('-v6', fullfile(dir, 'problems.mat'), '-struct', 'S');
   printf('octave: wrote %d design problems\n', k);
@@ -107,20 +114,22 @@ function compare_lqr(k, g, r, Ts)
   end
   check(r('status') == 0, 'case %d: %s solved (%s)', k, what, r('message'));
   [T, Ab] = balance(A);
-  if Ts > 0
-    [Kb, Xb] = dlqr(Ab, T \ B, T' * Q * T, R, T' * N);
-    [K0, X0] = dlqr(A, B, Q, R, N);
-  else
-    [Kb, Xb] = lqr(Ab, T \ B, T' * Q * T, R, T' * N);
-    [K0, X0] = lqr(A, B, Q, R, N);
+  if Ts > 0 solve = @dlqr; else solve = @lqr; end
+  [Kb, Xb] = solve(Ab, T \ B, T' * Q * T, R, T' * N);
+  try
+    [K0, X0] = solve(A, B, Q, R, N);
+  catch failure  % the raw matrices may be too badly scaled for Octave
+    printf('octave: info: case %d: Octave %s on the raw matrices failed: %s\n', k, what, failure.message);
+    K0 = NaN(size(Kb)); X0 = NaN(size(Xb));
   end
   Ko = Kb / T; Xo = T' \ Xb / T;
   [Kr, Xr] = refine(A, B, Q, R, N, Ts, Xo);
   K = r('K'); X = r('X');
   pl = sort_poles(r('pr') + 1i * r('pi'));
   po = sort_poles(eig(A - B * Ko));
-  report(k, what, K, X, Ko, Xo, K0, X0, Kr, Xr, pl, po, residual(A, B, Q, R, N, Ts, X), ...
-         residual(A, B, Q, R, N, Ts, X0), residual(A, B, Q, R, N, Ts, Xr));
+  report(k, sprintf('%s, %d inputs', what, columns(B)), K, X, Ko, Xo, K0, X0, Kr, Xr, pl, po, residual(A, B, Q, R, N, Ts, X), ...
+         min(residual(A, B, Q, R, N, Ts, X0), residual(A, B, Q, R, N, Ts, Xo)), ...
+         residual(A, B, Q, R, N, Ts, Xr), tolerance(g));
 end
 
 function compare_kalman(k, g, r, Ts)
@@ -136,24 +145,31 @@ function compare_kalman(k, g, r, Ts)
   [Kr, Pr] = refine(A', C', G * Qn * G', Rn, G * Nn, Ts, Po);
   pl = sort_poles(r('pr') + 1i * r('pi'));
   po = sort_poles(eig(A - Lo * C));
-  report(k, ifelse(Ts > 0, 'kalman (discrete)', 'kalman (continuous)'), r('L')', r('P'), Lo', Po, ...
+  report(k, sprintf('kalman (%s), %d measurements', ifelse(Ts > 0, 'discrete', 'continuous'), rows(C)), ...
+         r('L')', r('P'), Lo', Po, ...
          L0', P0, Kr, Pr, pl, po, residual(A', C', G * Qn * G', Rn, G * Nn, Ts, r('P')), ...
-         residual(A', C', G * Qn * G', Rn, G * Nn, Ts, P0), residual(A', C', G * Qn * G', Rn, G * Nn, Ts, Pr));
+         min(residual(A', C', G * Qn * G', Rn, G * Nn, Ts, P0), residual(A', C', G * Qn * G', Rn, G * Nn, Ts, Po)), ...
+         residual(A', C', G * Qn * G', Rn, G * Nn, Ts, Pr), tolerance(g));
 end
 
 % Gain and solution of the library (K, X) against Octave on the balanced realization (Ko, Xo):
-% 1e-8 relative, and a Riccati residual no larger than Octave's on the raw matrices (K0, X0).
+% 1e-8 relative (tol: [gain and poles, solution]), and a Riccati residual no larger than the smaller of Octave's (raw K0, X0
+% and balanced).
 % Printed beside: both against the Newton-refined solution (Kr, Xr), a better reference where its
 % residual is smaller (continuous time; in discrete time at 1 ms the Stein equation of the
 % refinement is worse conditioned than the Riccati equation).
-function report(k, what, K, X, Ko, Xo, K0, X0, Kr, Xr, pl, po, res, res0, resr)
+function report(k, what, K, X, Ko, Xo, K0, X0, Kr, Xr, pl, po, res, res0, resr, tol)
   rel = @(a, b) norm(a - b, 'fro') / norm(b, 'fro');
   eK = rel(K, Ko); eX = rel(X, Xo); eP = max(abs(pl - po)) / max(abs(po));
-  check(eK <= 1e-8 && eX <= 1e-8 && eP <= 1e-8 && res <= max(1e-11, res0), ...
-        'case %d: %s, %d states, %d inputs against Octave: gain %.2g, Riccati solution %.2g, closed-loop poles %.2g; residual %.2g (Octave raw %.2g)', ...
-        k, what, columns(K), rows(K), eK, eX, eP, res, res0);
-  printf('octave: info: case %d: from the refined solution (residual %.2g): library gain %.2g, solution %.2g; Octave balanced %.2g, %.2g; Octave raw %.2g, %.2g\n', ...
-         k, resr, rel(K, Kr), rel(X, Xr), rel(Ko, Kr), rel(Xo, Xr), rel(K0, Kr), rel(X0, Xr));
+  check(eK <= tol(1) && eX <= tol(end) && eP <= tol(1) && res <= max(1e-11, res0), ...
+        'case %d: %s, %d states against Octave: gain %.2g, Riccati solution %.2g, closed-loop poles %.2g (to %.0e); residual %.2g (Octave %.2g)', ...
+        k, what, columns(K), eK, eX, eP, tol(1), res, res0);
+  if resr < res0
+    printf('octave: info: case %d: from the refined solution (residual %.2g): library gain %.2g, solution %.2g; Octave balanced %.2g, %.2g; Octave raw %.2g, %.2g\n', ...
+           k, resr, rel(K, Kr), rel(X, Xr), rel(Ko, Kr), rel(Xo, Xr), rel(K0, Kr), rel(X0, Xr));
+  else
+    printf('octave: info: case %d: the Newton refinement does not lower the residual (%.2g)\n', k, resr);
+  end
 end
 
 % Two Newton (Kleinman) steps from X with Octave's lyap/dlyap: the closed loop of the gain of X,
@@ -203,6 +219,10 @@ function compare_balred(k, g, r, Ts)
   check(ok && eh <= 1e-8 && er <= 1e-8 * gmax && abs(r('bound') - bound) <= 1e-8 * bound && gerr <= r('bound'), ...
         'case %d: hsvd (%s, %d stable states): largest relative difference %.2g; order %d against btamodred: %.2g of max|G|; bound %.4g, grid error %.4g', ...
         k, ifelse(Ts > 0, 'discrete', 'continuous'), ns, eh, nr, er / gmax, r('bound'), gerr);
+end
+
+function t = tolerance(g)
+  try t = g('tol'); catch t = 1e-8; end
 end
 
 function p = sort_poles(p)
