@@ -272,9 +272,9 @@ typedef struct plant {
     double *A, *B, *C; /* x = [q; q'], 2 nq states */
 } plant;
 
-static plant plant_build(int modes, double beta)
+static plant plant_build_kind(pl_model_kind kind, int size, double beta)
 {
-    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, modes);
+    pl_system *s = pl_test_build(NULL, kind, size);
     pl_error e;
     if (beta > 0.0) assert_int_equal(pl_system_set_damping(s, beta, 0.0, 0, &e), PL_OK);
     plant P;
@@ -312,6 +312,8 @@ static plant plant_build(int modes, double beta)
     return P;
 }
 
+static plant plant_build(int modes, double beta) { return plant_build_kind(PL_MODEL_AMM, modes, beta); }
+
 static void plant_free(plant *P) { free(P->A), free(P->B), free(P->C); }
 
 /* Q = sum w_k c_k' c_k over output rows k of C (p x n). */
@@ -327,6 +329,28 @@ static void output_weight(const plant *P, const double *w, double *Q)
 static void lqr_plant_rigid_mode(void **state)
 {
     (void)state;
+    /* the reduced FEM first, 8 elements: ||A|| = 5e9 with poles up to 2e4 rad/s. Undamped, its
+     * top mode barely moves under this design (closed loop Re s = -8e-6 at 1.8e4 rad/s), on the
+     * stability boundary to working precision; with stiffness damping 1e-5 s it is well posed. */
+    plant F = plant_build_kind(PL_MODEL_FEM, 8, 1e-5);
+    {
+        int n = F.n;
+        double *Q = dnew((size_t)n * n), *K = dnew((size_t)n), *X = dnew((size_t)n * n), r = 1.0;
+        double w[16] = {1.0, 1e4};
+        assert_true(F.p <= 16);
+        output_weight(&F, w, Q);
+        pl_error e;
+        pl_status st = pl_lqr(n, 1, F.A, F.B, Q, &r, NULL, 0.0, K, X, NULL, NULL, &e);
+        if (st != PL_OK) print_error("fem: %s (p %d)\n", e.message, F.p);
+        assert_int_equal(st, PL_OK);
+        double res = riccati_residual(n, 1, F.A, F.B, Q, &r, NULL, 0.0, X);
+        print_message("fem 8 lqr: Riccati residual %.3g, K[theta] %.12g\n", res, K[0]);
+        assert_true(res <= 1e-9);
+        assert_rel(K[0], 1.0, 1e-8);
+        free(Q), free(K), free(X);
+    }
+    plant_free(&F);
+
     plant P = plant_build(4, 0.0); /* undamped: elastic modes on the imaginary axis */
     int n = P.n;
     double *Q = dnew((size_t)n * n), *K = dnew((size_t)n), *X = dnew((size_t)n * n), *pr = dnew(n),
@@ -341,11 +365,11 @@ static void lqr_plant_rigid_mode(void **state)
     double res = riccati_residual(n, 1, P.A, P.B, Q, &r, NULL, 0.0, X);
     print_message("plant lqr: Riccati residual %.3g, K[theta] %.6g, slowest pole %.4g%+.4gi\n", res,
                   K[0], pr[0], pi[0]);
-    assert_true(res <= 1e-10);
+    assert_true(res <= 1e-11);
     for (int k = 0; k < n; k++) assert_true(pr[k] < 0.0);
     /* theta enters no equation of motion (column 0 of A is zero), so entry (0,0) of the
      * Riccati equation reads q_theta = r K_theta^2: K_theta = sqrt(1 / 1) */
-    assert_rel(K[0], 1.0, 1e-8);
+    assert_rel(K[0], 1.0, 1e-10);
 
     /* no weight on theta: the rigid mode is not detectable */
     const double w2[3] = {0.0, 1e4, 1.0};

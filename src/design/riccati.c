@@ -147,17 +147,37 @@ static pl_status are_solve_scaled(const are_words *words, int checks, int n, int
     sb02od_(Ts > 0.0 ? "D" : "C", "B", "N", "U", N ? "N" : "Z", "S", &n, &m, &p, A, &n, B, &n, Qc,
             &n, Rc, &m, Nc, &ldl, &rcond, Xs, &n, alfar, alfai, beta, S, &nnm, T, &nnm, U, &n2, &tol,
             iwork, dwork, &ldwork, bwork, &info, 1, 1, 1, 1, 1, 1);
+    if (info == 4 || info == 5) {
+        /* The pencil's eigenvalues come in pairs s, -s (z, 1/z): one on the boundary splits no
+         * way. Name the closest to it. */
+        int kb = -1;
+        double best = INFINITY;
+        for (int k = 0; k < n2; k++) {
+            if (!(fabs(beta[k]) > DBL_EPSILON * hypot(alfar[k], alfai[k]))) continue;
+            double re = alfar[k] / beta[k], im = alfai[k] / beta[k];
+            double dist = Ts > 0.0 ? fabs(hypot(re, im) - 1.0) : fabs(re) / fmax(1.0, hypot(re, im));
+            if (dist < best) best = dist, kb = k;
+        }
+        char pole[64] = "?";
+        if (kb >= 0)
+            pl_design_format_pole(pole, sizeof pole, alfar[kb] / beta[kb], alfai[kb] / beta[kb], Ts);
+        st = pl_fail(err, PL_E_NUMERIC,
+                     "%s: the Riccati equation has no stabilizing solution to working precision: "
+                     "its Hamiltonian has the eigenvalue %s on the stability boundary (a lightly "
+                     "damped mode that the inputs barely move or the weights barely see; damping "
+                     "or a weight on it helps) (SLICOT SB02OD info %d)", who, pole, info);
+        goto done;
+    }
     if (info != 0) {
         static const char *why[] = {
             "",
             "the extended matrix pencil is singular",
             "the QZ algorithm failed",
             "reordering the generalized Schur form failed",
-            "rounding moved eigenvalues across the stability boundary after reordering",
-            "the stable deflating subspace does not have dimension n: a mode lies on the "
-            "stability boundary to working precision",
-            "the stable deflating subspace is singular: no stabilizing solution to working "
-            "precision",
+            "",
+            "",
+            "the stable deflating subspace is singular (a mode not stabilizable or not "
+            "detectable to working precision)",
         };
         st = pl_fail(err, PL_E_NUMERIC, "%s: the Riccati equation has no stabilizing solution: "
                      "%s (SLICOT SB02OD info %d)", who, info > 0 && info <= 6 ? why[info] : "bad argument",
@@ -231,15 +251,59 @@ static void scale_problem(int n, int m, const double *A, const double *B, const 
         }
 }
 
+/* ||residual||_F / (sum of the norms of its terms) of the Riccati equation at X (see pl_lqr). */
+static double are_residual(int n, int m, const double *A, const double *B, const double *Q,
+                           const double *R, const double *N, double Ts, const double *X,
+                           pl_error *err)
+{
+    size_t nn = (size_t)n * (size_t)n, nm = (size_t)n * (size_t)m, mm = (size_t)m * (size_t)m;
+    double *w = pl_dalloc(3 * nn + 3 * nm + mm, err);
+    if (!w) return INFINITY;
+    double *res = w, *T1 = res + nn, *T2 = T1 + nn, *F = T2 + nn, *G = F + nm, *XB = G + nm, *H = XB + nm;
+    double fq = LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, n, Q, n), scale;
+    /* F = XB + N (continuous) or A'XB + N (discrete); H = R (+ B'XB) */
+    memcpy(H, R, mm * sizeof *H);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, m, n, 1.0, X, n, B, n, 0.0, XB, n);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, n, 1.0, X, n, A, n, 0.0, T2, n); /* XA */
+    if (Ts > 0.0) {
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, n, m, n, 1.0, A, n, XB, n, 0.0, F, n);
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, m, n, 1.0, B, n, XB, n, 1.0, H, m);
+        cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, n, n, n, 1.0, A, n, T2, n, 0.0, T1, n); /* A'XA */
+        scale = LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, n, T1, n) +
+                LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, n, X, n) + fq;
+        for (size_t k = 0; k < nn; k++) res[k] = T1[k] - X[k] + Q[k];
+    } else {
+        memcpy(F, XB, nm * sizeof *F);
+        scale = 2.0 * LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, n, T2, n) + fq;
+        for (int j = 0; j < n; j++) /* XA + (XA)' + Q */
+            for (int i = 0; i < n; i++)
+                PL_AT(res, n, i, j) = PL_AT(T2, n, i, j) + PL_AT(T2, n, j, i) + PL_AT(Q, n, i, j);
+    }
+    if (N)
+        for (size_t k = 0; k < nm; k++) F[k] += N[k];
+    /* res -= F H^-1 F' */
+    for (int i = 0; i < n; i++)
+        for (int j = 0; j < m; j++) PL_AT(G, m, j, i) = PL_AT(F, n, i, j);
+    double r = INFINITY;
+    if (LAPACKE_dposv(LAPACK_COL_MAJOR, 'U', m, n, H, m, G, m) == 0) {
+        cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, n, m, 1.0, F, n, G, m, 0.0, T1, n);
+        scale += LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, n, T1, n);
+        for (size_t k = 0; k < nn; k++) res[k] -= T1[k];
+        r = LAPACKE_dlange(LAPACK_COL_MAJOR, 'F', n, n, res, n) / (scale > 0.0 ? scale : 1.0);
+    }
+    pl_free(w);
+    return r;
+}
+
 /* The problem solved in scaled states x = D x~ (then X = D^-1 X~ D^-1, K = K~ D^-1), D = diag(d)
- * of powers of 2 (exact in binary). The Schur method is backward stable for the problem it is
- * given, so the scaling decides the accuracy on the flexible link, whose states differ in scale
- * by many decades: first LAPACK dgebal (rows and columns of A of comparable norms), then, from
- * that solution, the scaling that gives X~ a unit diagonal (an equilibrated solution), and the
- * problem is solved again. On the assumed-modes model (4 modes, theta and tip weighted) the
- * Riccati residual is 1e-9 of its terms unscaled and 1e-12 scaled; on the reduced FEM (8
- * elements, ||A|| = 5e9) 1e-8 after dgebal and 1e-11 equilibrated. Should the second solve fail,
- * the first stands. */
+ * of powers of 2 (exact in binary). The Schur method is accurate for the problem it is given
+ * when that problem is well scaled, and the flexible link's states differ in scale by many
+ * decades: D starts from LAPACK dgebal (rows and columns of A of comparable norms) and is then
+ * corrected from each solution so that X~ gets a unit diagonal (an equilibrated solution), the
+ * problem solved again, until D no longer changes (at most 4 solves; a failed later solve keeps
+ * the previous one). On the reduced FEM with 8 elements and stiffness damping the Riccati
+ * residual goes from 0.7 (dgebal alone) to 4e-8 and 3e-10 of its terms. A final residual above
+ * 1e-6 is refused: the gain would not be worth its digits. */
 static pl_status are_solve(const are_words *words, int n, int m, const double *A, const double *B,
                            const double *Q, const double *R, const double *N, double Ts,
                            double *K, double *X, double *pre, double *pim, pl_error *err)
@@ -251,39 +315,50 @@ static pl_status are_solve(const are_words *words, int n, int m, const double *A
            *Ks = Ns + nm, *K2 = Ks + nm, *d = K2 + nm, *d2 = d + n, *p2r = d2 + n, *p2i = p2r + n;
     memcpy(As, A, nn * sizeof *As);
     lapack_int ilo = 1, ihi = n;
-    if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n, As, n, &ilo, &ihi, d) != 0) {
+    if (LAPACKE_dgebal(LAPACK_COL_MAJOR, 'S', n, As, n, &ilo, &ihi, d2) != 0) {
         pl_free(w);
         return pl_fail(err, PL_E_NUMERIC, "%s: balancing A failed (LAPACK dgebal)", words->who);
     }
-    scale_problem(n, m, A, B, Q, N, d, As, Bs, Qs, Ns);
-    pl_status st = are_solve_scaled(words, 1, n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts, d, Ks, Xs,
-                                    pre, pim, err);
-    if (st == PL_OK) {
-        int rescale = 0;
+    pl_status st = PL_OK;
+    for (int pass = 0; pass < 4; pass++) {
+        pl_error e2;
+        scale_problem(n, m, A, B, Q, N, d2, As, Bs, Qs, Ns);
+        pl_status s2 = are_solve_scaled(words, pass == 0, n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts,
+                                        d2, K2, X2, p2r, p2i, pass == 0 ? err : &e2);
+        if (s2 != PL_OK) {
+            if (pass == 0) st = s2;
+            break;
+        }
+        memcpy(d, d2, (size_t)n * sizeof *d);
+        memcpy(Ks, K2, nm * sizeof *Ks);
+        memcpy(Xs, X2, nn * sizeof *Xs);
+        if (pre) memcpy(pre, p2r, (size_t)n * sizeof *pre);
+        if (pim) memcpy(pim, p2i, (size_t)n * sizeof *pim);
+        int changed = 0;
         for (int i = 0; i < n; i++) {
             double x = PL_AT(Xs, n, i, i);
             int e = x > 0.0 && isfinite(x) ? (int)lround(-0.5 * log2(x)) : 0;
             e = e > 40 ? 40 : e < -40 ? -40 : e;
             d2[i] = ldexp(d[i], e);
-            rescale |= e != 0;
+            changed |= e != 0;
         }
-        if (rescale) {
-            pl_error e2;
-            scale_problem(n, m, A, B, Q, N, d2, As, Bs, Qs, Ns);
-            if (are_solve_scaled(words, 0, n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts, d2, K2, X2,
-                                 p2r, p2i, &e2) == PL_OK) {
-                memcpy(d, d2, (size_t)n * sizeof *d);
-                memcpy(Ks, K2, nm * sizeof *Ks);
-                memcpy(Xs, X2, nn * sizeof *Xs);
-                if (pre) memcpy(pre, p2r, (size_t)n * sizeof *pre);
-                if (pim) memcpy(pim, p2i, (size_t)n * sizeof *pim);
-            }
-        }
-        for (int j = 0; j < n; j++)
-            for (int i = 0; i < m; i++) PL_AT(K, m, i, j) = PL_AT(Ks, m, i, j) / d[j];
-        if (X)
+        if (!changed) break;
+    }
+    if (st == PL_OK) {
+        /* the residual of the kept solution, in its own scaled coordinates */
+        scale_problem(n, m, A, B, Q, N, d, As, Bs, Qs, Ns);
+        double res = are_residual(n, m, As, Bs, Qs, R, N ? Ns : NULL, Ts, Xs, err);
+        if (!(res <= 1e-6)) {
+            st = pl_fail(err, PL_E_NUMERIC,
+                         "%s: the Riccati solution leaves a residual of %.2g of its terms: the "
+                         "problem is too ill-conditioned for a trustworthy gain", words->who, res);
+        } else {
             for (int j = 0; j < n; j++)
-                for (int i = 0; i < n; i++) PL_AT(X, n, i, j) = PL_AT(Xs, n, i, j) / (d[i] * d[j]);
+                for (int i = 0; i < m; i++) PL_AT(K, m, i, j) = PL_AT(Ks, m, i, j) / d[j];
+            if (X)
+                for (int j = 0; j < n; j++)
+                    for (int i = 0; i < n; i++) PL_AT(X, n, i, j) = PL_AT(Xs, n, i, j) / (d[i] * d[j]);
+        }
     }
     pl_free(w);
     return st;

@@ -52,10 +52,10 @@ function prepare(dir)
   gd = c2d(ss(g.A, g.B, g.C, g.D), Ts, 'zoh');
   [a, b, c, dd] = ssdata(gd);
   k = k + 1; S = balred_case(S, k, a, b, c, dd, 1 - 1e-6, 6, Ts);
-  % 10: the reduced FEM (8 elements), theta and tip weighted: ||A|| = 5e9 with poles up to 2e4
-  % rad/s, an ill-conditioned equation: Octave's lqr fails on the raw matrices, and solutions of
-  % small residual under different scalings of the states differ by 1e-7 in the gain and 1e-6 in
-  % the Riccati solution; checked to 1e-6 and 1e-5, with the residual no larger than Octave's
+  % 10: the reduced FEM (8 elements, stiffness damping 1e-5 s), theta and tip weighted: ||A|| =
+  % 5e9 with poles up to 2e4 rad/s, an ill-conditioned equation: Octave's lqr fails on the raw
+  % matrices and leaves a residual of 1e-5 balanced; checked to 1e-6 (gain) and 1e-5 (solution),
+  % with the residual no larger than Octave's
   f = load(fullfile(dir, 'fem.mat'));
   k = k + 1; S = lqr_case(S, k, f.A, f.B(:, 1), f.C' * diag([1 1e4 zeros(1, rows(f.C) - 2)]) * f.C, 1, [], 0);
   S.(sprintf('c%d_tol', k)) = [1e-6 1e-5];

@@ -19,7 +19,7 @@ work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
 "$PL" export --model amm --modes 4 --format mat -o "$work/model.mat" || exit 1
 "$PL" export --model amm --modes 4 --damping-beta 1e-4 --format mat -o "$work/damped.mat" || exit 1
-"$PL" export --model fem --elements 8 --format mat -o "$work/fem.mat" || exit 1
+"$PL" export --model fem --elements 8 --damping-beta 1e-5 --format mat -o "$work/fem.mat" || exit 1
 oct() { octave-cli --norc --no-history --quiet --eval "addpath('$HERE'); check_design('$1', '$work')"; }
 oct prepare || exit 1
 "$DUMP" "$work/problems.mat" "$work/results.mat" || { echo "FAILED: design_dump"; exit 1; }
