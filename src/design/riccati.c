@@ -4,8 +4,9 @@
  *
  * Before the solve, the problem is tested: (A, B) stabilizable and (Qt, A - B R^-1 N')
  * detectable, Qt = Q - N R^-1 N', each by the orthogonal staircase form (no mode outside the
- * stable region may be unreachable). After it, the closed-loop poles eig(A - B K) are computed
- * on their own and must be stable. */
+ * stable region may be unreachable). It is solved in states scaled by powers of 2 chosen from A
+ * and then from the solution itself (are_solve). After it, the closed-loop poles eig(A - B K)
+ * are computed on their own and must be stable, and the residual must be small. */
 #include "design.h"
 
 #include <cblas.h>
@@ -154,8 +155,8 @@ static pl_status are_solve_scaled(const are_words *words, int checks, int n, int
         double best = INFINITY;
         for (int k = 0; k < n2; k++) {
             if (!(fabs(beta[k]) > DBL_EPSILON * hypot(alfar[k], alfai[k]))) continue;
-            double re = alfar[k] / beta[k], im = alfai[k] / beta[k];
-            double dist = Ts > 0.0 ? fabs(hypot(re, im) - 1.0) : fabs(re) / fmax(1.0, hypot(re, im));
+            double zr = alfar[k] / beta[k], zi = alfai[k] / beta[k];
+            double dist = Ts > 0.0 ? fabs(hypot(zr, zi) - 1.0) : fabs(zr) / fmax(1.0, hypot(zr, zi));
             if (dist < best) best = dist, kb = k;
         }
         char pole[64] = "?";
