@@ -67,8 +67,14 @@ pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke lapack blas)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
 pkg_check_modules(MATIO REQUIRED IMPORTED_TARGET matio)
+# SLICOT (Debian libslicot-dev; Fortran, no pkg-config file) for src/design: Riccati equations,
+# staircase forms, balanced truncation. The shared libslicot brings its own gfortran runtime.
+find_library(SLICOT_LIB slicot)
+if(NOT SLICOT_LIB)
+  message(FATAL_ERROR "piezolink needs SLICOT (Debian libslicot-dev: scripts/install-deps)")
+endif()
 set(PL_DEPENDENCIES SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
-  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
+  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO ${SLICOT_LIB} m)
 
 # The version macros of the header (piezolink.h includes piezolink_version.h).
 configure_file(cmake/piezolink_version.h.in ${PROJECT_BINARY_DIR}/include/piezolink_version.h @ONLY)
