@@ -374,6 +374,23 @@ pl_status pl_sim_static_deflection(const pl_system *s, const double *u, double *
 pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                       double *re, double *im, int *singular, pl_error *err);
 
+#ifndef PL_API
+#define PL_API
+#endif
+
+/* ------------------------------------------------------------------------------------------ */
+/* Poles, zeros and grids (freq.c, poles.c, zeros.c, grid.c)                                   */
+/* ------------------------------------------------------------------------------------------ */
+
+/* The ni x no matrix of responses G(j 2 pi f) from inputs[j] to outputs[k] at n frequencies
+ * (Hz, finite, >= 0), one factorization per frequency and ni solves: each value equals
+ * pl_freqresp of its pair bit for bit. re, im: n * no * ni values, [point][output][input]:
+ * re[(p * no + k) * ni + j]. singular (n values, may be NULL) as in pl_freqresp: 1 where any pair
+ * is singular (those pairs are NaN). Inputs or outputs may repeat. */
+PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs,
+                                  int no, const double *f_hz, int n, double *re, double *im,
+                                  int *singular, pl_error *err);
+
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */
 /* ------------------------------------------------------------------------------------------ */

@@ -569,6 +569,97 @@ static void bode_cli(void **state)
     assert_non_null(strstr(out, "\"resonances_Hz\""));
 }
 
+/* MIMO: every pair of one pass equals pl_freqresp of that pair alone, bit for bit, in the layout
+ * [point][output][input], with inputs and outputs in any order and repeated; on undamped,
+ * stiffness- and modal-damped models, up to frequencies where the z band is solved, and at an
+ * exact resonance (the AMM's is singular: NaN in every pair). */
+static void mimo_equals_pairs(void **state)
+{
+    (void)state;
+    struct {
+        pl_model_kind kind;
+        int size;
+        double beta, zeta;
+        int modes;
+    } cases[] = {{PL_MODEL_AMM, 6, 0, 0, 0},      {PL_MODEL_FEM, 12, 0, 0, 0},    {PL_MODEL_FEM, 12, 1e-4, 0.02, 3},
+                 {PL_MODEL_FEM_FULL, 6, 0, 0, 0}, {PL_MODEL_FEM_FULL, 6, 2e-5, 0, 0}};
+    enum { NF = 64 };
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        pl_system *s = pl_test_build(NULL, cases[c].kind, cases[c].size);
+        pl_error e = {0};
+        assert_int_equal(pl_system_set_damping(s, cases[c].beta, cases[c].zeta, cases[c].modes, &e), PL_OK);
+        pl_mode_result mr;
+        assert_int_equal(pl_modes(s, 3, 0, &mr, &e), PL_OK);
+        double f[NF + 1];
+        logspace(0.1, 1e12, NF, f);
+        f[NF] = mr.freq_hz[2]; /* an exact undamped resonance when undamped */
+        pl_mode_result_free(&mr);
+        int n = NF + 1, nu = pl_system_ninputs(s), ny = pl_system_noutputs(s);
+        int ni = nu + 1, no = ny + 1, in[16], out[16];
+        for (int j = 0; j < nu; j++) in[j] = nu - 1 - j; /* reversed, then input 0 again */
+        in[nu] = 0;
+        for (int k = 0; k < ny; k++) out[k] = (k + 1) % ny;
+        out[ny] = out[0];
+        size_t m = (size_t)n * ni * no;
+        double *re = malloc(sizeof(double) * m), *im = malloc(sizeof(double) * m), r1[NF + 1], i1[NF + 1];
+        int sg[NF + 1], s1[NF + 1];
+        assert_int_equal(pl_freqresp_mimo(s, in, ni, out, no, f, n, re, im, sg, &e), PL_OK);
+        int undamped = cases[c].beta == 0.0 && cases[c].zeta == 0.0;
+        for (int j = 0; j < ni; j++)
+            for (int k = 0; k < no; k++) {
+                assert_int_equal(pl_freqresp(s, in[j], out[k], f, n, r1, i1, s1, &e), PL_OK);
+                for (int p = 0; p < n; p++) {
+                    size_t at = ((size_t)p * no + k) * ni + j;
+                    if (memcmp(&re[at], &r1[p], sizeof(double)) || memcmp(&im[at], &i1[p], sizeof(double)))
+                        fail_msg("case %zu input %d output %d f %.17g: %.17g%+.17gi vs %.17g%+.17gi", c, in[j], out[k], f[p],
+                                 re[at], im[at], r1[p], i1[p]);
+                    assert_int_equal(sg[p], s1[p]);
+                }
+            }
+        assert_true(sg[NF] == 0 || undamped); /* the rounded FEM frequency may miss the exact pole */
+        if (cases[c].kind == PL_MODEL_AMM) assert_int_equal(sg[NF], 1);
+        for (int p = 0; p < NF; p++) assert_int_equal(sg[p], 0);
+        /* without a flag array the singular point is an error naming it, after every point */
+        if (sg[NF]) {
+            assert_int_equal(pl_freqresp_mimo(s, in, ni, out, no, f, n, re, im, NULL, &e), PL_E_NUMERIC);
+            assert_non_null(strstr(e.message, "exact undamped resonance"));
+        }
+        free(re);
+        free(im);
+        pl_system_free(s);
+    }
+}
+
+/* Bad arguments of the MIMO response: one-line messages naming what is wrong. */
+static void mimo_bad_input(void **state)
+{
+    (void)state;
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 3);
+    int in[2] = {0, 1}, out[2] = {0, 1}, bad_in[1] = {99}, bad_out[1] = {-1}, sg[2];
+    double f[2] = {1.0, 2.0}, re[8], im[8], fnan[1] = {NAN}, fneg[1] = {-1.0};
+    pl_error e = {0};
+    assert_int_equal(pl_freqresp_mimo(NULL, in, 2, out, 2, f, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "no system"));
+    assert_int_equal(pl_freqresp_mimo(s, NULL, 2, out, 2, f, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "input count"));
+    assert_int_equal(pl_freqresp_mimo(s, in, 0, out, 2, f, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, out, 0, f, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "output count"));
+    assert_int_equal(pl_freqresp_mimo(s, bad_in, 1, out, 2, f, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "input 0 = 99: out of range"));
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, bad_out, 1, f, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "output 0 = -1: out of range"));
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, out, 2, f, 0, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "frequency count = 0"));
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, out, 2, NULL, 2, re, im, sg, &e), PL_E_INVALID);
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, out, 2, f, 2, NULL, im, sg, &e), PL_E_INVALID);
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, out, 2, fnan, 1, re, im, sg, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "frequency 0 = nan Hz"));
+    assert_int_equal(pl_freqresp_mimo(s, in, 2, out, 2, fneg, 1, re, im, sg, &e), PL_E_INVALID);
+    assert_null(strchr(e.message, '\n'));
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -576,6 +667,7 @@ int main(void)
         cmocka_unit_test(models_agree),            cmocka_unit_test(full_vs_reduced),
         cmocka_unit_test(collocated_interlacing),  cmocka_unit_test(singular_resonance),
         cmocka_unit_test(damped_equals_dense),     cmocka_unit_test(bode_cli),
+        cmocka_unit_test(mimo_equals_pairs),       cmocka_unit_test(mimo_bad_input),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

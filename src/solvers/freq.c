@@ -1,4 +1,5 @@
-/* Frequency responses of the linearized system at rest (issue 6, item 1).
+/* Frequency responses of the linearized system at rest: one pair (pl_freqresp) or a matrix of
+ * pairs from one factorization per frequency (pl_freqresp_mimo).
  *
  * At each frequency omega (rad/s) we solve F(omega) x = b u with
  *     F = K + j omega D - omega^2 M0,   D = beta_K K_red + U diag(c) U^T,
@@ -25,6 +26,8 @@
 #include <float.h>
 #include <lapacke.h>
 #include <math.h>
+#include <stdint.h>
+#include <stdio.h>
 #include <string.h>
 
 #define FR_REFINE_TOL 1e-8   /* scaled backward error that triggers refinement / failure */
@@ -41,8 +44,9 @@ typedef struct fr_ws {
     double J, kap_hh;    /* z_rigid^T M~ z_rigid (J_total), z_rigid^T K z_rigid */
     long double *mL, JL; /* the same in extended precision, for the residual */
     double *Ur;          /* nz x nr: modal damping vectors in r (condensed rows 0) */
-    double *bz, *cz;     /* nz: input column of B and output row of C in z (dense copies) */
-    double *br, *cr;     /* nz: input column and output row in r */
+    int ni, no;          /* inputs and outputs of the pass */
+    double *bz, *cz;     /* nz x ni, nz x no: input columns of B and output rows of C in z (dense) */
+    double *br, *cr;     /* nz x ni, nz x no: the same in r */
     double *sc;          /* nz: diagonal scaling of the r-space rows (bordered path, residual) */
     double *scz;         /* nz: diagonal scaling of the z band (z path) */
     int real;            /* beta_K == 0: F0 = K - omega^2 M0 is real, so are its factors */
@@ -123,7 +127,8 @@ static void z_solve(const fr_ws *w, cplx *v)
 }
 
 /* Frequency-independent set-up: rigid vector, hub border, r-space input/output and damping. */
-static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl_error *err)
+static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni, const int *outputs,
+                         int no, pl_error *err)
 {
     memset(w, 0, sizeof *w);
     int nz = s->nz, h = s->hub;
@@ -137,10 +142,12 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     w->m = pl_dalloc(n, err);
     w->mL = pl_calloc(n, sizeof(long double));
     w->kap = pl_dalloc(n, err);
-    w->bz = pl_dalloc(n, err);
-    w->cz = pl_dalloc(n, err);
-    w->br = pl_dalloc(n, err);
-    w->cr = pl_dalloc(n, err);
+    w->ni = ni;
+    w->no = no;
+    w->bz = pl_dalloc(n * (size_t)ni, err);
+    w->cz = pl_dalloc(n * (size_t)no, err);
+    w->br = pl_dalloc(n * (size_t)ni, err);
+    w->cr = pl_dalloc(n * (size_t)no, err);
     w->sc = pl_dalloc(n, err);
     w->scz = pl_dalloc(n, err);
     w->Ur = nr ? pl_dalloc(n * nr, err) : NULL;
@@ -195,20 +202,26 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, int input, int output, pl
     for (int i = 0; i < nz; i++) {
         w->kap_hh += w->zr[i] * w->kap[i];
     }
-    /* r-space input b_r = T^-T b_z (hub: z_rigid . b), output c_r = C T^-1 (hub: C z_rigid);
+    /* r-space inputs b_r = T^-T b_z (hub: z_rigid . b), outputs c_r = C T^-1 (hub: C z_rigid);
      * condensed rows of B carry the voltage load (kept), condensed columns of C do not enter. */
-    pl_spvec_to_dense(&s->B[input], w->bz, nz);
-    pl_spvec_to_dense(&s->C[output], w->cz, nz);
-    const double *b = w->bz, *c = w->cz;
-    double bh = 0.0, ch = 0.0;
-    for (int i = 0; i < nz; i++) {
-        bh += w->zr[i] * b[i];
-        if (!is_alg(s, i)) ch += c[i] * w->zr[i];
-        w->br[i] = b[i];
-        w->cr[i] = is_alg(s, i) ? 0.0 : c[i];
+    for (int j = 0; j < ni; j++) {
+        double *b = &w->bz[n * (size_t)j], *br = &w->br[n * (size_t)j], bh = 0.0;
+        pl_spvec_to_dense(&s->B[inputs[j]], b, nz);
+        for (int i = 0; i < nz; i++) {
+            bh += w->zr[i] * b[i];
+            br[i] = b[i];
+        }
+        br[h] = bh;
     }
-    w->br[h] = bh;
-    w->cr[h] = ch;
+    for (int k = 0; k < no; k++) {
+        double *c = &w->cz[n * (size_t)k], *cr = &w->cr[n * (size_t)k], ch = 0.0;
+        pl_spvec_to_dense(&s->C[outputs[k]], c, nz);
+        for (int i = 0; i < nz; i++) {
+            if (!is_alg(s, i)) ch += c[i] * w->zr[i];
+            cr[i] = is_alg(s, i) ? 0.0 : c[i];
+        }
+        cr[h] = ch;
+    }
     for (int q = 0; q < w->nr; q++) {
         const double *u = &s->U[(size_t)q * n];
         double *ur = &w->Ur[(size_t)q * n];
@@ -475,17 +488,17 @@ static int all_finite(const cplx *x, int n)
  * cancellation, the z band is solved directly (pl_sys_zfactor). There the bordered form would
  * lose the hub's reaction to a remote load (an evanescent, tiny theta computed as a difference),
  * while in z it is an ordinary band unknown. Undamped or beta_K only (modal damping stays in r).
- * Refined with the z residual in extended precision. *y = C x_z; *singular for a zero pivot. */
+ * Refined with the z residual in extended precision. */
 static int use_z(const fr_ws *w, double omega)
 {
     return w->s->t && w->nr == 0 && DBL_EPSILON * w->kabs <= 1e-14 * omega * omega * w->mmax;
 }
 
-static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omega, cplx *y,
-                         int *singular, pl_error *err)
+/* The scaled z band at omega, factored once for every input; *singular for a zero pivot. */
+static pl_status z_prepare(fr_ws *w, double omega, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
-    int nz = w->nz, k = s->k;
+    int nz = w->nz;
     double om2 = omega * omega;
     cplx g = 1.0 + I * omega * s->beta_K;
     *singular = 0;
@@ -497,8 +510,33 @@ static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omeg
     if (z_factor(w, om2, omega, &e2) != PL_OK) {
         if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
         *singular = 1;
-        return PL_OK;
     }
+    return PL_OK;
+}
+
+/* Where one output's refinement stopped: its value, or singular, or the failed residual. */
+typedef struct fr_out {
+    int done;  /* refinement stopped (1), or stops after the next residual (2) */
+    int sing;  /* singular point: the value is NaN */
+    int fail;  /* the residual stayed above FR_REFINE_TOL: an error */
+    double eta;
+    cplx y;
+} fr_out;
+
+static int refine_done(double dn, double xn, cplx dy, cplx y)
+{
+    return dn <= 4.0 * DBL_EPSILON * xn && cabs(dy) <= 4.0 * DBL_EPSILON * cabs(y);
+}
+
+/* z path, one input b (z) and every output: the refinement steps are shared, and each output
+ * stops at the step at which a single-output solve would stop (its own correction at rounding
+ * level), so that every pair equals the solve of that pair alone, bit for bit. */
+static void z_solve_input(fr_ws *w, const double *b, double omega, fr_out *o)
+{
+    const pl_system *s = w->s;
+    int nz = w->nz, k = s->k, no = w->no;
+    double om2 = omega * omega;
+    cplx g = 1.0 + I * omega * s->beta_K;
     cplx *x = w->x, *r = w->r;
     for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i];
     z_solve(w, x);
@@ -506,7 +544,9 @@ static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omeg
     long double L2 = (long double)omega * (long double)omega;
     long double complex gl = 1.0L + I * (long double)omega * (long double)s->beta_K;
     double eta = 0.0;
-    for (int it = 0; it < 4; it++) {
+    int active = no;
+    for (int q = 0; q < no; q++) o[q].done = o[q].fail = 0;
+    for (int it = 0; it < 4 && active > 0; it++) {
         double num = 0.0, den = 0.0;
         for (int i = 0; i < nz; i++) { /* r = b - S_z x, K and M products kept apart */
             long double kr = 0.0L, kim = 0.0L, mr = 0.0L, mim = 0.0L;
@@ -536,31 +576,164 @@ static pl_status solve_z(fr_ws *w, const double *b, const double *c, double omeg
         for (int i = 0; i < nz; i++) r[i] *= w->scz[i];
         z_solve(w, r);
         double dn = 0.0, xn = 0.0;
-        cplx dy = 0.0, yy = 0.0;
         for (int i = 0; i < nz; i++) {
             r[i] *= w->scz[i];
             x[i] += r[i];
             dn = fmax(dn, cabs(r[i]) / w->scz[i]);
             xn = fmax(xn, cabs(x[i]) / w->scz[i]);
-            if (!is_alg(s, i)) {
-                dy += c[i] * r[i];
-                yy += c[i] * x[i];
+        }
+        for (int q = 0; q < no; q++) {
+            if (o[q].done) continue;
+            const double *c = &w->cz[(size_t)nz * (size_t)q];
+            cplx dy = 0.0, yy = 0.0;
+            for (int i = 0; i < nz; i++)
+                if (!is_alg(s, i)) {
+                    dy += c[i] * r[i];
+                    yy += c[i] * x[i];
+                }
+            if (!refine_done(dn, xn, dy, yy)) continue;
+            o[q].done = 1; /* stopped here: finished below with this x and eta */
+            o[q].eta = eta;
+            o[q].sing = !all_finite(x, nz);
+            cplx acc = 0.0;
+            for (int i = 0; i < nz; i++)
+                if (!is_alg(s, i)) acc += c[i] * x[i];
+            o[q].y = acc;
+            active--;
+        }
+    }
+    int fin = all_finite(x, nz);
+    for (int q = 0; q < no; q++) {
+        if (o[q].done) continue;
+        const double *c = &w->cz[(size_t)nz * (size_t)q];
+        o[q].eta = eta;
+        o[q].sing = !fin;
+        cplx acc = 0.0;
+        for (int i = 0; i < nz; i++)
+            if (!is_alg(s, i)) acc += c[i] * x[i];
+        o[q].y = acc;
+    }
+    for (int q = 0; q < no; q++) /* z path: a non-finite solution is singular before the residual */
+        o[q].fail = !o[q].sing && !(o[q].eta <= FR_REFINE_TOL);
+}
+
+/* Bordered r path, one input v (r) and every output, after prepare(): iterative refinement
+ * with the extended-precision residual, at most 2 steps, until the correction is at the
+ * rounding level of x and of the output (a tiny output, such as the hub's reaction to a
+ * self-equilibrated patch load, is controlled on its own); each output stops where a
+ * single-output solve would (see z_solve_input). */
+static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
+{
+    int nz = w->nz, no = w->no;
+    cplx *x = w->x, *r = w->r;
+    for (int q = 0; q < no; q++) o[q].done = o[q].sing = o[q].fail = 0;
+    for (int i = 0; i < nz; i++) x[i] = v[i];
+    full_solve(w, x);
+    if (!all_finite(x, nz)) {
+        for (int q = 0; q < no; q++) o[q].sing = 1;
+        return;
+    }
+    double eta = residual(w, v, x, r);
+    int active = no;
+    for (int it = 0; it < 2 && eta > 0.0 && active > 0; it++) {
+        full_solve(w, r);
+        double dn = 0.0, xn = 0.0;
+        for (int i = 0; i < nz; i++) {
+            x[i] += r[i];
+            dn = fmax(dn, cabs(r[i]) / w->sc[i]);
+            xn = fmax(xn, cabs(x[i]) / w->sc[i]);
+        }
+        for (int q = 0; q < no; q++) { /* the outputs' criteria, before r is overwritten */
+            if (o[q].done) continue;
+            const double *c = &w->cr[(size_t)nz * (size_t)q];
+            cplx d = 0.0, y = 0.0;
+            for (int i = 0; i < nz; i++) {
+                d += c[i] * r[i];
+                y += c[i] * x[i];
+            }
+            o[q].done = refine_done(dn, xn, d, y) ? 2 : 0; /* 2: stops after this residual */
+        }
+        eta = residual(w, v, x, r);
+        for (int q = 0; q < no; q++) {
+            if (o[q].done != 2) continue;
+            o[q].done = 1;
+            o[q].eta = eta;
+            o[q].sing = !all_finite(x, nz);
+            const double *c = &w->cr[(size_t)nz * (size_t)q];
+            cplx y = 0.0;
+            for (int i = 0; i < nz; i++) y += c[i] * x[i];
+            o[q].y = y;
+            active--;
+        }
+    }
+    int fin = all_finite(x, nz);
+    for (int q = 0; q < no; q++) {
+        if (o[q].done) continue;
+        o[q].eta = eta;
+        o[q].sing = !fin;
+        const double *c = &w->cr[(size_t)nz * (size_t)q];
+        cplx y = 0.0;
+        for (int i = 0; i < nz; i++) y += c[i] * x[i];
+        o[q].y = y;
+    }
+    for (int q = 0; q < no; q++) { /* a failed residual is singular only when undamped and x not finite */
+        if (o[q].eta <= FR_REFINE_TOL) o[q].sing = 0;
+        else if (!(w->nr == 0 && o[q].sing)) o[q].fail = 1;
+    }
+}
+
+/* Every pair at every point: re, im [point][output][input]; singular[p] = 1 (when not NULL)
+ * where any pair is singular (those are NaN). label: name the pair in messages. One
+ * factorization per point, ni solves. *first_sing: the first singular point or -1. */
+static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
+                      const double *f_hz, int n, double *re, double *im, int *singular, int label,
+                      int *first_sing, pl_error *err)
+{
+    *first_sing = -1;
+    fr_ws w;
+    pl_status st = ws_init(&w, s, inputs, ni, outputs, no, err);
+    if (st) return st;
+    fr_out *o = pl_calloc((size_t)no, sizeof(fr_out));
+    if (!o) {
+        ws_free(&w);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d outputs", no);
+    }
+    size_t nz = (size_t)w.nz;
+    for (int p = 0; p < n && !st; p++) {
+        double omega = 2.0 * PL_PI * f_hz[p];
+        int sing = 0, z = use_z(&w, omega), any = 0;
+        st = z ? z_prepare(&w, omega, &sing, err) : prepare(&w, omega, &sing, err);
+        for (int j = 0; j < ni && !st; j++) {
+            if (sing) {
+                for (int q = 0; q < no; q++) o[q].sing = 1, o[q].fail = 0;
+            } else if (z) {
+                z_solve_input(&w, &w.bz[nz * (size_t)j], omega, o);
+            } else {
+                r_solve_input(&w, &w.br[nz * (size_t)j], o);
+            }
+            for (int q = 0; q < no && !st; q++) {
+                size_t at = ((size_t)p * (size_t)no + (size_t)q) * (size_t)ni + (size_t)j;
+                if (o[q].fail) {
+                    char pair[96] = "";
+                    if (label)
+                        snprintf(pair, sizeof pair, " (input %s, output %s)", pl_system_input_name(s, inputs[j]),
+                                 pl_system_output_name(s, outputs[q]));
+                    st = pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz%s: relative residual %.2g after refinement",
+                                 z ? omega / (2.0 * PL_PI) : f_hz[p], pair, o[q].eta);
+                    break;
+                }
+                any |= o[q].sing;
+                re[at] = o[q].sing ? NAN : creal(o[q].y);
+                im[at] = o[q].sing ? NAN : cimag(o[q].y);
             }
         }
-        if (dn <= 4.0 * DBL_EPSILON * xn && cabs(dy) <= 4.0 * DBL_EPSILON * cabs(yy)) break;
+        if (st) break;
+        if (singular) singular[p] = any;
+        if (any && *first_sing < 0) *first_sing = p;
     }
-    if (!all_finite(x, nz)) {
-        *singular = 1;
-        return PL_OK;
-    }
-    if (!(eta <= FR_REFINE_TOL))
-        return pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz: relative residual %.2g after refinement",
-                       omega / (2.0 * PL_PI), eta);
-    cplx acc = 0.0;
-    for (int i = 0; i < nz; i++)
-        if (!is_alg(s, i)) acc += c[i] * x[i];
-    *y = acc;
-    return PL_OK;
+    pl_free(o);
+    ws_free(&w);
+    return st;
 }
 
 pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
@@ -575,76 +748,45 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
     for (int i = 0; i < n; i++)
         if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
             return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
-    fr_ws w;
-    pl_status st = ws_init(&w, s, input, output, err);
-    if (st) return st;
-    int nz = w.nz, first_sing = -1;
-    for (int p = 0; p < n; p++) {
-        double omega = 2.0 * PL_PI * f_hz[p];
-        int sing = 0;
-        if (use_z(&w, omega)) {
-            cplx y = 0.0;
-            st = solve_z(&w, w.bz, w.cz, omega, &y, &sing, err);
-            if (st) break;
-            if (singular) singular[p] = sing;
-            if (sing && first_sing < 0) first_sing = p;
-            re[p] = sing ? NAN : creal(y);
-            im[p] = sing ? NAN : cimag(y);
-            continue;
-        }
-        st = prepare(&w, omega, &sing, err);
-        if (st) break;
-        cplx *x = w.x;
-        const double *v = w.br;
-        if (!sing) {
-            for (int i = 0; i < nz; i++) x[i] = w.br[i];
-            full_solve(&w, x);
-            if (!all_finite(x, nz)) sing = 1;
-        }
-        if (!sing) {
-            cplx *r = w.r;
-            /* iterative refinement with the extended-precision residual: at most 2 steps,
-             * until the correction is at the rounding level of x and of the output (a tiny
-             * output, such as the hub's reaction to a self-equilibrated patch load, is
-             * controlled on its own) */
-            double eta = residual(&w, v, x, r);
-            for (int it = 0; it < 2 && eta > 0.0; it++) {
-                full_solve(&w, r);
-                double dn = 0.0, xn = 0.0;
-                cplx dy = 0.0, y = 0.0;
-                for (int i = 0; i < nz; i++) {
-                    x[i] += r[i];
-                    dn = fmax(dn, cabs(r[i]) / w.sc[i]);
-                    xn = fmax(xn, cabs(x[i]) / w.sc[i]);
-                    dy += w.cr[i] * r[i];
-                    y += w.cr[i] * x[i];
-                }
-                eta = residual(&w, v, x, r);
-                if (dn <= 4.0 * DBL_EPSILON * xn && cabs(dy) <= 4.0 * DBL_EPSILON * cabs(y)) break;
-            }
-            if (!(eta <= FR_REFINE_TOL)) {
-                if (w.nr == 0 && !all_finite(x, nz)) sing = 1;
-                else {
-                    st = pl_fail(err, PL_E_NUMERIC,
-                                 "frequency response at f = %.9g Hz: relative residual %.2g after refinement",
-                                 f_hz[p], eta);
-                    break;
-                }
-            }
-        }
-        if (singular) singular[p] = sing;
-        if (sing && first_sing < 0) first_sing = p;
-        if (sing) {
-            re[p] = im[p] = NAN;
-            continue;
-        }
-        cplx y = 0.0;
-        for (int i = 0; i < nz; i++) y += w.cr[i] * x[i];
-        re[p] = creal(y);
-        im[p] = cimag(y);
-    }
-    ws_free(&w);
+    int first_sing;
+    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, re, im, singular, 0, &first_sing, err);
     if (!st && !singular && first_sing >= 0) /* no flag array to report it in: never a silent NaN */
+        st = pl_fail(err, PL_E_NUMERIC,
+                     "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
+                     f_hz[first_sing]);
+    return st;
+}
+
+pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
+                           const double *f_hz, int n, double *re, double *im, int *singular,
+                           pl_error *err)
+{
+    if (!s) return pl_fail(err, PL_E_INVALID, "frequency response: no system");
+    if (!inputs || ni < 1)
+        return pl_fail(err, PL_E_INVALID, "frequency response: input count = %d: no inputs (allowed: 1 or more)",
+                       inputs ? ni : 0);
+    if (!outputs || no < 1)
+        return pl_fail(err, PL_E_INVALID, "frequency response: output count = %d: no outputs (allowed: 1 or more)",
+                       outputs ? no : 0);
+    for (int j = 0; j < ni; j++)
+        if (inputs[j] < 0 || inputs[j] >= s->nu)
+            return pl_fail(err, PL_E_INVALID, "input %d = %d: out of range (allowed: 0 to %d)", j, inputs[j],
+                           s->nu - 1);
+    for (int k = 0; k < no; k++)
+        if (outputs[k] < 0 || outputs[k] >= s->ny)
+            return pl_fail(err, PL_E_INVALID, "output %d = %d: out of range (allowed: 0 to %d)", k, outputs[k],
+                           s->ny - 1);
+    if (n < 1) return pl_fail(err, PL_E_INVALID, "frequency count = %d: out of range (allowed: 1 or more)", n);
+    if (!f_hz || !re || !im)
+        return pl_fail(err, PL_E_INVALID, "frequency response: %s is NULL", !f_hz ? "f_hz" : !re ? "re" : "im");
+    for (int i = 0; i < n; i++)
+        if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
+            return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
+    if ((size_t)ni * (size_t)no > SIZE_MAX / sizeof(double) / (size_t)n)
+        return pl_fail(err, PL_E_NOMEM, "frequency response: %d x %d pairs at %d points: too large", ni, no, n);
+    int first_sing;
+    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, re, im, singular, ni * no > 1, &first_sing, err);
+    if (!st && !singular && first_sing >= 0)
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
                      f_hz[first_sing]);
