@@ -391,6 +391,64 @@ PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni,
                                   int no, const double *f_hz, int n, double *re, double *im,
                                   int *singular, pl_error *err);
 
+/* Poles of the linearized system at rest, det(s^2 M + s D + K) = 0 (s in rad/s), mode by mode:
+ * each pole belongs to a mode of pl_modes (its index `mode`, 0-based in pl_modes' order); a
+ * mode gives a conjugate pair re +- j im (listed im > 0 first) or, overdamped or divergent, two
+ * real poles (larger re first). The free hub's rigid rotation is a double pole at 0 (mode 0,
+ * never damped). Undamped: re = 0, im = pl_modes' omega_rad_s (bit for bit; a divergent mode of
+ * stability case 2 gives +-sigma). Listed by mode, which for damping ratios below 1/sqrt(2) is
+ * also the order of |im|.
+ *  - PL_POLES_AUTO: when the damping is classical (D phi = d M phi for each mode phi, to 1e-8
+ *    relative: stiffness-proportional and modal damping are), the pair of each mode is the root
+ *    pair of s^2 + d s + omega^2 with d = phi^T D phi (phi M-normalized): exact to the modes'
+ *    accuracy, any size. Otherwise as PL_POLES_DENSE.
+ *  - PL_POLES_DENSE: the first-order pencil of the quadratic problem with the rigid mode deflated
+ *    exactly, by LAPACKE_dggev, every pole assigned to the undamped mode that carries most of
+ *    its eigenvector; ndof <= PL_EXPORT_MAX_DENSE / 2 (refused above). Its accuracy is that of a
+ *    dense QZ: eps times the spread of the spectrum (the poles of low modes of fine meshes lose
+ *    digits).
+ * `count` modes (1 to ndof) are wanted; the result holds their poles (2 count when each mode
+ * has two). */
+typedef enum pl_pole_method { PL_POLES_AUTO = 0, PL_POLES_DENSE = 1 } pl_pole_method;
+typedef enum pl_pole_kind { PL_POLE_RIGID = 0, PL_POLE_ELASTIC = 1, PL_POLE_ELECTRICAL = 2 } pl_pole_kind;
+typedef struct pl_pole_result {
+    int count;
+    double *re, *im;       /* rad/s */
+    int *mode;             /* the undamped mode (0: rigid, when the hub is free) */
+    int *kind;             /* pl_pole_kind of that mode (electrical: the full FEM's) */
+    pl_pole_method method; /* the method used (AUTO: the modal formula) */
+} pl_pole_result;
+PL_API pl_status pl_poles(const pl_system *s, int count, pl_pole_method method, pl_pole_result *out,
+                          pl_error *err);
+PL_API void pl_pole_result_free(pl_pole_result *r);
+
+/* Transmission (invariant) zeros of the channel from input `input` to output `output` (indices
+ * as in pl_freqresp): the finite generalized eigenvalues s (rad/s) of the Rosenbrock pencil
+ * [[s^2 M + s D + K, -b], [c, 0]] [q; u] = 0, in first-order form (x = [q; q'], order
+ * 2 ndof + 1, E = blockdiag(I, M, 0)) by LAPACKE_dggev. Exactly 2 ndof - r are finite, r the
+ * relative degree (the first k with C A^(k-1) B above 1e-8 of the size of its terms; 2 when
+ * c M^-1 b != 0): the 2 ndof - r eigenvalues of smallest |s| are kept, the r + 1 infinite ones
+ * discarded. Undamped, each zero within 1e-3 of the imaginary axis is refined on it as a sign
+ * change of the real G(j omega) of pl_freqresp (exact to the model; the QZ value is kept where
+ * no sign change is found within 1e-4, as for a zero off the axis or one that a pole nearly
+ * cancels). Decoupling zeros are included: when the input does not turn the hub (a patch) or
+ * the output does not see the rigid rotation (tip, strain, charge), the rigid double pole is
+ * matched by an exact double zero at 0 and the others are those of the elastic part (r is
+ * then its relative degree). Cases: theta/torque (collocated): +-j times the natural
+ * frequencies of the beam clamped at the hub, interlacing the poles; collocated pairs
+ * interlace in general; the absolute tip position L theta + w(L) from the torque has a real
+ * pair +-sigma (non-minimum phase). Sorted by |im|, then re descending (im > 0 first).
+ * ndof <= PL_EXPORT_MAX_DENSE / 2; PL_E_INVALID for a channel that is identically zero. */
+typedef struct pl_zero_result {
+    int count;           /* finite zeros */
+    double *re, *im;     /* rad/s */
+    int relative_degree; /* r */
+    int refined;         /* zeros refined on the imaginary axis */
+} pl_zero_result;
+PL_API pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *out,
+                          pl_error *err);
+PL_API void pl_zero_result_free(pl_zero_result *r);
+
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */
 /* ------------------------------------------------------------------------------------------ */

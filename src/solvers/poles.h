@@ -1,0 +1,34 @@
+/* Private helpers of the pole and zero solvers (poles.c, zeros.c): the dense linearized
+ * matrices with the rigid rotation made exact, and whether the system is damped at all. */
+#ifndef PL_POLES_H
+#define PL_POLES_H
+
+#include "system.h"
+
+/* Above this many coordinates the dense eigenproblems (a QZ on 2 ndof + 1 unknowns) are
+ * refused: the same bound as the dense state space of pl_export (PL_EXPORT_MAX_DENSE states). */
+#define PL_POLES_DENSE_MAX (PL_EXPORT_MAX_DENSE / 2)
+
+/* The linearized matrices at rest in q (pl_system_dense), column-major. The hub row and column
+ * of K and D are zero in exact arithmetic (a rigid rotation stores no energy and dissipates
+ * none); pl_system_dense forms them as products that leave rounding: when they are at rounding
+ * level (below PL_RIGID_TOL of the largest entry) they are set to zero and rigid = 1. */
+#define PL_RIGID_TOL 1e-9
+typedef struct pl_lin_dense {
+    int n, nu, ny;
+    double *M, *D, *K; /* n x n */
+    double *B, *C;     /* n x nu, ny x n (NULL unless asked for) */
+    int rigid;
+} pl_lin_dense;
+
+/* what names the caller in messages ("poles", "zeros"). */
+pl_status pl_lin_dense_get(const pl_system *s, int with_io, const char *what, pl_lin_dense *d,
+                           pl_error *err);
+void pl_lin_dense_free(pl_lin_dense *d);
+
+/* 1 when the damping matrix D (as pl_sys_force applies it) is not zero, 0 when the system is
+ * undamped, -1 out of memory. Probed with one generic rate vector: a nonzero D maps a generic
+ * vector to zero only by accident (its null space is a proper subspace). */
+int pl_lin_damped(const pl_system *s);
+
+#endif
