@@ -398,7 +398,7 @@ PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni,
  * never damped). Undamped: re = 0, im = pl_modes' omega_rad_s (bit for bit; a divergent mode of
  * stability case 2 gives +-sigma). Listed by mode, which for damping ratios below 1/sqrt(2) is
  * also the order of |im|.
- *  - PL_POLES_AUTO: when the damping is classical (D phi = d M phi for each mode phi, to 1e-8
+ *  - PL_POLES_AUTO: when the damping is classical (D phi = d M phi for each mode phi, to 1e-6
  *    relative: stiffness-proportional and modal damping are), the pair of each mode is the root
  *    pair of s^2 + d s + omega^2 with d = phi^T D phi (phi M-normalized): exact to the modes'
  *    accuracy, any size. Otherwise as PL_POLES_DENSE.

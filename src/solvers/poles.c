@@ -3,12 +3,13 @@
  * Classical damping (the default path). With the undamped modes K phi = omega^2 M phi
  * (pl_modes, M-normalized), a damping matrix for which D phi = d M phi holds leaves the mode
  * uncoupled: (s^2 M + s D + K) phi = (s^2 + d s + omega^2) M phi, so the two poles of the mode
- * are the roots of s^2 + d s + omega^2 = 0 exactly, with d = phi^T D phi. Stiffness-proportional
- * damping (D = beta K: d = beta omega^2) and modal damping built from the same modes (d =
- * 2 zeta omega) are classical; the test D phi = d M phi is made for every mode used, in solver
- * coordinates z (forces f_z = T^T f_q), to 1e-8 of the size of its terms. This path works at
- * any size (pl_modes is O(ndof) per iteration) and keeps the modes' accuracy; undamped, the
- * poles are +-j omega of pl_modes exactly.
+ * are the roots of s^2 + d s + omega^2 = 0 exactly, with d = phi^T D phi. The damping the
+ * models build, D = beta_K K_red + U diag(c) U^T (system.h), is checked to be what pl_sys_force
+ * applies (on a generic vector); its stiffness part is classical (d = beta_K omega^2, from
+ * pl_modes' Rayleigh quotient: K phi formed in double loses the smooth modes of a fine mesh
+ * to cancellation), its modal part (U = M Phi_damped, c = 2 zeta omega) is checked mode by mode
+ * (PL_CLASSICAL_TOL). This path works at any size (pl_modes is O(ndof) per iteration) and
+ * keeps the modes' accuracy; undamped, the poles are +-j omega of pl_modes exactly.
  *
  * Dense path (non-classical damping, or asked for). With the rigid rotation q = e_theta
  * deflated exactly (K e_theta = D e_theta = 0 in q): the coordinates q = W p, W = [w_2..w_n],
@@ -16,8 +17,8 @@
  * W^T K W = K_ee, W^T D W = D_ee (the elastic blocks), W^T M W = M_ee - m m^T / M_theta,theta.
  * The 2(n-1) remaining poles are the eigenvalues of the first-order pencil
  *     A = [[0, I], [-K_ee, -D_ee]],  E = [[I, 0], [0, W^T M W]],  x = [p; s p],
- * by LAPACKE_dggev with right eigenvectors. Each pole is assigned to the undamped mode phi_i of
- * (K_ee, W^T M W) (LAPACKE_dsygvd) with the largest |phi_i^T W^T M W p|.
+ * by LAPACKE_dggev with right eigenvectors. Each pole is assigned to the undamped mode phi_i
+ * (pl_modes, all of them) with the largest |phi_i^T M W p|.
  */
 #include "poles.h"
 
@@ -25,7 +26,12 @@
 #include <math.h>
 #include <string.h>
 
-#define PL_CLASSICAL_TOL 1e-8 /* |D phi - d M phi| / (|D phi| + |d M phi|): classical damping */
+/* |D phi - d M phi| / (|D phi| + |d M phi|) below this: classical damping. A coupling eps
+ * between modes moves their poles by about eps^2 zeta^2 omega (omega / gap)^2: nothing, while
+ * modal damping built from modes of a fine mesh couples them by the modes' orthogonality
+ * (1e-8 at 1200 coordinates). */
+#define PL_CLASSICAL_TOL 1e-6
+#define PL_NEGLIGIBLE_D 1e-12 /* modal part of d / omega: no damping on the mode */
 
 /* ---- shared helpers (poles.h) ----------------------------------------------------------- */
 
@@ -77,9 +83,12 @@ pl_status pl_lin_dense_get(const pl_system *s, int with_io, const char *what, pl
         khub = fmax(khub, fmax(fabs(d->K[i]), fabs(d->K[(size_t)i * n])));
         dhub = fmax(dhub, fmax(fabs(d->D[i]), fabs(d->D[(size_t)i * n])));
     }
-    d->rigid = khub <= PL_RIGID_TOL * kmax && dhub <= PL_RIGID_TOL * dmax;
-    if (d->rigid)
-        for (int i = 0; i < n; i++) d->K[i] = d->K[(size_t)i * n] = d->D[i] = d->D[(size_t)i * n] = 0.0;
+    int kzero = khub <= PL_RIGID_TOL * kmax, dzero = dhub <= PL_RIGID_TOL * dmax;
+    for (int i = 0; i < n; i++) {
+        if (kzero) d->K[i] = d->K[(size_t)i * n] = 0.0;
+        if (dzero) d->D[i] = d->D[(size_t)i * n] = 0.0;
+    }
+    d->rigid = kzero && dzero;
     return PL_OK;
 }
 
@@ -157,63 +166,117 @@ static void mode_pair(double omega, double d, double re[2], double im[2])
 
 /* ---- classical damping ---------------------------------------------------------------- */
 
-/* d = phi^T D phi for the M-normalized shape phi (in q); *res = |D phi - d M phi| and *size =
- * |D phi| + |d M phi| (max norms of the forces in z; condensed rows excluded). work: 6 nz. */
-static void modal_damping(const pl_system *s, const double *phi, double *work, double *d, double *res,
-                          double *size)
+/* 1 when the damping pl_sys_force applies is D = beta_K K_red + U diag(c) U^T (system.h), the
+ * form the modal formula below knows, checked on one generic rate vector; 0 otherwise (another
+ * kind of damping: the dense pencil takes it as it is); -1 out of memory. */
+static int damping_known(const pl_system *s)
 {
     size_t nz = (size_t)s->nz;
-    double *z = work, *zero = z + nz, *f = zero + nz, *mz = f + nz, *w = mz + nz;
-    memset(zero, 0, sizeof(double) * nz);
+    double *g = pl_dalloc(6 * nz, NULL);
+    if (!g) return -1;
+    double *zero = g + nz, *f = zero + nz, *k = f + nz, *w = k + nz;
+    for (size_t i = 0; i < nz; i++) g[i] = 1.0 + 0.5 * sin(1.7 * (double)i + 0.3);
+    pl_sys_force(s, zero, g, NULL, f, w); /* -D g */
+    memcpy(k, g, sizeof(double) * nz);   /* -K_red g: condensed as pl_sys_force condenses rates */
+    pl_sys_condense(s, k, NULL, w);
+    pl_sys_force(s, k, NULL, NULL, w + nz, w);
+    double diff = 0.0, size = 0.0;
+    for (size_t i = 0; i < nz; i++) {
+        if (s->alg && s->alg[i]) continue;
+        double known = s->beta_K * w[nz + i], mag = fabs(known);
+        for (int q = 0; q < s->nr; q++) {
+            const double *u = &s->U[(size_t)q * nz];
+            double a = 0.0;
+            for (size_t j = 0; j < nz; j++) a += u[j] * g[j];
+            known -= s->c[q] * a * u[i];
+            mag += fabs(s->c[q] * a * u[i]);
+        }
+        diff = fmax(diff, fabs(f[i] - known));
+        size = fmax(size, mag + fabs(f[i]));
+    }
+    pl_free(g);
+    return diff <= 1e-12 * size;
+}
+
+/* Modal damping of mode phi (M-normalized, in q) with eigenvalue lambda (signed omega^2):
+ * d = beta_K lambda + sum_q c_q (u_q . z)^2, z = T^-1 phi. The stiffness part is classical by
+ * construction (its d is the Rayleigh quotient of pl_modes, which K z formed in double would
+ * lose on the smooth modes of a fine mesh); the modal part is classical when
+ * U diag(c) U^T z = d_m M z to PL_CLASSICAL_TOL. A modal part below PL_NEGLIGIBLE_D omega_ref
+ * (1/s) is rounding of u_q . z = 0 (a mode the modal damping leaves out, the rigid rotation)
+ * and taken as 0. Returns 0 when not classical. work: 3 nz + nr. */
+static int modal_damping(const pl_system *s, const double *phi, double lambda, double omega_ref, double *work,
+                         double *d)
+{
+    size_t nz = (size_t)s->nz;
+    double *z = work, *mz = z + nz, *r = mz + nz, *a = r + nz;
+    *d = s->beta_K * lambda;
+    if (s->nr == 0) return 1;
     pl_sys_q_to_z(s, phi, z);
-    pl_sys_force(s, zero, z, NULL, f, w); /* f = -D_z z */
+    long double dm = 0.0L;
+    for (int q = 0; q < s->nr; q++) {
+        const double *u = &s->U[(size_t)q * nz];
+        long double t = 0.0L;
+        for (size_t i = 0; i < nz; i++) t += (long double)u[i] * z[i];
+        a[q] = (double)t;
+        dm += (long double)s->c[q] * t * t;
+    }
+    if ((double)dm <= PL_NEGLIGIBLE_D * omega_ref) return 1;
     pl_band_gemv(&s->M0, z, mz);
-    long double dd = 0.0L, mm = 0.0L;
+    double res = 0.0, size = 0.0;
     for (size_t i = 0; i < nz; i++) {
         if (s->alg && s->alg[i]) continue;
-        dd -= (long double)z[i] * f[i];
-        mm += (long double)z[i] * mz[i];
+        double f = 0.0, mag = 0.0;
+        for (int q = 0; q < s->nr; q++) {
+            double t = s->c[q] * a[q] * s->U[(size_t)q * nz + i];
+            f += t;
+            mag += fabs(t);
+        }
+        res = fmax(res, fabs(f - (double)dm * mz[i]));
+        size = fmax(size, mag + fabs((double)dm * mz[i]));
     }
-    *d = (double)(dd / mm); /* phi^T D phi / phi^T M phi (the denominator is 1 up to rounding) */
-    *res = *size = 0.0;
-    for (size_t i = 0; i < nz; i++) {
-        if (s->alg && s->alg[i]) continue;
-        *res = fmax(*res, fabs(-f[i] - *d * mz[i]));
-        *size = fmax(*size, fabs(f[i]) + fabs(*d * mz[i]));
-    }
+    *d += (double)dm;
+    return res <= PL_CLASSICAL_TOL * size;
 }
 
 /* The poles of the first count modes by the modal formula; *classical = 0 (nothing filled, *bad
- * = the first coupled mode) when D phi = d M phi fails for one of them. */
+ * = the first coupled mode, -1 for a damping of another form) when it does not apply. */
 static pl_status poles_modal(const pl_system *s, int count, int damped, pl_pole_result *out,
                              int *classical, int *bad, pl_error *err)
 {
     *classical = 1;
-    int nm = damped && count < 2 && s->nq >= 2 ? 2 : count; /* mode 1 sets the scale of D e_theta */
+    if (damped) {
+        int known = damping_known(s);
+        if (known < 0) return pl_fail(err, PL_E_NOMEM, "poles: out of memory");
+        if (!known) {
+            *classical = 0;
+            *bad = -1;
+            return PL_OK;
+        }
+    }
+    int nm = damped && count < 2 && s->nq >= 2 ? 2 : count; /* mode 1: the scale for the rigid one */
+    int shapes = damped && s->nr > 0;
     pl_mode_result mr;
-    pl_status st = pl_modes(s, nm, damped, &mr, err);
+    pl_status st = pl_modes(s, nm, shapes, &mr, err);
     if (st) return st;
-    double *work = damped ? pl_dalloc(6 * (size_t)s->nz + 3 * (size_t)nm, err) : NULL;
-    if ((damped && !work) || result_alloc(out, 2 * count, err)) {
+    double *work = shapes ? pl_dalloc(3 * (size_t)s->nz + (size_t)s->nr, err) : NULL;
+    if ((shapes && !work) || result_alloc(out, 2 * count, err)) {
         pl_free(work);
         pl_mode_result_free(&mr);
         return pl_fail(err, PL_E_NOMEM, "poles: out of memory for %d modes", count);
     }
-    double *d = damped ? work + 6 * (size_t)s->nz : NULL, *res = d ? d + nm : NULL, *size = res ? res + nm : NULL;
     int rigid = mr.omega_rad_s[0] == 0.0;
-    for (int i = 0; damped && i < nm; i++)
-        modal_damping(s, &mr.shapes[(size_t)i * (size_t)s->nq], work, &d[i], &res[i], &size[i]);
-    /* the rigid rotation: D e_theta is 0 in exact arithmetic for the damping the models build;
-     * rounding of it (small against D on mode 1) is taken as 0 */
-    if (damped && rigid && nm > 1 && size[0] <= PL_CLASSICAL_TOL * size[1]) d[0] = res[0] = 0.0;
+    double w1 = nm > 1 ? fabs(mr.omega_rad_s[1]) : 0.0;
     for (int i = 0; i < count; i++) {
-        if (damped && !(res[i] <= PL_CLASSICAL_TOL * size[i])) {
+        double om = mr.omega_rad_s[i], d = 0.0;
+        if (damped && !modal_damping(s, shapes ? &mr.shapes[(size_t)i * (size_t)s->nq] : NULL, om * fabs(om),
+                                     fmax(fabs(om), w1), work, &d)) {
             *classical = 0;
             *bad = i;
             pl_pole_result_free(out);
             break;
         }
-        mode_pair(mr.omega_rad_s[i], damped ? d[i] : 0.0, &out->re[2 * i], &out->im[2 * i]);
+        mode_pair(om, d, &out->re[2 * i], &out->im[2 * i]);
         int kind = i == 0 && rigid ? PL_POLE_RIGID : mr.is_electrical[i] ? PL_POLE_ELECTRICAL : PL_POLE_ELASTIC;
         for (int k = 0; k < 2; k++) {
             out->mode[2 * i + k] = i;
@@ -249,24 +312,30 @@ static pl_status poles_dense(const pl_system *s, int count, pl_pole_result *out,
     pl_status st = pl_lin_dense_get(s, 0, "poles", &ld, err);
     if (st) return st;
     int n = ld.n, o = ld.rigid ? 1 : 0, m = n - o, N = 2 * m;
-    size_t mm = (size_t)m * (size_t)m, NN = (size_t)N * (size_t)N;
-    double *Mt = pl_dalloc(mm, err), *Kt = pl_dalloc(mm, err), *Phi = pl_dalloc(mm, err), *G = pl_dalloc(mm, err);
-    double *A = pl_dalloc(NN, err), *E = pl_dalloc(NN, err), *VR = pl_dalloc(NN, err), *P = pl_dalloc((size_t)m * N, err);
-    double *ar = pl_dalloc((size_t)N, err), *ai = pl_dalloc((size_t)N, err), *be = pl_dalloc((size_t)N, err);
-    double *lam = pl_dalloc((size_t)m, err);
-    int *rank = pl_calloc(3 * (size_t)m + 1, sizeof(int)), *mode_of = rank + m, *elec_of = mode_of + m;
+    /* the undamped modes, for the assignment (every one: pl_modes, whose full-FEM electrical
+     * modes a dense solve would swamp) */
+    pl_mode_result mr;
+    pl_error e2 = {0};
+    if (pl_modes(s, n, 1, &mr, &e2) != PL_OK) {
+        pl_lin_dense_free(&ld);
+        return pl_fail(err, e2.status == PL_E_NOMEM ? PL_E_NOMEM : PL_E_INVALID,
+                       "poles: the dense method assigns poles to all %d undamped modes, which failed: %s", n, e2.message);
+    }
+    size_t NN = (size_t)N * (size_t)N, nn = (size_t)n * (size_t)n;
+    double *A = pl_dalloc(NN, err), *E = pl_dalloc(NN, err), *VR = pl_dalloc(NN, err), *G = pl_dalloc(nn, err);
+    double *Q = pl_dalloc((size_t)n * 2, err), *ar = pl_dalloc((size_t)N, err), *ai = pl_dalloc((size_t)N, err);
+    double *be = pl_dalloc((size_t)N, err);
     pole_entry *pe = pl_calloc((size_t)N + 2, sizeof(pole_entry));
-    if (!Mt || !Kt || !Phi || !G || !A || !E || !VR || !P || !ar || !ai || !be || !lam || !rank || !pe) {
+    if (!A || !E || !VR || !G || !Q || !ar || !ai || !be || !pe) {
         st = pl_fail(err, PL_E_NOMEM, "poles: out of memory for the dense pencil of order %d", N);
         goto done;
     }
+    const double *M = ld.M;
     for (int j = 0; j < m; j++)
         for (int i = 0; i < m; i++) {
             size_t qi = (size_t)(i + o), qj = (size_t)(j + o);
-            double mij = ld.M[qi + (size_t)n * qj];
-            if (o) mij -= ld.M[qi] * ld.M[qj] / ld.M[0]; /* W^T M W */
-            Mt[(size_t)i + (size_t)m * j] = mij;
-            Kt[(size_t)i + (size_t)m * j] = ld.K[qi + (size_t)n * qj];
+            double mij = M[qi + (size_t)n * qj];
+            if (o) mij -= M[qi] * M[qj] / M[0]; /* W^T M W */
             A[(size_t)(m + i) + (size_t)N * j] = -ld.K[qi + (size_t)n * qj];
             A[(size_t)(m + i) + (size_t)N * (m + j)] = -ld.D[qi + (size_t)n * qj];
             E[(size_t)(m + i) + (size_t)N * (m + j)] = mij;
@@ -275,60 +344,17 @@ static pl_status poles_dense(const pl_system *s, int count, pl_pole_result *out,
         A[(size_t)i + (size_t)N * (m + i)] = 1.0;
         E[(size_t)i + (size_t)N * i] = 1.0;
     }
-    /* undamped modes of the deflated problem, for the assignment: G = Phi^T Mt */
-    memcpy(Phi, Kt, sizeof(double) * mm);
-    memcpy(G, Mt, sizeof(double) * mm);
-    lapack_int info = LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'U', m, Phi, m, G, m, lam);
-    if (info != 0) {
-        st = pl_fail(err, PL_E_NUMERIC, "poles: LAPACKE_dsygvd failed (info %d)", (int)info);
-        goto done;
-    }
-    for (int i = 0; i < m; i++) /* G = Phi^T Mt, row i = mode i */
-        for (int j = 0; j < m; j++) {
+    for (int i = 0; i < n; i++) /* G = Phi^T M: row i gives the participation of mode i */
+        for (int j = 0; j < n; j++) {
             double a = 0.0;
-            for (int k = 0; k < m; k++) a += Phi[(size_t)k + (size_t)m * i] * Mt[(size_t)k + (size_t)m * j];
-            G[(size_t)i + (size_t)m * j] = a;
+            for (int k = 0; k < n; k++) a += mr.shapes[(size_t)k + (size_t)n * i] * M[(size_t)k + (size_t)n * j];
+            G[(size_t)i + (size_t)n * j] = a;
         }
-    /* mode numbers in pl_modes' order (by |lambda|, after the rigid one) and the electrical ones
-     * (more than half of the M-energy in electrical coordinates, as pl_modes tells them) */
-    for (int i = 0; i < m; i++) rank[i] = i;
-    for (int i = 1; i < m; i++)
-        for (int j = i; j > 0 && fabs(lam[rank[j]]) < fabs(lam[rank[j - 1]]); j--) {
-            int t = rank[j];
-            rank[j] = rank[j - 1];
-            rank[j - 1] = t;
-        }
-    for (int r = 0; r < m; r++) mode_of[rank[r]] = r + o;
-    int n_elec = 0;
-    for (int i = 0; i < m; i++) n_elec += pl_system_dof_is_electrical(s, i + o);
-    for (int b = 0; b < m && n_elec > 0; b++) {
-        const double *ph = &Phi[(size_t)m * b];
-        double ee = 0.0, tot = 0.0;
-        for (int j = 0; j < m; j++) {
-            double mj = 0.0, ej = 0.0;
-            int je = pl_system_dof_is_electrical(s, j + o);
-            for (int i = 0; i < m; i++) {
-                double t = ph[i] * Mt[(size_t)i + (size_t)m * j];
-                mj += t;
-                if (je && pl_system_dof_is_electrical(s, i + o)) ej += t;
-            }
-            tot += mj * ph[j];
-            ee += ej * ph[j];
-        }
-        elec_of[b] = ee > 0.5 * tot;
-    }
-    info = LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'V', N, A, N, E, N, ar, ai, be, NULL, 1, VR, N);
+    lapack_int info = LAPACKE_dggev(LAPACK_COL_MAJOR, 'N', 'V', N, A, N, E, N, ar, ai, be, NULL, 1, VR, N);
     if (info != 0) {
         st = pl_fail(err, PL_E_NUMERIC, "poles: LAPACKE_dggev failed (info %d)", (int)info);
         goto done;
     }
-    /* P = G (the p part of the eigenvectors): the modal participations */
-    for (int c = 0; c < N; c++)
-        for (int i = 0; i < m; i++) {
-            double a = 0.0;
-            for (int k = 0; k < m; k++) a += G[(size_t)i + (size_t)m * k] * VR[(size_t)k + (size_t)N * c];
-            P[(size_t)i + (size_t)m * c] = a;
-        }
     int np = 0;
     if (o) {
         pe[np++] = (pole_entry){0.0, 0.0, 0, PL_POLE_RIGID};
@@ -339,19 +365,38 @@ static pl_status poles_dense(const pl_system *s, int count, pl_pole_result *out,
             st = pl_fail(err, PL_E_NUMERIC, "poles: the dense pencil has an infinite eigenvalue (singular mass)");
             goto done;
         }
-        int pair = ai[c] != 0.0, c2 = ai[c] > 0.0 ? c + 1 : c - 1; /* the conjugate's column */
-        int best = 0;
+        /* the eigenvector's p part (real and imaginary) lifted to q = W p, then a = Phi^T M q */
+        int pair = ai[c] != 0.0, c2 = ai[c] > 0.0 ? c + 1 : c - 1;
+        for (int part = 0; part < 2; part++) {
+            double *q = Q + (size_t)n * part;
+            const double *p = &VR[(size_t)N * (part ? c2 : c)];
+            if (part && !pair) {
+                memset(q, 0, sizeof(double) * (size_t)n);
+                continue;
+            }
+            double th = 0.0;
+            for (int j = 0; j < m; j++) {
+                q[j + o] = p[j];
+                if (o) th -= M[(size_t)(j + o) * (size_t)n] * p[j];
+            }
+            if (o) q[0] = th / M[0];
+        }
+        int best = o;
         double bv = -1.0;
-        for (int i = 0; i < m; i++) {
-            double a = P[(size_t)i + (size_t)m * c], b = pair ? P[(size_t)i + (size_t)m * c2] : 0.0;
-            double v = a * a + b * b;
-            if (v > bv) {
-                bv = v;
+        for (int i = o; i < n; i++) {
+            double a = 0.0, b = 0.0;
+            for (int k = 0; k < n; k++) {
+                a += G[(size_t)i + (size_t)n * k] * Q[k];
+                b += G[(size_t)i + (size_t)n * k] * Q[(size_t)n + k];
+            }
+            if (a * a + b * b > bv) {
+                bv = a * a + b * b;
                 best = i;
             }
         }
-        int q = mode_of[best], elec = elec_of[best];
-        pe[np++] = (pole_entry){ar[c] / be[c], ai[c] / be[c], q, elec ? PL_POLE_ELECTRICAL : PL_POLE_ELASTIC};
+        int kind = mr.is_electrical[best] ? PL_POLE_ELECTRICAL : PL_POLE_ELASTIC;
+        if (!o && best == 0 && mr.omega_rad_s[0] == 0.0) kind = PL_POLE_RIGID;
+        pe[np++] = (pole_entry){ar[c] / be[c], ai[c] / be[c], best, kind};
     }
     for (int i = 1; i < np; i++) /* insertion sort: by mode, im descending, re descending */
         for (int j = i; j > 0 && entry_before(&pe[j], &pe[j - 1]); j--) {
@@ -373,20 +418,16 @@ static pl_status poles_dense(const pl_system *s, int count, pl_pole_result *out,
     out->count = keep;
     out->method = PL_POLES_DENSE;
 done:
-    pl_free(Mt);
-    pl_free(Kt);
-    pl_free(Phi);
-    pl_free(G);
     pl_free(A);
     pl_free(E);
     pl_free(VR);
-    pl_free(P);
+    pl_free(G);
+    pl_free(Q);
     pl_free(ar);
     pl_free(ai);
     pl_free(be);
-    pl_free(lam);
-    pl_free(rank);
     pl_free(pe);
+    pl_mode_result_free(&mr);
     pl_lin_dense_free(&ld);
     return st;
 }
@@ -410,6 +451,11 @@ pl_status pl_poles(const pl_system *s, int count, pl_pole_method method, pl_pole
     int classical = 0, bad = -1;
     pl_status st = poles_modal(s, count, damped, out, &classical, &bad, err);
     if (st || classical) return st;
+    if (s->nq > PL_POLES_DENSE_MAX && bad < 0)
+        return pl_fail(err, PL_E_INVALID,
+                       "poles: the damping is not of the form beta K + modal (not classical) and the dense "
+                       "eigenproblem is limited to %d coordinates (this model has %d): use a smaller model",
+                       PL_POLES_DENSE_MAX, s->nq);
     if (s->nq > PL_POLES_DENSE_MAX)
         return pl_fail(err, PL_E_INVALID,
                        "poles: the damping couples mode %d to others (not classical) and the dense eigenproblem "

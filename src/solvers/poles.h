@@ -10,9 +10,11 @@
 #define PL_POLES_DENSE_MAX (PL_EXPORT_MAX_DENSE / 2)
 
 /* The linearized matrices at rest in q (pl_system_dense), column-major. The hub row and column
- * of K and D are zero in exact arithmetic (a rigid rotation stores no energy and dissipates
- * none); pl_system_dense forms them as products that leave rounding: when they are at rounding
- * level (below PL_RIGID_TOL of the largest entry) they are set to zero and rigid = 1. */
+ * of K, and of D for the damping the models build, are zero in exact arithmetic (a rigid
+ * rotation stores no energy and dissipates none); pl_system_dense forms them as products that
+ * leave rounding: each is set to zero when it is at rounding level (below PL_RIGID_TOL of the
+ * largest entry), and rigid = 1 when both are (the rigid mode is then an undamped double pole
+ * at 0, deflated exactly). */
 #define PL_RIGID_TOL 1e-9
 typedef struct pl_lin_dense {
     int n, nu, ny;
