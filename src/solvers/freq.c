@@ -382,8 +382,9 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
 
 static double safe_scale(double d) { return d > 0.0 && isfinite(d) ? 1.0 / sqrt(d) : 1.0; }
 
-/* Factors at one frequency. *singular = 1 for an exact undamped resonance. */
-static pl_status prepare(fr_ws *w, double omega, int *singular, pl_error *err)
+/* Factors at one frequency. *singular = 1 for an exact undamped resonance. force_z: factor the
+ * whole z band (path 1) without trying S_bb. */
+static pl_status prepare(fr_ws *w, double omega, int force_z, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, ne = w->ne, ke = w->ke;
@@ -400,8 +401,8 @@ static pl_status prepare(fr_ws *w, double omega, int *singular, pl_error *err)
     }
     w->s_hh = -om2 * w->J + w->g * w->kap_hh;
     w->path = 0;
-    pl_status st = PL_OK;
-    if (ne > 0) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
+    pl_status st = force_z ? PL_E_NUMERIC : PL_OK;
+    if (ne > 0 && !force_z) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
         pl_error e2 = {0};
         if ((st = e_alloc(w, &e2)) != PL_OK) return pl_fail(err, st, "%s", e2.message);
         size_t ld = (size_t)(3 * ke + 1);
@@ -436,7 +437,7 @@ static pl_status prepare(fr_ws *w, double omega, int *singular, pl_error *err)
             }
             if (w->sigma == 0.0) w->sigma = DBL_EPSILON * mag; /* the residual check judges */
         }
-    } else { /* exact clamped-beam frequency: factor the whole z band */
+    } else { /* exact clamped-beam frequency (or forced): factor the whole z band */
         w->path = 1;
         for (int i = 0; i < nz; i++) {
             double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
@@ -684,7 +685,10 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
 
 /* Every pair at every point: re, im [point][output][input]; singular[p] = 1 (when not NULL)
  * where any pair is singular (those are NaN). label: name the pair in messages. One
- * factorization per point, ni solves. *first_sing: the first singular point or -1. */
+ * factorization per point, ni solves. A pair whose bordered solve fails the residual test (near
+ * an exact clamped-beam frequency S_bb is nearly singular while F is not: the antiresonances of
+ * theta/torque) is solved again on the whole z band. *first_sing: the first singular point or
+ * -1. */
 static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
                       const double *f_hz, int n, double *re, double *im, int *singular, int label,
                       int *first_sing, pl_error *err)
@@ -693,40 +697,64 @@ static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *
     fr_ws w;
     pl_status st = ws_init(&w, s, inputs, ni, outputs, no, err);
     if (st) return st;
-    fr_out *o = pl_calloc((size_t)no, sizeof(fr_out));
+    size_t np = (size_t)ni * (size_t)no;
+    fr_out *o = pl_calloc(np + (size_t)no, sizeof(fr_out)), *o2 = o + np;
     if (!o) {
         ws_free(&w);
-        return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d outputs", no);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d x %d pairs", ni, no);
     }
     size_t nz = (size_t)w.nz;
     for (int p = 0; p < n && !st; p++) {
         double omega = 2.0 * PL_PI * f_hz[p];
-        int sing = 0, z = use_z(&w, omega), any = 0;
-        st = z ? z_prepare(&w, omega, &sing, err) : prepare(&w, omega, &sing, err);
+        int sing = 0, z = use_z(&w, omega), any = 0, failed = 0;
+        st = z ? z_prepare(&w, omega, &sing, err) : prepare(&w, omega, 0, &sing, err);
         for (int j = 0; j < ni && !st; j++) {
+            fr_out *oj = &o[(size_t)j * (size_t)no];
             if (sing) {
-                for (int q = 0; q < no; q++) o[q].sing = 1, o[q].fail = 0;
+                for (int q = 0; q < no; q++) oj[q].sing = 1, oj[q].fail = 0;
             } else if (z) {
-                z_solve_input(&w, &w.bz[nz * (size_t)j], omega, o);
+                z_solve_input(&w, &w.bz[nz * (size_t)j], omega, oj);
             } else {
-                r_solve_input(&w, &w.br[nz * (size_t)j], o);
+                r_solve_input(&w, &w.br[nz * (size_t)j], oj);
             }
+            for (int q = 0; q < no; q++) failed |= oj[q].fail;
+        }
+        if (!st && failed && !z && w.path == 0) { /* the failed pairs on the whole z band */
+            int sing2 = 0;
+            pl_error e2 = {0};
+            pl_status s2 = prepare(&w, omega, 1, &sing2, &e2);
+            if (s2 == PL_E_NOMEM) st = pl_fail(err, s2, "%s", e2.message);
+            for (int j = 0; j < ni && !st && !s2; j++) {
+                fr_out *oj = &o[(size_t)j * (size_t)no];
+                int again = 0;
+                for (int q = 0; q < no; q++) again |= oj[q].fail;
+                if (!again) continue;
+                if (sing2) {
+                    for (int q = 0; q < no; q++) o2[q].sing = 1, o2[q].fail = 0;
+                } else {
+                    r_solve_input(&w, &w.br[nz * (size_t)j], o2);
+                }
+                for (int q = 0; q < no; q++)
+                    if (oj[q].fail && !o2[q].fail) oj[q] = o2[q];
+            }
+        }
+        for (int j = 0; j < ni && !st; j++)
             for (int q = 0; q < no && !st; q++) {
+                const fr_out *oq = &o[(size_t)j * (size_t)no + (size_t)q];
                 size_t at = ((size_t)p * (size_t)no + (size_t)q) * (size_t)ni + (size_t)j;
-                if (o[q].fail) {
+                if (oq->fail) {
                     char pair[96] = "";
                     if (label)
                         snprintf(pair, sizeof pair, " (input %s, output %s)", pl_system_input_name(s, inputs[j]),
                                  pl_system_output_name(s, outputs[q]));
                     st = pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz%s: relative residual %.2g after refinement",
-                                 z ? omega / (2.0 * PL_PI) : f_hz[p], pair, o[q].eta);
+                                 z ? omega / (2.0 * PL_PI) : f_hz[p], pair, oq->eta);
                     break;
                 }
-                any |= o[q].sing;
-                re[at] = o[q].sing ? NAN : creal(o[q].y);
-                im[at] = o[q].sing ? NAN : cimag(o[q].y);
+                any |= oq->sing;
+                re[at] = oq->sing ? NAN : creal(oq->y);
+                im[at] = oq->sing ? NAN : cimag(oq->y);
             }
-        }
         if (st) break;
         if (singular) singular[p] = any;
         if (any && *first_sing < 0) *first_sing = p;
