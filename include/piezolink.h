@@ -449,6 +449,24 @@ PL_API pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_res
                           pl_error *err);
 PL_API void pl_zero_result_free(pl_zero_result *r);
 
+/* Frequency grids (Hz) of n points with both ends exact and strictly increasing: linear from
+ * f_min >= 0, or logarithmic from f_min > 0 (interior points 10^(log10 f_min + (log10 f_max -
+ * log10 f_min) i / (n - 1))). n = 1 needs f_min = f_max, n >= 2 needs f_min < f_max. f_hz: n
+ * values (caller's). PL_E_INVALID names the bad value. */
+PL_API pl_status pl_grid_linear(double f_min_hz, double f_max_hz, int n, double *f_hz, pl_error *err);
+PL_API pl_status pl_grid_log(double f_min_hz, double f_max_hz, int n, double *f_hz, pl_error *err);
+/* A log grid of n_base points (>= 2) on [f_min, f_max] (f_min > 0) plus, around every pole of
+ * pl_poles with im > 0 (and, when input and output are >= 0, every zero of that channel
+ * (pl_zeros) nearer the imaginary axis than 45 degrees) whose f_c = im / (2 pi) is in the
+ * range, the points f_c (1 +- 10^-k), k = 2..6, inside the range: a peak is drawn within 1e-6
+ * of where it is. An exact undamped pole is never one of its own points (a base point that falls
+ * on it stays, and pl_freqresp flags it). Sorted, no duplicates. *f_hz is allocated by the
+ * library (free it with pl_free), *n its length. input = output = -1: poles only. The poles of
+ * every mode up to f_max are used (for a full FEM above the size at which pl_modes gives its
+ * electrical modes, the mechanical ones). */
+PL_API pl_status pl_grid_refined(const pl_system *s, double f_min_hz, double f_max_hz, int n_base,
+                                 int input, int output, double **f_hz, int *n, pl_error *err);
+
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */
 /* ------------------------------------------------------------------------------------------ */
