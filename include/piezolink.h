@@ -410,7 +410,11 @@ PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni,
  * `count` modes (1 to ndof) are wanted; the result holds their poles (2 count when each mode
  * has two). */
 typedef enum pl_pole_method { PL_POLES_AUTO = 0, PL_POLES_DENSE = 1 } pl_pole_method;
-typedef enum pl_pole_kind { PL_POLE_RIGID = 0, PL_POLE_ELASTIC = 1, PL_POLE_ELECTRICAL = 2 } pl_pole_kind;
+typedef enum pl_pole_kind {
+    PL_POLE_RIGID = 0,
+    PL_POLE_ELASTIC = 1,
+    PL_POLE_ELECTRICAL = 2
+} pl_pole_kind;
 typedef struct pl_pole_result {
     int count;
     double *re, *im;       /* rad/s */
@@ -429,21 +433,22 @@ PL_API void pl_pole_result_free(pl_pole_result *r);
  * relative degree (the first k with C A^(k-1) B above 1e-8 of the size of its terms; 2 when
  * c M^-1 b != 0): the 2 ndof - r eigenvalues of smallest |s| are kept, the r + 1 infinite ones
  * discarded. Undamped, each zero within 1e-3 of the imaginary axis is refined on it as a sign
- * change of the real G(j omega) of pl_freqresp (exact to the model; the QZ value is kept where
- * no sign change is found within 1e-4, as for a zero off the axis or one that a pole nearly
- * cancels). Decoupling zeros are included: when the input does not turn the hub (a patch) or
- * the output does not see the rigid rotation (tip, strain, charge), the rigid double pole is
- * matched by an exact double zero at 0 and the others are those of the elastic part (r is
- * then its relative degree). Cases: theta/torque (collocated): +-j times the natural
+ * change of the real G(j omega) of pl_freqresp, and each real pair +-sigma as a sign change of
+ * G(sigma) (the same solver at s^2 = +sigma^2): exact to the model; the QZ value is kept where no
+ * sign change is found (within 1e-4, 1e-2 on the real axis), as for a zero off the axes or one
+ * that a pole nearly cancels. Decoupling zeros are included: when the input does not turn the
+ * hub (a patch) or the output does not see the rigid rotation (tip, strain, charge), the rigid
+ * double pole is matched by an exact double zero at 0 and the others are those of the elastic
+ * part (r is then its relative degree). Cases: theta/torque (collocated): +-j times the natural
  * frequencies of the beam clamped at the hub, interlacing the poles; collocated pairs
- * interlace in general; the absolute tip position L theta + w(L) from the torque has a real
- * pair +-sigma (non-minimum phase). Sorted by |im|, then re descending (im > 0 first).
+ * interlace in general; the absolute tip position L theta + w(L) from the torque has real
+ * pairs +-sigma (non-minimum phase). Sorted by |im|, then re descending (im > 0 first).
  * ndof <= PL_EXPORT_MAX_DENSE / 2; PL_E_INVALID for a channel that is identically zero. */
 typedef struct pl_zero_result {
     int count;           /* finite zeros */
     double *re, *im;     /* rad/s */
     int relative_degree; /* r */
-    int refined;         /* zeros refined on the imaginary axis */
+    int refined;         /* zeros refined on an axis */
 } pl_zero_result;
 PL_API pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *out,
                           pl_error *err);
@@ -453,8 +458,10 @@ PL_API void pl_zero_result_free(pl_zero_result *r);
  * f_min >= 0, or logarithmic from f_min > 0 (interior points 10^(log10 f_min + (log10 f_max -
  * log10 f_min) i / (n - 1))). n = 1 needs f_min = f_max, n >= 2 needs f_min < f_max. f_hz: n
  * values (caller's). PL_E_INVALID names the bad value. */
-PL_API pl_status pl_grid_linear(double f_min_hz, double f_max_hz, int n, double *f_hz, pl_error *err);
-PL_API pl_status pl_grid_log(double f_min_hz, double f_max_hz, int n, double *f_hz, pl_error *err);
+PL_API pl_status pl_grid_linear(double f_min_hz, double f_max_hz, int n, double *f_hz,
+                                pl_error *err);
+PL_API pl_status pl_grid_log(double f_min_hz, double f_max_hz, int n, double *f_hz,
+                             pl_error *err);
 /* A log grid of n_base points (>= 2) on [f_min, f_max] (f_min > 0) plus, around every pole of
  * pl_poles with im > 0 (and, when input and output are >= 0, every zero of that channel
  * (pl_zeros) nearer the imaginary axis than 45 degrees) whose f_c = im / (2 pi) is in the

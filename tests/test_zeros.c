@@ -3,7 +3,7 @@
  * FEM, a non-minimum-phase pair checked by a dense real solve, damped zeros checked by a dense
  * complex solve, GNU Octave's zero() on an exported model, bad input. */
 #include "support.h"
-#include "system.h"
+#include "poles.h"
 
 #include <complex.h>
 #include <lapacke.h>
@@ -242,8 +242,10 @@ static double complex dense_G(const pl_system *s, int in, int out, double comple
 }
 
 /* The absolute tip position L theta + w(L) (in z: the tip node's absolute displacement) from the
- * torque is non-minimum phase: a real pair +-sigma, where a dense real solve changes sign and
- * cancels. Damped (beta K), the zeros are off the axis and G vanishes there (dense complex solve). */
+ * torque is non-minimum phase: real pairs +-sigma, where a dense real solve changes sign and
+ * cancels (the smallest found again by bisecting it), and the response on the real axis equals
+ * the dense one. Damped (beta K), the zeros are off the axis and G vanishes there (dense complex
+ * solve). */
 static void nonminimum_phase_and_damped(void **state)
 {
     (void)state;
@@ -268,6 +270,42 @@ static void nonminimum_phase_and_damped(void **state)
     double complex g2 = dense_G(s, PL_IN_TORQUE, PL_OUT_TIP, sigma * (1 + 1e-6), &size2);
     assert_true(cabs(g0) <= 1e-9 * size);
     assert_true(creal(g1) * creal(g2) < 0.0);
+    /* every real zero of the undamped system is refined on the real axis, pairs exactly +-sigma;
+     * the three smallest against a bisection of the dense real solve */
+    double pos[32];
+    int np = 0;
+    for (int i = 0; i < z.count; i++) {
+        if (z.im[i] != 0.0 || z.re[i] <= 0.0) continue;
+        int mirror = 0;
+        for (int j = 0; j < z.count; j++) mirror += z.im[j] == 0.0 && z.re[j] == -z.re[i];
+        assert_int_equal(mirror, 1);
+        if (np < 32) pos[np++] = z.re[i];
+    }
+    assert_true(np >= 3);
+    for (int i = 1; i < np; i++) /* ascending */
+        for (int j = i; j > 0 && pos[j] < pos[j - 1]; j--) {
+            double t = pos[j];
+            pos[j] = pos[j - 1];
+            pos[j - 1] = t;
+        }
+    for (int k = 0; k < 3; k++) {
+        double a = pos[k] * (1 - 1e-6), b = pos[k] * (1 + 1e-6), sz;
+        double ga = creal(dense_G(s, PL_IN_TORQUE, PL_OUT_TIP, a, &sz));
+        for (int it = 0; it < 60; it++) {
+            double m = 0.5 * (a + b), gm = creal(dense_G(s, PL_IN_TORQUE, PL_OUT_TIP, m, &sz));
+            if ((gm < 0) == (ga < 0)) {
+                a = m;
+                ga = gm;
+            } else {
+                b = m;
+            }
+        }
+        assert_rel(pos[k], 0.5 * (a + b), 1e-10);
+        /* and the real-axis response itself against the dense solve */
+        double gr;
+        assert_int_equal(pl_freq_real_axis(s, PL_IN_TORQUE, PL_OUT_TIP, 2.0 * pos[k], &gr, &e), PL_OK);
+        assert_rel(gr, creal(dense_G(s, PL_IN_TORQUE, PL_OUT_TIP, 2.0 * pos[k], &sz)), 1e-9);
+    }
     pl_zero_result_free(&z);
     /* damped: every zero of theta/torque and of the tip from the tip force cancels G */
     assert_int_equal(pl_system_set_damping(s, 1e-4, 0.0, 0, &e), PL_OK);

@@ -21,7 +21,7 @@
  * If S_bb itself has a zero pivot (an exact clamped-beam frequency), the whole z band is
  * factored instead (pl_sys_zfactor). At high frequencies (see use_z) the z band is solved directly.
  */
-#include "system.h"
+#include "poles.h"
 
 #include <float.h>
 #include <lapacke.h>
@@ -55,8 +55,10 @@ typedef struct fr_ws {
                           * only the one in use is kept */
     /* per frequency */
     double kabs, mmax;   /* size of the terms of K z_rigid that cancel; max |M~ z_rigid| */
-    double omega;
-    cplx g;              /* 1 + j omega beta_K */
+    double omega;        /* rad/s: s = j omega, or s = omega on the real axis (raxis) */
+    double m2;           /* the factor of M0 in F: s^2 = -omega^2, or omega^2 (raxis) */
+    long double m2L;     /* the same from the extended product */
+    cplx g;              /* 1 + j omega beta_K (raxis: undamped, 1) */
     int path;            /* 0: bordered r solve, 1: z solve (S_bb singular) */
     cplx s_hh, sigma;
     cplx *ys;            /* ne: S_bb^-1 s_col (s_col: the hub column's elastic rows) */
@@ -76,7 +78,7 @@ static cplx entry(const fr_ws *w, int i, int j)
     double kij = PL_BAND_AT(&s->K, i, j);
     if (is_alg(s, i)) return kij;
     if (is_alg(s, j)) return w->g * kij;
-    return -w->omega * w->omega * PL_BAND_AT(&s->M0, i, j) + w->g * kij;
+    return w->m2 * PL_BAND_AT(&s->M0, i, j) + w->g * kij;
 }
 
 static void ws_free(fr_ws *w)
@@ -109,15 +111,15 @@ static void e_solve(const fr_ws *w, cplx *v)
 }
 
 /* The z band scaled by scz, as pl_sys_zfactor builds it, factored; the S_bb factor is freed. */
-static pl_status z_factor(fr_ws *w, double om2, double omega, pl_error *err)
+static pl_status z_factor(fr_ws *w, pl_error *err)
 {
     const pl_system *s = w->s;
     if (!w->real) {
         pl_zbandlu_free(&w->lu);
-        return pl_sys_zfactor(s, &w->zlu, -om2, I * omega, 1.0, w->scz, err);
+        return pl_sys_zfactor(s, &w->zlu, w->m2, I * w->omega, 1.0, w->scz, err);
     }
     pl_bandlu_free(&w->rlu);
-    return pl_sys_factor(s, &w->rzlu, -om2, 0.0, 1.0, 0.0, w->scz, err);
+    return pl_sys_factor(s, &w->rzlu, w->m2, 0.0, 1.0, 0.0, w->scz, err);
 }
 
 static void z_solve(const fr_ws *w, cplx *v)
@@ -241,12 +243,12 @@ static int ez(const fr_ws *w, int e) { return e < w->s->hub ? e : e + 1; }
 static cplx hub_col(const fr_ws *w, int i) /* s_col at z index i != hub */
 {
     if (is_alg(w->s, i)) return w->kap[i];
-    return -w->omega * w->omega * w->m[i] + w->g * w->kap[i];
+    return w->m2 * w->m[i] + w->g * w->kap[i];
 }
 static cplx hub_row(const fr_ws *w, int j) /* s_row at z index j != hub (F symmetric) */
 {
     if (is_alg(w->s, j)) return w->g * w->kap[j];
-    return -w->omega * w->omega * w->m[j] + w->g * w->kap[j];
+    return w->m2 * w->m[j] + w->g * w->kap[j];
 }
 
 /* Base solve F0 x = v in r-space (F0 = F without modal damping), vectors of nz, in place. */
@@ -310,7 +312,7 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, k = s->k;
-    long double om2 = (long double)w->omega * (long double)w->omega;
+    long double om2 = fabsl(w->m2L), m2 = w->m2L; /* |s^2| and s^2 */
     lcplx g = 1.0L + I * (long double)w->omega * (long double)s->beta_K;
     double num = 0.0, den = 0.0;
     lcplx xh = x[h];
@@ -327,7 +329,7 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
                 mag += (om2 * fabsl(w->mL[j]) + cabsl(g) * fabs(w->kap[j])) * cabs(x[j]);
             }
             mag += (om2 * fabsl(w->JL) + cabsl(g) * fabs(w->kap_hh)) * cabs(x[h]);
-            r[i] = (cplx)((lcplx)v[i] - (g * kx - om2 * mx));
+            r[i] = (cplx)((lcplx)v[i] - (g * kx + m2 * mx));
         } else {
             int alg_i = is_alg(s, i);
             if (!alg_i) mx = w->mL[i] * xh;
@@ -361,7 +363,7 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
             lcplx kalg = ar + I * ai;
             mag += alg_i ? kabs : cabsl(g) * kabs + om2 * mabs;
             /* dynamic row: g (K x) - w^2 (M x); condensed row: K x (its columns unscaled) */
-            lcplx acc = alg_i ? kx : g * (kx + kalg) - om2 * mx;
+            lcplx acc = alg_i ? kx : g * (kx + kalg) + m2 * mx;
             r[i] = (cplx)((lcplx)v[i] - acc);
         }
         double si = w->sc[i];
@@ -382,15 +384,23 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
 
 static double safe_scale(double d) { return d > 0.0 && isfinite(d) ? 1.0 / sqrt(d) : 1.0; }
 
-/* Factors at one frequency. *singular = 1 for an exact undamped resonance. force_z: factor the
- * whole z band (path 1) without trying S_bb. */
-static pl_status prepare(fr_ws *w, double omega, int force_z, int *singular, pl_error *err)
+/* The point s = j omega, or s = omega (raxis, undamped systems only). */
+static void set_point(fr_ws *w, double omega, int raxis)
+{
+    w->omega = omega;
+    w->m2 = raxis ? omega * omega : -(omega * omega);
+    long double l2 = (long double)omega * (long double)omega;
+    w->m2L = raxis ? l2 : -l2;
+    w->g = 1.0 + I * omega * w->s->beta_K;
+}
+
+/* Factors at the point of set_point. *singular = 1 for an exact undamped resonance. force_z:
+ * factor the whole z band (path 1) without trying S_bb. */
+static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, ne = w->ne, ke = w->ke;
-    double om2 = omega * omega;
-    w->omega = omega;
-    w->g = 1.0 + I * omega * s->beta_K;
+    double omega = w->omega, om2 = fabs(w->m2);
     *singular = 0;
     double ag = cabs(w->g);
     for (int i = 0; i < nz; i++) {
@@ -399,7 +409,7 @@ static pl_status prepare(fr_ws *w, double omega, int force_z, int *singular, pl_
         if (i == h) d = fmax(om2 * fabs(w->J), ag * fabs(w->kap_hh));
         w->sc[i] = safe_scale(d);
     }
-    w->s_hh = -om2 * w->J + w->g * w->kap_hh;
+    w->s_hh = w->m2 * w->J + w->g * w->kap_hh;
     w->path = 0;
     pl_status st = force_z ? PL_E_NUMERIC : PL_OK;
     if (ne > 0 && !force_z) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
@@ -444,7 +454,7 @@ static pl_status prepare(fr_ws *w, double omega, int force_z, int *singular, pl_
             w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
         }
         pl_error e2 = {0};
-        if (z_factor(w, om2, omega, &e2) != PL_OK) {
+        if (z_factor(w, &e2) != PL_OK) {
             if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
             if (w->nr == 0) {
                 *singular = 1;
@@ -495,20 +505,20 @@ static int use_z(const fr_ws *w, double omega)
     return w->s->t && w->nr == 0 && DBL_EPSILON * w->kabs <= 1e-14 * omega * omega * w->mmax;
 }
 
-/* The scaled z band at omega, factored once for every input; *singular for a zero pivot. */
-static pl_status z_prepare(fr_ws *w, double omega, int *singular, pl_error *err)
+/* The scaled z band at the point, factored once for every input; *singular for a zero pivot. */
+static pl_status z_prepare(fr_ws *w, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz;
-    double om2 = omega * omega;
-    cplx g = 1.0 + I * omega * s->beta_K;
+    double om2 = fabs(w->m2);
+    cplx g = w->g;
     *singular = 0;
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
         w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(cabs(g) * kd, om2 * md));
     }
     pl_error e2 = {0};
-    if (z_factor(w, om2, omega, &e2) != PL_OK) {
+    if (z_factor(w, &e2) != PL_OK) {
         if (e2.status == PL_E_NOMEM) return pl_fail(err, PL_E_NOMEM, "%s", e2.message);
         *singular = 1;
     }
@@ -532,17 +542,17 @@ static int refine_done(double dn, double xn, cplx dy, cplx y)
 /* z path, one input b (z) and every output: the refinement steps are shared, and each output
  * stops at the step at which a single-output solve would stop (its own correction at rounding
  * level), so that every pair equals the solve of that pair alone, bit for bit. */
-static void z_solve_input(fr_ws *w, const double *b, double omega, fr_out *o)
+static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
 {
     const pl_system *s = w->s;
     int nz = w->nz, k = s->k, no = w->no;
-    double om2 = omega * omega;
-    cplx g = 1.0 + I * omega * s->beta_K;
+    double om2 = fabs(w->m2), omega = w->omega;
+    cplx g = w->g;
     cplx *x = w->x, *r = w->r;
     for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i];
     z_solve(w, x);
     for (int i = 0; i < nz; i++) x[i] *= w->scz[i];
-    long double L2 = (long double)omega * (long double)omega;
+    long double L2 = w->m2L; /* s^2 */
     long double complex gl = 1.0L + I * (long double)omega * (long double)s->beta_K;
     double eta = 0.0;
     int active = no;
@@ -567,7 +577,7 @@ static void z_solve_input(fr_ws *w, const double *b, double omega, fr_out *o)
             }
             long double complex kx = kr + I * kim, mx = mr + I * mim;
             double mag = fabs(b[i]) + (is_alg(s, i) ? kabs : cabs(g) * kabs + om2 * mabs);
-            long double complex acc = is_alg(s, i) ? kx : gl * kx - L2 * mx;
+            long double complex acc = is_alg(s, i) ? kx : gl * kx + L2 * mx;
             r[i] = (cplx)((long double)b[i] - acc);
             num = fmax(num, w->scz[i] * cabs(r[i]));
             den = fmax(den, w->scz[i] * mag);
@@ -690,8 +700,8 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
  * theta/torque) is solved again on the whole z band. *first_sing: the first singular point or
  * -1. */
 static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
-                      const double *f_hz, int n, double *re, double *im, int *singular, int label,
-                      int *first_sing, pl_error *err)
+                      const double *f_hz, int n, int raxis, double *re, double *im, int *singular,
+                      int label, int *first_sing, pl_error *err)
 {
     *first_sing = -1;
     fr_ws w;
@@ -707,13 +717,14 @@ static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *
     for (int p = 0; p < n && !st; p++) {
         double omega = 2.0 * PL_PI * f_hz[p];
         int sing = 0, z = use_z(&w, omega), any = 0, failed = 0;
-        st = z ? z_prepare(&w, omega, &sing, err) : prepare(&w, omega, 0, &sing, err);
+        set_point(&w, omega, raxis);
+        st = z ? z_prepare(&w, &sing, err) : prepare(&w, 0, &sing, err);
         for (int j = 0; j < ni && !st; j++) {
             fr_out *oj = &o[(size_t)j * (size_t)no];
             if (sing) {
                 for (int q = 0; q < no; q++) oj[q].sing = 1, oj[q].fail = 0;
             } else if (z) {
-                z_solve_input(&w, &w.bz[nz * (size_t)j], omega, oj);
+                z_solve_input(&w, &w.bz[nz * (size_t)j], oj);
             } else {
                 r_solve_input(&w, &w.br[nz * (size_t)j], oj);
             }
@@ -722,7 +733,7 @@ static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *
         if (!st && failed && !z && w.path == 0) { /* the failed pairs on the whole z band */
             int sing2 = 0;
             pl_error e2 = {0};
-            pl_status s2 = prepare(&w, omega, 1, &sing2, &e2);
+            pl_status s2 = prepare(&w, 1, &sing2, &e2);
             if (s2 == PL_E_NOMEM) st = pl_fail(err, s2, "%s", e2.message);
             for (int j = 0; j < ni && !st && !s2; j++) {
                 fr_out *oj = &o[(size_t)j * (size_t)no];
@@ -777,7 +788,7 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
         if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
             return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
     int first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, re, im, singular, 0, &first_sing, err);
+    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, err);
     if (!st && !singular && first_sing >= 0) /* no flag array to report it in: never a silent NaN */
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
@@ -813,10 +824,23 @@ pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const 
     if ((size_t)ni * (size_t)no > SIZE_MAX / sizeof(double) / (size_t)n)
         return pl_fail(err, PL_E_NOMEM, "frequency response: %d x %d pairs at %d points: too large", ni, no, n);
     int first_sing;
-    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, re, im, singular, ni * no > 1, &first_sing, err);
+    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, err);
     if (!st && !singular && first_sing >= 0)
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
                      f_hz[first_sing]);
+    return st;
+}
+
+pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double sigma, double *g, pl_error *err)
+{
+    if (s->beta_K != 0.0 || s->nr != 0)
+        return pl_fail(err, PL_E_INVALID, "response on the real axis: undamped systems only");
+    if (!(sigma > 0.0) || !isfinite(sigma))
+        return pl_fail(err, PL_E_INVALID, "response on the real axis: s = %.17g: not a finite value > 0", sigma);
+    double f = sigma / (2.0 * PL_PI), im = 0.0;
+    int sing = 0, first_sing;
+    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, err);
+    if (!st && sing) st = pl_fail(err, PL_E_NUMERIC, "response on the real axis: singular at s = %.17g", sigma);
     return st;
 }

@@ -33,4 +33,10 @@ void pl_lin_dense_free(pl_lin_dense *d);
  * vector to zero only by accident (its null space is a proper subspace). */
 int pl_lin_damped(const pl_system *s);
 
+/* G(s) = c (K + s^2 M)^-1 b at the real s = 2 pi (sigma / (2 pi)) > 0 (rad/s) of an undamped
+ * system, by pl_freqresp's solves with s^2 = +omega^2 (freq.c): the function whose sign changes
+ * are the real zeros. PL_E_INVALID when damped. */
+pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double sigma, double *g,
+                            pl_error *err);
+
 #endif

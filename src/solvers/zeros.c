@@ -10,11 +10,14 @@
  * to 1e-8 of the size of its terms (C B = 0 always: position outputs).
  *
  * QZ computes every eigenvalue to eps times the norm of the pencil, so the zeros of the low modes
- * of a fine mesh lose digits. Undamped (D = 0), G(j omega) = c (K - omega^2 M)^-1 b is real, and
- * a zero on the imaginary axis is a sign change of it: each zero within 1e-3 of the axis is
- * bracketed (up to 1e-4 relative around the QZ value) and refined by the Illinois method on
- * pl_freqresp, accurate to the model at any size; it is kept only if |G| there is below |G| at
- * the bracket's ends (a sign change across a pole is rejected) and the QZ value is kept otherwise.
+ * of a fine mesh, and the high real pairs of a non-collocated channel, lose digits. Undamped
+ * (D = 0), G is real on both axes: G(j omega) = c (K - omega^2 M)^-1 b and G(sigma) =
+ * c (K + sigma^2 M)^-1 b, and a zero on an axis is a sign change there. Each zero within 1e-3 of
+ * the imaginary axis is bracketed (up to 1e-4 relative around the QZ value) and refined by the
+ * Illinois method on pl_freqresp; each real zero sigma > 0 likewise (up to 1e-2: K + sigma^2 M is
+ * positive definite when stable, no pole lies there) on pl_freq_real_axis, and its mirror set
+ * to -sigma. Accurate to the model at any size; a root is kept only if |G| there is below |G|
+ * at the bracket's ends (a sign change across a pole is rejected), the QZ value otherwise.
  */
 #include "poles.h"
 
@@ -26,6 +29,7 @@
 #define ZR_MARKOV_TOL 1e-8  /* |C A1^(k-1) B| / (its terms) below this: zero */
 #define ZR_AXIS_TOL 1e-3    /* |re| / |s| below this: a candidate for the imaginary axis */
 #define ZR_BRACKET_MAX 1e-4 /* widest relative bracket searched around the QZ value */
+#define ZR_BRACKET_REAL 1e-2 /* the same on the positive real axis (no pole there when stable) */
 #define ZR_RIGID_TOL 1e-12  /* |b_theta| or |c_theta| / (sum of |entries|) below this: zero */
 
 void pl_zero_result_free(pl_zero_result *r)
@@ -69,10 +73,12 @@ static int relative_degree(int n, const double *D, const double *K, const double
     return 0;
 }
 
-/* G(j omega), real for an undamped system; 0: ok, 1: singular point, -1: failed. */
-static int eval_G(const pl_system *s, int input, int output, double omega, double *g)
+/* G at s = j w (axis 0) or s = w (axis 1) for an undamped system, real in both cases;
+ * 0: ok, 1: singular point, -1: failed. */
+static int eval_G(const pl_system *s, int input, int output, int axis, double w, double *g)
 {
-    double f = omega / (2.0 * PL_PI), re = 0.0, im = 0.0;
+    if (axis) return pl_freq_real_axis(s, input, output, w, g, NULL) == PL_OK ? 0 : -1;
+    double f = w / (2.0 * PL_PI), re = 0.0, im = 0.0;
     int sing = 0;
     if (pl_freqresp(s, input, output, &f, 1, &re, &im, &sing, NULL) != PL_OK) return -1;
     if (sing) return 1;
@@ -80,15 +86,16 @@ static int eval_G(const pl_system *s, int input, int output, double omega, doubl
     return 0;
 }
 
-/* Refines a zero near j w0 (w0 > 0) on the imaginary axis; returns 1 and *w when accepted. */
-static int refine_axis(const pl_system *s, int input, int output, double w0, double *w)
+/* Refines a zero near j w0 (axis 0) or w0 (axis 1), w0 > 0, as a sign change of G on that
+ * axis within a relative bracket up to wmax; returns 1 and *w when accepted. */
+static int refine_axis(const pl_system *s, int input, int output, int axis, double w0, double wmax, double *w)
 {
     double a = 0.0, b = 0.0, ga = 0.0, gb = 0.0;
     int found = 0;
-    for (double delta = 1e-10; delta <= ZR_BRACKET_MAX * 1.0000001 && !found; delta *= 10.0) {
+    for (double delta = 1e-10; delta <= wmax * 1.0000001 && !found; delta *= 10.0) {
         a = w0 * (1.0 - delta);
         b = w0 * (1.0 + delta);
-        if (eval_G(s, input, output, a, &ga) || eval_G(s, input, output, b, &gb)) return 0;
+        if (eval_G(s, input, output, axis, a, &ga) || eval_G(s, input, output, axis, b, &gb)) return 0;
         if (ga == 0.0 || gb == 0.0) {
             *w = ga == 0.0 ? a : b;
             return 1;
@@ -101,7 +108,7 @@ static int refine_axis(const pl_system *s, int input, int output, double w0, dou
     for (int it = 0; it < 200 && b - a > 4.0 * DBL_EPSILON * b; it++) {
         x = (a * gb - b * ga) / (gb - ga); /* regula falsi with the Illinois modification */
         if (!(x > a && x < b)) x = 0.5 * (a + b);
-        if (eval_G(s, input, output, x, &gx)) return 0;
+        if (eval_G(s, input, output, axis, x, &gx)) return 0;
         if (gx == 0.0) break;
         if ((gx < 0.0) == (ga < 0.0)) {
             a = x;
@@ -234,7 +241,7 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
         for (int k = 0; k < F; k++) {
             double zr = ze[k].re, zi = ze[k].im, w;
             if (!(ai[ord[k]] > 0.0) || !(fabs(zr) <= ZR_AXIS_TOL * hypot(zr, zi))) continue;
-            if (!refine_axis(s, input, output, hypot(zr, zi), &w)) continue;
+            if (!refine_axis(s, input, output, 0, hypot(zr, zi), ZR_BRACKET_MAX, &w)) continue;
             for (int j = 0; j < F; j++)
                 if (ord[j] == ord[k] + 1) {
                     ze[j].re = 0.0;
@@ -243,6 +250,23 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
                 }
             ze[k].re = 0.0;
             ze[k].im = w;
+            refined++;
+        }
+    if (!damped) /* real pairs +-sigma: sigma on the positive real axis, the mirror set to -sigma */
+        for (int k = 0; k < F; k++) {
+            double w;
+            if (!(ai[ord[k]] == 0.0 && ze[k].re > 0.0)) continue;
+            if (!refine_axis(s, input, output, 1, ze[k].re, ZR_BRACKET_REAL, &w)) continue;
+            int mirror = -1;
+            for (int j = 0; j < F; j++) /* the nearest real zero to -sigma */
+                if (ai[ord[j]] == 0.0 && ze[j].re < 0.0 &&
+                    (mirror < 0 || fabs(ze[j].re + ze[k].re) < fabs(ze[mirror].re + ze[k].re)))
+                    mirror = j;
+            if (mirror >= 0 && fabs(ze[mirror].re + ze[k].re) <= ZR_BRACKET_REAL * ze[k].re) {
+                ze[mirror].re = -w;
+                refined++;
+            }
+            ze[k].re = w;
             refined++;
         }
     if (o) { /* the rigid decoupling pair, exactly */
