@@ -660,6 +660,42 @@ static void mimo_bad_input(void **state)
     pl_system_free(s);
 }
 
+/* At an exact antiresonance of theta/torque (a clamped-beam frequency, pl_zeros) the elastic
+ * block of the bordered solve is singular while F is not: the point is solved on the whole
+ * band, |G| is tiny and equals the dense solve, and the MIMO pass gives the same bits. */
+static void exact_antiresonance(void **state)
+{
+    (void)state;
+    pl_model_kind kinds[2] = {PL_MODEL_AMM, PL_MODEL_FEM};
+    for (int m = 0; m < 2; m++) {
+        pl_system *s = pl_test_build(NULL, kinds[m], 10);
+        pl_error e = {0};
+        pl_zero_result z;
+        assert_int_equal(pl_zeros(s, PL_IN_TORQUE, PL_OUT_THETA, &z, &e), PL_OK);
+        dense_ref r;
+        dense_init(&r, s);
+        for (int k = 0; k < 6; k += 2) {
+            assert_true(z.re[k] == 0.0 && z.im[k] > 0.0);
+            double f[2] = {z.im[k] / (2 * PL_PI), z.im[k] * 1.01 / (2 * PL_PI)}, re[2], im[2], rm[6], imm[6];
+            int sg[2];
+            assert_int_equal(pl_freqresp(s, PL_IN_TORQUE, PL_OUT_THETA, f, 2, re, im, sg, &e), PL_OK);
+            assert_int_equal(sg[0], 0);
+            double g1 = hypot(re[1], im[1]);
+            assert_true(hypot(re[0], im[0]) <= 1e-10 * g1);
+            double complex gd = dense_G(&r, PL_IN_TORQUE, PL_OUT_THETA, f[0]);
+            if (!(cabs(re[0] + I * im[0] - gd) <= 1e-9 * g1)) /* the dense data: its own rounding */
+                fail_msg("model %d zero %d: %.6g%+.6gi dense %.6g%+.6gi, |G| 1%% away %.6g", m, k, re[0], im[0], creal(gd), cimag(gd), g1);
+            int in[1] = {PL_IN_TORQUE}, out[3] = {PL_OUT_TIP, PL_OUT_THETA, PL_OUT_STRAIN};
+            assert_int_equal(pl_freqresp_mimo(s, in, 1, out, 3, f, 2, rm, imm, sg, &e), PL_OK);
+            assert_memory_equal(&rm[1], &re[0], sizeof(double));
+            assert_memory_equal(&rm[4], &re[1], sizeof(double));
+        }
+        dense_free(&r);
+        pl_zero_result_free(&z);
+        pl_system_free(s);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -668,6 +704,7 @@ int main(void)
         cmocka_unit_test(collocated_interlacing),  cmocka_unit_test(singular_resonance),
         cmocka_unit_test(damped_equals_dense),     cmocka_unit_test(bode_cli),
         cmocka_unit_test(mimo_equals_pairs),       cmocka_unit_test(mimo_bad_input),
+        cmocka_unit_test(exact_antiresonance),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
