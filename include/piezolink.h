@@ -450,10 +450,6 @@ PL_API pl_status pl_sim_static_deflection(const pl_system *s, const double *u, d
 PL_API pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                              double *re, double *im, int *singular, pl_error *err);
 
-#ifndef PL_API
-#define PL_API
-#endif
-
 /* ------------------------------------------------------------------------------------------ */
 /* Poles, zeros and grids (freq.c, poles.c, zeros.c, grid.c)                                   */
 /* ------------------------------------------------------------------------------------------ */

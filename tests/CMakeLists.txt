@@ -26,18 +26,21 @@ set(PL_TEST_LABELS
   test_fem:unit,cli
   test_freq:unit,cli,slow
   test_fuzz_corpus:unit
+  test_grid:unit
   test_limits:unit,cli
   test_modes:unit,cli
   test_numeric_errors:unit
   test_params:unit
   test_pde:unit
   test_plot:unit,cli
+  test_poles:unit
   test_reproduce:cli,slow
   test_signal:unit
   test_sim:unit,cli,slow
   test_sparse:unit
   test_state_space:unit
   test_system:unit
+  test_zeros:unit,interop
   interop:interop,cli,slow
   interop_design:interop,cli,slow
   examples:examples)

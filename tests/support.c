@@ -1,5 +1,6 @@
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
+#include "system.h"
 
 #include <dirent.h>
 #include <math.h>
@@ -35,6 +36,20 @@ pl_system *pl_test_build_at(const pl_params *p, pl_model_kind kind, int size, co
     if (st != PL_OK) print_error("build: %s\n", e.message);
     _assert_int_equal(st, PL_OK, file, line);
     return s;
+}
+
+pl_system *pl_test_damped_at(pl_system *s, double beta, double zeta, int n_modes, const char *file, int line)
+{
+    pl_params p = *pl_system_params(s);
+    pl_model_options o = s->opt;
+    o.damping = (pl_damping){.beta = beta, .zeta = zeta, .n_modes = n_modes};
+    pl_system_free(s);
+    pl_system *out = NULL;
+    pl_error e = {0};
+    pl_status st = pl_system_build(&p, &o, &out, &e);
+    if (st != PL_OK) print_error("damped build: %s\n", e.message);
+    _assert_int_equal(st, PL_OK, file, line);
+    return out;
 }
 
 static void slurp(const char *path, char *buf, size_t len)

@@ -21,6 +21,11 @@ void pl_test_assert_rel(double a, double b, double tol, double floor, const char
  * library's message, when the build does not return PL_OK. */
 #define pl_test_build(p, kind, size) pl_test_build_at((p), (kind), (size), __FILE__, __LINE__)
 pl_system *pl_test_build_at(const pl_params *p, pl_model_kind kind, int size, const char *file, int line);
+/* The same system built again with damping D = beta K plus zeta on the first n_modes elastic
+ * modes (the damping is a build option): frees s, returns the new system (a failed build fails
+ * the test). */
+#define pl_test_damped(s, beta, zeta, n_modes) pl_test_damped_at((s), (beta), (zeta), (n_modes), __FILE__, __LINE__)
+pl_system *pl_test_damped_at(pl_system *s, double beta, double zeta, int n_modes, const char *file, int line);
 
 /* Runs the piezolink CLI with the shell command line `args` (appended to its path); stdout and
  * stderr are captured into the given buffers (may be NULL). Returns the exit status. */

@@ -587,7 +587,7 @@ static void mimo_equals_pairs(void **state)
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
         pl_system *s = pl_test_build(NULL, cases[c].kind, cases[c].size);
         pl_error e = {0};
-        assert_int_equal(pl_system_set_damping(s, cases[c].beta, cases[c].zeta, cases[c].modes, &e), PL_OK);
+        s = pl_test_damped(s, cases[c].beta, cases[c].zeta, cases[c].modes);
         pl_mode_result mr;
         assert_int_equal(pl_modes(s, 3, 0, &mr, &e), PL_OK);
         double f[NF + 1];

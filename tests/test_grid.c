@@ -153,7 +153,7 @@ static void refined_counts(void **state)
     assert_int_equal(pl_grid_refined(s, 0.1, 1e5, 50, -1, -1, &f, &n, &e), PL_OK);
     assert_int_equal(n, 50 + 32 * 10); /* every elastic mode of the 33 coordinates is below 1e5 Hz */
     pl_free(f);
-    assert_int_equal(pl_system_set_damping(s, 0.0, 0.05, 4, &e), PL_OK);
+    s = pl_test_damped(s, 0.0, 0.05, 4);
     pl_pole_result pr;
     assert_int_equal(pl_poles(s, 3, PL_POLES_AUTO, &pr, &e), PL_OK);
     assert_int_equal(pl_grid_refined(s, 1.0, 100.0, 20, -1, -1, &f, &n, &e), PL_OK);

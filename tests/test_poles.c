@@ -73,7 +73,7 @@ static void two_dof_closed_form(void **state)
     pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 1);
     double beta = 2e-3;
     pl_error e = {0};
-    assert_int_equal(pl_system_set_damping(s, beta, 0.0, 0, &e), PL_OK);
+    s = pl_test_damped(s, beta, 0.0, 0);
     double M[4], K[4];
     assert_int_equal(pl_system_dense(s, 2, M, NULL, K, NULL, NULL, &e), PL_OK);
     double J = M[0], m = M[1], m11 = M[3], k11 = K[3];
@@ -95,7 +95,7 @@ static void two_dof_closed_form(void **state)
         pl_pole_result_free(&r);
     }
     /* overdamped: two real poles, the larger first, with s1 s2 = k11 J / a and s1 + s2 = -b / a */
-    assert_int_equal(pl_system_set_damping(s, 1.0, 0.0, 0, &e), PL_OK);
+    s = pl_test_damped(s, 1.0, 0.0, 0);
     b = J * 1.0 * k11;
     assert_true(b * b > 4 * a * c);
     for (int meth = 0; meth < 2; meth++) {
@@ -172,8 +172,8 @@ static void damped_against_dense(void **state)
     for (int variant = 0; variant < 3; variant++) {
         pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 8);
         pl_error e = {0};
-        if (variant == 0) assert_int_equal(pl_system_set_damping(s, 1e-4, 0.0, 0, &e), PL_OK);
-        if (variant == 1) assert_int_equal(pl_system_set_damping(s, 0.0, 0.03, 4, &e), PL_OK);
+        if (variant == 0) s = pl_test_damped(s, 1e-4, 0.0, 0);
+        if (variant == 1) s = pl_test_damped(s, 0.0, 0.03, 4);
         if (variant == 2) { /* two vectors that couple the modes */
             s->nr = 2;
             s->U = pl_dalloc((size_t)s->nz * 2, NULL);
@@ -271,7 +271,7 @@ static void limits_and_bad_input(void **state)
     (void)state;
     pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 600); /* 1201 coordinates */
     pl_error e = {0};
-    assert_int_equal(pl_system_set_damping(s, 1e-5, 0.01, 2, &e), PL_OK);
+    s = pl_test_damped(s, 1e-5, 0.01, 2);
     pl_pole_result r = poles_ok(s, 4, PL_POLES_AUTO);
     assert_int_equal(r.count, 8);
     assert_rel(-r.re[2] / hypot(r.re[2], r.im[2]), 0.01 + 1e-5 * hypot(r.re[2], r.im[2]) / 2, 1e-9);

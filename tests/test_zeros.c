@@ -55,7 +55,7 @@ static void two_dof_closed_form(void **state)
         pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 1);
         pl_error e = {0};
         double beta = damped ? 3e-3 : 0.0;
-        assert_int_equal(pl_system_set_damping(s, beta, 0.0, 0, &e), PL_OK);
+        s = pl_test_damped(s, beta, 0.0, 0);
         int nu = pl_system_ninputs(s), ny = pl_system_noutputs(s);
         double M[4], K[4], B[2 * 8], C[2 * 8];
         assert_int_equal(pl_system_dense(s, 2, M, NULL, K, B, C, &e), PL_OK);
@@ -308,7 +308,7 @@ static void nonminimum_phase_and_damped(void **state)
     }
     pl_zero_result_free(&z);
     /* damped: every zero of theta/torque and of the tip from the tip force cancels G */
-    assert_int_equal(pl_system_set_damping(s, 1e-4, 0.0, 0, &e), PL_OK);
+    s = pl_test_damped(s, 1e-4, 0.0, 0);
     int ins[2] = {PL_IN_TORQUE, pl_system_input_tipforce(s)}, outs[2] = {PL_OUT_THETA, PL_OUT_TIP};
     for (int ch = 0; ch < 2; ch++) {
         z = zeros_ok(s, ins[ch], outs[ch]);
