@@ -43,7 +43,7 @@ int cli_status_code(pl_status s);
 enum {
     CLI_OPT_HELP = 1000, CLI_OPT_CONFIG, CLI_OPT_SET, CLI_OPT_MODEL, CLI_OPT_MODES, CLI_OPT_ELEMENTS,
     CLI_OPT_MAGNETIC, CLI_OPT_DBETA, CLI_OPT_DZETA, CLI_OPT_DMODES, CLI_OPT_OUTPUT, CLI_OPT_JSON,
-    CLI_OPT_PLOT, CLI_OPT_DRY_RUN, CLI_OPT_FIRST_FREE = 1100
+    CLI_OPT_PLOT, CLI_OPT_DRY_RUN, CLI_OPT_STIFFENING, CLI_OPT_SPIN_RATE, CLI_OPT_FIRST_FREE = 1100
 };
 
 /* One row of a command's option table. A row naming only `shared` takes the shared option of
@@ -83,7 +83,8 @@ typedef struct cli_setup {
     const char *config;
     const char *sets[CLI_MAX_SETS];
     int n_sets;
-    pl_model_options model; /* with the damping options */
+    pl_model_options model; /* with the damping, stiffening and spin-rate options (the [model]
+                             * section of -c FILE is applied by cli_setup_system) */
     const char *out;  /* -o, NULL when not given */
     const char *plot; /* --plot, NULL when not given */
     int json;
@@ -121,7 +122,12 @@ void cli_export_options(pl_export_options *o);
 /* Builds the parameters: defaults, then the file, then the overrides. Prints errors; returns an
  * exit status (0 ok). Prints the stability warning for cases 2 and 3. */
 int cli_setup_params(const cli_setup *c, pl_params *p);
-/* Builds the system of the chosen model with its damping. With --dry-run it builds nothing: it
+/* The build options: c->model with the [model] section of -c FILE under the options given
+ * (--stiffening turns the stiffening on whatever the file says). Prints errors; returns an exit
+ * status. */
+int cli_model_build_options(const cli_setup *c, pl_model_options *o);
+/* Builds the system of the chosen model with its build options (cli_model_build_options). With
+ * --dry-run it builds nothing: it
  * prints "model M, N = SIZE modes|elements, ndof X, estimated memory Y MB" on stdout and returns
  * CLI_DONE (a model refused as too large is an error naming the memory it would need). */
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out);
@@ -156,6 +162,11 @@ int cli_parse_double(const char *key, const char *value, double lo, double hi, d
 int cli_parse_list(const char *key, const char *value, double lo, double hi, double *out, int max, int *n);
 
 const char *cli_model_name(pl_model_kind k);
+/* "linearized at rest", or "linearized about the spin theta' = OMEGA rad/s, stiffening on|off"
+ * for a system built with a spin rate; s may be NULL (the PDE: at rest). Returns buf. */
+const char *cli_linearization(const pl_system *s, char *buf, size_t len);
+/* With a spin rate or the stiffening: "spin_rate_rad_s" and "stiffening" (true/false) in obj. */
+void cli_json_add_build(cJSON *obj, const pl_system *s);
 
 /* JSON helpers: numbers with %.17g (NaN and Inf as null). */
 cJSON *cli_json_number(double v);

@@ -27,6 +27,8 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_DBETA},
     {.shared = CLI_OPT_DZETA},
     {.shared = CLI_OPT_DMODES},
+    {.shared = CLI_OPT_STIFFENING},
+    {.shared = CLI_OPT_SPIN_RATE},
     {.name = "with-mu", .id = OPT_WITH_MU, .deflt = "off", .help = "the PDE with the magnetic term mu_L",
      .models = CLI_PDE},
     {.shared = CLI_OPT_OUTPUT, .help = "write the CSV (with --json: the JSON) to FILE (- for stdout)"},
@@ -105,14 +107,19 @@ static void signal_name(const char *v, int is_input, char *sym, size_t len, cons
 static int draw_bode(const cli_setup *c, const pl_system *s, const char *in_s, const char *out_s,
                      int with_mu, const double *f, const double *db, const double *ph, int n)
 {
-    char label[96], title[200], ylabel[160], isym[32], osym[32];
+    char label[160], title[260], ylabel[160], isym[32], osym[32];
     const char *iu, *ou;
     signal_name(in_s, 1, isym, sizeof isym, &iu);
     signal_name(out_s, 0, osym, sizeof osym, &ou);
     const char *model = cli_model_name(c->model.kind);
     if (s) {
         int size = pl_system_size(s);
-        snprintf(label, sizeof label, "%s, %d %s", model, size, c->model.kind == PL_MODEL_AMM ? "modes" : "elements");
+        const pl_model_options *bo = pl_system_options(s);
+        char spin[48] = "";
+        if (bo->spin_rate != 0.0)
+            snprintf(spin, sizeof spin, ", spin %.6g rad/s%s", bo->spin_rate, bo->stiffening ? ", stiffened" : "");
+        snprintf(label, sizeof label, "%s, %d %s%s", model, size, c->model.kind == PL_MODEL_AMM ? "modes" : "elements",
+                 spin);
     } else {
         snprintf(label, sizeof label, "%s, exact%s", model, with_mu ? ", with mu_L" : "");
     }
@@ -288,6 +295,7 @@ int cmd_bode(int argc, char **argv)
         cJSON *doc = cJSON_CreateObject();
         cJSON_AddStringToObject(doc, "model", cli_model_name(c.model.kind));
         if (s) cJSON_AddNumberToObject(doc, "size", pl_system_size(s));
+        cli_json_add_build(doc, s);
         cJSON_AddStringToObject(doc, "input", in_s);
         cJSON_AddStringToObject(doc, "output", out_s);
         cJSON *pts = cJSON_AddArrayToObject(doc, "points");
@@ -336,8 +344,13 @@ int cmd_bode(int argc, char **argv)
         if ((rc = cli_outfile_commit(of)) != 0) goto done;
     }
     if (summary) {
-        printf("# %s %s -> %s, %d points from %.6g to %.6g Hz\n", cli_model_name(c.model.kind), in_s, out_s,
-               points, fmin, fmax);
+        char lin[160] = "";
+        if (s && pl_system_options(s)->spin_rate != 0.0) {
+            lin[0] = ',', lin[1] = ' ';
+            cli_linearization(s, lin + 2, sizeof lin - 2);
+        }
+        printf("# %s %s -> %s, %d points from %.6g to %.6g Hz%s\n", cli_model_name(c.model.kind), in_s, out_s,
+               points, fmin, fmax, lin);
         printf("resonances_Hz");
         for (int i = 0; i < nres; i++) printf(" %.9g", res[i]);
         printf("\nantiresonances_Hz");

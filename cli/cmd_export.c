@@ -30,6 +30,8 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_DBETA},
     {.shared = CLI_OPT_DZETA},
     {.shared = CLI_OPT_DMODES},
+    {.shared = CLI_OPT_STIFFENING},
+    {.shared = CLI_OPT_SPIN_RATE},
     {.shared = CLI_OPT_DRY_RUN},
     {.shared = CLI_OPT_HELP},
     {.shared = CLI_OPT_JSON, .refuse = "use --format json"},

@@ -19,6 +19,8 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_JSON},
     {.shared = CLI_OPT_PLOT, .models = CLI_FINITE,
      .help = "also draw the shapes w(x) of the listed elastic modes (see Plot)"},
+    {.shared = CLI_OPT_STIFFENING},
+    {.shared = CLI_OPT_SPIN_RATE},
     {.shared = CLI_OPT_DRY_RUN},
     {.shared = CLI_OPT_HELP},
     {0},
@@ -31,7 +33,10 @@ static const cli_spec spec = {
              "(K x = omega^2 M0 x), the rigid rotation of the free hub first (omega = 0); the full\n"
              "FEM marks its electrical modes. In stability case 2 (h12 above critical) elastic modes\n"
              "diverge: they are listed as 'divergent' with a negative omega, the divergence rate in\n"
-             "1/s. Defaults: the AMM with 10 modes, the FEM with 16 elements.\n",
+             "1/s. With --spin-rate OMEGA the model is linearized about the steady spin instead\n"
+             "(K - OMEGA^2 G): without --stiffening the frequencies fall and the modes diverge above\n"
+             "the first clamped frequency; with it they rise. Defaults: the AMM with 10 modes, the\n"
+             "FEM with 16 elements.\n",
     .notes = "Plot: --plot FILE.png|.svg|.pdf draws the shapes of the listed elastic modes (at most\n"
              "the first " CLI_STR(PLOT_MAX_SHAPES) ", each scaled to max |w| = 1, against x in m) with gnuplot, with\n"
              "FILE.csv and FILE.gp (its data and script) beside it. Elastic mode k of the plot is line\n"
@@ -108,12 +113,14 @@ int cmd_modes(int argc, char **argv)
     const char *model = cli_model_name(kind);
     int size = kind == PL_MODEL_PDE ? 0 : c.model.size;
     const pl_mode_result *rp = kind == PL_MODEL_PDE ? NULL : &res;
+    char lin[160];
     if (c.json) {
         cJSON *doc = cJSON_CreateObject();
         cJSON_AddStringToObject(doc, "model", model);
         if (kind == PL_MODEL_AMM) cJSON_AddNumberToObject(doc, "modes", size);
         else if (kind != PL_MODEL_PDE) cJSON_AddNumberToObject(doc, "elements", size);
         if (kind != PL_MODEL_PDE) cJSON_AddNumberToObject(doc, "ndof", ndof);
+        cli_json_add_build(doc, s);
         cJSON *arr = cJSON_AddArrayToObject(doc, "frequencies");
         for (int j = 0; j < count; j++) {
             cJSON *m = cJSON_CreateObject();
@@ -128,8 +135,8 @@ int cmd_modes(int argc, char **argv)
     } else {
         if (kind == PL_MODEL_PDE) printf("# natural frequencies, exact linearized PDE\n");
         else
-            printf("# natural frequencies, model %s (%d %s, %d coordinates), linearized at rest\n",
-                   model, size, kind == PL_MODEL_AMM ? "modes" : "elements", ndof);
+            printf("# natural frequencies, model %s (%d %s, %d coordinates), %s\n", model, size,
+                   kind == PL_MODEL_AMM ? "modes" : "elements", ndof, cli_linearization(s, lin, sizeof lin));
         printf("%-5s %-22s %-22s %s\n", "mode", "freq_Hz", "omega_rad_s", "kind");
         for (int j = 0; j < count; j++) {
             const char *k = kind_of(rp, j, j == 0 && omega[0] == 0.0);
@@ -151,8 +158,8 @@ int cmd_modes(int argc, char **argv)
                 elastic = PLOT_MAX_SHAPES;
             }
             char title[160];
-            snprintf(title, sizeof title, "Elastic mode shapes, model %s (%d %s), linearized at rest", model, size,
-                     kind == PL_MODEL_AMM ? "modes" : "elements");
+            snprintf(title, sizeof title, "Elastic mode shapes, model %s (%d %s), %s", model, size,
+                     kind == PL_MODEL_AMM ? "modes" : "elements", cli_linearization(s, lin, sizeof lin));
             pl_plot_options po;
             pl_plot_options_default(&po);
             po.title = title;

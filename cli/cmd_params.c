@@ -40,7 +40,7 @@ int cmd_params(int argc, char **argv)
     pl_params_derive(&p, &d);
 
     struct { const char *section, *key, *unit; double v; } rows[] = {
-        {"hub", "inertia", "kg m^2", p.hub_inertia},
+        {"hub", "inertia", "kg m^2", p.hub_inertia}, {"hub", "radius", "m", p.hub_radius},
         {"beam", "length", "m", p.length},         {"beam", "thickness", "m", p.a},
         {"beam", "width", "m", p.b},               {"beam", "density", "kg/m^3", p.rho1},
         {"beam", "c11", "N/m^2", p.c11_beam},      {"piezo", "upper_thickness", "m", p.c1},
@@ -85,6 +85,8 @@ int cmd_params(int argc, char **argv)
         printf("patch.%-2d start %-.10g end %-.10g m\n", k + 1, p.patch[k].x_start, p.patch[k].x_end);
     printf("# derived per unit length\n");
     for (int i = 0; i < nd; i++) printf("%-25s %-16.10g %s\n", der[i].name, der[i].v, der[i].unit);
-    printf("%-25s %s\n", "stability_case", case_text[d.stability_case]);
+    printf("%-25s %s\n", "stability_case",
+           d.beta_L == 0.0 ? "1 (a bare beam: no piezo layers, no coupling; stable open loop)"
+                           : case_text[d.stability_case]);
     return cli_stdout_done();
 }

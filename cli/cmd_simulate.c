@@ -55,6 +55,9 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_DBETA},
     {.shared = CLI_OPT_DZETA},
     {.shared = CLI_OPT_DMODES},
+    {.shared = CLI_OPT_STIFFENING},
+    {.shared = CLI_OPT_SPIN_RATE, .refuse = "simulate integrates the nonlinear model: start a spin "
+                                            "with --omega0"},
     {.name = "controller", .id = OPT_CONTROLLER, .metavar = "pd:KP,KD,THETA_REF[,KSTRAIN]", .deflt = "none",
      .help = "closed loop: tau += KP (THETA_REF - theta) - KD theta' - KSTRAIN root_strain (SI units)"},
     {.name = "field-points", .id = OPT_FIELD, .metavar = "K", .deflt = "0",

@@ -43,6 +43,24 @@ const char *cli_model_name(pl_model_kind k)
     return "?";
 }
 
+const char *cli_linearization(const pl_system *s, char *buf, size_t len)
+{
+    const pl_model_options *o = s ? pl_system_options(s) : NULL;
+    if (!o || o->spin_rate == 0.0) snprintf(buf, len, "linearized at rest");
+    else
+        snprintf(buf, len, "linearized about the spin theta' = %.10g rad/s, stiffening %s", o->spin_rate,
+                 o->stiffening ? "on" : "off");
+    return buf;
+}
+
+void cli_json_add_build(cJSON *obj, const pl_system *s)
+{
+    const pl_model_options *o = s ? pl_system_options(s) : NULL;
+    if (!o || (o->spin_rate == 0.0 && !o->stiffening)) return;
+    cli_json_add_number(obj, "spin_rate_rad_s", o->spin_rate);
+    cJSON_AddBoolToObject(obj, "stiffening", o->stiffening);
+}
+
 int cli_parse_int(const char *key, const char *value, long lo, long hi, int *out)
 {
     char *end = NULL;
@@ -118,12 +136,24 @@ void cli_model_options(pl_model_options *o, pl_model_kind kind, int size)
 
 void cli_export_options(pl_export_options *o) { pl_export_options_default(o); }
 
+int cli_model_build_options(const cli_setup *c, pl_model_options *o)
+{
+    pl_error e = {0};
+    *o = c->model;
+    if (c->config && pl_config_load_model(c->config, o, &e)) return cli_report(&e);
+    if (c->model.stiffening) o->stiffening = 1;
+    return CLI_OK;
+}
+
 int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
 {
     pl_error e = {0};
+    pl_model_options o;
+    int rc = cli_model_build_options(c, &o);
+    if (rc) return rc;
     if (c->dry_run) {
         double bytes = 0.0;
-        if (pl_system_estimate(p, &c->model, &bytes, &e)) return cli_report(&e);
+        if (pl_system_estimate(p, &o, &bytes, &e)) return cli_report(&e);
         /* coordinates q: theta and the modes (AMM); theta, v and phi at the N nodes (reduced
          * FEM); and the N + 1 electrical d's (full FEM) */
         long n = c->model.size;
@@ -132,10 +162,10 @@ int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
         printf("model %s, N = %ld %s, ndof %ld, estimated memory %.3f MB\n",
                cli_model_name(c->model.kind), n, c->model.kind == PL_MODEL_AMM ? "modes" : "elements",
                ndof, bytes / 1e6);
-        int rc = cli_stdout_done();
+        rc = cli_stdout_done();
         return rc ? rc : CLI_DONE;
     }
-    return pl_system_build(p, &c->model, out, &e) ? cli_report(&e) : CLI_OK;
+    return pl_system_build(p, &o, out, &e) ? cli_report(&e) : CLI_OK;
 }
 
 int cli_write_failed(const char *path, int errnum)

@@ -40,6 +40,14 @@ static const cli_option shared[] = {
     {.name = "json", .id = CLI_OPT_JSON, .deflt = "off", .help = "JSON on stdout, numbers with %.17g"},
     {.name = "plot", .id = CLI_OPT_PLOT, .metavar = "FILE.png|.svg|.pdf", .deflt = "none",
      .help = "also draw the figure with gnuplot (see Plot below)"},
+    {.name = "stiffening", .id = CLI_OPT_STIFFENING, .deflt = "off, or [model] stiffening of -c",
+     .help = "geometric (centrifugal) stiffening of the rotating link: its axial foreshortening "
+             "kept in the kinetic energy (needed for fast rotation)",
+     .models = CLI_FINITE},
+    {.name = "spin-rate", .id = CLI_OPT_SPIN_RATE, .metavar = "OMEGA", .deflt = "0", .unit = "rad/s",
+     .help = "the model linearized about the steady spin theta' = OMEGA, the link straight (theta "
+             "relative to the spinning frame)",
+     .models = CLI_FINITE},
     {.name = "dry-run", .id = CLI_OPT_DRY_RUN, .deflt = "off",
      .help = "print the model size and estimated memory, build nothing", .models = CLI_FINITE},
     {.name = "help", .short_name = 'h', .id = CLI_OPT_HELP, .deflt = "off", .help = "print this help"},
@@ -223,6 +231,8 @@ static int shared_value(cli_setup *c, int id, const char *arg)
         c->plot = arg;
         return 0;
     case CLI_OPT_DRY_RUN: c->dry_run = 1; return 0;
+    case CLI_OPT_STIFFENING: c->model.stiffening = 1; return 0;
+    case CLI_OPT_SPIN_RATE: return cli_parse_double("--spin-rate", arg, 0.0, 1e6, &c->model.spin_rate);
     default: return cli_fail(CLI_RUNTIME, "internal error: option id %d has no handler", id);
     }
 }

@@ -93,8 +93,9 @@ typedef struct pl_patch {
 
 typedef struct pl_params {
     double hub_inertia; /* I_h, kg m^2 */
+    double hub_radius;  /* r, m: distance of the beam root from the hub axis (0 in the paper) */
     double a;           /* beam thickness, m */
-    double c1;          /* upper piezo layer thickness, m */
+    double c1;          /* upper piezo layer thickness, m (c1 = c2 = 0: a bare beam, no patches) */
     double c2;          /* lower piezo layer thickness, m */
     double b;           /* width of beam and layers, m */
     double rho1;        /* beam density, kg/m^3 */
@@ -115,22 +116,26 @@ typedef struct pl_derived {
     double rho_L;        /* kg/m */
     double c_L;          /* N m^2 */
     double h_L;          /* V (coupling per unit length) */
-    double beta_L;       /* m^3/F (b (c1 + c2) beta22) */
+    double beta_L;       /* m^3/F (b (c1 + c2) beta22; 0 for a bare beam) */
     double mu_L;         /* H m */
-    double EI_eff;       /* c_L - h_L^2/beta_L, N m^2 */
+    double EI_eff;       /* c_L - h_L^2/beta_L, N m^2 (c_L for a bare beam) */
     double h12_critical; /* h12 at which c_L beta_L = h_L^2, V/m (inf when c1 == c2) */
-    double J_total;      /* I_h + rho_L L^3/3 + m3 L^2, kg m^2 (rigid-body inertia) */
-    int stability_case;  /* 1: c_L beta_L > h_L^2 (harmonic), 2: < (divergent), 3: = (trivial) */
+    double J_total;      /* I_h + rho_L ((r + L)^3 - r^3)/3 + m3 (r + L)^2, kg m^2 (rigid-body
+                            inertia; r = hub_radius) */
+    int stability_case;  /* 1: c_L beta_L > h_L^2 (harmonic; a bare beam), 2: < (divergent),
+                            3: = (trivial) */
 } pl_derived;
 
 /* Table 1 exactly, with the default actuator patches (4 equal patches from the root). */
 PL_API void pl_params_default(pl_params *p);
-/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping). */
+/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping; piezo
+ * layers of zero total thickness only without patches: a bare beam, whose electrical
+ * quantities h_L, beta_L, mu_L vanish). */
 PL_API pl_status pl_params_validate(const pl_params *p, pl_error *err);
 PL_API void pl_params_derive(const pl_params *p, pl_derived *d);
 
 /* ------------------------------------------------------------------------------------------ */
-/* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
+/* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N] [model]  */
 /* ------------------------------------------------------------------------------------------ */
 
 /* Reads FILE (the sections above, each key as pl_config_write writes it) over the values already
@@ -144,8 +149,16 @@ PL_API pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
  * Errors read "--set ASSIGNMENT: why (allowed: ...)"; *p is left unchanged on failure. */
 PL_API pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
 /* Writes *p (validated first) as an INI file that pl_config_load reads back to the same values
- * (%.17g), atomically ("-" writes to standard output). */
+ * (%.17g), atomically ("-" writes to standard output). It has no [model] section. */
 PL_API pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
+struct pl_model_options; /* defined with the models below */
+/* The build options a parameter file sets in its [model] section, over *o: `stiffening = on|off`
+ * (o->stiffening 1 or 0); options the file does not give keep their values. The whole file is
+ * read as pl_config_load reads it (the same one-line errors for a bad line, key or value) but
+ * the parameters are not checked against each other: that is pl_config_load's job. In --set,
+ * "model.KEY" is refused: build options are the commands' options (--stiffening). *o is left
+ * unchanged on failure. */
+PL_API pl_status pl_config_load_model(const char *path, struct pl_model_options *o, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Models and the common system (system.c, amm.c, fem.c)                                       */
@@ -177,10 +190,23 @@ typedef struct pl_model_options {
     int size;                  /* modes (AMM) or elements (FEM) */
     pl_magnetic_field magnetic; /* FEM full only */
     pl_damping damping;        /* applied by the build; all zero: undamped */
+    /* Geometric (centrifugal) stiffening, 0 off (the paper's model) or 1 on: the axial
+     * foreshortening u(x) = -1/2 int_0^x w'^2 ds of the link is kept in the kinetic energy, so
+     * that M(q) = M0 + e_theta e_theta^T (w^T (G_rho - G_N) w) with the geometric matrix
+     * G_N = int N(x) psi' psi'^T dx, N(x) = rho_L [r (L - x) + (L^2 - x^2)/2] + m3 (r + L) the
+     * axial force per unit hub rate squared (docs/models.md, "Fast rotation"). */
+    int stiffening;
+    /* rad/s; 0: the linearization at rest. Otherwise the system is the model linearized about
+     * the steady spin theta' = spin_rate with the beam straight: K becomes K - spin_rate^2 G
+     * (G = G_rho, or G_rho - G_N with stiffening) on the elastic coordinates, theta is the angle
+     * relative to the spinning frame, and the system is linear (no hub term: pl_simulate
+     * integrates the linearized model). Damping D = beta K uses this K. */
+    double spin_rate;
 } pl_model_options;
 
 /* kind PL_MODEL_FEM (the reduced FEM), size 16 elements, magnetic PL_MAGNETIC_ELEMENT, no
- * damping. For the AMM set kind PL_MODEL_AMM and size (10 modes is the CLI's default). */
+ * damping, no stiffening, at rest (spin_rate 0). For the AMM set kind PL_MODEL_AMM and size (10
+ * modes is the CLI's default). */
 PL_API void pl_model_options_default(pl_model_options *o);
 
 /* Limits that a model build refuses beyond (with the memory it would need). */
@@ -235,6 +261,8 @@ PL_API const char *pl_system_input_unit(const pl_system *s, int j);
 PL_API const char *pl_system_output_name(const pl_system *s, int k);
 PL_API const char *pl_system_output_unit(const pl_system *s, int k);
 PL_API const pl_params *pl_system_params(const pl_system *s);
+/* The build options of s (its copy; kind, size, damping, stiffening, spin rate). */
+PL_API const pl_model_options *pl_system_options(const pl_system *s);
 
 /* Dense copies of the linearized matrices at rest, in the paper's coordinates q (n = ndof):
  * M, D, K are n x n (reduced FEM: K = K^M - K^CT K^E^-1 K^C), B is n x ninputs, C is

@@ -1,5 +1,5 @@
-/* Parameter files and --set overrides (README, "Parameter files"): INI sections [hub] [beam] [piezo]
- * [payload] [patches] [patch.N], read with inih.
+/* Parameter files and --set overrides (docs/config.md): INI sections [hub] [beam] [piezo]
+ * [payload] [patches] [patch.N] (the parameters) and [model] (build options), read with inih.
  *
  * Debian's libinih is built without INI_HANDLER_LINENO, so the handler is not told the line.
  * We therefore feed inih through ini_parse_stream with our own line reader: it counts lines
@@ -22,9 +22,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum section { SEC_HUB, SEC_BEAM, SEC_PIEZO, SEC_PAYLOAD, SEC_PATCHES, SEC_PATCH, SEC_COUNT };
-static const char *const section_names[] = {"hub", "beam", "piezo", "payload", "patches", "patch"};
-#define SECTIONS_ALLOWED "[hub], [beam], [piezo], [payload], [patches], [patch.1] to [patch.32]"
+enum section { SEC_HUB, SEC_BEAM, SEC_PIEZO, SEC_PAYLOAD, SEC_PATCHES, SEC_MODEL, SEC_PATCH, SEC_COUNT };
+static const char *const section_names[] = {"hub", "beam", "piezo", "payload", "patches", "model", "patch"};
+#define SECTIONS_ALLOWED "[hub], [beam], [piezo], [payload], [patches], [model], [patch.1] to [patch.32]"
 
 /* Lower bound of a scalar key: >= 0, > 0, or any finite number. */
 enum bound { GE0, GT0, ANY };
@@ -39,6 +39,7 @@ typedef struct key_def {
 
 static const key_def keys[] = {
     {SEC_HUB, "inertia", offsetof(pl_params, hub_inertia), GE0, "kg m^2"},
+    {SEC_HUB, "radius", offsetof(pl_params, hub_radius), GE0, "m"},
     {SEC_BEAM, "length", offsetof(pl_params, length), GT0, "m"},
     {SEC_BEAM, "thickness", offsetof(pl_params, a), GT0, "m"},
     {SEC_BEAM, "width", offsetof(pl_params, b), GT0, "m"},
@@ -54,14 +55,14 @@ static const key_def keys[] = {
     {SEC_PAYLOAD, "mass", offsetof(pl_params, tip_mass), GE0, "kg"},
 };
 #define N_KEYS ((int)(sizeof keys / sizeof keys[0]))
-#define K_LENGTH 1
-#define K_C1 6
-#define K_C2 7
+#define K_LENGTH 2
+#define K_C1 7
+#define K_C2 8
 
 static const char *const keys_allowed[SEC_COUNT] = {
-    "inertia", "length, thickness, width, density, c11",
+    "inertia, radius", "length, thickness, width, density, c11",
     "upper_thickness, lower_thickness, density, c11, mu33, beta22, h12", "mass", "count",
-    "start, end"};
+    "stiffening", "start, end"};
 
 /* Relative slack on patch end <= L, as pl_params_validate allows. */
 #define END_SLACK (1 + 1e-12)
@@ -231,6 +232,7 @@ typedef struct load_ctx {
     file_patch patch[PL_MAX_PATCHES + 1]; /* by the file's number N */
     int count_line, count;
     char count_text[VALUE_MAX];
+    int stiffening_line, stiffening; /* [model] stiffening: line (0 if absent), 1 on, 0 off */
 } load_ctx;
 
 static int is_blank(int c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
@@ -379,6 +381,22 @@ static int on_value(void *user, const char *section, const char *name, const cha
             fp->line[which] = c->line;
             copy_text(fp->text[which], value);
         }
+    } else if (sec == SEC_MODEL) {
+        if (strcmp(name, "stiffening")) {
+            bad = 1;
+            failw(c->err, &w, what, "unknown key (allowed: %s)", keys_allowed[sec]);
+        } else if (c->stiffening_line) {
+            bad = 1;
+            failw(c->err, &w, what, "duplicate key, first at line %d (allowed: each key once)",
+                  c->stiffening_line);
+        } else if (strcmp(value, "on") && strcmp(value, "off")) {
+            bad = 1;
+            failw(c->err, &w, what, "not on or off (allowed: on, off; the geometric stiffening of "
+                  "the rotating link)");
+        } else {
+            c->stiffening_line = c->line;
+            c->stiffening = !strcmp(value, "on");
+        }
     } else if (sec == SEC_PATCHES) {
         if (strcmp(name, "count")) {
             bad = 1;
@@ -473,32 +491,26 @@ static pl_status check_file(load_ctx *c)
                          k + 1, c->q.patch[k].x_start, c->q.patch[k].x_end, max_end(&c->q));
         }
     }
-    if (c->q.c1 + c->q.c2 <= 0.0 && (c->key_line[K_C1] || c->key_line[K_C2])) {
+    if (c->q.c1 + c->q.c2 <= 0.0 && c->q.n_patches > 0 && (c->key_line[K_C1] || c->key_line[K_C2])) {
         int k = c->key_line[K_C1] > c->key_line[K_C2] ? K_C1 : K_C2;
         where w = {c->path, c->key_line[k], NULL};
         snprintf(what, sizeof what, "piezo.%s = %s", keys[k].name, c->key_text[k]);
-        return failw(c->err, &w, what, "no piezo layer left (allowed: upper_thickness + "
-                     "lower_thickness > 0 m)");
+        return failw(c->err, &w, what, "no piezo layer left for the %d patches (allowed: "
+                     "upper_thickness + lower_thickness > 0 m, or [patches] count = 0 for a bare "
+                     "beam)", c->q.n_patches);
     }
     pl_error e = {0};
     if (pl_params_validate(&c->q, &e)) return pl_fail(c->err, e.status, "%s: %s", c->path, e.message);
     return PL_OK;
 }
 
-pl_status pl_config_load(const char *path, pl_params *p, pl_error *err)
+/* Reads the file into c (staged over c->q); with `whole`, also the checks of check_file. */
+static pl_status load_file(load_ctx *c, const char *path, int whole, pl_error *err)
 {
-    if (!path || !p) return pl_fail(err, PL_E_INVALID, "pl_config_load: no file or no parameters");
-    load_ctx *c = pl_calloc(1, sizeof *c);
-    if (!c) return pl_fail(err, PL_E_NOMEM, "%s: out of memory reading the parameter file", path);
     c->path = path;
     c->err = err;
-    c->q = *p;
     c->fp = fopen(path, "r");
-    if (!c->fp) {
-        int e = errno;
-        pl_free(c);
-        return pl_fail(err, PL_E_IO, "%s: cannot read: %s", path, strerror(e));
-    }
+    if (!c->fp) return pl_fail(err, PL_E_IO, "%s: cannot read: %s", path, strerror(errno));
     int rc = ini_parse_stream(read_line, c, on_value, c);
     pl_status st = PL_OK;
     if (c->read_errno)
@@ -510,10 +522,32 @@ pl_status pl_config_load(const char *path, pl_params *p, pl_error *err)
     else if (rc != 0)
         st = pl_fail(err, PL_E_INVALID, "%s:%d: syntax error (allowed: [section], key = value, or a "
                      "comment line starting with ; or #)", path, rc);
-    else
+    else if (whole)
         st = check_file(c);
     fclose(c->fp);
+    return st;
+}
+
+pl_status pl_config_load(const char *path, pl_params *p, pl_error *err)
+{
+    if (!path || !p) return pl_fail(err, PL_E_INVALID, "pl_config_load: no file or no parameters");
+    load_ctx *c = pl_calloc(1, sizeof *c);
+    if (!c) return pl_fail(err, PL_E_NOMEM, "%s: out of memory reading the parameter file", path);
+    c->q = *p;
+    pl_status st = load_file(c, path, 1, err);
     if (st == PL_OK) *p = c->q;
+    pl_free(c);
+    return st;
+}
+
+pl_status pl_config_load_model(const char *path, pl_model_options *o, pl_error *err)
+{
+    if (!path || !o) return pl_fail(err, PL_E_INVALID, "pl_config_load_model: no file or no options");
+    load_ctx *c = pl_calloc(1, sizeof *c);
+    if (!c) return pl_fail(err, PL_E_NOMEM, "%s: out of memory reading the parameter file", path);
+    pl_params_default(&c->q);
+    pl_status st = load_file(c, path, 0, err);
+    if (st == PL_OK && c->stiffening_line) o->stiffening = c->stiffening;
     pl_free(c);
     return st;
 }
@@ -556,6 +590,9 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
     int bad = parse_section(lhs, sec_len, &sec, &n);
     if (bad) return failw(err, &w, NULL, "unknown section '%.*s' (allowed: hub, beam, piezo, payload, "
                           "patches, patch.1 to patch.%d)", (int)(sec_len < 60 ? sec_len : 60), lhs, PL_MAX_PATCHES);
+    if (sec == SEC_MODEL)
+        return failw(err, &w, NULL, "a build option, not a parameter (allowed: the command's "
+                     "option, e.g. --stiffening, or [model] in a parameter file)");
     pl_params q = *p;
     if (sec == SEC_PATCHES) {
         int count;
@@ -604,9 +641,10 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
             return failw(err, &w, NULL, "patch %d = [%.15g, %.15g] m would lie beyond the tip "
                          "(allowed: beam.length >= %.15g m with the current patches)", pk + 1,
                          q.patch[pk].x_start, q.patch[pk].x_end, max_end(&q));
-        if ((k == K_C1 || k == K_C2) && q.c1 + q.c2 <= 0.0)
-            return failw(err, &w, NULL, "no piezo layer left (allowed: upper_thickness + "
-                         "lower_thickness > 0 m)");
+        if ((k == K_C1 || k == K_C2) && q.c1 + q.c2 <= 0.0 && q.n_patches > 0)
+            return failw(err, &w, NULL, "no piezo layer left for the %d patches (allowed: "
+                         "upper_thickness + lower_thickness > 0 m; for a bare beam set "
+                         "patches.count=0 first)", q.n_patches);
     }
     pl_error e = {0};
     if (pl_params_validate(&q, &e)) return failw(err, &w, NULL, "%s", e.message);

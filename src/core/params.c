@@ -38,6 +38,7 @@ void pl_params_derive(const pl_params *p, pl_derived *d)
 {
     double a = p->a, c1 = p->c1, c2 = p->c2, b = p->b;
     d->rho_L = (c1 + c2) * b * p->rho2 + a * b * p->rho1;
+    double r = p->hub_radius, L = p->length;
     d->c_L = b / 3.0 *
              (p->c11_beam * a * a * a / 4.0 +
               p->c11_piezo * (pow(a / 2 + c1, 3) + pow(a / 2 + c2, 3) - a * a * a / 4.0));
@@ -45,12 +46,16 @@ void pl_params_derive(const pl_params *p, pl_derived *d)
     d->h_L = p->h12 * kappa;
     d->beta_L = b * (c1 + c2) * p->beta22;
     d->mu_L = b * (c1 + c2) * p->mu33;
-    d->EI_eff = d->c_L - d->h_L * d->h_L / d->beta_L;
+    int bare = c1 + c2 == 0.0; /* no piezo layers: no electrical quantities at all */
+    d->EI_eff = bare ? d->c_L : d->c_L - d->h_L * d->h_L / d->beta_L;
     d->h12_critical = kappa != 0.0 ? sqrt(d->c_L * d->beta_L) / fabs(kappa) : INFINITY;
-    d->J_total = p->hub_inertia + d->rho_L * pow(p->length, 3) / 3.0 +
-                 p->tip_mass * p->length * p->length;
+    /* I_h + int rho_L (r + x)^2 dx + m3 (r + L)^2; the r terms are added last, so that r = 0
+     * gives the paper's value to the bit */
+    d->J_total = p->hub_inertia + d->rho_L * pow(L, 3) / 3.0 + p->tip_mass * L * L +
+                 r * (d->rho_L * (L * L + r * L) + p->tip_mass * (2.0 * L + r));
     double margin = d->c_L * d->beta_L - d->h_L * d->h_L; /* eqs. 47-49 */
-    if (fabs(margin) <= 1e-12 * d->c_L * d->beta_L) d->stability_case = 3;
+    if (bare) d->stability_case = 1;
+    else if (fabs(margin) <= 1e-12 * d->c_L * d->beta_L) d->stability_case = 3;
     else d->stability_case = margin > 0 ? 1 : 2;
 }
 
@@ -71,7 +76,7 @@ pl_status pl_params_validate(const pl_params *p, pl_error *err)
         {"piezo.lower_thickness", p->c2, 0}, {"piezo.density", p->rho2, 0},
         {"piezo.c11", p->c11_piezo, 0},    {"piezo.mu33", p->mu33, 0},
         {"piezo.beta22", p->beta22, 1},    {"hub.inertia", p->hub_inertia, 0},
-        {"payload.mass", p->tip_mass, 0},
+        {"payload.mass", p->tip_mass, 0},  {"hub.radius", p->hub_radius, 0},
     };
     for (size_t i = 0; i < sizeof pos / sizeof pos[0]; i++) {
         pl_status st = check_value(err, pos[i].name, pos[i].v, 0.0, pos[i].open,
@@ -80,12 +85,14 @@ pl_status pl_params_validate(const pl_params *p, pl_error *err)
     }
     if (!isfinite(p->h12))
         return pl_fail(err, PL_E_INVALID, "piezo.h12 = %.15g: not finite (allowed: a finite number)", p->h12);
-    if (p->c1 + p->c2 <= 0.0)
-        return pl_fail(err, PL_E_INVALID,
-                       "piezo.upper_thickness + piezo.lower_thickness = 0: no piezo layer (allowed: a sum > 0)");
     if (p->n_patches < 0 || p->n_patches > PL_MAX_PATCHES)
         return pl_fail(err, PL_E_INVALID, "patches = %d: too many (allowed: 0 to %d)", p->n_patches,
                        PL_MAX_PATCHES);
+    if (p->c1 + p->c2 <= 0.0 && p->n_patches > 0)
+        return pl_fail(err, PL_E_INVALID,
+                       "piezo.upper_thickness + piezo.lower_thickness = 0 with %d patches: no piezo "
+                       "layer for them (allowed: a sum > 0, or no patches for a bare beam)",
+                       p->n_patches);
     for (int k = 0; k < p->n_patches; k++) {
         const pl_patch *q = &p->patch[k];
         if (!isfinite(q->x_start) || !isfinite(q->x_end) || q->x_start < 0.0 ||

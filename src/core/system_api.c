@@ -11,6 +11,7 @@ int pl_system_ninputs(const pl_system *s) { return s->nu; }
 int pl_system_noutputs(const pl_system *s) { return s->ny; }
 int pl_system_input_tipforce(const pl_system *s) { return s->nu - 1; }
 const pl_params *pl_system_params(const pl_system *s) { return &s->params; }
+const pl_model_options *pl_system_options(const pl_system *s) { return &s->opt; }
 
 static int in_range(int i, int n) { return i >= 0 && i < n; }
 const char *pl_system_dof_name(const pl_system *s, int i, char buf[PL_NAME_LEN])

@@ -7,6 +7,9 @@
  *   M0 = M_A at rest (eqs. 70-71), K = K_A (eq. 73), G = rho_L I on q (the rho_L sum q_i^2 of
  *   d in eq. 70), B from the virtual work (eq. 74) plus a transverse tip force, and
  *   C = [theta; w(L); root strain].
+ * A hub radius r moves the root to r from the axis: every moment arm x becomes r + x. The
+ * geometric stiffening subtracts G_N = int N psi_i' psi_j' dx from G (dense), and a spin rate
+ * Omega turns K into K - Omega^2 G with no hub term left (docs/models.md, "Fast rotation").
  * Units: v_i, gamma_i dimensionless; psi_i in m^-1/2 (normalization (59)), so q_i in m^1.5.
  */
 #include "models.h"
@@ -201,10 +204,14 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
         return pl_fail(err, PL_E_INVALID, "modes = %d: out of range (allowed: 1 to %d)", n,
                        PL_MAX_MODES);
     pl_system *s = NULL;
-    pl_status st = pl_sys_alloc(&s, p, o, nz, n, 0, 3, 0, 0, err); /* G diagonal */
+    /* G = rho_L I (diagonal), minus the dense G_N with stiffening; none when linearized about a
+     * spin (its term is then in K) */
+    int stiff = o->stiffening, spun = o->spin_rate != 0.0;
+    pl_status st = pl_sys_alloc(&s, p, o, nz, n, stiff && !spun ? n : 0, 3, 0, 0, err);
     if (st) return st;
     const pl_derived *d = &s->d;
-    double L = p->length, m3 = p->tip_mass, rho = d->rho_L;
+    double L = p->length, m3 = p->tip_mass, rho = d->rho_L, r = p->hub_radius;
+    double om2 = o->spin_rate * o->spin_rate;
 
     amm_model *m = pl_calloc(1, sizeof *m);
     if (!m) {
@@ -219,7 +226,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     /* quadrature: n + 4 panels (each under half a wavelength of the highest mode) */
     int panels = n + 4, nq = panels * AMM_QPTS;
     int nu = s->nu;
-    double *xq = pl_dalloc((size_t)nq * (2 + 2 * (size_t)n) + (size_t)nz * (size_t)(nu + 3), err);
+    double *xq = pl_dalloc((size_t)nq * (3 + 2 * (size_t)n) + (size_t)nz * (size_t)(nu + 3), err);
     if (!m->v || !xq) {
         pl_free(xq);
         pl_system_free(s);
@@ -228,7 +235,8 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     m->gamma = m->v + n;
     m->dscale = m->v + 2 * n;
     m->A = m->v + 3 * n;
-    double *wq = xq + nq, *P0 = wq + nq, *P1 = P0 + (size_t)nq * n; /* psi, psi' at nodes */
+    double *wq = xq + nq, *Nq = wq + nq; /* nodes, weights, axial force N(x) at the nodes */
+    double *P0 = Nq + nq, *P1 = P0 + (size_t)nq * n; /* psi, psi' at the nodes */
     double *B = P1 + (size_t)nq * n, *C = B + (size_t)nz * nu; /* dense nz x nu, 3 x nz (rows) */
 
     st = pl_amm_roots(m3 / (rho * L), n, m->v, err);
@@ -244,6 +252,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
         for (int j = 0; j < AMM_QPTS; j++) {
             xq[k * AMM_QPTS + j] = a + 0.5 * h * (gx[j] + 1.0);
             wq[k * AMM_QPTS + j] = 0.5 * h * gw[j];
+            Nq[k * AMM_QPTS + j] = pl_axial_force(p, d, xq[k * AMM_QPTS + j]);
         }
     }
     for (int i = 0; i < n; i++) {
@@ -263,33 +272,50 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
         }
     }
 
-    /* M0 = M_A at rest (eqs. 70-71). */
-    double elec = d->mu_L * d->h_L * d->h_L / (d->beta_L * d->beta_L); /* mu_L h_L^2 / beta_L^2 of eq. 71 */
-    PL_BAND_AT(&s->M0, 0, 0) = p->hub_inertia + rho * L * L * L / 3.0 + m3 * L * L;
+    /* M0 = M_A at rest (eqs. 70-71); moment arms r + x. */
+    /* mu_L h_L^2 / beta_L^2 of eq. 71 (none for a bare beam) */
+    double elec = d->beta_L > 0.0 ? d->mu_L * d->h_L * d->h_L / (d->beta_L * d->beta_L) : 0.0;
+    PL_BAND_AT(&s->M0, 0, 0) = p->hub_inertia + rho * L * L * L / 3.0 + m3 * L * L +
+                               r * (rho * (L * L + r * L) + m3 * (2.0 * L + r));
     for (int i = 0; i < n; i++) {
         double pl0, pr2;
         psi(m, i, L, &pl0, NULL, NULL);
         psi(m, i, 0.0, NULL, NULL, &pr2);
-        double xm = 0.0;
+        double xm = 0.0, x0m = 0.0;
         const double *pi0 = &P0[(size_t)i * nq], *pi1 = &P1[(size_t)i * nq];
         for (int q = 0; q < nq; q++) xm += wq[q] * xq[q] * pi0[q];
-        double mA = rho * xm + m3 * L * pl0;
+        if (r != 0.0)
+            for (int q = 0; q < nq; q++) x0m += wq[q] * pi0[q];
+        /* rho_L int (r + x) psi_i + m3 (r + L) psi_i(L), the r terms last (r = 0: eq. 71) */
+        double mA = rho * xm + m3 * L * pl0 + r * (rho * x0m + m3 * pl0);
         PL_BAND_AT(&s->M0, 0, i + 1) = mA;
         PL_BAND_AT(&s->M0, i + 1, 0) = mA;
         for (int j = 0; j <= i; j++) {
             const double *pj1 = &P1[(size_t)j * nq];
-            double sij = 0.0;
+            double sij = 0.0, gn = 0.0;
             for (int q = 0; q < nq; q++) sij += wq[q] * pi1[q] * pj1[q];
+            if (stiff) /* G_N (same quadrature: the axial force N is a smooth quadratic) */
+                for (int q = 0; q < nq; q++) gn += wq[q] * Nq[q] * pi1[q] * pj1[q];
             double v = elec * sij + (i == j ? rho : 0.0);
             PL_BAND_AT(&s->M0, i + 1, j + 1) = v;
             PL_BAND_AT(&s->M0, j + 1, i + 1) = v;
+            /* G = rho_L I - G_N (the modes are rho_L-orthonormal with the tip mass, eq. 59) */
+            double g = (i == j ? rho : 0.0) - gn;
+            if (spun) { /* K - Omega^2 G; the diagonal is set below */
+                PL_BAND_AT(&s->K, i + 1, j + 1) = -om2 * g;
+                PL_BAND_AT(&s->K, j + 1, i + 1) = -om2 * g;
+            } else if (stiff) {
+                PL_BAND_AT(&s->G, i + 1, j + 1) = g;
+                PL_BAND_AT(&s->G, j + 1, i + 1) = g;
+            }
         }
         /* K_A (eq. 73): omega_i^2 rho_L = EI* (v_i/L)^4 by (60); negative in stability case 2. */
         double kv = m->v[i] / L;
-        PL_BAND_AT(&s->K, i + 1, i + 1) = d->EI_eff * kv * kv * kv * kv;
-        PL_BAND_AT(&s->G, i + 1, i + 1) = rho;
+        if (spun) PL_BAND_AT(&s->K, i + 1, i + 1) += d->EI_eff * kv * kv * kv * kv;
+        else PL_BAND_AT(&s->K, i + 1, i + 1) = d->EI_eff * kv * kv * kv * kv;
+        if (!stiff && !spun) PL_BAND_AT(&s->G, i + 1, i + 1) = rho;
         /* B (eq. 74): torque on theta; patch voltage -(b h_L/beta_L)(psi'(x_b) - psi'(x_a));
-         * tip force F does work F (L d theta + d w(L)). */
+         * tip force F does work F ((r + L) d theta + d w(L)). */
         for (int k = 0; k < p->n_patches; k++) {
             double da, db;
             psi(m, i, p->patch[k].x_start, NULL, &da, NULL);
@@ -302,7 +328,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
         C[(size_t)2 * nz + (size_t)(i + 1)] = -(0.5 * p->a + p->c1) * pr2;
     }
     B[0] = 1.0;
-    B[(size_t)(nu - 1) * nz] = L;
+    B[(size_t)(nu - 1) * nz] = r + L;
     C[0] = 1.0;
     for (int j = 0; !st && j < nu; j++) st = pl_sys_compress(&s->B[j], &B[(size_t)j * nz], nz, err);
     for (int k = 0; !st && k < 3; k++) st = pl_sys_compress(&s->C[k], &C[(size_t)k * nz], nz, err);

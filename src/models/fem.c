@@ -12,6 +12,15 @@
  * reduced model keeps the same z and marks the d's as condensed (zero mass), so that solving the
  * band with the d rows of K applies K^M - K^CT K^E^-1 K^C without forming it.
  *
+ * A hub radius r puts the root at r from the axis: y = w + (r + x) theta, so y_0 = r theta is
+ * carried by theta (element 1 maps its y_a to theta with the factor r) and t = -(r + x_k) on y_k.
+ * The geometric stiffening subtracts the element matrices int N s_a s_b dx (geometric.c) from G;
+ * a spin rate Omega puts -Omega^2 T^T G T into K instead. With the stiffening that is banded:
+ * the element forms on the absolute coordinates plus one hub entry. Without it, the centrifugal
+ * softening -Omega^2 int rho_L (y - (r + x) theta)^2 couples theta to every node: K gets a dense
+ * hub row and column, stored as a full band (refused above PL_FEM_DENSE_MAX_ELEMENTS elements;
+ * docs/models.md, "Fast rotation").
+ *
  * The option PL_MAGNETIC_ROOT replaces the element-local magnetic field of eq. (81) by
  * H_z(x) = -int_0^x D-dot (eq. 9, docs/errata.md). That field couples every d to all others, so the
  * electrical mass is dense: the band widens to 3N, memory grows as N^2 and the build is refused
@@ -25,6 +34,7 @@
 
 #define PL_FEM_MAX_BYTES 8e9           /* refuse builds that would need more, bytes */
 #define PL_FEM_ROOT_MAX_ELEMENTS 500   /* dense electrical mass of the root-integrated field */
+#define PL_FEM_DENSE_MAX_ELEMENTS 500  /* dense hub row of a spin without stiffening */
 
 /* z index of y_k, psi_k (k >= 1) and d_k (k >= 0). */
 static int iy(int k) { return 3 * k - 1; }
@@ -89,10 +99,20 @@ static int root_field(const pl_model_options *o)
     return o->kind == PL_MODEL_FEM_FULL && o->magnetic == PL_MAGNETIC_ROOT;
 }
 
+/* A spin rate without the stiffening: K has a dense hub row and column. */
+static int dense_hub(const pl_model_options *o) { return o->spin_rate != 0.0 && !o->stiffening; }
+
+/* Half bandwidth of M0 and K in z. */
+static int fem_band(const pl_model_options *o)
+{
+    int N = o->size;
+    return dense_hub(o) ? 3 * N + 1 : root_field(o) ? 3 * N : 5;
+}
+
 double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
 {
     double N = o->size, nz = 2.0 + 3.0 * N;
-    double k = root_field(o) ? 3.0 * N : 5.0;
+    double k = dense_hub(o) ? 3.0 * N + 1.0 : root_field(o) ? 3.0 * N : 5.0;
     double nu = 2.0 + n_patches, ny = 3.0 + (o->kind == PL_MODEL_FEM_FULL ? n_patches : 0);
     double bands = (2.0 * (k + 1.0) + 5.0) * nz * 8.0; /* M0, K; G of half bandwidth 4 */
     double factors = (k + 1.0) * 8.0 * nz;             /* Cholesky of the mass */
@@ -181,6 +201,27 @@ static void root_electrical_mass(pl_band *M, int N, double h, double mu)
 #undef CW
 }
 
+/* K -= Omega^2 T^T G T for G in the relative coordinates (its hub row is zero):
+ * (T^T G T)_ij = G_ij, (T^T G T)_0j = (G t)_j, (T^T G T)_00 = t^T G t; K's band is full. G is
+ * cleared afterwards: the spun system is linear. */
+static pl_status spin_dense_hub(pl_system *s, double om2, pl_error *err)
+{
+    int nz = s->nz, kg = s->G.k;
+    double *gt = pl_dalloc((size_t)nz, err);
+    if (!gt) return PL_E_NOMEM;
+    pl_band_gemv(&s->G, s->t, gt);
+    double tgt = 0.0;
+    for (int j = 0; j < nz; j++) {
+        tgt += s->t[j] * gt[j];
+        if (j != s->hub) pl_band_add(&s->K, j, s->hub, -om2 * gt[j]);
+        for (int i = j; i <= j + kg && i < nz; i++) pl_band_add(&s->K, i, j, -om2 * PL_BAND_AT(&s->G, i, j));
+    }
+    pl_band_add(&s->K, s->hub, s->hub, -om2 * tgt);
+    memset(s->G.a, 0, sizeof(double) * pl_band_size(&s->G));
+    pl_free(gt);
+    return PL_OK;
+}
+
 pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out,
                        pl_error *err)
 {
@@ -194,18 +235,27 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
                        "elements = %d with magnetic = root: the root-integrated field makes the "
                        "electrical mass dense (allowed: 1 to %d elements, or magnetic = element)",
                        N, PL_FEM_ROOT_MAX_ELEMENTS);
+    if (dense_hub(o) && N > PL_FEM_DENSE_MAX_ELEMENTS)
+        return pl_fail(err, PL_E_INVALID,
+                       "elements = %d with a spin rate and no stiffening: the centrifugal softening "
+                       "couples the hub to every node, a dense row (allowed: 1 to %d elements, or "
+                       "the stiffening on)",
+                       N, PL_FEM_DENSE_MAX_ELEMENTS);
     double bytes = pl_fem_estimate_bytes(o, p->n_patches);
     if (bytes > PL_FEM_MAX_BYTES)
         return pl_fail(err, PL_E_NOMEM, "elements = %d: the model would need %.3g GB (limit %.3g GB)",
                        N, bytes / 1e9, PL_FEM_MAX_BYTES / 1e9);
-    int nz = 2 + 3 * N, k = root ? 3 * N : 5;
+    int nz = 2 + 3 * N, k = fem_band(o);
     int ny = 3 + (full ? p->n_patches : 0);
     pl_system *s;
     /* G couples [v_a, phi_a, v_b, phi_b] of one element only: half bandwidth 4 */
     pl_status st = pl_sys_alloc(&s, p, o, nz, k, 4, ny, 1, !full, err);
     if (st) return st;
     const pl_derived *d = &s->d;
-    double L = p->length, h = L / N;
+    double L = p->length, h = L / N, r = p->hub_radius;
+    int stiff = o->stiffening, spun = o->spin_rate != 0.0, banded_spin = spun && stiff;
+    double om2 = o->spin_rate * o->spin_rate;
+    int bare = d->beta_L == 0.0; /* no piezo layers: no electric displacement */
 
     /* coordinates: names of the paper's relative coordinates, hub transform, condensed d's */
     s->dof_name = fem_dof_name;
@@ -216,39 +266,45 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
         s->t[j] = 0.0;
         if (!full) s->alg[j] = 1;
         if (n == 0) continue;
-        s->t[iy(n)] = -(n == N ? L : n * h);
+        s->t[iy(n)] = -(r + (n == N ? L : n * h));
         s->t[ipsi(n)] = -1.0;
     }
     s->t[0] = 0.0;
 
     /* element matrices (Appendix), identical for all elements apart from the theta couplings,
      * which the absolute coordinates carry implicitly */
-    double NM[25], NE[4], PM[25], PE[4], PC[10];
+    double NM[25], NE[4], PM[25], PE[4], PC[10], GN[16] = {0};
     pl_fem_element(1, h, NULL, NM, NE, PM, PE, PC);
     pl_band_add(&s->M0, 0, 0, p->hub_inertia);
     for (int i = 1; i <= N; i++) {
-        /* absolute [y_a, psi_a, y_b, psi_b]; element 1: y_a = 0 is clamped, psi_a = theta */
-        int zm[4] = {i == 1 ? -1 : iy(i - 1), i == 1 ? 0 : ipsi(i - 1), iy(i), ipsi(i)};
+        /* absolute [y_a, psi_a, y_b, psi_b] with factors zc; element 1: y_a = r theta (dropped
+         * for r = 0), psi_a = theta */
+        int zm[4] = {i == 1 ? (r != 0.0 ? 0 : -1) : iy(i - 1), i == 1 ? 0 : ipsi(i - 1), iy(i), ipsi(i)};
+        double zc[4] = {i == 1 ? r : 1.0, 1.0, 1.0, 1.0};
         /* relative [v_a, phi_a, v_b, phi_b] for G; element 1: v_a = phi_a = 0 */
         int rm[4] = {i == 1 ? -1 : iy(i - 1), i == 1 ? -1 : ipsi(i - 1), iy(i), ipsi(i)};
         int de[2] = {id(i - 1), id(i)};
+        if (stiff) pl_fem_geometric_element(p, d, (i - 1) * h, h, GN);
         for (int a = 0; a < 4; a++)
             for (int b = 0; b < 4; b++) {
                 double m = d->rho_L * NM[5 * (1 + a) + 1 + b];
+                double g = stiff ? m - GN[4 * a + b] : m; /* G_rho - G_N */
                 if (zm[a] >= 0 && zm[b] >= 0) {
-                    pl_band_add(&s->M0, zm[a], zm[b], m);
-                    pl_band_add(&s->K, zm[a], zm[b], d->c_L * PM[5 * (1 + a) + 1 + b]);
+                    double f = zc[a] * zc[b];
+                    pl_band_add(&s->M0, zm[a], zm[b], f * m);
+                    pl_band_add(&s->K, zm[a], zm[b], f * d->c_L * PM[5 * (1 + a) + 1 + b]);
+                    if (banded_spin) pl_band_add(&s->K, zm[a], zm[b], -om2 * f * g);
                 }
-                if (rm[a] >= 0 && rm[b] >= 0) pl_band_add(&s->G, rm[a], rm[b], m);
+                if (!banded_spin && rm[a] >= 0 && rm[b] >= 0) pl_band_add(&s->G, rm[a], rm[b], g);
             }
         for (int a = 0; a < 2; a++) {
             for (int b = 0; b < 2; b++) {
-                pl_band_add(&s->K, de[a], de[b], d->beta_L * PE[2 * a + b]);
+                pl_band_add(&s->K, de[a], de[b], bare ? (a == b) : d->beta_L * PE[2 * a + b]);
                 if (full && !root) pl_band_add(&s->M0, de[a], de[b], d->mu_L * NE[2 * a + b]);
             }
             for (int b = 0; b < 4; b++) { /* K^C and K^CT (eqs. 93-94) */
                 if (zm[b] < 0) continue;
-                double c = d->h_L * PC[5 * a + 1 + b];
+                double c = zc[b] * d->h_L * PC[5 * a + 1 + b];
                 pl_band_add(&s->K, de[a], zm[b], c);
                 pl_band_add(&s->K, zm[b], de[a], c);
             }
@@ -257,7 +313,22 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     if (root) root_electrical_mass(&s->M0, N, h, d->mu_L);
     /* tip mass m3 at x = L (docs/errata.md): kinetic 1/2 m3 y'(L)^2 + 1/2 m3 theta'^2 w(L)^2 */
     pl_band_add(&s->M0, iy(N), iy(N), p->tip_mass);
-    pl_band_add(&s->G, iy(N), iy(N), p->tip_mass);
+    if (banded_spin) {
+        /* -Omega^2 T^T G T in z: the element forms on the absolute field y = w + (r + x) theta
+         * hold it except for -r N(0) theta^2 (docs/models.md: int rho (r + x) y - int N y'
+         * + m3 (r + L) y(L) = N(0) y(0) by parts, and y(0) = r theta) */
+        pl_band_add(&s->K, iy(N), iy(N), -om2 * p->tip_mass);
+        pl_band_add(&s->K, 0, 0, om2 * r * pl_axial_force(p, d, 0.0));
+    } else {
+        pl_band_add(&s->G, iy(N), iy(N), p->tip_mass);
+        if (spun) {
+            st = spin_dense_hub(s, om2, err);
+            if (st) {
+                pl_system_free(s);
+                return st;
+            }
+        }
+    }
 
     /* inputs: torque on theta only (F_1^M, docs/errata.md), voltages b V int P_D over the patch on the
      * d's (eq. 88), tip force on y_N (L on theta and 1 on v_N in relative coordinates); each
@@ -289,14 +360,14 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     col[iy(N)] = 1.0;
     if (!st) st = pl_sys_compress(&s->B[nu - 1], col, nz, err);
 
-    /* outputs: theta, tip w(L) = y_N - L theta, root strain -(a/2 + c1) w''(0), charges */
+    /* outputs: theta, tip w(L) = y_N - (r + L) theta, root strain -(a/2 + c1) w''(0), charges */
     col[0] = 1.0;
     if (!st) st = pl_sys_compress(&s->C[0], col, nz, err);
     col[iy(N)] = 1.0;
-    col[0] = -L;
+    col[0] = -(r + L);
     if (!st) st = pl_sys_compress(&s->C[1], col, nz, err);
     double e = -(p->a / 2.0 + p->c1);
-    col[0] = e * (-4.0 / h); /* psi_0 = theta */
+    col[0] = e * (-4.0 / h - 6.0 * r / (h * h)); /* psi_0 = theta, y_0 = r theta */
     col[iy(1)] = e * (6.0 / (h * h));
     col[ipsi(1)] = e * (-2.0 / h);
     if (!st) st = pl_sys_compress(&s->C[2], col, nz, err);

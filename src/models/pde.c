@@ -11,7 +11,11 @@
  * (cos, sin, cosh, sinh), is 2 times
  *     eta z^3 [1 + cos z cosh z + mu z (cos z sinh z - sin z cosh z)]
  *       + (sin z cosh z - cos z sinh z) + 2 mu z sin z sinh z,
- * which for mu = 0 is the equation of the issue. For large z cosh and sinh are replaced by
+ * which for mu = 0 is the classical hub-beam equation. A hub radius r (root at r from the axis)
+ * turns y(0) = 0 into y(0) = r theta and the hub equation into I_h theta'' = EI* (y''(0) -
+ * r y'''(0)) (the shear force at the root acts with the arm r): with rr = r/L the root rows read
+ *     Y(0) - rr z Y'(0) = 0,           Y''(0) - rr z Y'''(0) + gamma Y'(0) = 0,
+ * and the determinant is evaluated numerically. For large z cosh and sinh are replaced by
  * e^{-zt} and e^{z(t-1)} (bounded on [0, 1]); that basis change multiplies the determinant by
  * 2 e^{-z} > 0, so the sign is the same in both and roots bracket across the switch. */
 #include "internal.h"
@@ -68,15 +72,21 @@ static double det4(double a[4][4])
 }
 
 /* Scaled characteristic determinant (bounded for all z; rows normalized by positive factors). */
-static double char_det(double z, double eta, double mu)
+static double char_det(double z, double eta, double mu, double rr)
 {
     double f0[4][4], f1[4][4], a[4][4];
     basis(z, 0.0, f0);
     basis(z, 1.0, f1);
-    double gamma = isinf(eta) ? 0.0 : eta * z * z * z;
+    double gamma = isinf(eta) ? 0.0 : eta * z * z * z, rz = rr * z;
     for (int k = 0; k < 4; k++) {
-        a[0][k] = f0[0][k];
-        a[1][k] = isinf(eta) ? f0[1][k] : (f0[2][k] + gamma * f0[1][k]) / (1.0 + gamma);
+        if (rr == 0.0) {
+            a[0][k] = f0[0][k];
+            a[1][k] = isinf(eta) ? f0[1][k] : (f0[2][k] + gamma * f0[1][k]) / (1.0 + gamma);
+        } else {
+            a[0][k] = (f0[0][k] - rz * f0[1][k]) / (1.0 + rz);
+            a[1][k] = isinf(eta) ? f0[1][k]
+                                 : (f0[2][k] - rz * f0[3][k] + gamma * f0[1][k]) / (1.0 + rz + gamma);
+        }
         a[2][k] = f1[2][k];
         a[3][k] = (f1[3][k] + mu * z * f1[0][k]) / (1.0 + mu * z);
     }
@@ -85,14 +95,15 @@ static double char_det(double z, double eta, double mu)
 
 /* Refines a sign change of char_det on [a, b] to full precision (Illinois regula falsi with a
  * bisection safeguard). */
-static int refine(double eta, double mu, double a, double fa, double b, double fb, double *root)
+static int refine(double eta, double mu, double rr, double a, double fa, double b, double fb,
+                  double *root)
 {
     int side = 0;
     for (int it = 0; it < 200; it++) {
         double c = (a * fb - b * fa) / (fb - fa);
         if (!(c > a && c < b)) c = 0.5 * (a + b);
         if (b - a <= 4.0 * DBL_EPSILON * b) break;
-        double fc = char_det(c, eta, mu);
+        double fc = char_det(c, eta, mu, rr);
         if (fc == 0.0) {
             *root = c;
             return 0;
@@ -110,7 +121,7 @@ static int refine(double eta, double mu, double a, double fa, double b, double f
         }
         /* bisect when the interval shrinks too slowly */
         if (it % 8 == 7) {
-            double m = 0.5 * (a + b), fm = char_det(m, eta, mu);
+            double m = 0.5 * (a + b), fm = char_det(m, eta, mu, rr);
             if (fm == 0.0) {
                 *root = m;
                 return 0;
@@ -125,7 +136,8 @@ static int refine(double eta, double mu, double a, double fa, double b, double f
     return 0;
 }
 
-pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_error *err)
+/* The first `count` roots for the hub radius ratio rr = r/L (>= 0). */
+static pl_status roots(double eta, double mass_ratio, double rr, int count, double *bl, pl_error *err)
 {
     if (!(eta >= 0.0) || isnan(eta))
         return pl_fail(err, PL_E_INVALID, "pde roots: eta = %.17g: out of range (allowed: >= 0, or inf for a clamped root)", eta);
@@ -134,7 +146,7 @@ pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_
     if (count < 0 || count > 100000)
         return pl_fail(err, PL_E_INVALID, "pde roots: count = %d: out of range (allowed: 0 to 100000)", count);
     int found = 0;
-    double z0 = PDE_ZSTART, f0 = char_det(z0, eta, mass_ratio);
+    double z0 = PDE_ZSTART, f0 = char_det(z0, eta, mass_ratio, rr);
     /* roots lie near (n - 1/2) pi .. n pi: a generous bound on the search */
     double zmax = (count + 2.0) * PL_PI + 10.0;
     for (long i = 1; found < count; i++) {
@@ -143,20 +155,20 @@ pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_
             return pl_fail(err, PL_E_NUMERIC,
                            "pde roots: found %d of %d roots below bL = %.6g (eta = %.6g, tip mass ratio = %.6g)",
                            found, count, zmax, eta, mass_ratio);
-        double f1 = char_det(z1, eta, mass_ratio);
+        double f1 = char_det(z1, eta, mass_ratio, rr);
         if (f1 == 0.0) {
             bl[found++] = z1;
             /* step past the exact zero so it is not counted twice */
             i++;
             z0 = PDE_ZSTART + (double)i * PDE_GRID;
-            f0 = char_det(z0, eta, mass_ratio);
+            f0 = char_det(z0, eta, mass_ratio, rr);
             if (f0 == 0.0)
                 return pl_fail(err, PL_E_NUMERIC, "pde roots: determinant vanishes at two grid points near bL = %.6g", z1);
             continue;
         }
         if ((f0 > 0) != (f1 > 0)) {
             double r;
-            if (refine(eta, mass_ratio, z0, f0, z1, f1, &r))
+            if (refine(eta, mass_ratio, rr, z0, f0, z1, f1, &r))
                 return pl_fail(err, PL_E_NUMERIC, "pde roots: root %d in [%.17g, %.17g] did not converge",
                                found + 1, z0, z1);
             bl[found++] = r;
@@ -165,6 +177,11 @@ pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_
         f0 = f1;
     }
     return PL_OK;
+}
+
+pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *bl, pl_error *err)
+{
+    return roots(eta, mass_ratio, 0.0, count, bl, err);
 }
 
 pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s, pl_error *err)
@@ -184,7 +201,7 @@ pl_status pl_pde_frequencies(const pl_params *p, int count, double *omega_rad_s,
     double mu = p->tip_mass / (d.rho_L * L);
     omega_rad_s[0] = 0.0; /* rigid rotation of the free hub */
     if (count == 1) return PL_OK;
-    st = pl_pde_roots(eta, mu, count - 1, omega_rad_s + 1, err);
+    st = roots(eta, mu, p->hub_radius / L, count - 1, omega_rad_s + 1, err);
     if (st) return st;
     /* omega = (bL)^2 sqrt(EI* / rho_L) / L^2. For EI* < 0 (case 2) omega^2 < 0: with
      * EI* -> -EI*, omega^2 -> -sigma^2 the problem is the same, so the divergence rates sigma

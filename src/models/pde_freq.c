@@ -12,9 +12,10 @@
  * Y = w + x theta is the absolute deflection at y = Y e^{j omega t}. u and u' are continuous at
  * the patch edges (Y, Y', moment, shear, G, G'), so a voltage enters only through f: this is
  * the concentrated moment (b h_L/beta_L) V at each patch edge, the jump of EI* Y'' there.
- * Boundary conditions (eqs. 23-26 linearized, tip moment sign of docs/errata.md):
- *   x = 0:  Y = 0,  m + omega^2 I_h Y' = -tau  (hub: I_h theta'' = tau + m(0), theta = Y'(0)),
- *           [G' = 0];
+ * Boundary conditions (eqs. 23-26 linearized, tip moment sign of docs/errata.md), for the root at
+ * the hub radius r from the axis (r = 0 in the paper; Y = w + (r + x) theta):
+ *   x = 0:  Y = r Y',  m - r m' + omega^2 I_h Y' = -tau  (hub: I_h theta'' = tau + m(0) - r m'(0),
+ *           the root shear with the arm r; theta = Y'(0)), [G' = 0];
  *   x = L:  m = 0,  m' + m3 omega^2 Y = -F_tip,  [G = 0].
  *
  * Numerical method: B is the same in every segment. After the diagonal scaling
@@ -64,7 +65,7 @@ typedef struct pde_ws {
     int npc;                    /* pieces at the current frequency (at most nseg + 2) */
     pde_piece pc[PDE_MAXSEG + 2];
     double tau, force;          /* torque (N m) and tip force (N) per unit input */
-    double L, I_h, m3, rho, EI, c, hL, beta, mu, Delta, kv, b, ystrain;
+    double L, I_h, m3, rho, EI, c, hL, beta, mu, Delta, kv, b, ystrain, r;
     /* per frequency */
     double omega;               /* rad/s */
     double complex k2, s2, s3;
@@ -389,12 +390,14 @@ static double assemble(pde_ws *w)
             w->rhs[row] = (cb[r] - ca[r]) / big;
         }
     }
-    /* x = 0: Y = 0; m + omega^2 I_h Y' = -tau (divided by s2); [G' = 0] */
-    double complex al[3] = {1.0, 0.0, 0.0}, de[3] = {0.0, 0.0, 0.0};
+    /* x = 0: Y - r Y' = 0; m - r m' + omega^2 I_h Y' = -tau (divided by s2); [G' = 0] */
+    double mr = w->r > 0.0 ? -w->r : 0.0; /* +0 for r = 0 */
+    double complex al[3] = {1.0, 0.0, 0.0}, de[3] = {mr, 0.0, 0.0};
     boundary_row(w, 0, 0, al, de, 0.0);
     al[0] = 0.0;
     al[1] = 1.0;
     de[0] = w->omega * w->omega * w->I_h / w->s2;
+    de[1] = mr;
     boundary_row(w, 1, 0, al, de, -w->tau / w->s2);
     if (p == 3) {
         double complex a3[3] = {0.0, 0.0, 0.0}, d3[3] = {0.0, 0.0, 1.0};
@@ -446,7 +449,7 @@ static double complex output_value(const pde_ws *w, int output)
     if (output == PL_OUT_THETA) return theta;
     if (output == PL_OUT_TIP) {
         end_fields(w, w->rhs, 1, uL, dL);
-        return uL[0] - w->L * theta; /* w(L) = y(L) - L theta */
+        return uL[0] - (w->r + w->L) * theta; /* w(L) = y(L) - (r + L) theta */
     }
     /* root strain -(a/2 + c1) w''(0+), w'' = Y'' = (B^ u^ + f^)_1 */
     double complex fh[3];
@@ -487,7 +490,9 @@ pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu
 
     pde_ws w;
     memset(&w, 0, sizeof w);
-    w.p = with_mu ? 3 : 2;
+    int bare = d.beta_L == 0.0; /* no piezo layers: mu_L = 0, the 2-field model is exact */
+    w.p = with_mu && !bare ? 3 : 2;
+    w.r = p->hub_radius;
     w.L = p->length;
     w.I_h = p->hub_inertia;
     w.m3 = p->tip_mass;
@@ -499,7 +504,7 @@ pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu
     w.mu = d.mu_L;
     w.b = p->b;
     w.Delta = d.c_L * d.beta_L - d.h_L * d.h_L;
-    w.kv = p->b * d.h_L / d.beta_L;
+    w.kv = bare ? 0.0 : p->b * d.h_L / d.beta_L;
     w.ystrain = 0.5 * p->a + p->c1;
     w.tau = input == 0 ? 1.0 : 0.0;
     w.force = input == np + 1 ? 1.0 : 0.0;

@@ -36,6 +36,10 @@ static pl_status fem_check(const pl_params *p, const pl_model_options *o, pl_err
     if (o->magnetic != PL_MAGNETIC_ELEMENT && o->magnetic != PL_MAGNETIC_ROOT)
         return pl_fail(err, PL_E_INVALID, "magnetic = %d: unknown (allowed: element, root)",
                        (int)o->magnetic);
+    if (o->kind == PL_MODEL_FEM_FULL && p->c1 + p->c2 == 0.0)
+        return pl_fail(err, PL_E_INVALID,
+                       "model = fem-full: a bare beam (piezo.upper_thickness + "
+                       "piezo.lower_thickness = 0) has no electrical coordinates (allowed: amm, fem)");
     return PL_OK;
 }
 
@@ -58,6 +62,8 @@ void pl_model_options_default(pl_model_options *o)
     o->damping.beta = 0.0;
     o->damping.zeta = 0.0;
     o->damping.n_modes = 0;
+    o->stiffening = 0;
+    o->spin_rate = 0.0;
 }
 
 /* The damping request against the elastic modes of a system of nq coordinates. */
@@ -87,6 +93,12 @@ static pl_status check_options(const pl_params *p, const pl_model_options *o,
     if (o->kind == PL_MODEL_PDE)
         return pl_fail(err, PL_E_INVALID,
                        "model = pde: the exact PDE has no finite system (allowed here: amm, fem, fem-full)");
+    if (o->stiffening != 0 && o->stiffening != 1)
+        return pl_fail(err, PL_E_INVALID, "stiffening = %d: unknown (allowed: 0 off, 1 on)",
+                       o->stiffening);
+    if (!isfinite(o->spin_rate))
+        return pl_fail(err, PL_E_INVALID, "spin rate = %g rad/s: not finite (allowed: a finite number)",
+                       o->spin_rate);
     for (size_t i = 0; i < sizeof models / sizeof models[0]; i++) {
         if (models[i].kind != o->kind) continue;
         st = models[i].check(p, o, err);

@@ -1,4 +1,4 @@
-/* Export of the linearized model at rest: the second-order matrices in the paper's coordinates q
+/* Export of the linearized model at rest (or about a steady spin, pl_model_options.spin_rate): the second-order matrices in the paper's coordinates q
  * and the first-order state space (pl_system_state_space), to MAT5 (matio), JSON (cJSON) or CSV.
  *
  * In q the FEM matrices are the z bands (T leaves the elastic block unchanged) plus a dense hub
@@ -204,11 +204,14 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     }
     for (int i = 0, a = 0, q = 0; i < nz; i++) idx[i] = is_alg(s, i) ? a++ : q++;
 
-    char info[512];
+    char info[640], about[160] = "at rest";
+    if (s->opt.spin_rate != 0.0) /* K - Omega^2 G (pl_model_options.spin_rate) */
+        snprintf(about, sizeof about, "about the steady spin theta' = %.17g rad/s (geometric stiffening "
+                 "%s; theta relative to the spinning frame)", s->opt.spin_rate, s->opt.stiffening ? "on" : "off");
     snprintf(info, sizeof info,
-             "piezolink %s: %s model (size %d) linearized at rest. Second order: Mq q'' + Dq q' + Kq q = Bq u, "
+             "piezolink %s: %s model (size %d) linearized %s. Second order: Mq q'' + Dq q' + Kq q = Bq u, "
              "y = Cq q. First order: x = [q; q'], x' = A x + B u, y = C x + D u.%s",
-             pl_version(), amm ? "amm" : reduced ? "fem (reduced)" : "fem-full", s->opt.size,
+             pl_version(), amm ? "amm" : reduced ? "fem (reduced)" : "fem-full", s->opt.size, about,
              reduced ? " Reduced FEM: Kq = KM - KC' * (KE \\ KC), Bq = BM - KC' * (KE \\ BE); "
                        "[KM KC'; KC KE] [q; e] = [BM; BE] u with e the condensed electrical coordinates." : "");
     if ((st = add_text(d, "info", info, err))) goto out;
@@ -216,6 +219,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     double meta[2] = {(double)s->opt.size, s->beta_K};
     if ((st = add_dense(d, "size", 1, 1, &meta[0], err))) goto out;
     if ((st = add_dense(d, "beta_K", 1, 1, &meta[1], err))) goto out;
+    if (s->opt.spin_rate != 0.0 && (st = add_dense(d, "spin_rate", 1, 1, &s->opt.spin_rate, err))) goto out;
     if ((st = add_strings(d, "dof_names", s, n, NULL, "", 0, err))) goto out;
     if ((st = add_strings(d, "dof_units", s, n, pl_system_dof_unit, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_names", s, nu, pl_system_input_name, "", 0, err))) goto out;
