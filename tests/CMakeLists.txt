@@ -36,6 +36,7 @@ set(PL_TEST_LABELS
   test_sim:unit,cli,slow
   test_sparse:unit
   test_state_space:unit
+  test_stiffening:unit,cli
   test_system:unit
   interop:interop,cli,slow
   examples:examples)

@@ -58,7 +58,7 @@ static inline char *fuzz_cstring(const uint8_t *data, size_t size)
  * n_patches are ignored). Exact comparison: %.17g round trips and "unchanged" are exact. */
 static inline int fuzz_params_equal(const pl_params *a, const pl_params *b)
 {
-    if (a->hub_inertia != b->hub_inertia || a->a != b->a || a->c1 != b->c1 || a->c2 != b->c2 ||
+    if (a->hub_inertia != b->hub_inertia || a->hub_radius != b->hub_radius || a->a != b->a || a->c1 != b->c1 || a->c2 != b->c2 ||
         a->b != b->b || a->rho1 != b->rho1 || a->rho2 != b->rho2 || a->tip_mass != b->tip_mass ||
         a->length != b->length || a->c11_beam != b->c11_beam || a->c11_piezo != b->c11_piezo ||
         a->mu33 != b->mu33 || a->beta22 != b->beta22 || a->h12 != b->h12 ||

@@ -1,7 +1,9 @@
-/* libFuzzer harness: the parameter file reader (pl_config_load, inih underneath).
- * The input is the file's bytes, served from a memfd through /proc/self/fd/N (pl_config_load
- * takes a path). Contract checked: failure leaves *p unchanged with a one-line message naming
- * the file; success gives parameters that validate and survive pl_config_write -> load. */
+/* libFuzzer harness: the parameter file reader (pl_config_load and pl_config_load_model, inih
+ * underneath). The input is the file's bytes, served from a memfd through /proc/self/fd/N
+ * (pl_config_load takes a path). Contract checked: failure leaves *p (*o) unchanged with a
+ * one-line message naming the file; success gives parameters that validate and survive
+ * pl_config_write -> load, and a stiffening of 0 or 1; a file pl_config_load accepts,
+ * pl_config_load_model accepts too (it checks less). */
 #define _GNU_SOURCE
 #include "fuzz_common.h"
 
@@ -52,6 +54,21 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     pl_error e = {0};
     pl_status st = pl_config_load(config_path, &p, &e);
     fuzz_check_error(H, st, &e);
+    pl_model_options o, o_before;
+    pl_model_options_default(&o);
+    o.stiffening = 1; /* the file's "off" must show */
+    o_before = o;
+    pl_error em = {0};
+    pl_status sm = pl_config_load_model(config_path, &o, &em);
+    fuzz_check_error(H, sm, &em);
+    if (sm != PL_OK) {
+        if (o.stiffening != o_before.stiffening) fuzz_fail(H, "failed model load changed *o", em.message);
+        if (strncmp(em.message, config_path, strlen(config_path)) != 0)
+            fuzz_fail(H, "model load message does not start with the file name", em.message);
+        if (st == PL_OK) fuzz_fail(H, "pl_config_load accepted what pl_config_load_model refused", em.message);
+    } else if (o.stiffening != 0 && o.stiffening != 1) {
+        fuzz_fail(H, "stiffening not 0 or 1", NULL);
+    }
     if (st != PL_OK) {
         if (!fuzz_params_equal(&p, &before)) fuzz_fail(H, "failed load changed *p", e.message);
         if (strncmp(e.message, config_path, strlen(config_path)) != 0)
