@@ -31,8 +31,9 @@ struct pl_system {
     int n_alg;
     int nq;                  /* public (dynamic) coordinates */
     int *qz;                 /* nq: z index of q[i] */
-    pl_band M0, K, G;        /* symmetric: M0, K in z (half bandwidth k); G (w^T G w of eq. 70/N_11)
-                              * in r, with its own, narrower half bandwidth G.k */
+    pl_band M0, K, G;        /* symmetric: M0, K in z (half bandwidth k); G (w^T G w of eq. 70/N_11,
+                              * minus the geometric G_N with the stiffening; empty for a system
+                              * linearized about a spin) in r, with its own half bandwidth G.k */
     double beta_K;           /* stiffness-proportional damping D = beta_K K (K condensed), s */
     int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
     double *U, *c;
