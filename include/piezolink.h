@@ -200,7 +200,9 @@ typedef struct pl_model_options {
      * the steady spin theta' = spin_rate with the beam straight: K becomes K - spin_rate^2 G
      * (G = G_rho, or G_rho - G_N with stiffening) on the elastic coordinates, theta is the angle
      * relative to the spinning frame, and the system is linear (no hub term: pl_simulate
-     * integrates the linearized model). Damping D = beta K uses this K. */
+     * integrates the linearized model). Damping D = beta K uses this K. The linear tools below
+     * (pl_system_dense, pl_system_state_space, pl_modes, pl_freqresp, pl_export) then work about
+     * the spin where they say "at rest". */
     double spin_rate;
 } pl_model_options;
 
