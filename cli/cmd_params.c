@@ -71,6 +71,8 @@ int cmd_params(int argc, char **argv)
             cJSON *pt = cJSON_CreateObject();
             cli_json_add_number(pt, "start", p.patch[k].x_start);
             cli_json_add_number(pt, "end", p.patch[k].x_end);
+            if (p.patch[k].role != PL_PATCH_ACTUATOR) /* the default stays implicit */
+                cJSON_AddStringToObject(pt, "role", pl_patch_role_name(p.patch[k].role));
             cJSON_AddItemToArray(patches, pt);
         }
         cJSON *dv = cJSON_AddObjectToObject(doc, "derived");
@@ -81,8 +83,12 @@ int cmd_params(int argc, char **argv)
     printf("# parameters (SI units)\n");
     for (int i = 0; i < nr; i++)
         printf("%-8s %-16s %-16.10g %s\n", rows[i].section, rows[i].key, rows[i].v, rows[i].unit);
-    for (int k = 0; k < p.n_patches; k++)
-        printf("patch.%-2d start %-.10g end %-.10g m\n", k + 1, p.patch[k].x_start, p.patch[k].x_end);
+    for (int k = 0; k < p.n_patches; k++) {
+        printf("patch.%-2d start %-.10g end %-.10g m", k + 1, p.patch[k].x_start, p.patch[k].x_end);
+        if (p.patch[k].role != PL_PATCH_ACTUATOR)
+            printf(" role %s (C_p %.6g F)", pl_patch_role_name(p.patch[k].role), pl_patch_capacitance(&p, k));
+        putchar('\n');
+    }
     printf("# derived per unit length\n");
     for (int i = 0; i < nd; i++) printf("%-25s %-16.10g %s\n", der[i].name, der[i].v, der[i].unit);
     printf("%-25s %s\n", "stability_case", case_text[d.stability_case]);

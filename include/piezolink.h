@@ -86,9 +86,20 @@ PL_API void pl_set_allocator(pl_alloc_fn alloc_fn, pl_free_fn free_fn, void *use
 
 #define PL_MAX_PATCHES 32
 
-/* An actuator patch: a uniform voltage acts on the piezo layers over [x_start, x_end] (m). */
+/* What a patch's electrodes are connected to (docs/models.md, "Sensors"). The electrodes of
+ * a patch cover the outer surfaces of both piezo layers over [x_start, x_end], the layers in
+ * series through the beam (one electrical displacement D through both, eq. 12). */
+typedef enum pl_patch_role {
+    PL_PATCH_ACTUATOR = 0, /* driven by a voltage source: input V_k (0 V: shorted) */
+    PL_PATCH_SENSOR = 1,   /* open circuit: no input; its charge is zero, its voltage an output,
+                              and it stiffens the beam */
+    PL_PATCH_BOTH = 2      /* driven like an actuator; its charge and strain voltage are outputs */
+} pl_patch_role;
+
+/* A patch: a uniform voltage on the piezo layers over [x_start, x_end] (m). */
 typedef struct pl_patch {
     double x_start, x_end; /* m, 0 <= x_start < x_end <= length */
+    pl_patch_role role;    /* PL_PATCH_ACTUATOR (0) unless set */
 } pl_patch;
 
 typedef struct pl_params {
@@ -125,9 +136,16 @@ typedef struct pl_derived {
 
 /* Table 1 exactly, with the default actuator patches (4 equal patches from the root). */
 PL_API void pl_params_default(pl_params *p);
-/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping). */
+/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping, a
+ * known role). */
 PL_API pl_status pl_params_validate(const pl_params *p, pl_error *err);
 PL_API void pl_params_derive(const pl_params *p, pl_derived *d);
+/* Capacitance of patch k (0-based) between its electrodes, F: the two layers in series,
+ * C_p = b (x_end - x_start) / ((c1 + c2) beta22) = b^2 l / beta_L (docs/models.md); 0 when k is
+ * not a patch. */
+PL_API double pl_patch_capacitance(const pl_params *p, int k);
+/* "actuator", "sensor", "both" ("" for an unknown value); a static string. */
+PL_API const char *pl_patch_role_name(pl_patch_role r);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
@@ -140,11 +158,13 @@ PL_API void pl_params_derive(const pl_params *p, pl_derived *d);
  * is PL_E_IO "FILE: cannot read: reason". *p is left unchanged on failure. */
 PL_API pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
 /* Applies one "section.key=value" override (as --set gives it): the keys of the file, with
- * patch.N.start/end for the existing patch N (1-based) and patches.count=K keeping the first K.
+ * patch.N.start/end/role for the existing patch N (1-based; role = actuator|sensor|both) and
+ * patches.count=K keeping the first K.
  * Errors read "--set ASSIGNMENT: why (allowed: ...)"; *p is left unchanged on failure. */
 PL_API pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
 /* Writes *p (validated first) as an INI file that pl_config_load reads back to the same values
- * (%.17g), atomically ("-" writes to standard output). */
+ * (%.17g; a patch's role only when it is not actuator), atomically ("-" writes to standard
+ * output). */
 PL_API pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */

@@ -27,6 +27,7 @@ static void assert_params_equal(const pl_params *a, const pl_params *b)
     for (int k = 0; k < a->n_patches; k++) {
         assert_true(a->patch[k].x_start == b->patch[k].x_start);
         assert_true(a->patch[k].x_end == b->patch[k].x_end);
+        assert_int_equal(a->patch[k].role, b->patch[k].role);
     }
 }
 
@@ -53,6 +54,7 @@ static void params_other(pl_params *p)
     p->patch[0].x_end = 0.7;
     p->patch[1].x_start = 1.2;
     p->patch[1].x_end = 1.9;
+    p->patch[1].role = PL_PATCH_SENSOR;
 }
 
 static void table1_file_is_default(void **state)
@@ -87,10 +89,20 @@ static void write_load_round_trip(void **state)
     p.n_patches = 3;
     p.patch[2].x_start = 1.9;
     p.patch[2].x_end = 2.0;
+    p.patch[2].role = PL_PATCH_BOTH;
     assert_int_equal(pl_config_write(path, &p, &e), PL_OK);
     pl_params_default(&q);
     assert_int_equal(pl_config_load(path, &q, &e), PL_OK);
     assert_params_equal(&q, &p);
+    /* the role is written only where it is not the default */
+    char *text = pl_test_read_file(path, NULL);
+    assert_non_null(text);
+    const char *at = strstr(text, "[patch.2]\nstart = 1.2 ; m\nend = 1.8999999999999999 ; m\nrole = sensor\n");
+    if (!at) print_error("%s", text);
+    assert_non_null(at);
+    assert_non_null(strstr(text, "role = both\n"));
+    assert_null(strstr(text, "role = actuator"));
+    free(text);
 
     /* zero patches must round trip too (over the default four) */
     p.n_patches = 0;
@@ -130,7 +142,8 @@ static void file_syntax_accepted(void **state)
     assert_int_equal(pl_test_write_file(path, "\xEF\xBB\xBF# robot\r\n[beam]\r\nlength = 2 ; m\r\n"
                                               "; full-line comment\n   # indented comment\n"
                                               "width: 0.02\n[patch.7]\nstart=1.5\nend=2\n"
-                                              "[patch.3]\nstart = 0\nend = 0.5 ; root patch\n"
+                                              "[patch.3]\nstart = 0\nrole = sensor ; open circuit\n"
+                                              "end = 0.5 ; root patch\n"
                                               "[piezo]\nh12 = -1e9\n"),
                      0);
     pl_params p, expect;
@@ -142,8 +155,10 @@ static void file_syntax_accepted(void **state)
     expect.n_patches = 2; /* in increasing N: patch.3 then patch.7 */
     expect.patch[0].x_start = 0;
     expect.patch[0].x_end = 0.5;
+    expect.patch[0].role = PL_PATCH_SENSOR;
     expect.patch[1].x_start = 1.5;
     expect.patch[1].x_end = 2;
+    expect.patch[1].role = PL_PATCH_ACTUATOR; /* a file's patch without a role */
     pl_error e = {0};
     assert_int_equal(pl_config_load(path, &p, &e), PL_OK);
     assert_params_equal(&p, &expect);
@@ -187,6 +202,12 @@ static const bad_file bad_files[] = {
     {"patch overlap", "[patch.1]\nstart = 0\nend = 0.5\n\n[patch.3]\nstart = 0.4\nend = 0.9\n", 6,
      {"patch.3.start = 0.4", "overlaps [patch.1]", "(allowed: patches that do not overlap)"}},
     {"patch without end", "[beam]\nlength = 1\n[patch.2]\nstart = 0.1\n", 3, {"[patch.2]", "no end", NULL}},
+    {"patch role", "[patch.1]\nstart = 0\nend = 0.5\nrole = sensr\n", 4,
+     {"patch.1.role = sensr", "unknown role", "actuator, sensor, both"}},
+    {"patch role empty", "[patch.1]\nstart = 0\nrole =\nend = 0.5\n", 3, {"patch.1.role", "empty value", NULL}},
+    {"patch role twice", "[patch.1]\nrole = sensor\nstart = 0\nend = 0.5\nrole = both\n", 5,
+     {"patch.1.role = both", "duplicate key", "line 2"}},
+    {"patch role case", "[patch.1]\nstart = 0\nend = 0.5\nrole = Sensor\n", 4, {"Sensor", "unknown role", NULL}},
     {"patch number", "[patch.33]\nstart = 0\nend = 0.1\n", 1, {"[patch.33]", "out of range", NULL}},
     {"patch zero", "[patch.0]\n", 1, {"[patch.0]", "unknown section", NULL}},
     {"patch count", "[patches]\ncount = 3\n[patch.1]\nstart = 0\nend = 0.1\n", 2,
@@ -300,12 +321,18 @@ static void set_overrides(void **state)
     assert_int_equal(pl_config_set(&p, "patch.4.end=1.75", &e), PL_OK);
     assert_int_equal(pl_config_set(&p, "patch.4.start=1.5", &e), PL_OK);
     assert_int_equal(pl_config_set(&p, "hub.inertia=0", &e), PL_OK);
+    assert_int_equal(pl_config_set(&p, "patch.2.role=sensor", &e), PL_OK);
+    assert_int_equal(pl_config_set(&p, "patch.3.role = both", &e), PL_OK);
+    assert_int_equal(pl_config_set(&p, "patch.3.role=actuator", &e), PL_OK);
+    assert_int_equal(pl_config_set(&p, "patch.1.role=both", &e), PL_OK);
     expect.length = 2;
     expect.h12 = 1e11;
     expect.tip_mass = 0.05;
     expect.patch[3].x_start = 1.5;
     expect.patch[3].x_end = 1.75;
     expect.hub_inertia = 0;
+    expect.patch[0].role = PL_PATCH_BOTH;
+    expect.patch[1].role = PL_PATCH_SENSOR;
     assert_params_equal(&p, &expect);
     /* patches.count keeps the first patches */
     assert_int_equal(pl_config_set(&p, "patches.count=1", &e), PL_OK);
@@ -343,6 +370,10 @@ static void set_errors(void **state)
         {"patch.2.end=0.2", "start < end"},
         {"patch.2.end=0.6", "overlap patch 3"},
         {"patches.count=5", "out of range"},
+        {"patch.1.role=sensr", "unknown role"},
+        {"patch.1.role=", "empty value"},
+        {"patch.5.role=sensor", "no patch 5"},
+        {"patch.1.roles=sensor", "unknown key (allowed: start, end, role)"},
         {"patches.count=two", "not an integer"},
         {"piezo.upper_thickness=0", NULL}, /* accepted: c2 > 0 remains */
     };

@@ -61,7 +61,7 @@ static const key_def keys[] = {
 static const char *const keys_allowed[SEC_COUNT] = {
     "inertia", "length, thickness, width, density, c11",
     "upper_thickness, lower_thickness, density, c11, mu33, beta22, h12", "mass", "count",
-    "start, end"};
+    "start, end, role"};
 
 /* Relative slack on patch end <= L, as pl_params_validate allows. */
 #define END_SLACK (1 + 1e-12)
@@ -171,6 +171,21 @@ static int parse_count(const char *value, int hi, int *out, char *why, size_t le
     return 0;
 }
 
+#define ROLES_ALLOWED "actuator, sensor, both"
+
+/* A patch role by name. */
+static int parse_role(const char *value, pl_patch_role *out, char *why, size_t len)
+{
+    static const pl_patch_role roles[] = {PL_PATCH_ACTUATOR, PL_PATCH_SENSOR, PL_PATCH_BOTH};
+    for (size_t i = 0; i < sizeof roles / sizeof roles[0]; i++)
+        if (!strcmp(value, pl_patch_role_name(roles[i]))) {
+            *out = roles[i];
+            return 0;
+        }
+    snprintf(why, len, "%s (allowed: " ROLES_ALLOWED ")", *value ? "unknown role" : "empty value");
+    return 1;
+}
+
 static int find_key(enum section sec, const char *name)
 {
     for (int i = 0; i < N_KEYS; i++)
@@ -215,6 +230,8 @@ typedef struct file_patch {
     int line[2];
     double v[2];
     char text[2][VALUE_MAX];
+    int role_line;   /* 0: no role given (actuator) */
+    pl_patch_role role;
 } file_patch;
 
 typedef struct load_ctx {
@@ -361,7 +378,18 @@ static int on_value(void *user, const char *section, const char *name, const cha
         return 0;
     }
     int bad = 0;
-    if (sec == SEC_PATCH) {
+    if (sec == SEC_PATCH && !strcmp(name, "role")) {
+        file_patch *fp = &c->patch[n];
+        if (fp->role_line) {
+            bad = 1;
+            failw(c->err, &w, what, "duplicate key, first at line %d (allowed: each key once)", fp->role_line);
+        } else if (parse_role(value, &fp->role, why, sizeof why)) {
+            bad = 1;
+            failw(c->err, &w, what, "%s", why);
+        } else {
+            fp->role_line = c->line;
+        }
+    } else if (sec == SEC_PATCH) {
         int which = !strcmp(name, "start") ? 0 : !strcmp(name, "end") ? 1 : -1;
         file_patch *fp = &c->patch[n];
         if (which < 0) {
@@ -445,6 +473,7 @@ static pl_status check_file(load_ctx *c)
         for (int k = 0; k < n; k++) {
             c->q.patch[k].x_start = c->patch[numbers[k]].v[0];
             c->q.patch[k].x_end = c->patch[numbers[k]].v[1];
+            c->q.patch[k].role = c->patch[numbers[k]].role; /* actuator unless given */
         }
         int k, j;
         int problem = patch_problem(c->q.patch, n, L, &k, &j);
@@ -539,7 +568,7 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
     trim(&lhs, &lhs_len);
     trim(&rhs, &rhs_len);
     char value[VALUE_MAX * 2], why[PL_ERROR_LEN];
-    if (rhs_len >= sizeof value) return failw(err, &w, NULL, "value too long (allowed: a number)");
+    if (rhs_len >= sizeof value) return failw(err, &w, NULL, "value too long (allowed: a number or a patch role)");
     memcpy(value, rhs, rhs_len);
     value[rhs_len] = '\0';
     const char *dot = NULL;
@@ -568,17 +597,21 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
         }
         q.n_patches = count;
     } else if (sec == SEC_PATCH) {
-        int which = !strcmp(key, "start") ? 0 : !strcmp(key, "end") ? 1 : -1;
-        if (which < 0) return failw(err, &w, NULL, "unknown key (allowed: start, end)");
+        int which = !strcmp(key, "start") ? 0 : !strcmp(key, "end") ? 1 : !strcmp(key, "role") ? 2 : -1;
+        if (which < 0) return failw(err, &w, NULL, "unknown key (allowed: start, end, role)");
         if (n > q.n_patches)
             return failw(err, &w, NULL, "no patch %d (allowed: patch.1 to patch.%d, the current "
                          "patches; define new ones in a parameter file)", n, q.n_patches);
-        double v;
-        if (parse_value(value, GE0, "m from the hub", &v, why, sizeof why))
-            return failw(err, &w, NULL, "%s", why);
         pl_patch *pt = &q.patch[n - 1];
-        if (which) pt->x_end = v;
-        else pt->x_start = v;
+        double v;
+        if (which == 2) {
+            if (parse_role(value, &pt->role, why, sizeof why)) return failw(err, &w, NULL, "%s", why);
+        } else {
+            if (parse_value(value, GE0, "m from the hub", &v, why, sizeof why))
+                return failw(err, &w, NULL, "%s", why);
+            if (which) pt->x_end = v;
+            else pt->x_start = v;
+        }
         if (pt->x_start >= pt->x_end)
             return failw(err, &w, NULL, "patch %d would be [%.15g, %.15g] (allowed: start < end)", n,
                          pt->x_start, pt->x_end);
@@ -637,8 +670,11 @@ pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err)
         fprintf(o, "%s = %.17g ; %s\n", keys[k].name, get_field(p, k), keys[k].unit);
     }
     fprintf(o, "\n[patches]\ncount = %d\n", p->n_patches);
-    for (int k = 0; k < p->n_patches; k++)
+    for (int k = 0; k < p->n_patches; k++) {
         fprintf(o, "\n[patch.%d]\nstart = %.17g ; m\nend = %.17g ; m\n", k + 1, p->patch[k].x_start,
                 p->patch[k].x_end);
+        if (p->patch[k].role != PL_PATCH_ACTUATOR) /* the default is left implicit */
+            fprintf(o, "role = %s\n", pl_patch_role_name(p->patch[k].role));
+    }
     return pl_atomic_commit(&f, err);
 }

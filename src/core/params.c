@@ -93,6 +93,9 @@ pl_status pl_params_validate(const pl_params *p, pl_error *err)
             return pl_fail(err, PL_E_INVALID,
                            "patch.%d = [%.15g, %.15g]: outside the beam or empty (allowed: 0 <= start < end <= L = %.15g m)",
                            k + 1, q->x_start, q->x_end, p->length);
+        if (q->role != PL_PATCH_ACTUATOR && q->role != PL_PATCH_SENSOR && q->role != PL_PATCH_BOTH)
+            return pl_fail(err, PL_E_INVALID, "patch.%d.role = %d: unknown (allowed: actuator, sensor, both)",
+                           k + 1, (int)q->role);
         for (int j = 0; j < k; j++) {
             const pl_patch *r = &p->patch[j];
             if (q->x_start < r->x_end && r->x_start < q->x_end)
@@ -102,4 +105,21 @@ pl_status pl_params_validate(const pl_params *p, pl_error *err)
         }
     }
     return PL_OK;
+}
+
+double pl_patch_capacitance(const pl_params *p, int k)
+{
+    if (k < 0 || k >= p->n_patches) return 0.0;
+    double l = p->patch[k].x_end - p->patch[k].x_start;
+    return p->b * l / ((p->c1 + p->c2) * p->beta22); /* two layer capacitors in series */
+}
+
+const char *pl_patch_role_name(pl_patch_role r)
+{
+    switch (r) {
+    case PL_PATCH_ACTUATOR: return "actuator";
+    case PL_PATCH_SENSOR: return "sensor";
+    case PL_PATCH_BOTH: return "both";
+    }
+    return "";
 }

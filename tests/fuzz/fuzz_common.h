@@ -65,7 +65,8 @@ static inline int fuzz_params_equal(const pl_params *a, const pl_params *b)
         a->n_patches != b->n_patches)
         return 0;
     for (int k = 0; k < a->n_patches && k < PL_MAX_PATCHES; k++)
-        if (a->patch[k].x_start != b->patch[k].x_start || a->patch[k].x_end != b->patch[k].x_end)
+        if (a->patch[k].x_start != b->patch[k].x_start || a->patch[k].x_end != b->patch[k].x_end ||
+            a->patch[k].role != b->patch[k].role)
             return 0;
     return 1;
 }
