@@ -18,9 +18,9 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_MAGNETIC},
     {.name = "input", .id = OPT_INPUT, .metavar = "torque|patch:K|tipforce", .deflt = "required",
      .help = "the input u: hub torque (N m), voltage on patch K (V) or tip force (N)"},
-    {.name = "output", .id = OPT_OUTPUT, .metavar = "theta|tip|strain|charge:K", .deflt = "required",
-     .help = "the output y: hub angle (rad), tip deflection (m), root strain, or the charge of patch K "
-             "(C, fem-full only)"},
+    {.name = "output", .id = OPT_OUTPUT, .metavar = "NAME", .deflt = "required",
+     .help = "the output y: theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, charge:K, "
+             "voltage:K (see Outputs; pde: theta, tip, strain)"},
     {.name = "fmin", .id = OPT_FMIN, .metavar = "F", .deflt = "0.1", .unit = "Hz", .help = "lowest frequency"},
     {.name = "fmax", .id = OPT_FMAX, .metavar = "F", .deflt = "1e13", .unit = "Hz", .help = "highest frequency"},
     {.name = "points", .id = OPT_POINTS, .metavar = "N", .deflt = "400", .help = "log-spaced frequencies"},
@@ -46,7 +46,10 @@ static const cli_spec spec = {
     .about = "Frequency response G(j 2 pi f) of the model linearized at rest, at log-spaced f (Hz).\n"
              "Defaults: the AMM with 10 modes, the FEM with 16 elements (as in every command; earlier\n"
              "versions of bode used 10 elements).\n",
-    .notes = "Output: CSV columns f_Hz,mag_dB,phase_deg,re,im (phase unwrapped, continuous); an exact\n"
+    .notes = "Outputs: theta (rad), tip w(L) (m), strain at the root or strain@X at x = X m (outer\n"
+             "surface of the upper layer), hub_rate (rad/s), tip_abs L theta + w(L) (m), tip_acc its\n"
+             "acceleration (m/s^2), charge:K of patch K (C), voltage:K of a sensor or both patch K (V).\n"
+             "Output: CSV columns f_Hz,mag_dB,phase_deg,re,im (phase unwrapped, continuous); an exact\n"
              "undamped resonance is written as nan (with a note on stderr). -o FILE.json needs --json,\n"
              "and -o FILE.csv is refused with it.\n"
              "Plot: --plot FILE.png|.svg|.pdf draws the magnitude in dB over the phase in deg against a\n"
@@ -94,9 +97,15 @@ static void signal_name(const char *v, int is_input, char *sym, size_t len, cons
         if (!strcmp(v, "theta")) s = "theta", *unit = "rad";
         else if (!strcmp(v, "tip")) s = "w(L)", *unit = "m";
         else if (!strcmp(v, "strain")) s = "root strain", *unit = "";
+        else if (!strncmp(v, "strain@", 7)) s = "strain", *unit = "";
+        else if (!strcmp(v, "hub_rate")) s = "theta'", *unit = "rad/s";
+        else if (!strcmp(v, "tip_abs")) s = "y(L)", *unit = "m";
+        else if (!strcmp(v, "tip_acc")) s = "y''(L)", *unit = "m/s^2";
+        else if (!strncmp(v, "voltage:", 8)) s = "V", *unit = "V";
         else s = "Q", *unit = "C"; /* charge:K */
     }
     const char *colon = strchr(v, ':'); /* patch:K, charge:K: K as a subscript */
+    if (!colon && strchr(v, '@')) colon = strchr(v, '@'); /* strain@X: at x = X */
     if (colon) snprintf(sym, len, "%s_{%s}", s, colon + 1);
     else snprintf(sym, len, "%s", s);
 }
@@ -134,8 +143,9 @@ static int draw_bode(const cli_setup *c, const pl_system *s, const char *in_s, c
 }
 
 /* Input index as pl_system numbers them (torque, patches 1..p, tip force). */
-static int parse_input(const char *v, int n_patches, int *out)
+static int parse_input(const char *v, const pl_params *p, int *out)
 {
+    int n_patches = p->n_patches;
     if (!strcmp(v, "torque")) *out = PL_IN_TORQUE;
     else if (!strcmp(v, "tipforce")) *out = 1 + n_patches;
     else if (!strncmp(v, "patch:", 6)) {
@@ -143,6 +153,9 @@ static int parse_input(const char *v, int n_patches, int *out)
         if (n_patches < 1)
             return cli_fail(CLI_USAGE, "--input = %s: the parameters define no patch (allowed: torque, tipforce)", v);
         if (cli_parse_int("--input patch", v + 6, 1, n_patches, &k)) return CLI_USAGE;
+        if (p->patch[k - 1].role == PL_PATCH_SENSOR)
+            return cli_fail(CLI_USAGE, "--input = %s: patch %d is an open-circuit sensor (role = sensor), not "
+                            "an input (allowed: torque, tipforce, patch:K of an actuator or both patch)", v, k);
         *out = PL_IN_TORQUE + k;
     } else
         return cli_fail(CLI_USAGE, "--input = %s: unknown (allowed: torque, patch:K with K = 1..%d, tipforce)", v,
@@ -150,24 +163,19 @@ static int parse_input(const char *v, int n_patches, int *out)
     return 0;
 }
 
-static int parse_output(const char *v, const pl_system *s, int n_patches, int *out)
+/* The named output of a finite model (*o), or the output index of the PDE (*out). */
+static int parse_output(const char *v, const pl_system *s, pl_output **o, int *out)
 {
+    if (s) {
+        pl_error e = {0};
+        if (pl_output_parse(s, v, o, &e)) return cli_fail(CLI_USAGE, "--%s", e.message);
+        return 0;
+    }
     if (!strcmp(v, "theta")) *out = PL_OUT_THETA;
     else if (!strcmp(v, "tip")) *out = PL_OUT_TIP;
     else if (!strcmp(v, "strain")) *out = PL_OUT_STRAIN;
-    else if (!strncmp(v, "charge:", 7)) {
-        int k;
-        if (cli_parse_int("--output charge", v + 7, 1, n_patches > 0 ? n_patches : 1, &k)) return CLI_USAGE;
-        char name[32];
-        snprintf(name, sizeof name, "charge%d", k);
-        int found = -1;
-        for (int i = 0; s && i < pl_system_noutputs(s); i++)
-            if (!strcmp(pl_system_output_name(s, i), name)) found = i;
-        if (found < 0)
-            return cli_fail(CLI_USAGE, "--output = %s: patch charges exist only for --model fem-full", v);
-        *out = found;
-    } else
-        return cli_fail(CLI_USAGE, "--output = %s: unknown (allowed: theta, tip, strain, charge:K)", v);
+    else
+        return cli_fail(CLI_USAGE, "--output = %s: not for --model pde (allowed there: theta, tip, strain)", v);
     return 0;
 }
 
@@ -206,7 +214,9 @@ int cmd_bode(int argc, char **argv)
     double fmin = a.fmin, fmax = a.fmax;
     int points = a.points, summary = a.summary, with_mu = a.with_mu, plot_rc = CLI_OK;
     if (!in_s) return cli_usage(&c, "--input is required (allowed: torque, patch:K, tipforce)");
-    if (!out_s) return cli_usage(&c, "--output is required (allowed: theta, tip, strain, charge:K)");
+    if (!out_s)
+        return cli_usage(&c, "--output is required (allowed: theta, tip, strain, strain@X, hub_rate, tip_abs, "
+                             "tip_acc, charge:K, voltage:K)");
     if (fmax < fmin || (points > 1 && fmax == fmin))
         return cli_fail(CLI_USAGE, "--fmax = %g: must exceed --fmin = %g", fmax, fmin);
     if (path && cli_check_extension(&c, path, c.json ? "json" : "csv", c.json ? "the JSON output of --json" : "the CSV output",
@@ -223,11 +233,11 @@ int cmd_bode(int argc, char **argv)
         if (rc) return rc;
     }
     int input = 0, output = 0;
-    if (parse_input(in_s, p.n_patches, &input) || parse_output(out_s, s, p.n_patches, &output)) {
+    pl_output *yo = NULL;
+    if (parse_input(in_s, &p, &input) || parse_output(out_s, s, &yo, &output)) {
         pl_system_free(s);
         return CLI_USAGE;
     }
-    if (pde && output > PL_OUT_STRAIN) return cli_fail(CLI_USAGE, "--output = %s: not for --model pde", out_s);
     pl_error e = {0};
 
     size_t n = (size_t)points;
@@ -243,7 +253,7 @@ int cmd_bode(int argc, char **argv)
         f[i] = points == 1 ? fmin : pow(10.0, log10(fmin) + (log10(fmax) - log10(fmin)) * i / (points - 1));
     if (points > 1) f[points - 1] = fmax;
     pl_status st = pde ? pl_pde_freqresp(&p, input, output, with_mu, f, points, re, im, sing, &e)
-                       : pl_freqresp(s, input, output, f, points, re, im, sing, &e);
+                       : pl_freqresp_output(s, input, yo, f, points, re, im, sing, &e);
     if (st) {
         rc = cli_report(&e);
         goto done;
@@ -356,6 +366,7 @@ done:
     free(sing);
     free(res);
     free(anti);
+    pl_output_free(yo);
     pl_system_free(s);
     return rc;
 }

@@ -9,7 +9,9 @@
 #include <unistd.h>
 
 
-enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND };
+enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND, OPT_OUTPUTS };
+
+#define MAX_OUTPUTS 32
 
 static const cli_option options[] = {
     {.shared = CLI_OPT_CONFIG},
@@ -27,6 +29,9 @@ static const cli_option options[] = {
      .help = "largest number of states of the dense first-order A"},
     {.name = "second-order", .id = OPT_SECOND, .deflt = "off",
      .help = "write only the (sparse) second-order matrices, for any size"},
+    {.name = "output", .id = OPT_OUTPUTS, .metavar = "NAME", .deflt = "none",
+     .help = "add the named output NAME (theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, "
+             "charge:K, voltage:K) after the model's outputs; repeatable"},
     {.shared = CLI_OPT_DBETA},
     {.shared = CLI_OPT_DZETA},
     {.shared = CLI_OPT_DMODES},
@@ -46,7 +51,10 @@ static const cli_spec spec = {
              "refused above --max-dense states: --second-order writes only the sparse second-order\n"
              "matrices. Defaults: the AMM with 10 modes, the FEM with 16 elements (as in every command;\n"
              "earlier versions of export used 10 elements).\n",
-    .notes = "Output: mat and json write one file; csv writes the folder FILE with one NAME.csv per\n"
+    .notes = "Named outputs (--output): y = Cq q + Cv q' + Ca q'' + Du u in the second-order form (Cv,\n"
+             "Ca, Du written when some output has them) and rows of C and D of the state space, named in\n"
+             "output_names and output_units after the model's theta, tip, strain (and charges).\n"
+             "Output: mat and json write one file; csv writes the folder FILE with one NAME.csv per\n"
              "matrix, names.csv and info.txt. The file or folder appears whole or not at all.\n"
              "Exit status: 0 ok, 1 a numerical failure, 2 bad input or an output that cannot be\n"
              "written (the file named, with the reason).\n",
@@ -59,6 +67,8 @@ static const cli_spec spec = {
 typedef struct export_args {
     pl_export_options eo;
     int format_given;
+    const char *out_name[MAX_OUTPUTS];
+    int n_out;
 } export_args;
 
 static int export_option(void *user, int id, const char *arg)
@@ -74,6 +84,10 @@ static int export_option(void *user, int id, const char *arg)
         return 0;
     case OPT_MAXDENSE: return cli_parse_int("--max-dense", arg, 2, 100000, &a->eo.max_dense_states);
     case OPT_SECOND: a->eo.second_order_only = 1; return 0;
+    case OPT_OUTPUTS:
+        if (a->n_out >= MAX_OUTPUTS) return cli_fail(CLI_USAGE, "--output given more than %d times", MAX_OUTPUTS);
+        a->out_name[a->n_out++] = arg;
+        return 0;
     default: return cli_fail(CLI_RUNTIME, "internal error: export option %d", id);
     }
 }
@@ -83,12 +97,12 @@ static int export_option(void *user, int id, const char *arg)
 
 int cmd_export(int argc, char **argv)
 {
-    export_args a = {.format_given = 0};
+    export_args a = {.format_given = 0, .n_out = 0};
     cli_export_options(&a.eo);
     cli_setup c;
     int rc = cli_parse(&spec, &c, argc, argv, export_option, &a);
     if (rc) return rc;
-    const pl_export_options *eo = &a.eo;
+    pl_export_options *eo = &a.eo;
     const char *path = c.out;
     static const char *const format_name[] = {"mat", "json", "csv"};
     if (!a.format_given) return cli_usage(&c, "--format is required (allowed: mat, json, csv)");
@@ -105,12 +119,18 @@ int cmd_export(int argc, char **argv)
     rc = cli_setup_system(&c, &p, &s);
     if (rc) return rc;
     pl_error e = {0};
-    if (pl_export(s, eo, path, &e)) rc = cli_report(&e);
+    pl_output *yo[MAX_OUTPUTS] = {0};
+    for (int k = 0; k < a.n_out && !rc; k++)
+        if (pl_output_parse(s, a.out_name[k], &yo[k], &e)) rc = cli_fail(CLI_USAGE, "--%s", e.message);
+    eo->outputs = (const pl_output *const *)yo;
+    eo->n_outputs = a.n_out;
+    if (!rc && pl_export(s, eo, path, &e)) rc = cli_report(&e);
     if (!rc && strcmp(path, "-")) {
         int n = pl_system_ndof(s);
         fprintf(stderr, "piezolink: wrote %s: %d coordinates q%s, %d inputs, %d outputs\n", path, n,
-                eo->second_order_only ? "" : " (2x as states)", pl_system_ninputs(s), pl_system_noutputs(s));
+                eo->second_order_only ? "" : " (2x as states)", pl_system_ninputs(s), pl_system_noutputs(s) + a.n_out);
     }
+    for (int k = 0; k < a.n_out; k++) pl_output_free(yo[k]);
     pl_system_free(s);
     return rc;
 }

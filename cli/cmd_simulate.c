@@ -14,7 +14,7 @@
 enum {
     OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD,
     OPT_RATESCALE, OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_CONTROLLER,
-    OPT_FIELD, OPT_SUMMARY
+    OPT_FIELD, OPT_SUMMARY, OPT_OUTPUTS
 };
 
 static const cli_option options[] = {
@@ -57,6 +57,9 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_DMODES},
     {.name = "controller", .id = OPT_CONTROLLER, .metavar = "pd:KP,KD,THETA_REF[,KSTRAIN]", .deflt = "none",
      .help = "closed loop: tau += KP (THETA_REF - theta) - KD theta' - KSTRAIN root_strain (SI units)"},
+    {.name = "output", .id = OPT_OUTPUTS, .metavar = "NAME", .deflt = "none",
+     .help = "also write the named output NAME as a column (see Outputs; with --summary or --json its "
+             "final value, minimum and maximum); repeatable"},
     {.name = "field-points", .id = OPT_FIELD, .metavar = "K", .deflt = "0",
      .help = "also write the deflection w(x) at K equally spaced x in [0, L], columns w_x..._m"},
     {.name = "summary", .id = OPT_SUMMARY, .deflt = "off",
@@ -83,8 +86,11 @@ static const cli_spec spec = {
         "SPEC: 0 | pulse:AMP,DURATION | step:AMP[,T0] | sine:AMP,FREQ_HZ[,PHASE_rad] |\n"
         "      chirp:AMP,F0,F1,DURATION | table:FILE.csv (rows t_s,value, piecewise linear)\n"
         "Output: CSV t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,\n"
-        "V1_V,...,F_tip_N[,w_x..._m] to -o FILE or stdout; --summary / --json print the summary\n"
-        "instead of the rows on stdout.\n"
+        "V1_V,...,F_tip_N[,w_x..._m][,OUTPUT_UNIT...] to -o FILE or stdout; --summary / --json print\n"
+        "the summary instead of the rows on stdout.\n"
+        "Outputs (--output): theta, tip, strain, strain@X (at x = X m), hub_rate, tip_abs\n"
+        "(L theta + w(L)), tip_acc (its acceleration, from the equations of motion), charge:K,\n"
+        "voltage:K (a sensor or both patch); columns charge1_C, strain_x0.3, tip_acc_m_s2, ...\n"
         "Plot: --plot FILE.png|.svg|.pdf draws the rows computed (also after a failure) with\n"
         "gnuplot, with FILE.csv and FILE.gp (its data and script) beside it; when -o names one of\n"
         "these, the figure's files are FILE.plot.png|.svg|.pdf, FILE.plot.csv and FILE.plot.gp.\n"
@@ -118,7 +124,54 @@ static int pd_control(double t, const double *q, const double *qdot, const doubl
     return 0;
 }
 
+#define MAX_OUTPUTS 32
+
+/* The --output columns: the named outputs, their running extremes, q'' when one needs it. */
+typedef struct out_cols {
+    int n, need_acc, linear;
+    pl_output *o[MAX_OUTPUTS];
+    double last[MAX_OUTPUTS], min[MAX_OUTPUTS], max[MAX_OUTPUTS];
+    long rows;
+    const pl_system *s;
+    double *qdd;
+    pl_error e;
+    int failed;
+} out_cols;
+
+/* Evaluates the outputs of a row into oc->last; nonzero when q'' could not be computed. */
+static int out_eval(out_cols *oc, const pl_sim_row *r)
+{
+    if (oc->need_acc && pl_system_acceleration(oc->s, r->q, r->qdot, r->u, oc->linear, oc->qdd, &oc->e)) {
+        oc->failed = 1;
+        return 1;
+    }
+    for (int k = 0; k < oc->n; k++) {
+        double v = pl_output_eval(oc->o[k], r->q, r->qdot, oc->qdd, r->u);
+        oc->last[k] = v;
+        if (oc->rows == 0 || v < oc->min[k]) oc->min[k] = v;
+        if (oc->rows == 0 || v > oc->max[k]) oc->max[k] = v;
+    }
+    oc->rows++;
+    return 0;
+}
+
+/* CSV column of a named output: ':' dropped, '@' as "_x", then "_UNIT" (none for strains). */
+static void out_column(const pl_output *o, char *buf, size_t len)
+{
+    const char *name = pl_output_name(o), *unit = pl_output_unit(o);
+    size_t n = 0;
+    for (const char *c = name; *c && n + 3 < len; c++) {
+        if (*c == ':') continue;
+        if (*c == '@') buf[n++] = '_', buf[n++] = 'x';
+        else buf[n++] = *c;
+    }
+    buf[n] = '\0';
+    const char *u = !strcmp(unit, "1") ? "" : !strcmp(unit, "rad/s") ? "rad_s" : !strcmp(unit, "m/s^2") ? "m_s2" : unit;
+    if (*u) snprintf(buf + n, len - n, "_%s", u);
+}
+
 typedef struct sink_ctx {
+    out_cols *oc;
     FILE *fp;
     int nu, fp_points, write_ok, write_errno, progress;
     double t_end, last_progress, L;
@@ -151,11 +204,13 @@ static int csv_sink(const pl_sim_row *r, void *user)
 {
     sink_ctx *c = user;
     plot_keep(c, r);
+    if (c->oc->n && out_eval(c->oc, r)) return 1;
     if (c->fp) {
         int bad = fprintf(c->fp, "%.15g,%.15g,%.15g,%.15g,%.15g,%.15g,%.15g", r->t, r->q[0], r->qdot[0],
                           r->y[PL_OUT_TIP], r->tip_rate, r->y[PL_OUT_STRAIN], r->energy) < 0;
         for (int j = 0; j < c->nu; j++) bad |= fprintf(c->fp, ",%.15g", r->u[j]) < 0;
         for (int k = 0; k < c->fp_points; k++) bad |= fprintf(c->fp, ",%.15g", r->field[k]) < 0;
+        for (int k = 0; k < c->oc->n; k++) bad |= fprintf(c->fp, ",%.15g", c->oc->last[k]) < 0;
         bad |= fputc('\n', c->fp) == EOF;
         bad |= fflush(c->fp) != 0;
         if (bad) {
@@ -196,6 +251,8 @@ typedef struct sim_args {
     const char *torque, *tipforce;
     const char *volt_spec[MAX_INPUTS];
     int volt_k[MAX_INPUTS], n_volt, summary, have_ctrl, mode_k, have_static;
+    const char *out_name[MAX_OUTPUTS];
+    int n_out;
     double theta0, omega0, mode_amp, tip_static;
     pd_ctrl pd;
 } sim_args;
@@ -247,6 +304,10 @@ static int sim_option(void *user, int id, const char *arg)
         a->have_ctrl = 1;
         return 0;
     case OPT_FIELD: return cli_parse_int("--field-points", arg, 0, 10000, &o->field_points);
+    case OPT_OUTPUTS:
+        if (a->n_out >= MAX_OUTPUTS) return cli_fail(CLI_USAGE, "--output given more than %d times", MAX_OUTPUTS);
+        a->out_name[a->n_out++] = arg;
+        return 0;
     case OPT_SUMMARY: a->summary = 1; return 0;
     default: return cli_fail(CLI_RUNTIME, "internal error: simulate option %d", id);
     }
@@ -280,9 +341,18 @@ int cmd_simulate(int argc, char **argv)
     double *ub = calloc((size_t)nu, sizeof(double));
     FILE *fp = NULL;
     int code = CLI_OK;
-    if (!q0 || !qd0 || !ub) {
+    out_cols oc = {.s = s, .linear = o.linear, .qdd = calloc((size_t)nq, sizeof(double))};
+    if (!q0 || !qd0 || !ub || !oc.qdd) {
         code = cli_fail(CLI_RUNTIME, "out of memory");
         goto out;
+    }
+    for (int k = 0; k < a.n_out; k++) {
+        if (pl_output_parse(s, a.out_name[k], &oc.o[k], &e)) {
+            code = cli_fail(CLI_USAGE, "--%s", e.message);
+            goto out;
+        }
+        oc.n++;
+        if (pl_output_row(oc.o[k], PL_OUTPUT_QDDOT)) oc.need_acc = 1;
     }
     if (pl_signal_parse(torque, &sig[PL_IN_TORQUE], &e)) {
         code = cli_fail(cli_status_code(e.status), "--torque = %s", e.message);
@@ -296,6 +366,11 @@ int cmd_simulate(int argc, char **argv)
         int k = a.volt_k[i];
         if (k > p.n_patches) {
             code = cli_fail(CLI_USAGE, "--voltage = %d=%s: no patch %d (allowed: 1 to %d)", k, a.volt_spec[i], k, p.n_patches);
+            goto out;
+        }
+        if (p.patch[k - 1].role == PL_PATCH_SENSOR) {
+            code = cli_fail(CLI_USAGE, "--voltage = %d=%s: patch %d is an open-circuit sensor (role = sensor), not "
+                            "an input (allowed: patches with role actuator or both)", k, a.volt_spec[i], k);
             goto out;
         }
         if (sig[k]) {
@@ -371,6 +446,11 @@ int cmd_simulate(int argc, char **argv)
         }
         for (int k = 0; k < o.field_points; k++)
             fprintf(fp, ",w_x%.3f_m", o.field_points > 1 ? p.length * k / (o.field_points - 1) : p.length);
+        for (int k = 0; k < oc.n; k++) {
+            char col[64];
+            out_column(oc.o[k], col, sizeof col);
+            fprintf(fp, ",%s", col);
+        }
         fputc('\n', fp);
         errno = 0;
         if (fflush(fp) != 0 || ferror(fp)) head_errno = errno ? errno : EIO;
@@ -381,7 +461,7 @@ int cmd_simulate(int argc, char **argv)
         if (regular) unlink(out_path); /* no partial file */
         goto out;
     }
-    sink_ctx sc = {.fp = fp, .nu = nu, .fp_points = o.field_points, .write_ok = 1,
+    sink_ctx sc = {.oc = &oc, .fp = fp, .nu = nu, .fp_points = o.field_points, .write_ok = 1,
                    .progress = isatty(STDERR_FILENO), .t_end = o.t_end, .last_progress = -1.0, .L = p.length,
                    .plot = plot != NULL};
     struct sigaction sa, old;
@@ -396,6 +476,13 @@ int cmd_simulate(int argc, char **argv)
     if (fp && fp != stdout) {
         if (fclose(fp) != 0 && sc.write_ok) sc.write_ok = 0, sc.write_errno = errno;
         fp = NULL;
+    }
+    if (oc.failed && r != PL_OK) { /* the sink stopped the run: q'' of a row failed */
+        code = cli_report(&oc.e);
+        if (regular) unlink(out_path);
+        free(sc.t_plot);
+        free(sc.tip_plot);
+        goto out;
     }
     if (!sc.write_ok) {
         code = cli_write_failed(csv_name, sc.write_errno);
@@ -429,6 +516,21 @@ int cmd_simulate(int argc, char **argv)
         cJSON_AddNumberToObject(doc, "lin_solves", (double)st.lin_solves);
         cJSON_AddNumberToObject(doc, "nonlin_iters", (double)st.nonlin_iters);
         cli_json_add_number(doc, "wall_s", st.wall_seconds);
+        if (oc.n) {
+            cJSON *arr = cJSON_AddArrayToObject(doc, "outputs");
+            for (int k = 0; k < oc.n; k++) {
+                cJSON *it = cJSON_CreateObject();
+                char col[64];
+                out_column(oc.o[k], col, sizeof col);
+                cJSON_AddStringToObject(it, "name", pl_output_name(oc.o[k]));
+                cJSON_AddStringToObject(it, "unit", pl_output_unit(oc.o[k]));
+                cJSON_AddStringToObject(it, "column", col);
+                cli_json_add_number(it, "final", oc.rows ? oc.last[k] : NAN);
+                cli_json_add_number(it, "min", oc.rows ? oc.min[k] : NAN);
+                cli_json_add_number(it, "max", oc.rows ? oc.max[k] : NAN);
+                cJSON_AddItemToArray(arr, it);
+            }
+        }
         int jc = cli_json_emit(doc);
         if (code == CLI_OK) code = jc;
     } else if (summary) {
@@ -442,6 +544,9 @@ int cmd_simulate(int argc, char **argv)
         printf("steps                 %ld\nrhs_evals             %ld\njac_evals             %ld\n"
                "lin_solves            %ld\nwall_s                %.4f\n",
                st.steps, st.rhs_evals, st.jac_evals, st.lin_solves, st.wall_seconds);
+        for (int k = 0; k < oc.n && oc.rows; k++)
+            printf("output %-14s %.10g final, %.10g min, %.10g max (%s)\n", pl_output_name(oc.o[k]), oc.last[k],
+                   oc.min[k], oc.max[k], pl_output_unit(oc.o[k]));
     }
     if (plot) { /* after the rows and the summary: a missing gnuplot changes only the exit status */
         int pc = CLI_OK;
@@ -476,6 +581,8 @@ int cmd_simulate(int argc, char **argv)
 out:
     if (fp && fp != stdout) fclose(fp);
     for (int j = 0; j < MAX_INPUTS; j++) pl_signal_free(sig[j]);
+    for (int k = 0; k < oc.n; k++) pl_output_free(oc.o[k]);
+    free(oc.qdd);
     free(q0);
     free(qd0);
     free(ub);

@@ -287,6 +287,51 @@ PL_API pl_status pl_system_energy(const pl_system *s, const double *q, const dou
                                   pl_error *err);
 
 
+/* The acceleration q'' of the state (q, q') under the inputs u (ninputs values, NULL: 0; qdot
+ * NULL: at rest), as the simulation integrates it: M(q) q'' = B u - K q - D q' - g(q, q'), with
+ * linear = 1 the equations linearized at rest (M = M0, no g). O(ndof). */
+PL_API pl_status pl_system_acceleration(const pl_system *s, const double *q, const double *qdot,
+                                        const double *u, int linear, double *qddot, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Named outputs (named_output.c): what a control engineer measures                           */
+/* ------------------------------------------------------------------------------------------ */
+
+/* A named output of a system, a linear functional of the state, its derivatives and the inputs,
+ *     y = c0 . q + c1 . q' + c2 . q'' + d . u,
+ * by name (docs/models.md, "Named outputs"):
+ *   theta       hub angle (rad)
+ *   tip         tip deflection w(L) in the hub frame (m)
+ *   strain      root strain -(a/2 + c1) w''(0) at the outer surface of the upper layer (1)
+ *   strain@X    the same strain at x = X m, 0 <= X <= L (1)
+ *   hub_rate    theta' (rad/s)
+ *   tip_abs     L theta + w(L), the tip's transverse position, linearized (m)
+ *   tip_acc     L theta'' + w''(L) at x = L, the tip's transverse acceleration in the fixed
+ *               frame, linearized (the centripetal -theta'^2 w(L) is second order) (m/s^2)
+ *   charge:K    charge of patch K, b int_patch D (C): the short-circuit charge of a shorted patch
+ *               (V_K = 0); of an actuator or both patch, plus the charge C_K V_K of its voltage;
+ *               of an open sensor patch, -C_K voltage:K, the charge a short would let flow
+ *   voltage:K   voltage of patch K (V): of a sensor patch the open-circuit voltage; of a both
+ *               patch the strain voltage V_K - charge:K / C_K (what a bridge against C_K reads);
+ *               refused for an actuator patch
+ * with C_K the model's capacitance of patch K. Built once for one system s (and usable with s
+ * only, while it lives); read-only afterwards. Errors (PL_E_INVALID) read "output 'NAME': why
+ * (allowed: ...)". *out is the caller's (pl_output_free); NULL on failure. */
+typedef struct pl_output pl_output;
+#define PL_OUTPUT_NAME_LEN 32 /* names are shorter */
+PL_API pl_status pl_output_parse(const pl_system *s, const char *name, pl_output **out,
+                                 pl_error *err);
+PL_API void pl_output_free(pl_output *o); /* NULL is ignored */
+PL_API const char *pl_output_name(const pl_output *o); /* as given: "strain@0.3", "charge:1" */
+PL_API const char *pl_output_unit(const pl_output *o); /* "rad", "m", "1", "m/s^2", "C", "V" */
+/* The rows: which = PL_OUTPUT_Q, _QDOT, _QDDOT (ndof values, in the order of the coordinates
+ * q) or _U (ninputs values); NULL where the output does not depend on that part. Owned by o. */
+enum { PL_OUTPUT_Q = 0, PL_OUTPUT_QDOT = 1, PL_OUTPUT_QDDOT = 2, PL_OUTPUT_U = 3 };
+PL_API const double *pl_output_row(const pl_output *o, int which);
+/* y of the state: qdot, qddot and u may be NULL (zero); pl_system_acceleration gives qddot. */
+PL_API double pl_output_eval(const pl_output *o, const double *q, const double *qdot,
+                             const double *qddot, const double *u);
+
 /* FEM element matrices of the Appendix for element i (1-based) of length h (m), in the
  * element's coordinates [theta, v_a, phi_a, v_b, phi_b] and [d_a, d_b]; alpha = [v_a, phi_a,
  * v_b, phi_b] enters N_11 (eq. 82). Unscaled: K_i^M = c_L P^M, K_i^E = beta_L P^E,
@@ -470,6 +515,12 @@ PL_API pl_status pl_sim_static_deflection(const pl_system *s, const double *u, d
 PL_API pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                              double *re, double *im, int *singular, pl_error *err);
 
+/* The frequency response of a named output o of s from input j, as pl_freqresp: the responses
+ * of its rows on q, q' and q'' times 1, j omega and -omega^2, plus its feedthrough d_j. */
+PL_API pl_status pl_freqresp_output(const pl_system *s, int input, const pl_output *o,
+                                    const double *f_hz, int n, double *re, double *im,
+                                    int *singular, pl_error *err);
+
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */
 /* ------------------------------------------------------------------------------------------ */
@@ -480,18 +531,23 @@ typedef struct pl_export_options {
     pl_export_format format;
     int max_dense_states;  /* dense A (2 ndof states) refused above this; <= 0: the default */
     int second_order_only; /* 1: only Mq, Dq, Kq, Bq, Cq (sparse where large), any size */
+    const pl_output *const *outputs; /* n_outputs named outputs of the system appended to the */
+    int n_outputs;                   /* system's outputs (rows of Cq, C, D, names); NULL, 0: none */
 } pl_export_options;
 /* Writes the linearized model at rest: the second-order matrices Mq, Dq, Kq, Bq, Cq in the
  * paper's coordinates q (FEM: Mq, Kq, Dq sparse; reduced FEM: also the augmented KM, KC, KE,
  * sparse) and the first-order state space of pl_system_state_space, with the names and units
- * of states, inputs and outputs. MAT5 (matio), JSON (one file; "-" is standard output) or CSV (a
+ * of states, inputs and outputs. Named outputs (o->outputs) add rows after the system's: their
+ * rows on q to Cq, on q' to Cv, on q'' to Ca and on u to Du (y = Cq q + Cv q' + Ca q'' + Du u;
+ * Cv, Ca, Du written when some output has them), and to C = [Cq + Ca A21, Cv + Ca A22] and
+ * D = Du + Ca B2 of the state space (A21, A22, B2 the rows of q'' in A and B). MAT5 (matio), JSON (one file; "-" is standard output) or CSV (a
  * folder of files, one per matrix). The file appears atomically (nothing is left behind on
  * failure; a device or a pipe, such as /dev/stdout, is written directly). A dense A larger than
  * max_dense_states is refused with PL_E_INVALID (use second_order_only). */
 PL_API pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *path,
                            pl_error *err);
 /* format PL_EXPORT_MAT, max_dense_states PL_EXPORT_MAX_DENSE, second_order_only 0 (the
- * limit the CLI uses too). */
+ * limit the CLI uses too), no named outputs. */
 PL_API void pl_export_options_default(pl_export_options *o);
 
 /* ------------------------------------------------------------------------------------------ */

@@ -565,7 +565,7 @@ static void export_round_trip(void **state)
     char path[320], kpath[320], spec[400];
     pl_error e = {0};
     /* JSON */
-    pl_export_options o = {PL_EXPORT_JSON, 0, 0};
+    pl_export_options o = {.format = PL_EXPORT_JSON, .max_dense_states = 0, .second_order_only = 0};
     tmp_path("model.json", path, sizeof path);
     assert_int_equal(pl_export(s, &o, path, &e), PL_OK);
     char *text = pl_test_read_file(path, NULL);

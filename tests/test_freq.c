@@ -558,8 +558,8 @@ static void bode_cli(void **state)
     /* usage errors name the option */
     assert_int_equal(pl_test_cli("bode --model amm --input nope --output theta", out, sizeof out, err, sizeof err), 2);
     assert_non_null(strstr(err, "--input"));
-    assert_int_equal(pl_test_cli("bode --model fem --input torque --output charge:1", out, sizeof out, err, sizeof err), 2);
-    assert_non_null(strstr(err, "fem-full"));
+    assert_int_equal(pl_test_cli("bode --model fem --input torque --output voltage:1", out, sizeof out, err, sizeof err), 2);
+    assert_non_null(strstr(err, "patch 1 is an actuator"));
     assert_int_equal(pl_test_cli("bode --model amm --input torque --output theta --fmin 10 --fmax 1", out, sizeof out, err, sizeof err), 2);
     /* JSON parses and carries the points */
     assert_int_equal(pl_test_cli("bode --model fem-full --elements 4 --input patch:1 --output charge:1 --points 5 --json", out,

@@ -32,8 +32,12 @@ pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_optio
         s->in_unit = pl_calloc((size_t)s->nu, PL_NAME_LEN);
         s->out_name = pl_calloc((size_t)ny, PL_NAME_LEN);
         s->out_unit = pl_calloc((size_t)ny, PL_NAME_LEN);
+        size_t np = (size_t)p->n_patches + 1; /* + 1: never a zero-size allocation */
+        s->charge = pl_calloc(np, sizeof *s->charge);
+        s->volt = pl_calloc(np, sizeof *s->volt);
+        s->cap = pl_calloc(np, sizeof *s->cap);
         ok = s->B && s->C && (!with_t || s->t) && (!with_alg || s->alg) && s->dof_elec && s->qz &&
-             s->in_name && s->in_unit && s->out_name && s->out_unit;
+             s->in_name && s->in_unit && s->out_name && s->out_unit && s->charge && s->volt && s->cap;
     }
     if (!ok) {
         pl_system_free(s);
@@ -64,6 +68,10 @@ void pl_system_free(pl_system *s)
     if (!s) return;
     for (int j = 0; s->B && j < s->nu; j++) pl_spvec_free(&s->B[j]);
     for (int k = 0; s->C && k < s->ny; k++) pl_spvec_free(&s->C[k]);
+    for (int j = 0; j < s->params.n_patches; j++) {
+        if (s->charge) pl_sys_row_free(&s->charge[j]);
+        if (s->volt) pl_sys_row_free(&s->volt[j]);
+    }
     if (s->model_free) s->model_free(s->model);
     pl_band_free(&s->M0);
     pl_band_free(&s->K);
@@ -71,9 +79,16 @@ void pl_system_free(pl_system *s)
     pl_bandchol_free(&s->mass_chol);
     pl_bandlu_free(&s->cond_lu);
     void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_elec,
-                      s->in_name, s->in_unit, s->out_name, s->out_unit};
+                      s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) pl_free(arrays[i]);
     pl_free(s);
+}
+
+void pl_sys_row_free(pl_sys_row *r)
+{
+    pl_spvec_free(&r->z);
+    pl_spvec_free(&r->zdd);
+    pl_spvec_free(&r->u);
 }
 
 static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }

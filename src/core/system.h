@@ -15,6 +15,12 @@
 #include "band.h"
 #include "sparse.h"
 
+/* A linear functional of a state and the inputs, y = c.z + c2.z'' + d.u, with z the solver
+ * coordinates, condensed entries included (named_output.c condenses them away). */
+typedef struct pl_sys_row {
+    pl_spvec z, zdd, u; /* nonzeros on z, on z'' and on the inputs */
+} pl_sys_row;
+
 typedef pl_status (*pl_deflection_fn)(const pl_system *s, const double *r, double x, double *w,
                                       double *curvature);
 /* Writes the name of z coordinate j to buf; the unit is a string literal. */
@@ -48,6 +54,11 @@ struct pl_system {
     char (*in_name)[PL_NAME_LEN], (*in_unit)[PL_NAME_LEN];
     char (*out_name)[PL_NAME_LEN], (*out_unit)[PL_NAME_LEN];
     pl_deflection_fn deflection;
+    /* per patch (params.n_patches): the electrode charge b int_patch D (C; empty for an
+     * open-circuit sensor), the open-circuit voltage (V; sensors only) and the model's patch
+     * capacitance (F), filled by the model builder */
+    pl_sys_row *charge, *volt;
+    double *cap;
     void *model;             /* model-specific constant data, freed with model_free */
     void (*model_free)(void *model);
 };
@@ -56,6 +67,11 @@ struct pl_system {
  * t alg and the name functions, then finish. */
 pl_status pl_sys_alloc(pl_system **out, const pl_params *p, const pl_model_options *o, int nz,
                        int k, int kg, int ny, int with_t, int with_alg, pl_error *err);
+void pl_sys_row_free(pl_sys_row *r);
+/* The system a named output was made for, and the index of the system output whose row it is
+ * (-1: none) (named_output.c). */
+const pl_system *pl_output_system(const pl_output *o);
+int pl_output_sys_index(const pl_output *o);
 /* v = the nonzeros of the dense scratch x (n entries), which is zeroed again for the next one. */
 pl_status pl_sys_compress(pl_spvec *v, double *x, int n, pl_error *err);
 pl_status pl_sys_finish(pl_system *s, pl_error *err);

@@ -7,6 +7,10 @@
  *   M0 = M_A at rest (eqs. 70-71), K = K_A (eq. 73), G = rho_L I on q (the rho_L sum q_i^2 of
  *   d in eq. 70), B from the virtual work (eq. 74) plus a transverse tip force, and
  *   C = [theta; w(L); root strain].
+ * Patches (docs/models.md, "Sensors"): with D = (b V - h_L w'')/beta_L (eq. 31) the charge of
+ * patch k is Q = g_k.q + C_p V_k, g_k = -(b h_L/beta_L)(psi'(x_b) - psi'(x_a)) (its column of
+ * B), C_p = b^2 l/beta_L. An open-circuit sensor (Q = 0) has V = -g_k.q/C_p and adds
+ * g_k g_k^T/C_p to K_A (the energy Q_sc^2/(2 C_p)); its column of B is zero.
  * Units: v_i, gamma_i dimensionless; psi_i in m^-1/2 (normalization (59)), so q_i in m^1.5.
  */
 #include "models.h"
@@ -219,7 +223,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     /* quadrature: n + 4 panels (each under half a wavelength of the highest mode) */
     int panels = n + 4, nq = panels * AMM_QPTS;
     int nu = s->nu;
-    double *xq = pl_dalloc((size_t)nq * (2 + 2 * (size_t)n) + (size_t)nz * (size_t)(nu + 3), err);
+    double *xq = pl_dalloc((size_t)nq * (2 + 2 * (size_t)n) + (size_t)nz * (size_t)(nu + 4) + (size_t)nu, err);
     if (!m->v || !xq) {
         pl_free(xq);
         pl_system_free(s);
@@ -230,6 +234,7 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     m->A = m->v + 3 * n;
     double *wq = xq + nq, *P0 = wq + nq, *P1 = P0 + (size_t)nq * n; /* psi, psi' at nodes */
     double *B = P1 + (size_t)nq * n, *C = B + (size_t)nz * nu; /* dense nz x nu, 3 x nz (rows) */
+    double *row = C + (size_t)nz * 3; /* nz or nu: a patch's charge or voltage row */
 
     st = pl_amm_roots(m3 / (rho * L), n, m->v, err);
     if (st) {
@@ -304,6 +309,25 @@ pl_status pl_amm_build(const pl_params *p, const pl_model_options *o, pl_system 
     B[0] = 1.0;
     B[(size_t)(nu - 1) * nz] = L;
     C[0] = 1.0;
+    /* patches: charge rows, capacitances; open-circuit sensors stiffen K and leave B */
+    for (int k = 0; !st && k < p->n_patches; k++) {
+        double cp = pl_patch_capacitance(p, k), *g = &B[(size_t)(k + 1) * nz];
+        s->cap[k] = cp;
+        if (p->patch[k].role != PL_PATCH_SENSOR) {
+            st = pl_spvec_from_dense(&s->charge[k].z, g, nz, err);
+            row[k + 1] = cp; /* C_p V_k, the capacitive charge of the applied voltage */
+            if (!st) st = pl_sys_compress(&s->charge[k].u, row, nu, err);
+            continue;
+        }
+        for (int i = 1; i < nz; i++) {
+            for (int j = 1; j <= i; j++) {
+                PL_BAND_AT(&s->K, i, j) += g[i] * g[j] / cp;
+            }
+            row[i] = -g[i] / cp;
+        }
+        st = pl_sys_compress(&s->volt[k].z, row, nz, err);
+        memset(g, 0, sizeof(double) * (size_t)nz); /* not an input */
+    }
     for (int j = 0; !st && j < nu; j++) st = pl_sys_compress(&s->B[j], &B[(size_t)j * nz], nz, err);
     for (int k = 0; !st && k < 3; k++) st = pl_sys_compress(&s->C[k], &C[(size_t)k * nz], nz, err);
     pl_free(xq);

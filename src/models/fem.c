@@ -109,9 +109,9 @@ double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches)
  * phi_k (see the layout above). */
 static void fem_dof_name(const pl_system *s, int j, char buf[PL_NAME_LEN])
 {
-    (void)s;
+    const pl_fem_info *f = s->model; /* with sensor patches: their partial charges s_k */
     if (j == 0) snprintf(buf, PL_NAME_LEN, "theta");
-    else if (j % 3 == 1) snprintf(buf, PL_NAME_LEN, "d%d", (j - 1) / 3);
+    else if (j % 3 == 1) snprintf(buf, PL_NAME_LEN, "%s%d", f && f->sum_slot[j] ? "s" : "d", (j - 1) / 3);
     else if (j % 3 == 2) snprintf(buf, PL_NAME_LEN, "v%d", (j + 1) / 3);
     else snprintf(buf, PL_NAME_LEN, "phi%d", j / 3);
 }
@@ -317,7 +317,8 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
             strcpy(s->out_unit[3 + j], "C");
         }
     s->deflection = fem_deflection;
-    st = pl_sys_finish(s, err);
+    st = pl_fem_patch_rows(s, N, h, err); /* patch charges; sensor patches constrain the d's */
+    if (!st) st = pl_sys_finish(s, err);
     if (st) {
         pl_system_free(s);
         return st;

@@ -17,6 +17,16 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
 /* Memory estimate of a FEM build, bytes. */
 double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches);
 
+/* Model data of a FEM with open-circuit sensor patches: which electrical slots hold a patch's
+ * partial charge s_n instead of d_n (fem_sensors.c). */
+typedef struct pl_fem_info {
+    unsigned char *sum_slot; /* nz */
+} pl_fem_info;
+/* After the assembly of a FEM of N elements of length h (B and C compressed, before
+ * pl_sys_finish): every patch's charge row and capacitance; with sensor patches, their charge
+ * constraint in the coordinates, their voltage rows, the zero input columns (fem_sensors.c). */
+pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err);
+
 /* Applies the damping d (validated by the registry) to a freshly built, undamped system
  * (damping.c). */
 pl_status pl_model_damp(pl_system *s, const pl_damping *d, pl_error *err);

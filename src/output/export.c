@@ -108,6 +108,38 @@ static pl_status add_strings(ex_doc *d, const char *name, const pl_system *s, in
     return PL_OK;
 }
 
+/* The names (units: 1) of the system's outputs, then of the named outputs. */
+static pl_status add_output_strings(ex_doc *d, const char *name, const pl_system *s,
+                                    const pl_export_options *o, int units, pl_error *err)
+{
+    int rows = s->ny + o->n_outputs;
+    ex_item *it = doc_add(d, name, EX_STRINGS, rows, 1);
+    if (!it) return pl_fail(err, PL_E_NOMEM, "export: too many variables");
+    it->str = pl_calloc((size_t)rows + 1, sizeof *it->str);
+    if (!it->str) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
+    for (int i = 0; i < rows; i++) {
+        const pl_output *y = i >= s->ny ? o->outputs[i - s->ny] : NULL;
+        const char *v = y ? (units ? pl_output_unit(y) : pl_output_name(y))
+                          : (units ? pl_system_output_unit(s, i) : pl_system_output_name(s, i));
+        snprintf(it->str[i], sizeof it->str[i], "%s", v);
+    }
+    return PL_OK;
+}
+
+/* Adds rows ny.. of a (ny + no) x cols matrix M: row `which` of each named output (NULL: 0).
+ * Returns whether any was nonzero. */
+static int named_rows(const pl_system *s, const pl_export_options *o, int which, double *M, int cols)
+{
+    int rows = s->ny + o->n_outputs, any = 0;
+    for (int k = 0; k < o->n_outputs; k++) {
+        const double *r = pl_output_row(o->outputs[k], which);
+        if (!r) continue;
+        any = 1;
+        for (int j = 0; j < cols; j++) M[(size_t)(s->ny + k) + (size_t)rows * (size_t)j] = r[j];
+    }
+    return any;
+}
+
 /* Sparse block of a q-space matrix: rows/cols are the dynamic (set 0) or condensed (set 1)
  * coordinates; band entries from `b` scaled by `fac`, hub column/row from hubv, hub-hub hubhub. */
 static pl_status add_sparse(ex_doc *d, const char *name, const pl_system *s, const pl_band *b, double fac,
@@ -177,9 +209,12 @@ static pl_status densify(ex_item *it, pl_error *err)
 /* Collects every variable of the export. */
 static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc *d, pl_error *err)
 {
-    int n = s->nq, nz = s->nz, nu = s->nu, ny = s->ny;
+    int n = s->nq, nz = s->nz, nu = s->nu, ny0 = s->ny, ny = ny0 + (o->n_outputs > 0 ? o->n_outputs : 0);
     int limit = o->max_dense_states > 0 ? o->max_dense_states : PL_EXPORT_MAX_DENSE;
-    int reduced = s->n_alg > 0, amm = s->opt.kind == PL_MODEL_AMM;
+    int reduced = s->opt.kind == PL_MODEL_FEM, amm = s->opt.kind == PL_MODEL_AMM;
+    for (int k = 0; k < o->n_outputs; k++)
+        if (!o->outputs || !o->outputs[k] || pl_output_system(o->outputs[k]) != s)
+            return pl_fail(err, PL_E_INVALID, "export: named output %d is missing or made for another system", k + 1);
     if (!o->second_order_only && 2 * n > limit)
         return pl_fail(err, PL_E_INVALID,
                        "dense state space of %d states refused (limit %d): write the sparse second-order "
@@ -220,8 +255,8 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = add_strings(d, "dof_units", s, n, pl_system_dof_unit, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_names", s, nu, pl_system_input_name, "", 0, err))) goto out;
     if ((st = add_strings(d, "input_units", s, nu, pl_system_input_unit, "", 0, err))) goto out;
-    if ((st = add_strings(d, "output_names", s, ny, pl_system_output_name, "", 0, err))) goto out;
-    if ((st = add_strings(d, "output_units", s, ny, pl_system_output_unit, "", 0, err))) goto out;
+    if ((st = add_output_strings(d, "output_names", s, o, 0, err))) goto out;
+    if ((st = add_output_strings(d, "output_units", s, o, 1, err))) goto out;
 
     /* Mq: band + hub row/column M z_rigid, hub-hub J_total */
     if ((st = add_sparse(d, "Mq", s, &s->M0, 1.0, 0, 0, m, J, idx, err))) goto out;
@@ -241,7 +276,29 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = pl_system_dense(s, n, NULL, NULL, NULL, Bq->v, NULL, err))) goto out;
     if ((st = add_dense(d, "Cq", ny, n, NULL, err))) goto out;
     Cq = &d->it[d->n - 1];
-    pl_sys_output_matrix(s, zr, Cq->v, col);
+    if (ny == ny0) pl_sys_output_matrix(s, zr, Cq->v, col);
+    else {
+        double *c0 = pl_dalloc((size_t)ny0 * (size_t)n + 1, err);
+        if (!c0) {
+            st = PL_E_NOMEM;
+            goto out;
+        }
+        pl_sys_output_matrix(s, zr, c0, col);
+        for (int j = 0; j < n; j++)
+            for (int i = 0; i < ny0; i++) Cq->v[(size_t)i + (size_t)ny * (size_t)j] = c0[(size_t)i + (size_t)ny0 * (size_t)j];
+        pl_free(c0);
+        named_rows(s, o, PL_OUTPUT_Q, Cq->v, n);
+        /* the rows on q', q'' and u, where some output has one */
+        static const char *const extra[] = {"Cv", "Ca", "Du"};
+        for (int w = PL_OUTPUT_QDOT; w <= PL_OUTPUT_U; w++) {
+            int any = 0;
+            for (int k = 0; k < o->n_outputs; k++) any |= pl_output_row(o->outputs[k], w) != NULL;
+            if (!any) continue;
+            int cols = w == PL_OUTPUT_U ? nu : n;
+            if ((st = add_dense(d, extra[w - 1], ny, cols, NULL, err))) goto out;
+            named_rows(s, o, w, d->it[d->n - 1].v, cols);
+        }
+    }
     if (reduced) { /* BM, BE: the uncondensed load */
         ex_item *BM, *BE;
         if ((st = add_dense(d, "BM", n, nu, NULL, err))) goto out;
@@ -304,7 +361,37 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         C = &d->it[d->n - 1];
         if ((st = add_dense(d, "D", ny, nu, NULL, err))) goto out;
         D = &d->it[d->n - 1];
-        if ((st = pl_system_state_space(s, limit, A->v, B->v, C->v, D->v, err))) goto out;
+        if (ny == ny0) {
+            if ((st = pl_system_state_space(s, limit, A->v, B->v, C->v, D->v, err))) goto out;
+        } else { /* C = [Cq + Ca A21, Cv + Ca A22], D = Du + Ca B2 for the named outputs */
+            size_t n2 = 2 * (size_t)n;
+            double *c0 = pl_dalloc((size_t)ny0 * (n2 + (size_t)nu) + 1, err);
+            if (!c0) {
+                st = PL_E_NOMEM;
+                goto out;
+            }
+            st = pl_system_state_space(s, limit, A->v, B->v, c0, c0 + (size_t)ny0 * n2, err);
+            for (size_t j = 0; !st && j < n2; j++)
+                for (int i = 0; i < ny0; i++) C->v[(size_t)i + (size_t)ny * j] = c0[(size_t)i + (size_t)ny0 * j];
+            pl_free(c0);
+            if (st) goto out;
+            for (int k = 0; k < o->n_outputs; k++) {
+                const pl_output *y = o->outputs[k];
+                const double *r0 = pl_output_row(y, PL_OUTPUT_Q), *r1 = pl_output_row(y, PL_OUTPUT_QDOT);
+                const double *r2 = pl_output_row(y, PL_OUTPUT_QDDOT), *du = pl_output_row(y, PL_OUTPUT_U);
+                size_t row = (size_t)(ny0 + k), ld = (size_t)ny;
+                for (size_t j = 0; j < n2; j++) {
+                    double v = j < (size_t)n ? (r0 ? r0[j] : 0.0) : (r1 ? r1[j - (size_t)n] : 0.0);
+                    for (size_t i = 0; r2 && i < (size_t)n; i++) v += r2[i] * A->v[(size_t)n + i + n2 * j];
+                    C->v[row + ld * j] = v;
+                }
+                for (size_t j = 0; j < (size_t)nu; j++) {
+                    double v = du ? du[j] : 0.0;
+                    for (size_t i = 0; r2 && i < (size_t)n; i++) v += r2[i] * B->v[(size_t)n + i + n2 * j];
+                    D->v[row + ld * j] = v;
+                }
+            }
+        }
         if ((st = add_strings(d, "state_names", s, n, NULL, "_dot", 1, err))) goto out;
         if ((st = add_strings(d, "state_units", s, n, pl_system_dof_unit, "unit/s", 1, err))) goto out;
     }
@@ -636,4 +723,6 @@ void pl_export_options_default(pl_export_options *o)
     o->format = PL_EXPORT_MAT;
     o->max_dense_states = PL_EXPORT_MAX_DENSE;
     o->second_order_only = 0;
+    o->outputs = NULL;
+    o->n_outputs = 0;
 }
