@@ -3,8 +3,11 @@
  *
  * The charge of patch k is Q_k = gamma_k . d (C), gamma_k = b int_patch P_D dx on the nodal
  * electrical displacements d: the same vector as the patch's voltage column of B (eq. 88) and
- * the full FEM's charge output. Its capacitance is C_k = gamma_k^T (K^E)^-1 gamma_k (F), the
- * charge per volt with the structure held still (K^E = beta_L P^E, tridiagonal in d).
+ * the full FEM's charge output. With the structure held still the charges of voltages V on the
+ * patches are Q = Cm V, Cm = Gamma^T (K^E)^-1 Gamma (K^E = beta_L P^E, tridiagonal in d; the
+ * continuous D couples neighbouring patches). The capacitance of patch k is its charge per volt
+ * with the open sensor patches held at zero charge: C_k = 1 / (Cm_S^-1)_kk over S = the sensors
+ * and k.
  *
  * An open-circuit sensor patch imposes gamma_k . d = 0; its voltage V_k is the multiplier of
  * that constraint, which enters as the load gamma_k V_k on the d's, as a voltage input would
@@ -141,6 +144,28 @@ static void solve_ke(const pl_system *s, int N, double *r, double *work)
     for (int n = N - 1; n >= 0; n--) r[n] -= cp[n] * r[n + 1];
 }
 
+/* Solves A x = b in place for the symmetric positive definite A (m x m, column-major,
+ * overwritten by its Cholesky factor); m <= PL_MAX_PATCHES + 1. */
+static void cholesky_solve(double *A, int m, double *x)
+{
+    for (int j = 0; j < m; j++) {
+        for (int i = 0; i < j; i++) A[j + m * j] -= A[j + m * i] * A[j + m * i];
+        A[j + m * j] = sqrt(A[j + m * j]);
+        for (int i = j + 1; i < m; i++) {
+            for (int k = 0; k < j; k++) A[i + m * j] -= A[i + m * k] * A[j + m * k];
+            A[i + m * j] /= A[j + m * j];
+        }
+    }
+    for (int i = 0; i < m; i++) {
+        for (int k = 0; k < i; k++) x[i] -= A[i + m * k] * x[k];
+        x[i] /= A[i + m * i];
+    }
+    for (int i = m - 1; i >= 0; i--) {
+        for (int k = i + 1; k < m; k++) x[i] -= A[k + m * i] * x[k];
+        x[i] /= A[i + m * i];
+    }
+}
+
 static void fem_info_free(void *p)
 {
     pl_fem_info *f = p;
@@ -156,25 +181,42 @@ pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err)
     int ns = 0, sens[PL_MAX_PATCHES];
     for (int j = 0; j < np; j++)
         if (p->patch[j].role == PL_PATCH_SENSOR) sens[ns++] = j;
-    double *w1 = pl_dalloc(4 * (size_t)nz + 2 * (size_t)(N + 1) * (size_t)(ns + 1), err);
+    size_t n1 = (size_t)N + 1;
+    double *w1 = pl_dalloc(4 * (size_t)nz + 2 * n1 * (size_t)(ns + 1) + 2 * n1 * (size_t)(np + 1), err);
     if (!w1) return PL_E_NOMEM;
     double *w2 = w1 + nz, *w3 = w2 + nz, *w4 = w3 + nz;
-    double *gam = w4 + nz, *wd = gam + (size_t)(N + 1) * (size_t)(ns + 1); /* gamma, duals by node */
+    double *gam = w4 + nz, *wd = gam + n1 * (size_t)(ns + 1); /* gamma, duals by node */
+    double *ga = wd + n1 * (size_t)(ns + 1), *ya = ga + n1 * (size_t)(np + 1); /* Gamma, K^E^-1 Gamma */
     pl_status st = PL_OK;
-    /* capacitances, and the charge rows in the coordinates as assembled */
+    /* the charge rows in the coordinates as assembled; the capacitances */
     for (int j = 0; j < np && !st; j++) {
         const pl_spvec *g = &s->B[1 + j];
-        memset(w3, 0, sizeof(double) * (size_t)(N + 1));
-        for (int i = 0; i < g->n; i++) w3[(g->idx[i] - 1) / 3] = g->val[i];
-        memcpy(w4, w3, sizeof(double) * (size_t)(N + 1));
-        solve_ke(s, N, w4, w2);
-        double c = 0.0;
-        for (int n = 0; n <= N; n++) c += w3[n] * w4[n];
-        s->cap[j] = c;
+        double *gj = &ga[n1 * (size_t)j], *yj = &ya[n1 * (size_t)j];
+        for (int i = 0; i < g->n; i++) gj[(g->idx[i] - 1) / 3] = g->val[i];
+        memcpy(yj, gj, sizeof(double) * n1);
+        solve_ke(s, N, yj, w2);
         if (p->patch[j].role != PL_PATCH_SENSOR) {
             pl_spvec_to_dense(g, w1, nz);
             st = pl_spvec_from_dense(&s->charge[j].z, w1, nz, err);
         }
+    }
+    for (int j = 0; j < np && !st; j++) {
+        int set[PL_MAX_PATCHES + 1], m = 0, at = 0;
+        for (int i = 0; i < np; i++)
+            if (i == j || p->patch[i].role == PL_PATCH_SENSOR) {
+                if (i == j) at = m;
+                set[m++] = i;
+            }
+        double Cm[(PL_MAX_PATCHES + 1) * (PL_MAX_PATCHES + 1)], x[PL_MAX_PATCHES + 1];
+        for (int a = 0; a < m; a++)
+            for (int b = 0; b < m; b++) {
+                double v = 0.0;
+                for (size_t n = 0; n < n1; n++) v += ga[n1 * (size_t)set[a] + n] * ya[n1 * (size_t)set[b] + n];
+                Cm[a + m * b] = v;
+            }
+        for (int a = 0; a < m; a++) x[a] = a == at ? 1.0 : 0.0;
+        cholesky_solve(Cm, m, x); /* x = Cm^-1 e_at */
+        s->cap[j] = 1.0 / x[at];
     }
     if (st || ns == 0) {
         pl_free(w1);
@@ -241,33 +283,17 @@ pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err)
         prev_k = k;
     }
 
-    /* dual vectors w_k = Gamma G^-1 e_k, G = Gamma^T Gamma (ns x ns, Cholesky) */
-    double G[PL_MAX_PATCHES * PL_MAX_PATCHES];
-    for (int a = 0; a < ns; a++)
-        for (int b = 0; b < ns; b++) {
-            double v = 0.0;
-            for (int n = 0; n <= N; n++) v += gam[(size_t)a * (N + 1) + n] * gam[(size_t)b * (N + 1) + n];
-            G[a + ns * b] = v;
-        }
-    for (int j = 0; j < ns; j++) { /* L L^T in the lower triangle */
-        for (int i = 0; i < j; i++) G[j + ns * j] -= G[j + ns * i] * G[j + ns * i];
-        G[j + ns * j] = sqrt(G[j + ns * j]);
-        for (int i = j + 1; i < ns; i++) {
-            for (int m = 0; m < j; m++) G[i + ns * j] -= G[i + ns * m] * G[j + ns * m];
-            G[i + ns * j] /= G[j + ns * j];
-        }
-    }
+    /* dual vectors w_k = Gamma G^-1 e_k, G = Gamma^T Gamma (ns x ns) */
     for (int t = 0; t < ns; t++) {
-        double y[PL_MAX_PATCHES];
-        for (int i = 0; i < ns; i++) { /* y = G^-1 e_t */
-            y[i] = i == t ? 1.0 : 0.0;
-            for (int m = 0; m < i; m++) y[i] -= G[i + ns * m] * y[m];
-            y[i] /= G[i + ns * i];
-        }
-        for (int i = ns - 1; i >= 0; i--) {
-            for (int m = i + 1; m < ns; m++) y[i] -= G[m + ns * i] * y[m];
-            y[i] /= G[i + ns * i];
-        }
+        double G[PL_MAX_PATCHES * PL_MAX_PATCHES], y[PL_MAX_PATCHES];
+        for (int a = 0; a < ns; a++)
+            for (int b = 0; b < ns; b++) {
+                double v = 0.0;
+                for (int n = 0; n <= N; n++) v += gam[(size_t)a * (N + 1) + n] * gam[(size_t)b * (N + 1) + n];
+                G[a + ns * b] = v;
+            }
+        for (int i = 0; i < ns; i++) y[i] = i == t ? 1.0 : 0.0;
+        cholesky_solve(G, ns, y);
         double *wk = &wd[(size_t)t * (N + 1)];
         for (int n = 0; n <= N; n++) {
             double v = 0.0;
