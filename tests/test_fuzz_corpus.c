@@ -27,6 +27,9 @@
 #define LLVMFuzzerTestOneInput fuzz_controller_one
 #include "fuzz/fuzz_controller.c"
 #undef LLVMFuzzerTestOneInput
+#define LLVMFuzzerTestOneInput fuzz_output_one
+#include "fuzz/fuzz_output.c"
+#undef LLVMFuzzerTestOneInput
 #define LLVMFuzzerTestOneInput fuzz_cli_numbers_one
 #include "fuzz/fuzz_cli_numbers.c"
 #undef LLVMFuzzerTestOneInput
@@ -172,6 +175,7 @@ static void set_corpus(void **state) { (void)state; run_harness("fuzz_set", fuzz
 static void signal_corpus(void **state) { (void)state; run_harness("fuzz_signal", fuzz_signal_one); }
 static void table_corpus(void **state) { (void)state; run_harness("fuzz_table", fuzz_table_one); }
 static void controller_corpus(void **state) { (void)state; run_harness("fuzz_controller", fuzz_controller_one); }
+static void output_corpus(void **state) { (void)state; run_harness("fuzz_output", fuzz_output_one); }
 static void cli_numbers_corpus(void **state)
 {
     (void)state;
@@ -186,6 +190,7 @@ int main(void)
         cmocka_unit_test(signal_corpus),
         cmocka_unit_test(table_corpus),
         cmocka_unit_test(controller_corpus),
+        cmocka_unit_test(output_corpus),
         cmocka_unit_test(cli_numbers_corpus),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
