@@ -125,10 +125,11 @@ int cli_setup_system(const cli_setup *c, const pl_params *p, pl_system **out)
         double bytes = 0.0;
         if (pl_system_estimate(p, &c->model, &bytes, &e)) return cli_report(&e);
         /* coordinates q: theta and the modes (AMM); theta, v and phi at the N nodes (reduced
-         * FEM); and the N + 1 electrical d's (full FEM) */
-        long n = c->model.size;
+         * FEM); and the N + 1 electrical d's (full FEM), less one per open sensor patch */
+        long n = c->model.size, sensors = 0;
+        for (int k = 0; k < p->n_patches; k++) sensors += p->patch[k].role == PL_PATCH_SENSOR;
         long ndof = c->model.kind == PL_MODEL_AMM ? 1 + n
-                    : c->model.kind == PL_MODEL_FEM ? 1 + 2 * n : 2 + 3 * n;
+                    : c->model.kind == PL_MODEL_FEM ? 1 + 2 * n : 2 + 3 * n - sensors;
         printf("model %s, N = %ld %s, ndof %ld, estimated memory %.3f MB\n",
                cli_model_name(c->model.kind), n, c->model.kind == PL_MODEL_AMM ? "modes" : "elements",
                ndof, bytes / 1e6);

@@ -9,7 +9,7 @@ typedef struct pl_model_entry {
     pl_model_kind kind;
     /* model-specific option checks (size, magnetic field) */
     pl_status (*check)(const pl_params *p, const pl_model_options *o, pl_error *err);
-    int (*ndof)(int size); /* dynamic coordinates q of a valid size */
+    int (*ndof)(const pl_params *p, int size); /* dynamic coordinates q of a valid size */
     double (*estimate)(const pl_model_options *o, int n_patches); /* bytes */
     pl_status (*build)(const pl_params *p, const pl_model_options *o, pl_system **out,
                        pl_error *err);
@@ -39,10 +39,24 @@ static pl_status fem_check(const pl_params *p, const pl_model_options *o, pl_err
     return PL_OK;
 }
 
-/* theta and the modes; theta, v and phi at the N nodes (the d's condensed); and the N + 1 d's */
-static int amm_ndof(int n) { return 1 + n; }
-static int fem_ndof(int n) { return 1 + 2 * n; }
-static int fem_full_ndof(int n) { return 2 + 3 * n; }
+/* theta and the modes; theta, v and phi at the N nodes (the d's condensed); and the N + 1 d's,
+ * one fewer per open sensor patch (its charge constraint, fem_sensors.c) */
+static int amm_ndof(const pl_params *p, int n)
+{
+    (void)p;
+    return 1 + n;
+}
+static int fem_ndof(const pl_params *p, int n)
+{
+    (void)p;
+    return 1 + 2 * n;
+}
+static int fem_full_ndof(const pl_params *p, int n)
+{
+    int sensors = 0;
+    for (int k = 0; k < p->n_patches; k++) sensors += p->patch[k].role == PL_PATCH_SENSOR;
+    return 2 + 3 * n - sensors;
+}
 
 static const pl_model_entry models[] = {
     {PL_MODEL_AMM, amm_check, amm_ndof, pl_amm_estimate_bytes, pl_amm_build},
@@ -91,7 +105,7 @@ static pl_status check_options(const pl_params *p, const pl_model_options *o,
         if (models[i].kind != o->kind) continue;
         st = models[i].check(p, o, err);
         if (st) return st;
-        st = check_damping(&o->damping, models[i].ndof(o->size), err);
+        st = check_damping(&o->damping, models[i].ndof(p, o->size), err);
         if (st) return st;
         *entry = &models[i];
         return PL_OK;
