@@ -20,7 +20,7 @@ static const cli_option options[] = {
      .help = "the input u: hub torque (N m), voltage on patch K (V) or tip force (N)"},
     {.name = "output", .id = OPT_OUTPUT, .metavar = "NAME", .deflt = "required",
      .help = "the output y: theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, charge:K, "
-             "voltage:K (see Outputs; pde: theta, tip, strain)"},
+             "voltage:K (see Outputs; pde: theta, tip, strain, charge:K)"},
     {.name = "fmin", .id = OPT_FMIN, .metavar = "F", .deflt = "0.1", .unit = "Hz", .help = "lowest frequency"},
     {.name = "fmax", .id = OPT_FMAX, .metavar = "F", .deflt = "1e13", .unit = "Hz", .help = "highest frequency"},
     {.name = "points", .id = OPT_POINTS, .metavar = "N", .deflt = "400", .help = "log-spaced frequencies"},
@@ -164,18 +164,23 @@ static int parse_input(const char *v, const pl_params *p, int *out)
 }
 
 /* The named output of a finite model (*o), or the output index of the PDE (*out). */
-static int parse_output(const char *v, const pl_system *s, pl_output **o, int *out)
+static int parse_output(const char *v, const pl_system *s, int n_patches, pl_output **o, int *out)
 {
     if (s) {
         pl_error e = {0};
         if (pl_output_parse(s, v, o, &e)) return cli_fail(CLI_USAGE, "--%s", e.message);
         return 0;
     }
+    int k = 0;
     if (!strcmp(v, "theta")) *out = PL_OUT_THETA;
     else if (!strcmp(v, "tip")) *out = PL_OUT_TIP;
     else if (!strcmp(v, "strain")) *out = PL_OUT_STRAIN;
-    else
-        return cli_fail(CLI_USAGE, "--output = %s: not for --model pde (allowed there: theta, tip, strain)", v);
+    else if (!strncmp(v, "charge:", 7)) {
+        if (cli_parse_int("--output charge", v + 7, 1, n_patches > 0 ? n_patches : 1, &k)) return CLI_USAGE;
+        if (k > n_patches) return cli_fail(CLI_USAGE, "--output = %s: the parameters define no patch", v);
+        *out = PL_OUT_STRAIN + k;
+    } else
+        return cli_fail(CLI_USAGE, "--output = %s: not for --model pde (allowed there: theta, tip, strain, charge:K)", v);
     return 0;
 }
 
@@ -234,7 +239,7 @@ int cmd_bode(int argc, char **argv)
     }
     int input = 0, output = 0;
     pl_output *yo = NULL;
-    if (parse_input(in_s, &p, &input) || parse_output(out_s, s, &yo, &output)) {
+    if (parse_input(in_s, &p, &input) || parse_output(out_s, s, p.n_patches, &yo, &output)) {
         pl_system_free(s);
         return CLI_USAGE;
     }

@@ -396,8 +396,10 @@ PL_API pl_status pl_pde_roots(double eta, double mass_ratio, int count, double *
 
 /* Exact transfer functions G(j omega) of the PDE linearized at rest, from input `input`
  * (0 = torque N m, 1..n_patches = patch voltage V, n_patches + 1 = transverse tip force N) to
- * output `output` (PL_OUT_THETA rad, PL_OUT_TIP w(L) m, PL_OUT_STRAIN -(a/2 + c1) w''(0)) at n
- * frequencies f_hz (> 0, Hz). with_mu = 0: mu_L neglected (item 1, EI* model); with_mu = 1:
+ * output `output` (PL_OUT_THETA rad, PL_OUT_TIP w(L) m, PL_OUT_STRAIN -(a/2 + c1) w''(0), then
+ * PL_OUT_STRAIN + k the charge of patch k, C: -(b h_L/beta_L)(w'(x_b) - w'(x_a)) + C_p V_k,
+ * with_mu = 0 only) at n frequencies f_hz (> 0, Hz). A patch with role sensor is refused (the
+ * exact PDE has no open-circuit patch). with_mu = 0: mu_L neglected (item 1, EI* model); with_mu = 1:
  * the electrical kinetic energy included (corrected eqs. 22/27 of docs/errata.md, 6-state model).
  * re, im: n values each. Near a resonance the value is large and finite; at an exact undamped
  * resonance (reciprocal condition below 64 eps) it is NaN and singular[i] is set to 1, as in

@@ -378,6 +378,50 @@ static void charge_low_frequency(void **state_)
     pl_system_free(full);
 }
 
+/* The exact PDE's charge, the slope difference of its solution across the patch (eq. 31), against
+ * the FEM at 256 elements (its discretization error, 5e-10 to 1.5e-6 below the first resonance
+ * and below 1e-5 to 100 Hz, measured) and the closed form (1e-6); a voltage on the patch adds
+ * C_p V, and the PDE's patches do not couple (the FEM's continuous D couples neighbours: 0.9 % of
+ * C_p at 64 elements). */
+static void charge_pde(void **state_)
+{
+    (void)state_;
+    pl_params p;
+    pl_params_default(&p);
+    pl_system *fem = pl_test_build(&p, PL_MODEL_FEM, 256);
+    double f[4] = {1e-3, 1.0, 30.0, 100.0}, re[4], im[4];
+    pl_error e = {0};
+    for (int k = 1; k <= 4; k++) {
+        char name[16];
+        snprintf(name, sizeof name, "charge:%d", k);
+        assert_int_equal(pl_pde_freqresp(&p, PL_IN_TORQUE, PL_OUT_STRAIN + k, 0, f, 4, re, im, NULL, &e), PL_OK);
+        for (int i = 0; i < 4; i++) {
+            double complex q = response(fem, PL_IN_TORQUE, name, f[i]);
+            assert_rel(re[i], creal(q), 1e-5);
+        }
+        pl_derived d;
+        pl_params_derive(&p, &d);
+        double expect = (p.b * d.h_L / d.beta_L) * d.rho_L / (d.J_total * d.EI_eff) *
+                        inertial_moment_integral(p.patch[k - 1].x_start, p.patch[k - 1].x_end);
+        assert_rel(re[0], expect, 1e-6);
+    }
+    assert_int_equal(pl_pde_freqresp(&p, 1, PL_OUT_STRAIN + 1, 0, f, 1, re, im, NULL, &e), PL_OK);
+    assert_rel(re[0], pl_patch_capacitance(&p, 0), 1e-3);
+    assert_int_equal(pl_pde_freqresp(&p, 1, PL_OUT_STRAIN + 2, 0, f, 1, re, im, NULL, &e), PL_OK);
+    assert_true(fabs(re[0]) < 1e-9 * pl_patch_capacitance(&p, 0));
+    /* refusals: with mu_L, a sensor patch, a patch that is not there */
+    assert_int_equal(pl_pde_freqresp(&p, 0, PL_OUT_STRAIN + 1, 1, f, 1, re, im, NULL, &e), PL_E_INVALID);
+    assert_int_equal(pl_pde_freqresp(&p, 0, PL_OUT_STRAIN + 5, 0, f, 1, re, im, NULL, &e), PL_E_INVALID);
+    p.patch[1].role = PL_PATCH_SENSOR;
+    assert_int_equal(pl_pde_freqresp(&p, 0, PL_OUT_THETA, 0, f, 1, re, im, NULL, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "patch.2 has role sensor"));
+    pl_system_free(fem);
+    char out[8192], err[2048];
+    assert_int_equal(pl_test_cli("bode --model pde --input torque --output charge:3 --points 3", out, sizeof out, err, sizeof err),
+                     0);
+    assert_int_equal(pl_test_cli("bode --model pde --input torque --output voltage:3", out, sizeof out, err, sizeof err), 2);
+}
+
 /* The command of the issue: bode fem 16 torque -> charge:1 against fem-full below the first
  * resonance (1e-6) and the AMM (1e-5). */
 static int read_bode_csv(const char *text, double *f, double *re, int max)
@@ -899,7 +943,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(outputs_direct),        cmocka_unit_test(acceleration_matches_simulation),
         cmocka_unit_test(bad_names),             cmocka_unit_test(charge_low_frequency),
-        cmocka_unit_test(charge_cli),            cmocka_unit_test(voltage_static),
+        cmocka_unit_test(charge_cli),            cmocka_unit_test(charge_pde),
+        cmocka_unit_test(voltage_static),
         cmocka_unit_test(voltage_low_frequency), cmocka_unit_test(stiffening),
         cmocka_unit_test(both_is_not_stiffened), cmocka_unit_test(sensor_is_no_input),
         cmocka_unit_test(rates_in_frequency),    cmocka_unit_test(export_outputs),

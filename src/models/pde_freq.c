@@ -65,6 +65,8 @@ typedef struct pde_ws {
     pde_piece pc[PDE_MAXSEG + 2];
     double tau, force;          /* torque (N m) and tip force (N) per unit input */
     double L, I_h, m3, rho, EI, c, hL, beta, mu, Delta, kv, b, ystrain;
+    /* patches for the charge outputs: ends (m), capacitance (F), voltage per unit input (V) */
+    double patch_start[PL_MAX_PATCHES], patch_end[PL_MAX_PATCHES], cap[PL_MAX_PATCHES], patch_v[PL_MAX_PATCHES];
     /* per frequency */
     double omega;               /* rad/s */
     double complex k2, s2, s3;
@@ -438,9 +440,28 @@ static void end_fields(const pde_ws *w, const double complex *sol, int end, doub
     }
 }
 
+/* Slope Y'(x) of the solution, from the piece that holds x (Y' is continuous at the edges). */
+static double complex slope_at(const pde_ws *w, double x)
+{
+    int p = w->p, k = 0;
+    while (k + 1 < w->npc && x > w->pc[k].x0 + w->pc[k].h) k++;
+    double complex M[6][6], c0[6];
+    double xi = x - w->pc[k].x0;
+    piece_state(w, k, xi < 0.0 ? 0.0 : xi > w->pc[k].h ? w->pc[k].h : xi, 1, M, c0);
+    const double complex *x_ = w->rhs + 2 * p * k;
+    double complex d = c0[p];
+    for (int c = 0; c < 2 * p; c++) d += M[p][c] * x_[c];
+    return d;
+}
+
 static double complex output_value(const pde_ws *w, int output)
 {
     double complex u0[3], d0[3], uL[3], dL[3];
+    if (output > PL_OUT_STRAIN) { /* charge of patch k: b int D, D = (b V - h_L w'')/beta_L (eq. 31) */
+        int k = output - PL_OUT_STRAIN - 1;
+        double complex ds = slope_at(w, w->patch_end[k]) - slope_at(w, w->patch_start[k]);
+        return -w->kv * ds + w->cap[k] * w->patch_v[k];
+    }
     end_fields(w, w->rhs, 0, u0, d0);
     double complex theta = d0[0]; /* Y'(0) */
     if (output == PL_OUT_THETA) return theta;
@@ -471,8 +492,16 @@ pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu
     if (input < 0 || input > np + 1)
         return pl_fail(err, PL_E_INVALID, "pde: input = %d: out of range (allowed: 0 = torque, 1..%d = patch voltage, %d = tip force)",
                        input, np, np + 1);
-    if (output < PL_OUT_THETA || output > PL_OUT_STRAIN)
-        return pl_fail(err, PL_E_INVALID, "pde: output = %d: out of range (allowed: 0 = theta, 1 = tip, 2 = strain)", output);
+    if (output < PL_OUT_THETA || output > PL_OUT_STRAIN + np)
+        return pl_fail(err, PL_E_INVALID, "pde: output = %d: out of range (allowed: 0 = theta, 1 = tip, 2 = strain, "
+                       "3..%d = charge of patch 1..%d)", output, PL_OUT_STRAIN + np, np);
+    if (output > PL_OUT_STRAIN && with_mu)
+        return pl_fail(err, PL_E_INVALID, "pde: output = %d: the patch charges are those of mu_L = 0 (allowed with "
+                       "with_mu: 0 = theta, 1 = tip, 2 = strain)", output);
+    for (int k = 0; k < np; k++)
+        if (p->patch[k].role == PL_PATCH_SENSOR)
+            return pl_fail(err, PL_E_INVALID, "pde: patch.%d has role sensor: the exact PDE has no open-circuit patch "
+                           "(allowed: actuator or both; the amm, fem and fem-full models have sensors)", k + 1);
     if (n < 0) return pl_fail(err, PL_E_INVALID, "pde: n = %d frequencies: out of range (allowed: >= 0)", n);
     for (int i = 0; i < n; i++)
         if (!isfinite(f_hz[i]) || !(f_hz[i] > 0.0))
@@ -501,6 +530,12 @@ pl_status pl_pde_freqresp(const pl_params *p, int input, int output, int with_mu
     w.Delta = d.c_L * d.beta_L - d.h_L * d.h_L;
     w.kv = p->b * d.h_L / d.beta_L;
     w.ystrain = 0.5 * p->a + p->c1;
+    for (int k = 0; k < np; k++) {
+        w.patch_start[k] = p->patch[k].x_start;
+        w.patch_end[k] = p->patch[k].x_end < w.L ? p->patch[k].x_end : w.L;
+        w.cap[k] = pl_patch_capacitance(p, k);
+        w.patch_v[k] = input == k + 1 ? 1.0 : 0.0;
+    }
     w.tau = input == 0 ? 1.0 : 0.0;
     w.force = input == np + 1 ? 1.0 : 0.0;
 
