@@ -21,7 +21,9 @@ static void params_roles(pl_params *p, const char *roles)
 {
     pl_params_default(p);
     for (int k = 0; roles[k] && k < p->n_patches; k++)
-        p->patch[k].role = roles[k] == 's' ? PL_PATCH_SENSOR : roles[k] == 'b' ? PL_PATCH_BOTH : PL_PATCH_ACTUATOR;
+        p->patch[k].role = roles[k] == 's'   ? PL_PATCH_SENSOR
+                           : roles[k] == 'b' ? PL_PATCH_BOTH
+                                             : PL_PATCH_ACTUATOR;
 }
 
 static pl_system *build_roles(pl_model_kind kind, int size, const char *roles)
@@ -209,8 +211,14 @@ static void acceleration_matches_simulation(void **state_)
     o.atol = 1e-14;
     o.inputs = sig;
     o.qdot0 = qd0;
-    rows r = {0, n, nu, 400, calloc(400, sizeof(double)), calloc(400 * (size_t)n, sizeof(double)),
-              calloc(400 * (size_t)n, sizeof(double)), calloc(400 * (size_t)nu, sizeof(double))};
+    rows r = {0,
+              n,
+              nu,
+              400,
+              calloc(400, sizeof(double)),
+              calloc(400 * (size_t)n, sizeof(double)),
+              calloc(400 * (size_t)n, sizeof(double)),
+              calloc(400 * (size_t)nu, sizeof(double))};
     pl_sim_stats st;
     assert_int_equal(pl_simulate(s, &o, keep_rows, &r, &st, &e), PL_OK);
     assert_true(r.n > 150);
@@ -218,11 +226,11 @@ static void acceleration_matches_simulation(void **state_)
     double qdd[8], lin[8];
     for (int k = 50; k <= 150; k += 50) {
         double h = r.t[k + 1] - r.t[k];
-        assert_int_equal(pl_system_acceleration(s, &r.q[(size_t)k * n], &r.qd[(size_t)k * n], &r.u[(size_t)k * nu], 0,
-                                                qdd, &e),
+        assert_int_equal(pl_system_acceleration(s, &r.q[(size_t)k * n], &r.qd[(size_t)k * n],
+                                                &r.u[(size_t)k * nu], 0, qdd, &e),
                          PL_OK);
-        assert_int_equal(pl_system_acceleration(s, &r.q[(size_t)k * n], &r.qd[(size_t)k * n], &r.u[(size_t)k * nu], 1,
-                                                lin, &e),
+        assert_int_equal(pl_system_acceleration(s, &r.q[(size_t)k * n], &r.qd[(size_t)k * n],
+                                                &r.u[(size_t)k * nu], 1, lin, &e),
                          PL_OK);
         double scale = 0.0, diff = 0.0, fderr = 0.0;
         for (int i = 0; i < n; i++) {
@@ -232,14 +240,15 @@ static void acceleration_matches_simulation(void **state_)
             fderr = fmax(fderr, fabs(qdd[i] - (4 * d1 - d2) / 3));
             diff = fmax(diff, fabs(qdd[i] - lin[i]));
         }
-        print_message("t = %g s: |q'' - finite differences| = %.3g, |nonlinear - linear| = %.3g of %.3g\n", r.t[k], fderr,
-                      diff, scale);
+        print_message("t = %g s: |q'' - finite differences| = %.3g, |nonlinear - linear| = %.3g of %.3g\n",
+                      r.t[k], fderr, diff, scale);
         assert_true(fderr <= 1e-6 * scale);
         assert_true(diff > 100.0 * fderr); /* the nonlinear form is not the linear one here */
         /* tip_acc = d/dt of tip_abs's rate */
         double ya = pl_output_eval(acc, NULL, NULL, qdd, NULL);
         double v[4];
-        for (int j = 0; j < 4; j++) v[j] = pl_output_eval(rate, &r.qd[(size_t)(k - 2 + j + (j >= 2)) * n], NULL, NULL, NULL);
+        for (int j = 0; j < 4; j++)
+            v[j] = pl_output_eval(rate, &r.qd[(size_t)(k - 2 + j + (j >= 2)) * n], NULL, NULL, NULL);
         double d1 = (v[2] - v[1]) / (2 * h), d2 = (v[3] - v[0]) / (4 * h);
         assert_rel_floor(ya, (4 * d1 - d2) / 3, 1e-6, scale);
     }
@@ -259,7 +268,9 @@ static void bad_names(void **state_)
 {
     (void)state_;
     pl_system *s = build_roles(PL_MODEL_FEM, 8, "asba");
-    static const struct { const char *name, *why; } bad[] = {
+    static const struct {
+        const char *name, *why;
+    } bad[] = {
         {"voltage:1", "patch 1 is an actuator"},
         {"voltage:4", "role sensor or both: 2, 3"},
         {"strain@2", "beyond the tip"},
@@ -304,14 +315,20 @@ static void bad_names(void **state_)
     pl_system_free(s);
     /* the CLI names the option and refuses with exit status 2 */
     char out[4096], err[4096];
-    assert_int_equal(pl_test_cli("bode --model amm --input torque --output charge:9", out, sizeof out, err, sizeof err), 2);
+    assert_int_equal(
+        pl_test_cli("bode --model amm --input torque --output charge:9", out, sizeof out, err, sizeof err),
+        2);
     assert_non_null(strstr(err, "--output 'charge:9': no patch 9"));
-    assert_int_equal(pl_test_cli("simulate --model fem --elements 4 --output strain@2", out, sizeof out, err, sizeof err), 2);
+    assert_int_equal(
+        pl_test_cli("simulate --model fem --elements 4 --output strain@2", out, sizeof out, err, sizeof err),
+        2);
     assert_non_null(strstr(err, "--output 'strain@2'"));
-    assert_int_equal(pl_test_cli("export --model amm --format json -o - --output voltage:2", out, sizeof out, err, sizeof err),
+    assert_int_equal(pl_test_cli("export --model amm --format json -o - --output voltage:2", out, sizeof out,
+                                 err, sizeof err),
                      2);
     assert_non_null(strstr(err, "patch 2 is an actuator"));
-    assert_int_equal(pl_test_cli("bode --model pde --input torque --output tip_acc", out, sizeof out, err, sizeof err), 2);
+    assert_int_equal(
+        pl_test_cli("bode --model pde --input torque --output tip_acc", out, sizeof out, err, sizeof err), 2);
     assert_non_null(strstr(err, "not for --model pde"));
 }
 
@@ -352,7 +369,8 @@ static void charge_low_frequency(void **state_)
         char name[16];
         snprintf(name, sizeof name, "charge:%d", k);
         for (size_t i = 0; i < sizeof fs / sizeof fs[0]; i++) {
-            double complex qf = response(fem, PL_IN_TORQUE, name, fs[i]), qu = response(full, PL_IN_TORQUE, name, fs[i]);
+            double complex qf = response(fem, PL_IN_TORQUE, name, fs[i]),
+                           qu = response(full, PL_IN_TORQUE, name, fs[i]);
             double complex qa = response(amm, PL_IN_TORQUE, name, fs[i]);
             assert_rel(creal(qf), creal(qu), 1e-6);
             assert_rel(creal(qa), creal(qf), k == 1 ? 1e-5 : 1e-4);
@@ -394,7 +412,8 @@ static void charge_pde(void **state_)
     for (int k = 1; k <= 4; k++) {
         char name[16];
         snprintf(name, sizeof name, "charge:%d", k);
-        assert_int_equal(pl_pde_freqresp(&p, PL_IN_TORQUE, PL_OUT_STRAIN + k, 0, f, 4, re, im, NULL, &e), PL_OK);
+        assert_int_equal(pl_pde_freqresp(&p, PL_IN_TORQUE, PL_OUT_STRAIN + k, 0, f, 4, re, im, NULL, &e),
+                         PL_OK);
         for (int i = 0; i < 4; i++) {
             double complex q = response(fem, PL_IN_TORQUE, name, f[i]);
             assert_rel(re[i], creal(q), 1e-5);
@@ -417,9 +436,12 @@ static void charge_pde(void **state_)
     assert_non_null(strstr(e.message, "patch.2 has role sensor"));
     pl_system_free(fem);
     char out[8192], err[2048];
-    assert_int_equal(pl_test_cli("bode --model pde --input torque --output charge:3 --points 3", out, sizeof out, err, sizeof err),
+    assert_int_equal(pl_test_cli("bode --model pde --input torque --output charge:3 --points 3", out,
+                                 sizeof out, err, sizeof err),
                      0);
-    assert_int_equal(pl_test_cli("bode --model pde --input torque --output voltage:3", out, sizeof out, err, sizeof err), 2);
+    assert_int_equal(
+        pl_test_cli("bode --model pde --input torque --output voltage:3", out, sizeof out, err, sizeof err),
+        2);
 }
 
 /* The command of the issue: bode fem 16 torque -> charge:1 against fem-full below the first
@@ -446,7 +468,8 @@ static void charge_cli(void **state_)
     int n[3];
     for (int m = 0; m < 3; m++) {
         char cmd[256];
-        snprintf(cmd, sizeof cmd, "bode --model %s --input torque --output charge:1 --fmin 0.01 --fmax 3 --points 30",
+        snprintf(cmd, sizeof cmd,
+                 "bode --model %s --input torque --output charge:1 --fmin 0.01 --fmax 3 --points 30",
                  models[m]);
         assert_int_equal(pl_test_cli(cmd, out[m], sizeof out[m], err, sizeof err), 0);
         assert_non_null(strstr(out[m], "f_Hz,mag_dB,phase_deg,re,im\n"));
@@ -527,15 +550,16 @@ static void voltage_static(void **state_)
         assert_rel(static_output(full, name, F), vf, 1e-9);
         double e16 = fabs(vf / expect - 1), e64 = fabs(static_output(fem[1], name, F) / expect - 1);
         double e256 = fabs(static_output(fem[2], name, F) / expect - 1);
-        print_message("%s: %.6g expected, amm %.3g, fem 16/64/256 elements %.3g %.3g %.3g off\n", name, expect,
-                      static_output(amm, name, F) / expect - 1, e16, e64, e256);
+        print_message("%s: %.6g expected, amm %.3g, fem 16/64/256 elements %.3g %.3g %.3g off\n", name,
+                      expect, static_output(amm, name, F) / expect - 1, e16, e64, e256);
         assert_true(e16 < 0.1);
         assert_true(e64 < e16 / 3.0 && e256 < e64 / 3.0); /* first order */
     }
     /* patch 1: 15625 V per N */
     assert_rel(static_output(amm, "voltage:1", F), 15625.0, 2e-4);
     /* an open patch's charge is -C_K V (the charge a short would let flow) */
-    assert_rel(static_output(amm, "charge:1", F), -pl_patch_capacitance(&p, 0) * static_output(amm, "voltage:1", F), 1e-12);
+    assert_rel(static_output(amm, "charge:1", F),
+               -pl_patch_capacitance(&p, 0) * static_output(amm, "voltage:1", F), 1e-12);
     pl_system_free(amm);
     pl_system_free(full);
     for (int i = 0; i < 3; i++) pl_system_free(fem[i]);
@@ -556,7 +580,8 @@ static void voltage_low_frequency(void **state_)
     for (int k = 1; k <= 2; k++) {
         char name[16];
         snprintf(name, sizeof name, "voltage:%d", k);
-        double complex vf = response(fem, PL_IN_TORQUE, name, 0.01), vu = response(full, PL_IN_TORQUE, name, 0.01);
+        double complex vf = response(fem, PL_IN_TORQUE, name, 0.01),
+                       vu = response(full, PL_IN_TORQUE, name, 0.01);
         double complex va = response(amm, PL_IN_TORQUE, name, 0.01);
         const pl_patch *pt = &p.patch[k - 1];
         double m = -d.rho_L / d.J_total * inertial_moment_integral(pt->x_start, pt->x_end);
@@ -566,10 +591,11 @@ static void voltage_low_frequency(void **state_)
         assert_rel(creal(vf), expect, 0.05);
     }
     /* patch 3 (both): its strain voltage -Q_sc/C_p of the shorted patch */
-    double complex vb = response(amm, PL_IN_TORQUE, "voltage:3", 0.01), qb = response(amm, PL_IN_TORQUE, "charge:3", 0.01);
+    double complex vb = response(amm, PL_IN_TORQUE, "voltage:3", 0.01),
+                   qb = response(amm, PL_IN_TORQUE, "charge:3", 0.01);
     assert_rel(creal(vb), -creal(qb) / pl_patch_capacitance(&p, 2), 1e-12);
-    assert_rel(creal(response(fem, PL_IN_TORQUE, "voltage:3", 0.01)), creal(response(full, PL_IN_TORQUE, "voltage:3", 0.01)),
-               1e-6);
+    assert_rel(creal(response(fem, PL_IN_TORQUE, "voltage:3", 0.01)),
+               creal(response(full, PL_IN_TORQUE, "voltage:3", 0.01)), 1e-6);
     /* the both patch is driven: its voltage input reaches the structure, and its strain voltage
      * has no feedthrough of its own voltage */
     pl_output *o = output(amm, "voltage:3");
@@ -644,8 +670,10 @@ static void stiffening(void **state_)
     assert_int_equal(pl_system_dense(full, n, M, NULL, K, NULL, C, &e), PL_OK);
     int mi[64], ei[64], nm = 0, ne = 0;
     for (int i = 0; i < n; i++) {
-        if (pl_system_dof_is_electrical(full, i)) ei[ne++] = i;
-        else mi[nm++] = i;
+        if (pl_system_dof_is_electrical(full, i))
+            ei[ne++] = i;
+        else
+            mi[nm++] = i;
     }
     /* gamma: the charge row of patch 1 on the d's; H = I - 2 v v^T / v^T v maps gamma to a
      * multiple of e_1, so H's columns 2..ne span gamma's orthogonal complement */
@@ -660,14 +688,16 @@ static void stiffening(void **state_)
     for (int i = 0; i < ne; i++) vv += v[i] * v[i];
     int nc = ne - 1;
     for (int c = 0; c < nc; c++)
-        for (int i = 0; i < ne; i++) Nb[i + (size_t)ne * c] = (i == c + 1 ? 1.0 : 0.0) - 2.0 * v[i] * v[c + 1] / vv;
+        for (int i = 0; i < ne; i++)
+            Nb[i + (size_t)ne * c] = (i == c + 1 ? 1.0 : 0.0) - 2.0 * v[i] * v[c + 1] / vv;
     /* Kc = N^T K_ee N, Kx = N^T K_em; K_red = K_mm - Kx^T Kc^-1 Kx */
     double *Kc = calloc((size_t)nc * nc, sizeof(double)), *Kx = calloc((size_t)nc * nm, sizeof(double));
     for (int a1 = 0; a1 < nc; a1++) {
         for (int b1 = 0; b1 < nc; b1++) {
             double s = 0.0;
             for (int i = 0; i < ne; i++)
-                for (int j = 0; j < ne; j++) s += Nb[i + (size_t)ne * a1] * K[ei[i] + (size_t)n * ei[j]] * Nb[j + (size_t)ne * b1];
+                for (int j = 0; j < ne; j++)
+                    s += Nb[i + (size_t)ne * a1] * K[ei[i] + (size_t)n * ei[j]] * Nb[j + (size_t)ne * b1];
             Kc[a1 + (size_t)nc * b1] = s;
         }
         for (int m = 0; m < nm; m++) {
@@ -755,22 +785,24 @@ static void sensor_is_no_input(void **state_)
         pl_system_free(s);
     }
     char out[4096], err[4096];
-    assert_int_equal(pl_test_cli("bode --model fem --set patch.2.role=sensor --input patch:2 --output tip", out, sizeof out,
-                                 err, sizeof err),
+    assert_int_equal(pl_test_cli("bode --model fem --set patch.2.role=sensor --input patch:2 --output tip",
+                                 out, sizeof out, err, sizeof err),
                      2);
     assert_non_null(strstr(err, "patch 2 is an open-circuit sensor"));
-    assert_int_equal(pl_test_cli("simulate --model amm --set patch.1.role=sensor --voltage 1=step:1", out, sizeof out, err,
-                                 sizeof err),
+    assert_int_equal(pl_test_cli("simulate --model amm --set patch.1.role=sensor --voltage 1=step:1", out,
+                                 sizeof out, err, sizeof err),
                      2);
     assert_non_null(strstr(err, "patch 1 is an open-circuit sensor"));
     /* two open patches inside one element cannot be constrained apart */
-    assert_int_equal(pl_test_cli("modes --model fem --elements 2 --set patch.1.role=sensor --set patch.2.role=sensor", out,
-                                 sizeof out, err, sizeof err),
-                     2);
+    assert_int_equal(
+        pl_test_cli("modes --model fem --elements 2 --set patch.1.role=sensor --set patch.2.role=sensor", out,
+                    sizeof out, err, sizeof err),
+        2);
     assert_non_null(strstr(err, "patch.1 and patch.2: two open-circuit sensor patches in one element"));
-    assert_int_equal(pl_test_cli("modes --model fem --elements 4 --set patch.1.role=sensor --set patch.2.role=sensor", out,
-                                 sizeof out, err, sizeof err),
-                     0);
+    assert_int_equal(
+        pl_test_cli("modes --model fem --elements 4 --set patch.1.role=sensor --set patch.2.role=sensor", out,
+                    sizeof out, err, sizeof err),
+        0);
 }
 
 static void rates_in_frequency(void **state_)
@@ -812,7 +844,8 @@ static double *json_matrix(cJSON *doc, const char *name, int *rows, int *cols)
     double *v = calloc((size_t)*rows * *cols + 1, sizeof(double));
     cJSON *data = cJSON_GetObjectItem(m, "data");
     for (int i = 0; i < *rows; i++)
-        for (int j = 0; j < *cols; j++) v[i + (size_t)*rows * j] = cJSON_GetArrayItem(cJSON_GetArrayItem(data, i), j)->valuedouble;
+        for (int j = 0; j < *cols; j++)
+            v[i + (size_t)*rows * j] = cJSON_GetArrayItem(cJSON_GetArrayItem(data, i), j)->valuedouble;
     return v;
 }
 
@@ -858,7 +891,8 @@ static void export_outputs(void **state_)
     assert_int_equal(pl_system_acceleration(s, q, qd, u, 1, qdd, &e), PL_OK);
     for (int k = 0; k < 3; k++) {
         double y = 0.0;
-        for (int j = 0; j < n; j++) y += C[ny0 + k + (size_t)r * j] * q[j] + C[ny0 + k + (size_t)r * (n + j)] * qd[j];
+        for (int j = 0; j < n; j++)
+            y += C[ny0 + k + (size_t)r * j] * q[j] + C[ny0 + k + (size_t)r * (n + j)] * qd[j];
         for (int j = 0; j < nu; j++) y += D[ny0 + k + (size_t)r * j] * u[j];
         double expect = pl_output_eval(o[k], q, qd, qdd, u);
         assert_rel(y, expect, 1e-7);
@@ -895,13 +929,15 @@ static void simulate_outputs(void **state_)
     (void)state_;
     static char out[1 << 16];
     char err[4096];
-    assert_int_equal(pl_test_cli("simulate --model amm --modes 2 --t-end 0.005 --dt-out 0.0001 --output tip_abs "
-                                 "--output hub_rate --output tip_acc --output charge:1 --set patch.2.role=sensor "
-                                 "--output voltage:2 --output strain@0.5",
-                                 out, sizeof out, err, sizeof err),
-                     0);
-    const char *head = "t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,V1_V,V2_V,V3_V,V4_V,"
-                       "F_tip_N,tip_abs_m,hub_rate_rad_s,tip_acc_m_s2,charge1_C,voltage2_V,strain_x0.5\n";
+    assert_int_equal(
+        pl_test_cli("simulate --model amm --modes 2 --t-end 0.005 --dt-out 0.0001 --output tip_abs "
+                    "--output hub_rate --output tip_acc --output charge:1 --set patch.2.role=sensor "
+                    "--output voltage:2 --output strain@0.5",
+                    out, sizeof out, err, sizeof err),
+        0);
+    const char *head =
+        "t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,V1_V,V2_V,V3_V,V4_V,"
+        "F_tip_N,tip_abs_m,hub_rate_rad_s,tip_acc_m_s2,charge1_C,voltage2_V,strain_x0.5\n";
     assert_memory_equal(out, head, strlen(head));
     double row[64][19];
     int n = 0;
@@ -925,8 +961,8 @@ static void simulate_outputs(void **state_)
         double fd = ((row[i + 1][4] + row[i + 1][2]) - (row[i - 1][4] + row[i - 1][2])) / dt;
         assert_rel_floor(row[i][15], fd, 2e-3, 1e-3);
     }
-    assert_int_equal(pl_test_cli("simulate --model amm --modes 4 --t-end 0.05 --output hub_rate --json", out, sizeof out, err,
-                                 sizeof err),
+    assert_int_equal(pl_test_cli("simulate --model amm --modes 4 --t-end 0.05 --output hub_rate --json", out,
+                                 sizeof out, err, sizeof err),
                      0);
     cJSON *doc = cJSON_Parse(out);
     assert_non_null(doc);
@@ -941,14 +977,13 @@ static void simulate_outputs(void **state_)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(outputs_direct),        cmocka_unit_test(acceleration_matches_simulation),
-        cmocka_unit_test(bad_names),             cmocka_unit_test(charge_low_frequency),
-        cmocka_unit_test(charge_cli),            cmocka_unit_test(charge_pde),
-        cmocka_unit_test(voltage_static),
-        cmocka_unit_test(voltage_low_frequency), cmocka_unit_test(stiffening),
-        cmocka_unit_test(both_is_not_stiffened), cmocka_unit_test(sensor_is_no_input),
-        cmocka_unit_test(rates_in_frequency),    cmocka_unit_test(export_outputs),
-        cmocka_unit_test(simulate_outputs),
+        cmocka_unit_test(outputs_direct),     cmocka_unit_test(acceleration_matches_simulation),
+        cmocka_unit_test(bad_names),          cmocka_unit_test(charge_low_frequency),
+        cmocka_unit_test(charge_cli),         cmocka_unit_test(charge_pde),
+        cmocka_unit_test(voltage_static),     cmocka_unit_test(voltage_low_frequency),
+        cmocka_unit_test(stiffening),         cmocka_unit_test(both_is_not_stiffened),
+        cmocka_unit_test(sensor_is_no_input), cmocka_unit_test(rates_in_frequency),
+        cmocka_unit_test(export_outputs),     cmocka_unit_test(simulate_outputs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -2,8 +2,8 @@
  * same evaluation as the simulation's right-hand side, in the paper's coordinates. */
 #include "system.h"
 
-pl_status pl_system_acceleration(const pl_system *s, const double *q, const double *qdot,
-                                 const double *u, int linear, double *qddot, pl_error *err)
+pl_status pl_system_acceleration(const pl_system *s, const double *q, const double *qdot, const double *u,
+                                 int linear, double *qddot, pl_error *err)
 {
     if (!s || !q || !qddot) return pl_fail(err, PL_E_INVALID, "acceleration: no system or no state");
     size_t nz = (size_t)s->nz;

@@ -141,12 +141,18 @@ pl_status pl_output_parse(const pl_system *s, const char *name, pl_output **out,
     enum { THETA, TIP, STRAIN, STRAIN_AT, HUB_RATE, TIP_ABS, TIP_ACC, CHARGE, VOLTAGE } kind;
     double x = 0.0;
     int patch = 0;
-    if (!strcmp(name, "theta")) kind = THETA;
-    else if (!strcmp(name, "tip")) kind = TIP;
-    else if (!strcmp(name, "strain")) kind = STRAIN;
-    else if (!strcmp(name, "hub_rate")) kind = HUB_RATE;
-    else if (!strcmp(name, "tip_abs")) kind = TIP_ABS;
-    else if (!strcmp(name, "tip_acc")) kind = TIP_ACC;
+    if (!strcmp(name, "theta"))
+        kind = THETA;
+    else if (!strcmp(name, "tip"))
+        kind = TIP;
+    else if (!strcmp(name, "strain"))
+        kind = STRAIN;
+    else if (!strcmp(name, "hub_rate"))
+        kind = HUB_RATE;
+    else if (!strcmp(name, "tip_abs"))
+        kind = TIP_ABS;
+    else if (!strcmp(name, "tip_acc"))
+        kind = TIP_ACC;
     else if (!strncmp(name, "strain@", 7)) {
         kind = STRAIN_AT;
         const char *v = name + 7;
@@ -154,12 +160,15 @@ pl_status pl_output_parse(const pl_system *s, const char *name, pl_output **out,
         errno = 0;
         x = strtod(v, &end);
         if (!*v || *end || end == v || errno == ERANGE || !isfinite(x) || isspace((unsigned char)*v))
-            return pl_fail(err, PL_E_INVALID, "output '%s': '%s' is not a number (allowed: strain@X with X "
-                           "in m, 0 <= X <= L = %.15g m)", name, v, p->length);
+            return pl_fail(err, PL_E_INVALID,
+                           "output '%s': '%s' is not a number (allowed: strain@X with X "
+                           "in m, 0 <= X <= L = %.15g m)",
+                           name, v, p->length);
         if (!(x >= 0.0 && x <= p->length * (1 + 1e-12)))
-            return pl_fail(err, PL_E_INVALID, "output '%s': x = %.15g m is %s (allowed: strain@X with "
-                           "0 <= X <= L = %.15g m)", name, x, x < 0.0 ? "before the hub" : "beyond the tip",
-                           p->length);
+            return pl_fail(err, PL_E_INVALID,
+                           "output '%s': x = %.15g m is %s (allowed: strain@X with "
+                           "0 <= X <= L = %.15g m)",
+                           name, x, x < 0.0 ? "before the hub" : "beyond the tip", p->length);
         if (x > p->length) x = p->length;
     } else if (!strncmp(name, "charge:", 7) || !strncmp(name, "voltage:", 8)) {
         int volt = name[0] == 'v';
@@ -167,19 +176,24 @@ pl_status pl_output_parse(const pl_system *s, const char *name, pl_output **out,
         kind = volt ? VOLTAGE : CHARGE;
         patch = parse_index(v);
         if (!patch)
-            return pl_fail(err, PL_E_INVALID, "output '%s': '%s' is not a patch number (allowed: %s:K with "
-                           "K = 1 to %d)", name, v, volt ? "voltage" : "charge", p->n_patches);
+            return pl_fail(err, PL_E_INVALID,
+                           "output '%s': '%s' is not a patch number (allowed: %s:K with "
+                           "K = 1 to %d)",
+                           name, v, volt ? "voltage" : "charge", p->n_patches);
         if (patch > p->n_patches) {
             if (p->n_patches == 0)
-                return pl_fail(err, PL_E_INVALID, "output '%s': the parameters define no patch (allowed: "
-                               "theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc)", name);
+                return pl_fail(err, PL_E_INVALID,
+                               "output '%s': the parameters define no patch (allowed: "
+                               "theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc)",
+                               name);
             return pl_fail(err, PL_E_INVALID, "output '%s': no patch %d (allowed: K = 1 to %d, the patches)",
                            name, patch, p->n_patches);
         }
         if (volt && p->patch[patch - 1].role == PL_PATCH_ACTUATOR) {
             char list[200];
             patch_list(p, 1, list, sizeof list);
-            return pl_fail(err, PL_E_INVALID, "output '%s': patch %d is an actuator, its voltage is the input "
+            return pl_fail(err, PL_E_INVALID,
+                           "output '%s': patch %d is an actuator, its voltage is the input "
                            "V%d (allowed: voltage:K for a patch with role sensor or both: %s)",
                            name, patch, patch, list);
         }
@@ -209,7 +223,10 @@ pl_status pl_output_parse(const pl_system *s, const char *name, pl_output **out,
     pl_status st = PL_OK;
     double L = p->length;
     switch (kind) {
-    case THETA: o->row[PL_OUTPUT_Q][0] = 1.0; o->sys_index = PL_OUT_THETA; break;
+    case THETA:
+        o->row[PL_OUTPUT_Q][0] = 1.0;
+        o->sys_index = PL_OUT_THETA;
+        break;
     case HUB_RATE: o->row[PL_OUTPUT_QDOT][0] = 1.0; break;
     case TIP:
     case STRAIN:
@@ -244,7 +261,7 @@ pl_status pl_output_parse(const pl_system *s, const char *name, pl_output **out,
         int k = patch - 1, sensor = p->patch[k].role == PL_PATCH_SENSOR;
         double cap = s->cap[k], f = 1.0;
         add_sys_row(o, sensor ? &s->volt[k] : &s->charge[k], 1.0, work);
-        if (sensor && kind == CHARGE) f = -cap; /* open: the charge -C_K V of a short */
+        if (sensor && kind == CHARGE) f = -cap;         /* open: the charge -C_K V of a short */
         if (!sensor && kind == VOLTAGE) f = -1.0 / cap; /* the strain voltage V_K - Q / C_K */
         double vk = o->row[PL_OUTPUT_U][1 + k];
         for (size_t i = 0; i < 3 * nq + nu; i++) o->block[i] *= f;

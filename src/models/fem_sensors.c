@@ -66,7 +66,7 @@ static plist pl_comb(double a, const plist *x, double b, const plist *y)
 
 typedef struct xform {
     int nz, N;
-    plist *P;           /* N + 1: d_n in the new coordinates */
+    plist *P;            /* N + 1: d_n in the new coordinates */
     unsigned char *elim; /* N + 1: the slot of d_n is eliminated */
 } xform;
 
@@ -113,7 +113,8 @@ static void transform_band(const xform *x, const pl_band *A, pl_band *out)
             if (v == 0.0) continue;
             plist li = expand(x, i), lj = expand(x, j);
             for (int a = 0; a < li.n; a++)
-                for (int b = 0; b < lj.n; b++) pl_band_add(out, li.slot[a], lj.slot[b], li.c[a] * lj.c[b] * v);
+                for (int b = 0; b < lj.n; b++)
+                    pl_band_add(out, li.slot[a], lj.slot[b], li.c[a] * lj.c[b] * v);
         }
 }
 
@@ -185,7 +186,7 @@ pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err)
     double *w1 = pl_dalloc(4 * (size_t)nz + 2 * n1 * (size_t)(ns + 1) + 2 * n1 * (size_t)(np + 1), err);
     if (!w1) return PL_E_NOMEM;
     double *w2 = w1 + nz, *w3 = w2 + nz, *w4 = w3 + nz;
-    double *gam = w4 + nz, *wd = gam + n1 * (size_t)(ns + 1); /* gamma, duals by node */
+    double *gam = w4 + nz, *wd = gam + n1 * (size_t)(ns + 1);                  /* gamma, duals by node */
     double *ga = wd + n1 * (size_t)(ns + 1), *ya = ga + n1 * (size_t)(np + 1); /* Gamma, K^E^-1 Gamma */
     pl_status st = PL_OK;
     /* the charge rows in the coordinates as assembled; the capacitances */
@@ -211,7 +212,8 @@ pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err)
         for (int a = 0; a < m; a++)
             for (int b = 0; b < m; b++) {
                 double v = 0.0;
-                for (size_t n = 0; n < n1; n++) v += ga[n1 * (size_t)set[a] + n] * ya[n1 * (size_t)set[b] + n];
+                for (size_t n = 0; n < n1; n++)
+                    v += ga[n1 * (size_t)set[a] + n] * ya[n1 * (size_t)set[b] + n];
                 Cm[a + m * b] = v;
             }
         for (int a = 0; a < m; a++) x[a] = a == at ? 1.0 : 0.0;
@@ -264,7 +266,8 @@ pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err)
         for (int n = a; n <= e; n++) {
             one = (plist){1, {idz(n)}, {1.0}};
             if (n == a) {
-                if (shared) sprev = pl_comb(gk[a] / gbar, &x.P[a], 0.0, NULL);
+                if (shared)
+                    sprev = pl_comb(gk[a] / gbar, &x.P[a], 0.0, NULL);
                 else {
                     x.P[a] = (plist){1, {idz(a)}, {gbar / gk[a]}};
                     sprev = one;

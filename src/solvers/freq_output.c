@@ -23,9 +23,8 @@ static void q_row_to_z(const pl_system *s, const double *c, double *g)
     g[s->hub] = hub;
 }
 
-pl_status pl_freqresp_output(const pl_system *s, int input, const pl_output *o,
-                             const double *f_hz, int n, double *re, double *im, int *singular,
-                             pl_error *err)
+pl_status pl_freqresp_output(const pl_system *s, int input, const pl_output *o, const double *f_hz, int n,
+                             double *re, double *im, int *singular, pl_error *err)
 {
     if (!s || !o) return pl_fail(err, PL_E_INVALID, "frequency response: no system or no output");
     if (pl_output_system(o) != s)
@@ -43,7 +42,8 @@ pl_status pl_freqresp_output(const pl_system *s, int input, const pl_output *o,
         pl_free(g);
         pl_free(sing);
         pl_free(C);
-        return pl_fail(err, PL_E_NOMEM, "output '%s': out of memory for %d frequencies", pl_output_name(o), n);
+        return pl_fail(err, PL_E_NOMEM, "output '%s': out of memory for %d frequencies", pl_output_name(o),
+                       n);
     }
     double *yr = g + s->nz, *yi = yr + nn;
     const double *du = pl_output_row(o, PL_OUTPUT_U);
@@ -82,7 +82,8 @@ pl_status pl_freqresp_output(const pl_system *s, int input, const pl_output *o,
     pl_free(sing);
     pl_free(C);
     if (!st && !singular && first >= 0)
-        st = pl_fail(err, PL_E_NUMERIC, "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
+        st = pl_fail(err, PL_E_NUMERIC,
+                     "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
                      f_hz[first]);
     return st;
 }

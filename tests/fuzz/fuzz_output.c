@@ -37,7 +37,8 @@ static void output_check(const char *H, const pl_system *s, const char *name)
     if (st != PL_OK) {
         if (o) fuzz_fail(H, "failed parse left an output", name);
         if (st != PL_E_INVALID) fuzz_fail(H, "unexpected status", e.message);
-        if (strncmp(e.message, "output '", 8) != 0) fuzz_fail(H, "message does not start with output '", e.message);
+        if (strncmp(e.message, "output '", 8) != 0)
+            fuzz_fail(H, "message does not start with output '", e.message);
         return;
     }
     if (strcmp(pl_output_name(o), name)) fuzz_fail(H, "name not kept", name);
