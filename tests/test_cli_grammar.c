@@ -236,13 +236,14 @@ static void help_lists_every_option(void **state)
         {"params", {"-c", "--set", "--json", "--help"}},
         {"simulate", {SHARED_MODEL, "--torque", "--voltage", "--tipforce", "--t-end", "--dt-out", "--rtol", "--atol",
                       "--rate-scale", "--method", "--max-order", "--linear", "--theta0", "--omega0", "--mode-init",
-                      "--tip-static", DAMPING, "--controller", "--field-points", "--summary", "-o", "--json", "--plot",
+                      "--tip-static", DAMPING, "--controller", "--output", "--field-points", "--summary", "-o", "--json", "--plot",
                       "--dry-run", "--help"}},
         {"modes", {SHARED_MODEL, "--count", "--json", "--plot", "--dry-run", "--help"}},
         {"eig", {"-c", "--set", "--elements", "--h12", "--json", "--plot", "--help"}},
         {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", DAMPING, "--with-mu", "-o", "--json",
                   "--summary", "--plot", "--dry-run", "--help"}},
-        {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", DAMPING, "--dry-run", "--help"}},
+        {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", "--output", DAMPING, "--dry-run",
+                    "--help"}},
         {"reproduce", {"-c", "--set", "-o", "--quick", "--help"}},
     };
     static help_rows h, first;

@@ -537,8 +537,8 @@ static void rejects(void **state)
     double f = 1.0, re, im, bl[2], om[2];
     assert_int_equal(pl_pde_freqresp(&p, 6, 0, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "input = 6"));
-    assert_int_equal(pl_pde_freqresp(&p, 0, 3, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
-    assert_non_null(strstr(e.message, "output = 3"));
+    assert_int_equal(pl_pde_freqresp(&p, 0, 3 + p.n_patches, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "output = 7")); /* 3..6: the charges of the 4 patches */
     f = 0.0;
     assert_int_equal(pl_pde_freqresp(&p, 0, 0, 0, &f, 1, &re, &im, NULL, &e), PL_E_INVALID);
     assert_non_null(strstr(e.message, "frequency 1"));
