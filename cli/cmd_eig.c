@@ -72,11 +72,14 @@ static const paper_row paper[4] = {
     {1e12, {-5035.97, -261.119, 0.8e8, 2.4e8}, {1e-2, 1e-3, 1e7, 1e7}, {-5036.29, -261.119}, {1e-2, 1e-3}},
 };
 
-/* The parameters are Table 1's apart from h12 (the patches do not enter K). */
+/* The parameters are Table 1's apart from h12 (the patches do not enter K, unless one is an
+ * open-circuit sensor, whose charge constraint stiffens it). */
 static int table1(const pl_params *p)
 {
     pl_params t;
     pl_params_default(&t);
+    for (int k = 0; k < p->n_patches; k++)
+        if (p->patch[k].role == PL_PATCH_SENSOR) return 0;
     return p->hub_inertia == t.hub_inertia && p->a == t.a && p->c1 == t.c1 && p->c2 == t.c2 &&
            p->b == t.b && p->rho1 == t.rho1 && p->rho2 == t.rho2 && p->tip_mass == t.tip_mass &&
            p->length == t.length && p->c11_beam == t.c11_beam && p->c11_piezo == t.c11_piezo &&
