@@ -343,7 +343,8 @@ static void against_octave(void **state)
     snprintf(txt, sizeof txt, "%s/zeros.txt", dir);
     pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 6);
     pl_error e = {0};
-    pl_export_options eo = {PL_EXPORT_MAT, 0, 0};
+    pl_export_options eo;
+    pl_export_options_default(&eo);
     assert_int_equal(pl_export(s, &eo, mat, &e), PL_OK);
     int ch[4][2] = {{PL_IN_TORQUE, PL_OUT_THETA}, {PL_IN_TORQUE, PL_OUT_TIP}, {5, PL_OUT_TIP}, {1, PL_OUT_STRAIN}};
     snprintf(cmd, sizeof cmd,

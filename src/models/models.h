@@ -25,6 +25,15 @@ double pl_axial_force(const pl_params *p, const pl_derived *d, double x);
  * consistent mass (kg on v v) (exact: 4-point Gauss on a degree-6 integrand). */
 void pl_fem_geometric_element(const pl_params *p, const pl_derived *d, double xa, double h,
                               double Gn[16]);
+/* Model data of a FEM with open-circuit sensor patches: which electrical slots hold a patch's
+ * partial charge s_n instead of d_n (fem_sensors.c). */
+typedef struct pl_fem_info {
+    unsigned char *sum_slot; /* nz */
+} pl_fem_info;
+/* After the assembly of a FEM of N elements of length h (B and C compressed, before
+ * pl_sys_finish): every patch's charge row and capacitance; with sensor patches, their charge
+ * constraint in the coordinates, their voltage rows, the zero input columns (fem_sensors.c). */
+pl_status pl_fem_patch_rows(pl_system *s, int N, double h, pl_error *err);
 
 /* Applies the damping d (validated by the registry) to a freshly built, undamped system
  * (damping.c). */
