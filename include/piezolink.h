@@ -12,6 +12,10 @@
 
 #include <stddef.h>
 
+#ifndef PL_API
+#define PL_API
+#endif
+
 #ifdef __cplusplus
 extern "C" {
 #endif
@@ -292,23 +296,45 @@ double pl_signal_eval(const pl_signal *sig, double t); /* NULL means 0 */
  * returns the number of such times. */
 int pl_signal_breaks(const pl_signal *sig, double t0, double t1, double *times, int max);
 
-/* Closed loop: u (ninputs values, zeroed before the call) from time, state (q, q') in the
- * paper's coordinates and outputs y; it is added to the signal inputs. Evaluated inside the
- * right-hand side. Return nonzero to stop the run (PL_E_INTERRUPTED). */
+/* Closed loop by a callback (any law, nonlinear included): u (ninputs values, zeroed before the
+ * call) from time, state (q, q') in the paper's coordinates and outputs y; it is added to the
+ * signal inputs. Continuous (sample_time == 0): evaluated inside the right-hand side and at the
+ * output rows; the Newton matrix cannot know its Jacobian, so the integrator then iterates every
+ * implicit stage to its convergence test (no one-iteration or deduced-derivative shortcut).
+ * Sampled (sample_time > 0): called once per sample. Return nonzero to stop the run
+ * (PL_E_INTERRUPTED). */
 typedef int (*pl_control_fn)(double t, const double *q, const double *qdot, const double *y,
                              double *u, void *user);
+
+/* A linear controller block (PD, strain-rate feedback, state feedback, LTI; built by the
+ * controller constructors): measurements m = Sx x - R rho(t) of x = [q; q'], states xc, outputs
+ * added to the driven inputs. Continuous: its feedback enters the Newton matrix exactly (a
+ * correction of rank <= its driven inputs, O(N) per step) and its states are integrated with
+ * the plant. Discrete (sample time Ts): run at the samples of pl_sim_options.sample_time. */
+typedef struct pl_controller pl_controller;
 
 typedef enum pl_sim_method {
     PL_SIM_BDF = 0,  /* BDF with Newton iterations on the structured Newton matrix (stiff) */
     PL_SIM_ADAMS = 1, /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
-    PL_SIM_ESDIRK = 2 /* ARKODE's L-stable 5th-order ESDIRK (7 stages), same Newton matrix */
+    PL_SIM_ESDIRK = 2 /* ARKODE's L-stable 4th-order ESDIRK (6 stages), same Newton matrix */
 } pl_sim_method;
+
+/* The automatic absolute tolerance (atol = 0): rtol * s * L (L the beam length, m; the same
+ * number in rad for the angles) with s = PL_SIM_ATOL_SIZE for rtol >= 1e-8 (1e-10 at the default
+ * rtol and L = 1 m), s = 1e-5 for rtol <= 1e-10, geometric in between. */
+#define PL_SIM_ATOL_SIZE 1e-2
 
 typedef struct pl_sim_options {
     double t_end;        /* s */
     double dt_out;       /* output interval, s */
-    double rtol, atol;   /* integrator tolerances (atol in m and rad; scaled by h_L/beta_L for
-                            the electrical coordinates of the full FEM) */
+    /* Integrator tolerances. The local error of every state component x_i per step is held to
+     * rtol |x_i| + atol_i (rates: atol_i = atol * rate_scale); the global error grows from it
+     * with the time span and the conditioning of the motion (measured on closed loops: up to 20
+     * times for ESDIRK, 100 for BDF). atol is in m and rad (scaled by h_L/beta_L for the electrical coordinates
+     * of the full FEM; controller states use atol as it is); 0 (the default) is automatic (see
+     * PL_SIM_ATOL_SIZE): at rtol <= 1e-10 the error follows rtol for motions above 10 um; at
+     * the default rtol 1e-8 the rates' absolute part, 1e-7 m/s, bounds it. */
+    double rtol, atol;
     double rate_scale;   /* 1/s: the rates' absolute tolerance is atol * rate_scale (0: 1e3) */
     int max_order;       /* BDF: largest order (1-5; 0: 2 for the FEM, whose undamped high modes
                             make orders 3-5 unstable, and 5 for the AMM); Adams: 1-12 (0: 12);
@@ -318,6 +344,20 @@ typedef struct pl_sim_options {
     const pl_signal *const *inputs; /* ninputs signals (NULL entries mean 0); may be NULL */
     pl_control_fn controller;       /* adds to the signal inputs; may be NULL */
     void *controller_user;
+    const pl_controller *ctrl;      /* adds to the signal inputs; may be NULL (both may be set) */
+    /* Sampled-data control: 0 = continuous. > 0 (s): the controllers (ctrl and the callback)
+     * run at t0, t0 + T, t0 + 2T, ... (t0 the start) on the state there, and their output is
+     * held until the next sample (exact zero-order hold: the integrator stops and restarts at
+     * every sample). A discrete ctrl needs sample_time == its Ts; a continuous ctrl with states
+     * is refused (discretize it first); one without states (PD, static gains) is sampled. */
+    double sample_time;
+    int delay;           /* 0, or 1: the output computed at a sample is applied from the next
+                            one (one sample of computation delay; zero before). sampled only */
+    /* Saturation of the controllers' part of each input (ninputs values each, -/+INFINITY for
+     * none; NULL: no limit): u_j = signal_j + held_j + clamp(controller_j, u_min_j, u_max_j).
+     * Continuous saturation makes the right-hand side piecewise: the Newton matrix drops the
+     * saturated inputs' feedback and the integrator iterates every stage to convergence. */
+    const double *u_min, *u_max;
     const double *q0, *qdot0;       /* initial state (ndof each); NULL means at rest */
     int field_points;    /* deflection w(x) at this many equally spaced x in [0, L] per row */
     double max_tip;      /* m: |w(L)| beyond this stops the run as diverged (0: 10 L) */
@@ -325,15 +365,16 @@ typedef struct pl_sim_options {
     volatile int *stop;  /* set to nonzero (from a signal handler) to stop the run */
 } pl_sim_options;
 
-/* 2 s, 1 ms rows, rtol 1e-8, atol 1e-10, ESDIRK */
-void pl_sim_options_default(pl_sim_options *o);
+/* 2 s, 1 ms rows, rtol 1e-8, atol 0 (automatic: 1e-10 m and rad at L = 1 m), ESDIRK,
+ * continuous, no controller */
+PL_API void pl_sim_options_default(pl_sim_options *o);
 
 /* One output row, handed to the sink as soon as it is computed. */
 typedef struct pl_sim_row {
     double t;
     const double *q, *qdot; /* ndof each */
     const double *y;        /* noutputs */
-    const double *u;        /* ninputs (signals plus controller) */
+    const double *u;        /* ninputs (signals plus held inputs plus controllers) */
     double energy;          /* kinetic (mechanical + magnetic) + potential, J */
     double tip_rate;        /* m/s */
     const double *field;    /* field_points values of w(x), m, or NULL */
@@ -345,7 +386,7 @@ typedef struct pl_sim_stats {
     long nonlin_iters, err_test_fails;
     double t_reached;
     double peak_tip, peak_tip_time; /* largest |w(L)| over the run, m (signed value), and when, s */
-    double first_extremum_tip, first_extremum_time; /* first zero of the tip rate after t = 0 */
+    double first_extremum_tip, first_extremum_time; /* first zero of the tip rate after the start */
     double final_theta;             /* rad */
     double energy_initial, energy_final; /* J */
     double wall_seconds;
@@ -354,9 +395,54 @@ typedef struct pl_sim_stats {
 /* Integrates from t = 0 to o->t_end. Rows go to sink (may be NULL) at 0, dt_out, 2 dt_out, ...
  * and t_end. Extrema of w(L) are located by root finding on the tip rate, not on the output
  * grid. On failure (PL_E_SOLVER, PL_E_NUMERIC with the time reached, PL_E_INTERRUPTED) the rows
- * already delivered stay valid and stats holds the run so far. */
-pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
-                      void *sink_user, pl_sim_stats *stats, pl_error *err);
+ * already delivered stay valid and stats holds the run so far. It is the loop of the stepping
+ * API below, with rows taken from the integrator's dense output between its stops (input breaks,
+ * samples, t_end) so that the rows do not limit its steps. */
+PL_API pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink,
+                             void *sink_user, pl_sim_stats *stats, pl_error *err);
+
+/* Stepping API: a simulation state (integrator, controller states, held inputs, statistics)
+ * created from a system and options and advanced by the caller, e.g. around a digital
+ * controller of its own. The system is only read: several states may share one system, each
+ * used by one thread at a time. The options' signals, controller, callback data and stop flag
+ * must outlive the state; the options struct, its inputs array, u_min and u_max are copied, q0
+ * and qdot0 read at the creation. */
+typedef struct pl_sim pl_sim;
+
+/* Checks the options (as pl_simulate, t_end and dt_out aside) and starts at t = 0 in o->q0,
+ * o->qdot0 (sampled: the controllers run there). */
+PL_API pl_status pl_sim_create(const pl_system *s, const pl_sim_options *o, pl_sim **out,
+                               pl_error *err);
+PL_API void pl_sim_free(pl_sim *sim);
+/* Restarts at time t (s) in the state q, qdot (ndof each, NULL: 0): controller states and held
+ * inputs zero, statistics cleared, a fresh integrator; samples at t, t + T, ... */
+PL_API pl_status pl_sim_reset(pl_sim *sim, double t, const double *q, const double *qdot,
+                              pl_error *err);
+/* Inputs (ninputs values, NULL: zeros) added to the signals from the current time on. When they
+ * change, the integrator restarts there (its history would carry the jump); unchanged values
+ * keep it running. */
+PL_API pl_status pl_sim_set_held_inputs(pl_sim *sim, const double *u, pl_error *err);
+/* Integrates to t_target (>= the current time, s). The integrator stops exactly at t_target
+ * (the state there is not interpolated) and keeps its history, so consecutive calls cost no more
+ * than one run; it restarts only at input breaks, reference breaks and samples. Failures as
+ * pl_simulate's: the state then stays at the last time reached (pl_sim_time). A diverged tip
+ * (|w(L)| > max_tip) returns PL_E_NUMERIC with the state at t_target readable. */
+PL_API pl_status pl_sim_advance(pl_sim *sim, double t_target, pl_error *err);
+/* The state at the current time: pointers into the simulation state, valid until the next call
+ * that changes it. */
+PL_API double pl_sim_time(const pl_sim *sim);
+PL_API const double *pl_sim_q(const pl_sim *sim);       /* ndof */
+PL_API const double *pl_sim_qdot(const pl_sim *sim);    /* ndof */
+PL_API const double *pl_sim_outputs(const pl_sim *sim); /* noutputs */
+PL_API const double *pl_sim_inputs(const pl_sim *sim);  /* ninputs: all that acts on the plant */
+/* The controller states xc (continuous: integrated; discrete: at the last sample), NULL when
+ * the controller has none. */
+PL_API int pl_sim_ncontroller_states(const pl_sim *sim);
+PL_API const double *pl_sim_controller_states(const pl_sim *sim);
+/* Kinetic (mechanical + magnetic) and potential energy, J (either pointer may be NULL). */
+PL_API void pl_sim_energy(const pl_sim *sim, double *kinetic, double *potential);
+/* The statistics since the start or the last reset. */
+PL_API void pl_sim_get_stats(const pl_sim *sim, pl_sim_stats *stats);
 
 /* Static configuration under constant inputs u (ninputs values) with the hub pinned at
  * theta = 0: K q = B u on the elastic rows (reduced FEM: K_red), solved with the band factor.

@@ -1,5 +1,5 @@
-/* Time simulation (issue: simulation): linear limit against the modal solution, energy balance,
- * full vs reduced FEM, AMM vs FEM, divergence, closed loop, damping, the static shape, the CLI. */
+/* Time simulation: linear limit against the modal solution, energy balance, full vs reduced FEM,
+ * AMM vs FEM, divergence, closed loop, damping, the static shape, the CLI, the tolerances. */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
@@ -295,6 +295,24 @@ static int pd_law(double t, const double *q, const double *qdot, const double *y
     return 0;
 }
 
+/* max |a - ref| / max |ref| over the rows for theta and for the tip, the larger. */
+static double theta_tip_error(const series *a, const series *ref)
+{
+    assert_int_equal(a->n, ref->n);
+    double dth = 0.0, pth = 0.0, dtp = 0.0, ptp = 0.0;
+    for (int k = 0; k < a->n; k++) {
+        dth = fmax(dth, fabs(a->theta[k] - ref->theta[k]));
+        pth = fmax(pth, fabs(ref->theta[k]));
+        dtp = fmax(dtp, fabs(a->tip[k] - ref->tip[k]));
+        ptp = fmax(ptp, fabs(ref->tip[k]));
+    }
+    return fmax(dth / pth, dtp / ptp);
+}
+
+/* Closed loop through the API: a PD callback on the nonlinear AMM (4 modes) driving theta to
+ * THETA_REF = 0.5 rad. Accuracy over the first 2 s against BDF at rtol 1e-12: the default ESDIRK
+ * at rtol 1e-8 and 1e-10, BDF at 1e-10 (the callback is outside the Newton matrix: the stages are
+ * iterated to convergence); then over 20 s theta settles and the tip vibration decays. */
 static void closed_loop(void **state)
 {
     (void)state;
@@ -302,14 +320,35 @@ static void closed_loop(void **state)
     pd c = {2.0, 0.6, 0.5, 0.0, 0};
     pl_sim_options o;
     pl_sim_options_default(&o);
-    o.t_end = 20.0;
+    o.t_end = 2.0;
     o.dt_out = 0.01;
-    o.rtol = 1e-8;
     o.controller = pd_law;
     o.controller_user = &c;
-    series r;
+    series ref, r;
     pl_sim_stats st;
     pl_error e = {0};
+    o.method = PL_SIM_BDF;
+    o.rtol = 1e-12;
+    assert_int_equal(run(s, "0", &o, &ref, &st, &e), PL_OK);
+    struct { pl_sim_method m; double rtol, limit; } cases[] = {
+        {PL_SIM_ESDIRK, 1e-8, 3e-5}, {PL_SIM_ESDIRK, 1e-10, 1e-8}, {PL_SIM_BDF, 1e-10, 1e-8}};
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        o.method = cases[i].m;
+        o.rtol = cases[i].rtol;
+        assert_int_equal(run(s, "0", &o, &r, &st, &e), PL_OK);
+        double err = theta_tip_error(&r, &ref);
+        print_message("closed loop %s rtol %g: error %.3g of the largest theta and tip (allowed %g)\n",
+                      cases[i].m == PL_SIM_BDF ? "bdf" : "esdirk", cases[i].rtol, err, cases[i].limit);
+        assert_true(err < cases[i].limit);
+        series_free(&r);
+    }
+    series_free(&ref);
+    pl_sim_options_default(&o);
+    o.t_end = 20.0;
+    o.dt_out = 0.01;
+    o.controller = pd_law;
+    o.controller_user = &c;
+    c.calls = 0;
     assert_int_equal(run(s, "0", &o, &r, &st, &e), PL_OK);
     double early = 0.0, late = 0.0;
     for (int k = 0; k < r.n; k++) {
@@ -319,11 +358,10 @@ static void closed_loop(void **state)
     print_message("closed loop: theta(20) = %.8f rad, tip early %.3e, late %.3e m, %ld controller calls\n",
                   st.final_theta, early, late, c.calls);
     assert_true(c.calls >= st.rhs_evals);
-    assert_true(fabs(st.final_theta - 0.5) < 1e-3);
+    assert_true(fabs(st.final_theta - 0.5) < 1e-3); /* settled (physics, not accuracy) */
     assert_true(early > 1e-3);
     assert_true(late < 0.01 * early);
     series_free(&r);
-    /* a controller that asks to stop ends the run with PL_E_INTERRUPTED */
     pl_system_free(s);
 }
 
@@ -707,6 +745,35 @@ static void cli(void **state)
     pl_test_rmdir(dir);
 }
 
+/* rtol matters at the automatic atol: on the paper's scenario (AMM 4 modes, nonlinear) rtol
+ * 1e-6, 1e-8, 1e-10 take more and more steps and the error shrinks (against rtol 1e-12). */
+static void rtol_matters(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    series ref, r;
+    pl_sim_stats st;
+    pl_error e = {0};
+    tight_reference(s, 0, &ref);
+    double rt[3] = {1e-6, 1e-8, 1e-10}, err[3];
+    long steps[3];
+    for (int i = 0; i < 3; i++) {
+        pl_sim_options o;
+        pl_sim_options_default(&o);
+        o.rtol = rt[i];
+        assert_int_equal(run(s, "pulse:0.1,0.1", &o, &r, &st, &e), PL_OK);
+        err[i] = tip_error(&r, &ref);
+        steps[i] = st.steps;
+        series_free(&r);
+    }
+    print_message("rtol 1e-6/1e-8/1e-10 at the automatic atol: %ld/%ld/%ld steps, error %.2e/%.2e/%.2e of the peak\n",
+                  steps[0], steps[1], steps[2], err[0], err[1], err[2]);
+    assert_true(steps[0] < steps[1] && steps[1] < steps[2]);
+    assert_true(err[1] < err[0] && err[2] < err[1] && err[2] < 1e-8);
+    series_free(&ref);
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -715,6 +782,7 @@ int main(void)
         cmocka_unit_test(damping),        cmocka_unit_test(damped_fem),     cmocka_unit_test(static_shape),
         cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(integrator_accuracy),
         cmocka_unit_test(integrator_accuracy_nonlinear), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
+        cmocka_unit_test(rtol_matters),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

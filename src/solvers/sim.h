@@ -1,7 +1,10 @@
-/* Time simulation internals shared by sim.c and sim_linsol.c. */
+/* Time simulation internals shared by sim.c (options, right-hand side, pl_simulate),
+ * sim_state.c (the stepping state pl_sim), sim_control.c (controllers, sampling, saturation),
+ * sim_integrator.c and sim_linsol.c (the structured Newton solve). */
 #ifndef PL_SIM_H
 #define PL_SIM_H
 
+#include "controller.h"
 #include "input_signal.h"
 #include "system.h"
 
@@ -12,9 +15,10 @@
 
 typedef struct pl_sim_ctx {
     const pl_system *s;
-    const pl_sim_options *o;
+    const pl_sim_options *o; /* the copy held by the pl_sim */
     pl_sim_stats *stats;
     int nz, nd;            /* solver coordinates, dynamic coordinates */
+    int nc, nx;            /* controller states integrated with the plant; state 2 nd + nc */
     /* One block of 6 nz (+ small) work values, shared by phases that never overlap, so that
      * the full FEM at N = 1e5 stays small: the right-hand side uses z, zd, f, work; an output
      * row or a controller call holds q in f and qd in work + 2 nz (read before the forces
@@ -29,10 +33,27 @@ typedef struct pl_sim_ctx {
     double *wood;          /* nr, the Woodbury coefficients of the linear solve */
     double seg_mid;        /* midpoint of the current integration segment (signal pieces) */
     double phi_last;       /* hub term r^T G r at the last right-hand side */
-    long n_rhs, rows;
+    long n_rhs;
     int fail_nan, fail_stop, fail_ctrl, fail_lu, fail_nomem;
     double fail_t;
     char integ_msg[256], lu_msg[PL_ERROR_LEN];
+
+    /* Inputs and controllers (sim_control.c); one block, ctl_mem. */
+    double *ctl_mem;
+    double *u_hold;        /* nu: held inputs (pl_sim_set_held_inputs) */
+    double *u_samp;        /* nu: sampled controller output in effect (sampled mode) */
+    double *u_next;        /* nu: output of the last sample, applied at the next (delay 1) */
+    double *ufn;           /* nu: the callback's output */
+    int held;              /* some held input is nonzero */
+    double *u_min, *u_max; /* nu each, or NULL: limits of the controllers' part */
+    double *xc_disc;       /* nc of a discrete controller: its state at the current sample */
+    double *xc_tmp;        /* nc scratch */
+    double *meas;          /* nm measurements */
+    double *ud;            /* nd of the controller: its outputs */
+    unsigned char *sat;    /* nu: 1 where the controllers' part was clipped at the last rhs */
+    int ctrl_rhs;          /* the linear controller runs inside the right-hand side */
+    int fn_rhs;            /* the callback runs inside the right-hand side */
+    int sampled;
 
     /* SUNDIALS objects */
     SUNContext sunctx;
@@ -40,6 +61,8 @@ typedef struct pl_sim_ctx {
     N_Vector x;
     SUNLinearSolver ls;
     SUNNonlinearSolver nls;
+    int newton_exact;      /* linearized model and a Newton matrix equal to the Jacobian */
+    int deduce;            /* ARKODE may deduce the stage derivatives from the Newton solution */
 
     /* structured Newton solver (sim_linsol.c) */
     pl_bandchol lu;      /* S = M(phi_f) + gamma_f D + gamma_f^2 K, condensation built in */
@@ -49,8 +72,49 @@ typedef struct pl_sim_ctx {
     double *W, *H;         /* modal damping (Woodbury): W = S^-1 U (nz x nr), H LU (nr x nr) */
     int *Hpiv;
     long n_factor, n_solve;
+    /* The linear controller's feedback in the Newton matrix (bordering, rank nd of the
+     * controller): see sim_linsol.c. */
+    int newton_fb;
+    double *fb_mem;
+    double *beff;          /* nd x nz: condensed input columns of the driven inputs */
+    double *Wc;            /* nd x nz */
+    double *Gc;            /* nd x nm: Dc + g Cc (I - g Ac)^-1 Bc */
+    double *Hc;            /* nd x nd LU */
+    double *Ai;            /* nc x nc LU of I - g Ac */
+    double *Y;             /* nc x nm scratch of the factor */
+    double *fb_q1, *fb_q2, *fb_qv, *fb_m, *fb_t, *fb_y, *fb_r3; /* nq x3, nm, nd, nc, nc scratch */
+    int *Hcpiv, *Aipiv;
+    unsigned char *sat_f;  /* sat at the current factor */
 } pl_sim_ctx;
 
+/* The options as the stepping state needs them (t_end and dt_out are pl_simulate's). */
+pl_status pl_sim_check_options(const pl_system *s, const pl_sim_options *o, pl_error *err);
+/* The automatic absolute tolerance (pl_sim_options.atol = 0), m and rad. */
+double pl_sim_auto_atol(double rtol, double length);
+/* Right-hand side x' = f(t, x) of the state x = [z_d; z_d'; xc] (sim.c). */
+int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user);
+
+/* Controllers (sim_control.c). */
+pl_status pl_simc_check(const pl_system *s, const pl_sim_options *o, pl_error *err);
+/* Allocates ctl_mem and sets the mode flags (ctrl_rhs, fn_rhs, sampled, nc). */
+pl_status pl_simc_alloc(pl_sim_ctx *c, pl_error *err);
+void pl_simc_free(pl_sim_ctx *c);
+/* m = Sx [q; qd] - R rho (qd NULL: zero rates; rho NULL: no reference). */
+void pl_simc_measure(const pl_controller *k, const double *q, const double *qd, const double *rho,
+                     double *m);
+/* The reference of the segment: a step selects its side by the segment's midpoint mid. */
+void pl_simc_reference(const pl_controller *k, double t, double mid, double rho[2]);
+/* u = signals + held + controllers at time t from c->z, c->zd (dynamic entries set) and the
+ * integrated controller states xc; writes xc' = Ac xc + Bc m to xcdot when not NULL. Returns
+ * nonzero when the callback asks to stop. */
+int pl_simc_inputs(pl_sim_ctx *c, double t, const double *xc, double *xcdot);
+/* The sample at time t of the state x (2 nd values): runs the controllers, updates the discrete
+ * states, saturates and holds (delay). Returns nonzero when the callback asks to stop. */
+int pl_simc_sample(pl_sim_ctx *c, double t, const double *xv);
+/* Clears the controller states, the held inputs and the sampled outputs. */
+void pl_simc_clear(pl_sim_ctx *c);
+
+/* Newton solver (sim_linsol.c). */
 pl_status pl_sim_linsol_alloc(pl_sim_ctx *c, pl_error *err);
 void pl_sim_linsol_free(pl_sim_ctx *c);
 /* The matrix-embedded SUNLinearSolver that solves with I - gamma J through one band solve. */
@@ -67,7 +131,8 @@ SUNNonlinearSolver pl_sim_nls_new(pl_sim_ctx *c);
 int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh, N_Vector atol,
                     int max_order, long max_steps);
 void pl_integ_free(pl_sim_ctx *c);
-int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs);
+/* Restart at t from c->x; fresh: forget the last step size too (a new run). */
+int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs, int fresh);
 int pl_integ_set_stop(pl_sim_ctx *c, double t);
 int pl_integ_advance(pl_sim_ctx *c, double tout, double *tret);
 double pl_integ_time(const pl_sim_ctx *c);
@@ -75,5 +140,15 @@ int pl_integ_gamma(const pl_sim_ctx *c, double *gamma);
 long pl_integ_conv_fails(const pl_sim_ctx *c);
 void pl_integ_counters(const pl_sim_ctx *c, long *steps, long *nonlin_iters, long *err_fails);
 void pl_integ_flag_name(const pl_sim_ctx *c, int flag, char *buf, size_t len);
+
+/* The stepping state (sim_state.c) as pl_simulate uses it: horizon > 0 is a stop of the
+ * integrator (t_end); dense = 1 takes the state at t_target from the dense output without
+ * stopping there. Rows read the state with pl_sim_row_of. */
+pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double horizon,
+                            pl_sim **out, pl_error *err);
+pl_status pl_sim_advance_to(pl_sim *sim, double t_target, int dense, pl_error *err);
+/* The row of the current state; field points computed when asked. Returns nonzero when
+ * the last advance stopped because the tip diverged (its message in *div). */
+int pl_sim_row_of(pl_sim *sim, pl_sim_row *row, pl_error *div);
 
 #endif

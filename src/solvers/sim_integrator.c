@@ -44,10 +44,19 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
         c->nls = pl_sim_nls_new(c);
         if (!c->nls) return PL_INTEG_NOMEM;
         PL_TRY(ARKStepSetNonlinearSolver(c->integ, c->nls));
-        /* the linearized system is linear in x: one Newton iteration with the exact factor */
-        if (o->linear) PL_TRY(ARKStepSetLinear(c->integ, 0));
-        /* the stage derivatives follow from the Newton solutions: one rhs per stage, not two */
-        PL_TRY(ARKStepSetDeduceImplicitRhs(c->integ, SUNTRUE));
+        /* the linearized system with a Newton matrix equal to its Jacobian (no callback, no
+         * saturation in the right-hand side) is linear in x: one Newton iteration */
+        if (c->newton_exact) PL_TRY(ARKStepSetLinear(c->integ, 0));
+        /* the stage derivatives follow from the Newton solutions: one rhs per stage, not two.
+         * A deduced derivative is (z - data)/(h gamma) = f(z*) + (z - z*)/(h gamma): the Newton
+         * error of the accepted iterate enters the step as it is, at every stage, where no error
+         * estimate sees it, and adds up over the steps (an evaluated f(z) carries it times
+         * h J instead). Only where the Newton solve is exact (newton_exact), and for the full
+         * FEM with a strict convergence test (sim_state.c, sim_linsol.c). Measured: deduced with
+         * the rate-based test, the nonlinear AMM (6 modes, paper scenario) kept an error of 6e-8
+         * of theta at any rtol, a PD closed loop with the feedback outside the Newton matrix one
+         * of 2e-4. */
+        if (c->deduce) PL_TRY(ARKStepSetDeduceImplicitRhs(c->integ, SUNTRUE));
         return 0;
     }
     c->integ = CVodeCreate(o->method == PL_SIM_ADAMS ? CV_ADAMS : CV_BDF, c->sunctx);
@@ -82,18 +91,18 @@ void pl_integ_free(pl_sim_ctx *c)
     c->integ = NULL;
 }
 
-int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs)
+int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs, int fresh)
 {
     /* ESDIRK restarts with the last step size: the default initial-step estimate starts tiny,
      * where the stiff modes (the electrical ones of the full FEM near 1e10 rad/s) are neither
      * resolved nor damped, and the full FEM at N = 1000 stalled there at the end of the torque
-     * pulse. */
+     * pulse. A fresh start (a new run) estimates it as at the creation. */
     sunrealtype h = 0.0;
     int flag;
     if (is_ark(c)) {
-        ARKStepGetLastStep(c->integ, &h);
+        if (!fresh) ARKStepGetLastStep(c->integ, &h);
         flag = ARKStepReInit(c->integ, NULL, rhs, t, c->x);
-        if (flag == 0 && h > 0.0) flag = ARKStepSetInitStep(c->integ, h);
+        if (flag == 0 && (h > 0.0 || fresh)) flag = ARKStepSetInitStep(c->integ, h);
     } else { /* BDF and Adams restart at order 1: their own initial step is the safer one */
         flag = CVodeReInit(c->integ, t, c->x);
     }
