@@ -1,11 +1,14 @@
 /* Time simulation: linear limit against the modal solution, energy balance, full vs reduced FEM,
- * AMM vs FEM, divergence, closed loop, damping, the static shape, the CLI, the tolerances. */
+ * AMM vs FEM, divergence, closed loop, damping, the static shape, the CLI, the tolerances, and
+ * the stepping API (against pl_simulate, reset, held inputs, several threads on one system). */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
+#include "controller.h"
 
 #include <cjson/cJSON.h>
 #include <lapacke.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -774,6 +777,258 @@ static void rtol_matters(void **state)
     pl_system_free(s);
 }
 
+/* ---- the stepping API ---- */
+
+typedef struct snap {
+    int n, nq;
+    double t[64], q[64][24], qd[64][24], u[64][8];
+} snap;
+
+/* Advances sim to k dt (k = 1..n), keeping the state after each call. */
+static void step_rows(pl_sim *sim, double dt, int n, snap *out)
+{
+    pl_error e = {0};
+    out->n = n;
+    for (int k = 1; k <= n; k++) {
+        pl_status st = pl_sim_advance(sim, k * dt, &e);
+        if (st) print_error("advance: %s\n", e.message);
+        assert_int_equal(st, PL_OK);
+        out->t[k - 1] = pl_sim_time(sim);
+        memcpy(out->q[k - 1], pl_sim_q(sim), sizeof(double) * (size_t)out->nq);
+        memcpy(out->qd[k - 1], pl_sim_qdot(sim), sizeof(double) * (size_t)out->nq);
+        memcpy(out->u[k - 1], pl_sim_inputs(sim), sizeof(double) * 6);
+    }
+}
+
+/* The stepping state against pl_simulate (which takes its rows from the dense output: the two
+ * agree to the tolerance, not bit for bit), and reset repeating a run bit for bit. */
+static void stepping(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_FEM, 8, 0);
+    pl_signal *tau = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_signal_parse("pulse:0.1,0.1", &tau, &e), PL_OK);
+    const pl_signal *in[PL_MAX_PATCHES + 2] = {0};
+    in[PL_IN_TORQUE] = tau;
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.t_end = 0.3;
+    o.dt_out = 0.01;
+    o.inputs = in;
+    series ref;
+    pl_sim_stats st, st1, st2;
+    memset(&ref, 0, sizeof ref);
+    ref.nq = pl_system_ndof(s);
+    assert_int_equal(pl_simulate(s, &o, keep, &ref, &st, &e), PL_OK);
+    pl_sim *sim = NULL;
+    assert_int_equal(pl_sim_create(s, &o, &sim, &e), PL_OK);
+    assert_true(pl_sim_time(sim) == 0.0 && pl_sim_q(sim)[0] == 0.0 && pl_sim_inputs(sim)[PL_IN_TORQUE] == 0.1);
+    static snap a, b;
+    a.nq = b.nq = pl_system_ndof(s);
+    assert_true(a.nq <= 24);
+    step_rows(sim, 0.01, 30, &a);
+    pl_sim_get_stats(sim, &st1);
+    double d = 0.0, pk = 0.0;
+    for (int k = 0; k < 30; k++) {
+        double tip[3];
+        pl_system_outputs(s, a.q[k], tip);
+        assert_true(fabs(a.t[k] - ref.t[k + 1]) < 1e-15);
+        d = fmax(d, fabs(tip[PL_OUT_TIP] - ref.tip[k + 1]));
+        pk = fmax(pk, fabs(ref.tip[k + 1]));
+    }
+    print_message("stepping vs pl_simulate: %ld / %ld steps, tip difference %.2e of the peak; peaks %.12e / %.12e\n",
+                  st1.steps, st.steps, d / pk, st1.peak_tip, st.peak_tip);
+    assert_true(d < 1e-7 * pk);
+    assert_rel(st1.peak_tip, st.peak_tip, 1e-7);
+    assert_rel(st1.first_extremum_time, st.first_extremum_time, 1e-6);
+    /* a reset repeats the run bit for bit */
+    assert_int_equal(pl_sim_reset(sim, 0.0, NULL, NULL, &e), PL_OK);
+    step_rows(sim, 0.01, 30, &b);
+    pl_sim_get_stats(sim, &st2);
+    assert_memory_equal(&a, &b, sizeof a);
+    assert_int_equal(st1.steps, st2.steps);
+    assert_int_equal(st1.rhs_evals, st2.rhs_evals);
+    assert_true(st1.peak_tip == st2.peak_tip);
+    /* errors: backwards in time; a non-finite held input; then the run goes on */
+    assert_int_equal(pl_sim_advance(sim, 0.1, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "t_target = 0.1 s"));
+    double bad[8] = {NAN};
+    assert_int_equal(pl_sim_set_held_inputs(sim, bad, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "held input tau = nan"));
+    assert_int_equal(pl_sim_advance(sim, 0.31, &e), PL_OK);
+    double ek = -1.0, ep = -1.0;
+    pl_sim_energy(sim, &ek, &ep);
+    assert_true(ek > 0.0 && ep > 0.0);
+    assert_int_equal(pl_sim_ncontroller_states(sim), 0);
+    assert_null(pl_sim_controller_states(sim));
+    pl_sim_free(sim);
+    series_free(&ref);
+    pl_signal_free(tau);
+    pl_system_free(s);
+}
+
+/* Held inputs: a torque of 0.1 N m held over [0, 0.1) s and released equals the pulse signal
+ * (both exact at 0.1 s); holding the same values again keeps the integrator running (the same
+ * steps, bit for bit, as without the calls). */
+static void held_inputs(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    pl_signal *tau = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_signal_parse("pulse:0.1,0.1", &tau, &e), PL_OK);
+    const pl_signal *in[PL_MAX_PATCHES + 2] = {0};
+    in[PL_IN_TORQUE] = tau;
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-10;
+    o.inputs = in;
+    pl_sim *ps = NULL, *hs = NULL, *hs2 = NULL;
+    assert_int_equal(pl_sim_create(s, &o, &ps, &e), PL_OK);
+    o.inputs = NULL;
+    assert_int_equal(pl_sim_create(s, &o, &hs, &e), PL_OK);
+    assert_int_equal(pl_sim_create(s, &o, &hs2, &e), PL_OK);
+    double u[6] = {0.1, 0, 0, 0, 0, 0}, zero[6] = {0};
+    assert_int_equal(pl_sim_set_held_inputs(hs, u, &e), PL_OK);
+    assert_int_equal(pl_sim_set_held_inputs(hs2, u, &e), PL_OK);
+    assert_true(pl_sim_inputs(hs)[PL_IN_TORQUE] == 0.1);
+    static snap a, b, c;
+    a.nq = b.nq = c.nq = pl_system_ndof(s);
+    for (int k = 1; k <= 40; k++) {
+        double t = k * 0.01;
+        assert_int_equal(pl_sim_advance(ps, t, &e), PL_OK);
+        assert_int_equal(pl_sim_advance(hs, t, &e), PL_OK);
+        assert_int_equal(pl_sim_advance(hs2, t, &e), PL_OK);
+        if (k == 10) {
+            assert_int_equal(pl_sim_set_held_inputs(hs, zero, &e), PL_OK);
+            assert_int_equal(pl_sim_set_held_inputs(hs2, zero, &e), PL_OK);
+        }
+        if (k != 10) assert_int_equal(pl_sim_set_held_inputs(hs2, pl_sim_inputs(hs2), &e), PL_OK);
+        a.t[k % 64] = pl_sim_q(ps)[0], b.t[k % 64] = pl_sim_q(hs)[0], c.t[k % 64] = pl_sim_q(hs2)[0];
+    }
+    pl_sim_stats sp, sh, sh2;
+    pl_sim_get_stats(ps, &sp);
+    pl_sim_get_stats(hs, &sh);
+    pl_sim_get_stats(hs2, &sh2);
+    double d = 0.0;
+    for (int k = 1; k <= 40; k++) d = fmax(d, fabs(a.t[k] - b.t[k]));
+    print_message("held torque vs pulse signal: theta difference %.2e rad (of %.3e), %ld / %ld steps\n", d,
+                  fabs(a.t[40]), sh.steps, sp.steps);
+    assert_true(d < 1e-9 * fabs(a.t[40]));
+    assert_memory_equal(b.t, c.t, sizeof b.t);
+    assert_int_equal(sh.steps, sh2.steps);
+    pl_sim_free(ps);
+    pl_sim_free(hs);
+    pl_sim_free(hs2);
+    pl_signal_free(tau);
+    pl_system_free(s);
+}
+
+static int stop_at_half(double t, const double *q, const double *qdot, const double *y, double *u, void *user)
+{
+    (void)q, (void)qdot, (void)y, (void)user;
+    u[PL_IN_TORQUE] = 0.01;
+    return t > 0.05;
+}
+
+/* A callback that asks to stop ends the advance with PL_E_INTERRUPTED; the state then refuses
+ * to go on until it is reset. */
+static void callback_stops(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 4, 0);
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.controller = stop_at_half;
+    pl_error e = {0};
+    pl_sim *sim = NULL;
+    assert_int_equal(pl_sim_create(s, &o, &sim, &e), PL_OK);
+    assert_int_equal(pl_sim_advance(sim, 0.1, &e), PL_E_INTERRUPTED);
+    assert_non_null(strstr(e.message, "stopped by the controller"));
+    assert_true(pl_sim_time(sim) == 0.0);
+    assert_int_equal(pl_sim_advance(sim, 0.2, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "reset it"));
+    assert_int_equal(pl_sim_reset(sim, 0.0, NULL, NULL, &e), PL_OK);
+    assert_int_equal(pl_sim_advance(sim, 0.04, &e), PL_OK);
+    assert_int_equal(pl_simulate(s, &o, NULL, NULL, NULL, &e), PL_E_INTERRUPTED);
+    pl_sim_free(sim);
+    pl_system_free(s);
+}
+
+/* Several states on one system from several threads: two threads run (a PD block on the FEM,
+ * nonlinear; a callback and a signal) on one shared system and give, bit for bit, what the
+ * same runs give one after the other. */
+typedef struct thread_run {
+    const pl_system *s;
+    const pl_controller *k;
+    int use_callback;
+    pd gains;
+    double out[40][2];
+    long steps;
+    pl_status st;
+} thread_run;
+
+static void *thread_body(void *arg)
+{
+    thread_run *r = arg;
+    pl_signal *tau = NULL;
+    pl_error e = {0};
+    const pl_signal *in[PL_MAX_PATCHES + 2] = {0};
+    r->st = pl_signal_parse("pulse:0.05,0.1", &tau, &e);
+    in[PL_IN_TORQUE] = tau;
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.inputs = in;
+    o.ctrl = r->k;
+    if (r->use_callback) o.controller = pd_law, o.controller_user = &r->gains;
+    pl_sim *sim = NULL;
+    if (!r->st) r->st = pl_sim_create(r->s, &o, &sim, &e);
+    for (int k = 0; k < 40 && !r->st; k++) {
+        r->st = pl_sim_advance(sim, 0.005 * (k + 1), &e);
+        r->out[k][0] = pl_sim_q(sim)[0];
+        r->out[k][1] = pl_sim_outputs(sim)[PL_OUT_TIP];
+    }
+    pl_sim_stats st;
+    if (sim) pl_sim_get_stats(sim, &st), r->steps = st.steps;
+    pl_sim_free(sim);
+    pl_signal_free(tau);
+    return NULL;
+}
+
+static void threads(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_FEM, 8, 0);
+    int n = pl_system_ndof(s);
+    pl_controller k = {0};
+    double Sx[2 * 2 * 40] = {0}, Dc[2] = {-2.0, -0.5};
+    int drive[1] = {PL_IN_TORQUE};
+    assert_true(n <= 40);
+    Sx[0] = 1.0, Sx[(size_t)n * 2 + 1] = 1.0;
+    k.nq = n, k.nm = 2, k.nd = 1, k.Sx = Sx, k.Dc = Dc, k.in = drive;
+    thread_run seq[2], par[2];
+    memset(seq, 0, sizeof seq);
+    seq[0].s = seq[1].s = s;
+    seq[0].k = &k;
+    seq[1].use_callback = 1;
+    seq[1].gains = (pd){1.0, 0.3, 0.2, 0.0, 0};
+    memcpy(par, seq, sizeof seq);
+    for (int i = 0; i < 2; i++) thread_body(&seq[i]);
+    pthread_t th[2];
+    for (int i = 0; i < 2; i++) assert_int_equal(pthread_create(&th[i], NULL, thread_body, &par[i]), 0);
+    for (int i = 0; i < 2; i++) assert_int_equal(pthread_join(th[i], NULL), 0);
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(seq[i].st, PL_OK);
+        assert_int_equal(par[i].st, PL_OK);
+        assert_memory_equal(seq[i].out, par[i].out, sizeof seq[i].out);
+        assert_int_equal(seq[i].steps, par[i].steps);
+    }
+    print_message("two threads on one system: %ld and %ld steps, bit for bit as sequential runs\n", par[0].steps,
+                  par[1].steps);
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -782,7 +1037,8 @@ int main(void)
         cmocka_unit_test(damping),        cmocka_unit_test(damped_fem),     cmocka_unit_test(static_shape),
         cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(integrator_accuracy),
         cmocka_unit_test(integrator_accuracy_nonlinear), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
-        cmocka_unit_test(rtol_matters),
+        cmocka_unit_test(rtol_matters), cmocka_unit_test(stepping), cmocka_unit_test(held_inputs),
+        cmocka_unit_test(callback_stops), cmocka_unit_test(threads),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
