@@ -604,6 +604,330 @@ static void nonlinear_pd(void **state)
     pl_system_free(s);
 }
 
+/* ---------------------------------------------------------------------------------------- */
+/* Sampled-data control                                                                      */
+/* ---------------------------------------------------------------------------------------- */
+
+/* The zero-order-hold discretization of the plant over T: [Ad Bd; 0 I] = exp([A Bx; 0 0] T). */
+static void c2d(const plant *P, double T, double *Ad, double *Bd)
+{
+    int nx = P->nx, nu = P->nu, N = nx + nu;
+    double *G = calloc((size_t)N * N, sizeof(double)), *E = calloc((size_t)N * N, sizeof(double));
+    for (int j = 0; j < nx; j++)
+        for (int i = 0; i < nx; i++) G[(size_t)j * N + i] = P->A[(size_t)j * nx + i] * T;
+    for (int j = 0; j < nu; j++)
+        for (int i = 0; i < nx; i++) G[(size_t)(nx + j) * N + i] = P->Bx[(size_t)j * nx + i] * T;
+    expm(N, G, E);
+    for (int j = 0; j < nx; j++)
+        for (int i = 0; i < nx; i++) Ad[(size_t)j * nx + i] = E[(size_t)j * N + i];
+    for (int j = 0; j < nu; j++)
+        for (int i = 0; i < nx; i++) Bd[(size_t)j * nx + i] = E[(size_t)(nx + j) * N + i];
+    free(G), free(E);
+}
+
+/* The exact sampled closed loop: x[k+1] = Ad x[k] + Bd u[k] with u[k] the controller's output on
+ * x[k] (discrete states xc[k+1] = Ac xc[k] + Bc m[k]), clipped to [lo, hi] (NULL: none), applied
+ * one sample later with delay (zero before). Rows every sample, nrows of them. */
+static void sampled_reference(const plant *P, const pl_controller *k, double T, int delay, const double *lo,
+                              const double *hi, int nrows, rows *ref)
+{
+    int nx = P->nx, nu = P->nu, nm = k->nm, nc = k->nc, nd = k->nd;
+    double *Ad = calloc((size_t)nx * nx, sizeof(double)), *Bd = calloc((size_t)nx * nu, sizeof(double));
+    c2d(P, T, Ad, Bd);
+    double *S = sx_dense(k, nx), *x = calloc((size_t)nx, sizeof(double)), *y = calloc((size_t)nx, sizeof(double));
+    double *m = calloc((size_t)nm, sizeof(double)), *xc = calloc((size_t)nc + 1, sizeof(double));
+    double *xn = calloc((size_t)nc + 1, sizeof(double)), *u = calloc((size_t)nu, sizeof(double));
+    double *unext = calloc((size_t)nu, sizeof(double)), *uk = calloc((size_t)nu, sizeof(double));
+    memset(ref, 0, sizeof *ref);
+    for (int kk = 0; kk < nrows; kk++) {
+        double t = kk * T, rho[2];
+        ref_eval(&k->ref, t, rho);
+        for (int r = 0; r < nm; r++) {
+            m[r] = -(k->R[r] * rho[0] + k->R[nm + r] * rho[1]);
+            for (int c = 0; c < nx; c++) m[r] += S[(size_t)c * nm + r] * x[c];
+        }
+        memset(uk, 0, sizeof(double) * (size_t)nu);
+        for (int j = 0; j < nd; j++) {
+            double v = 0.0;
+            for (int l = 0; l < nc; l++) v += k->Cc[(size_t)l * nd + j] * xc[l];
+            for (int r = 0; r < nm; r++) v += k->Dc[(size_t)r * nd + j] * m[r];
+            uk[k->in[j]] += v;
+        }
+        for (int j = 0; j < nu; j++) {
+            if (lo && uk[j] < lo[j]) uk[j] = lo[j];
+            if (hi && uk[j] > hi[j]) uk[j] = hi[j];
+        }
+        for (int l = 0; l < nc; l++) {
+            xn[l] = 0.0;
+            for (int c = 0; c < nc; c++) xn[l] += k->Ac[(size_t)c * nc + l] * xc[c];
+            for (int r = 0; r < nm; r++) xn[l] += k->Bc[(size_t)r * nc + l] * m[r];
+        }
+        memcpy(xc, xn, sizeof(double) * (size_t)nc);
+        if (delay) memcpy(u, unext, sizeof(double) * (size_t)nu), memcpy(unext, uk, sizeof(double) * (size_t)nu);
+        else memcpy(u, uk, sizeof(double) * (size_t)nu);
+        ref->t[kk] = t;
+        ref->theta[kk] = x[0];
+        double tip = 0.0;
+        for (int j = 0; j < P->n; j++) tip += P->C[(size_t)j * P->ny + PL_OUT_TIP] * x[j];
+        ref->tip[kk] = tip;
+        ref->tau[kk] = u[PL_IN_TORQUE];
+        for (int i = 0; i < nx; i++) {
+            y[i] = 0.0;
+            for (int c = 0; c < nx; c++) y[i] += Ad[(size_t)c * nx + i] * x[c];
+            for (int j = 0; j < nu; j++) y[i] += Bd[(size_t)j * nx + i] * u[j];
+        }
+        memcpy(x, y, sizeof(double) * (size_t)nx);
+    }
+    ref->n = nrows;
+    free(Ad), free(Bd), free(S), free(x), free(y), free(m), free(xc), free(xn), free(u), free(unext), free(uk);
+}
+
+static double tau_error(const rows *a, const rows *ref)
+{
+    double d = 0.0, p = 0.0;
+    for (int k = 0; k < a->n; k++) d = fmax(d, fabs(a->tau[k] - ref->tau[k])), p = fmax(p, fabs(ref->tau[k]));
+    return d / p;
+}
+
+/* A sampled run (rows at the samples) against the exact recurrence: theta, tip and the held
+ * torque to `limit` of their largest values. */
+static void sampled_check(const char *what, const pl_system *s, const plant *P, const pl_controller *k,
+                          pl_sim_options *o, pl_sim_method m, double limit)
+{
+    rows *ref = malloc(sizeof *ref), *r = malloc(sizeof *r);
+    int nrows = (int)floor(o->t_end / o->sample_time + 0.5) + 1;
+    sampled_reference(P, k, o->sample_time, o->delay, o->u_min, o->u_max, nrows, ref);
+    o->method = m;
+    o->dt_out = o->sample_time;
+    r->M = NULL;
+    pl_sim_stats st;
+    assert_int_equal(simulate(s, o, r, &st), PL_OK);
+    double err = row_error(r, ref), eu = tau_error(r, ref);
+    print_message("%-22s %-6s T %g s delay %d: error %.2e (torque %.2e) of the largest value, %ld steps\n", what,
+                  method_name(m), o->sample_time, o->delay, err, eu, st.steps);
+    assert_true(err < limit && eu < limit);
+    free(ref), free(r);
+}
+
+/* A sampled PD (the block without states) on the linearized AMM (6 modes) and reduced FEM
+ * (16 elements), every 1 ms, with and without one sample of delay: ESDIRK at rtol 1e-10; BDF,
+ * which restarts at order 1 at every sample (1.7e-9 at rtol 1e-10), at rtol 1e-11. */
+static void sampled_pd_one(pl_model_kind kind, int size)
+{
+    pl_system *s = build(kind, size);
+    plant P;
+    plant_build(s, &P);
+    pl_controller *k = ctl_pd(P.n, 2.0, 0.5, 0.5);
+    pl_sim_options o;
+    linear_options(&o, k);
+    o.sample_time = 1e-3;
+    o.rtol = 1e-10;
+    o.t_end = kind == PL_MODEL_AMM ? 1.0 : 0.5;
+    const char *what = kind == PL_MODEL_AMM ? "sampled pd amm 6" : "sampled pd fem 16";
+    for (o.delay = 0; o.delay <= 1; o.delay++) {
+        o.rtol = 1e-10;
+        sampled_check(what, s, &P, k, &o, PL_SIM_ESDIRK, 1e-9);
+        o.rtol = 1e-11;
+        if (kind == PL_MODEL_AMM) sampled_check(what, s, &P, k, &o, PL_SIM_BDF, 1e-9);
+    }
+    ctl_free(k);
+    plant_free(&P);
+    pl_system_free(s);
+}
+
+static void sampled_pd_amm(void **state)
+{
+    (void)state;
+    sampled_pd_one(PL_MODEL_AMM, 6);
+}
+
+static void sampled_pd_fem(void **state)
+{
+    (void)state;
+    sampled_pd_one(PL_MODEL_FEM, 16);
+}
+
+/* A discrete controller with a state (Ts = the sample time): the hub rate filtered,
+ * xc[k+1] = a xc[k] + (1 - a) theta'[k], tau = -KP (theta - REF) - KD xc; with delay. */
+static void sampled_discrete_lti(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 6);
+    plant P;
+    plant_build(s, &P);
+    int n = P.n;
+    double T = 2e-3, a = 0.8;
+    pl_controller *k = ctl_new(n, 2, 1, 1, 0);
+    k->Sx[0] = 1.0, k->Sx[(size_t)n * 2 + 1] = 1.0;
+    k->R[0] = 1.0, k->R[3] = 1.0;
+    k->ref.kind = PL_REF_STEP, k->ref.angle = 0.5;
+    k->Ac[0] = a, k->Bc[1] = 1.0 - a, k->Cc[0] = -0.5;
+    k->Dc[0] = -2.0;
+    k->in[0] = PL_IN_TORQUE;
+    k->Ts = T;
+    pl_sim_options o;
+    linear_options(&o, k);
+    o.sample_time = T;
+    o.rtol = 1e-10;
+    for (o.delay = 0; o.delay <= 1; o.delay++) sampled_check("discrete lti amm 6", s, &P, k, &o, PL_SIM_ESDIRK, 1e-9);
+    /* the state read through the stepping API is the recurrence's */
+    pl_sim *sim = NULL;
+    pl_error e = {0};
+    o.delay = 0;
+    assert_int_equal(pl_sim_create(s, &o, &sim, &e), PL_OK);
+    assert_int_equal(pl_sim_ncontroller_states(sim), 1);
+    double xc = (1.0 - a) * 0.0; /* xc[1] after the sample at 0 (theta'(0) = 0) */
+    assert_true(pl_sim_controller_states(sim)[0] == xc);
+    assert_int_equal(pl_sim_advance(sim, T, &e), PL_OK);
+    xc = a * xc + (1.0 - a) * pl_sim_qdot(sim)[0]; /* the sample at T updated it */
+    assert_true(fabs(pl_sim_controller_states(sim)[0] - xc) <= 1e-15 * fabs(xc));
+    pl_sim_free(sim);
+    /* a discrete controller needs its sample time */
+    o.sample_time = 0.0;
+    assert_int_equal(pl_simulate(s, &o, NULL, NULL, NULL, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "sample_time = Ts"));
+    ctl_free(k);
+    plant_free(&P);
+    pl_system_free(s);
+}
+
+/* The stepping API as a digital controller of the caller's: advance to each sample, compute the
+ * PD there, hold it. It is the built-in sampled mode, bit for bit. */
+static void user_zero_order_hold(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_FEM, 8);
+    int n = pl_system_ndof(s);
+    pl_controller *k = ctl_pd(n, 2.0, 0.5, 0.5);
+    pl_sim_options o;
+    linear_options(&o, k);
+    o.linear = 0;
+    o.sample_time = 1e-3;
+    pl_sim *in = NULL, *user = NULL;
+    pl_error e = {0};
+    assert_int_equal(pl_sim_create(s, &o, &in, &e), PL_OK);
+    o.ctrl = NULL;
+    o.sample_time = 0.0;
+    assert_int_equal(pl_sim_create(s, &o, &user, &e), PL_OK);
+    double u[PL_MAX_PATCHES + 2] = {0};
+    long differ = 0;
+    for (int kk = 0; kk <= 300; kk++) {
+        double t = kk * 1e-3;
+        if (kk > 0) {
+            assert_int_equal(pl_sim_advance(in, t, &e), PL_OK);
+            assert_int_equal(pl_sim_advance(user, t, &e), PL_OK);
+        }
+        const double *q = pl_sim_q(user), *qd = pl_sim_qdot(user);
+        u[PL_IN_TORQUE] = -2.0 * (q[0] - 0.5) + -0.5 * qd[0];
+        assert_int_equal(pl_sim_set_held_inputs(user, u, &e), PL_OK);
+        differ += memcmp(pl_sim_q(in), pl_sim_q(user), sizeof(double) * (size_t)n) != 0;
+        differ += memcmp(pl_sim_inputs(in), pl_sim_inputs(user), sizeof(double) * 6) != 0;
+    }
+    pl_sim_stats a, b;
+    pl_sim_get_stats(in, &a);
+    pl_sim_get_stats(user, &b);
+    print_message("user zero-order hold vs sampled mode: %ld differing samples, %ld / %ld steps\n", differ, b.steps,
+                  a.steps);
+    assert_int_equal(differ, 0);
+    assert_int_equal(a.steps, b.steps);
+    pl_sim_free(in);
+    pl_sim_free(user);
+    ctl_free(k);
+    pl_system_free(s);
+}
+
+/* Saturation, by hand: a stiff sampled PD (KP = 50) from rest to 0.5 rad asks for 25 N m, held
+ * at the limit of 1 N m; while it is, the hub's angular momentum (M q')_theta grows as 1 N m x t
+ * (the torque is the only generalized force on theta: K and B put nothing else there). Then the
+ * whole run against the recurrence with the clipped law; the continuous PD saturates likewise. */
+static void saturation(void **state)
+{
+    (void)state;
+    pl_system *s = build(PL_MODEL_AMM, 6);
+    plant P;
+    plant_build(s, &P);
+    pl_controller *k = ctl_pd(P.n, 50.0, 5.0, 0.5);
+    double lo[PL_MAX_PATCHES + 2], hi[PL_MAX_PATCHES + 2];
+    for (int j = 0; j < PL_MAX_PATCHES + 2; j++) lo[j] = -INFINITY, hi[j] = INFINITY;
+    lo[PL_IN_TORQUE] = -1.0, hi[PL_IN_TORQUE] = 1.0;
+    pl_sim_options o;
+    linear_options(&o, k);
+    o.u_min = lo;
+    o.u_max = hi;
+    o.rtol = 1e-10;
+    rows *r = malloc(sizeof *r);
+    r->M = P.M;
+    pl_sim_stats st;
+    for (int sampled = 1; sampled >= 0; sampled--) {
+        o.sample_time = sampled ? 1e-3 : 0.0;
+        o.dt_out = 1e-3;
+        o.t_end = 1.0;
+        assert_int_equal(simulate(s, &o, r, &st), PL_OK);
+        int sat = 0;
+        double dh = 0.0;
+        while (sat < r->n && r->tau[sat] == 1.0) {
+            dh = fmax(dh, fabs(r->h[sat] - r->t[sat] * 1.0));
+            sat++;
+        }
+        print_message("%s saturated PD: torque at its limit for the first %d rows (to %.3f s), angular momentum "
+                      "within %.2e N m s of 1 N m x t\n", sampled ? "sampled" : "continuous", sat, r->t[sat - 1], dh);
+        assert_true(sat > 20 && sat < r->n);
+        assert_true(dh < 1e-11);
+        for (int i = 0; i < r->n; i++) assert_true(fabs(r->tau[i]) <= 1.0);
+    }
+    o.sample_time = 1e-3;
+    o.t_end = 1.0;
+    sampled_check("saturated pd amm 6", s, &P, k, &o, PL_SIM_ESDIRK, 1e-9);
+    free(r);
+    ctl_free(k);
+    plant_free(&P);
+    pl_system_free(s);
+}
+
+/* The reference maneuvers: the library's evaluation is the contract's (closed forms at the ends
+ * and the middle of the cycloid), and a PD following a cycloid (0 to 1 rad over [0.1, 0.6] s)
+ * from ESDIRK agrees with BDF (another method) at rtol 1e-10, both restarting at its ends. */
+static void reference_maneuver(void **state)
+{
+    (void)state;
+    pl_reference cy = {PL_REF_CYCLOID, 1.0, 0.1, 0.5}, st = {PL_REF_STEP, 0.3, 0.2, 0.0};
+    double rho[2], mine[2];
+    double ts[] = {-1.0, 0.1, 0.2, 0.35, 0.5, 0.6, 0.7};
+    for (size_t i = 0; i < sizeof ts / sizeof ts[0]; i++) {
+        pl_reference_eval(&cy, ts[i], rho);
+        ref_eval(&cy, ts[i], mine);
+        assert_true(fabs(rho[0] - mine[0]) <= 1e-15 && fabs(rho[1] - mine[1]) <= 1e-15);
+        pl_reference_eval(&st, ts[i], rho);
+        assert_true(rho[0] == (ts[i] >= 0.2 ? 0.3 : 0.0) && rho[1] == 0.0);
+    }
+    pl_reference_eval(&cy, 0.35, rho); /* the middle: half the angle at twice the mean rate */
+    assert_true(fabs(rho[0] - 0.5) < 1e-15 && fabs(rho[1] - 4.0) < 1e-14);
+    pl_system *s = build(PL_MODEL_AMM, 6);
+    int n = pl_system_ndof(s);
+    pl_controller *k = ctl_pd(n, 2.0, 0.5, 0.0);
+    k->ref = cy;
+    pl_sim_options o;
+    linear_options(&o, k);
+    o.linear = 0;
+    o.method = PL_SIM_BDF;
+    o.rtol = 1e-12;
+    rows *ref = malloc(sizeof *ref), *r = malloc(sizeof *r);
+    ref->M = r->M = NULL;
+    pl_sim_stats sta;
+    assert_int_equal(simulate(s, &o, ref, &sta), PL_OK);
+    o.method = PL_SIM_ESDIRK;
+    o.rtol = 1e-10;
+    assert_int_equal(simulate(s, &o, r, &sta), PL_OK);
+    double err = row_error(r, ref);
+    print_message("pd on a cycloid: theta(1) = %.9f rad, esdirk rtol 1e-10 within %.2e of bdf rtol 1e-12\n",
+                  r->theta[r->n - 1], err);
+    assert_true(err < 1e-8);
+    assert_true(r->theta[r->n - 1] > 0.9);
+    free(ref), free(r);
+    ctl_free(k);
+    pl_system_free(s);
+}
+
 /* Controllers and sampling options that do not fit are refused with one line naming why. */
 static void refusals(void **state)
 {
@@ -663,6 +987,12 @@ int main(void)
         cmocka_unit_test(state_feedback_fem),
         cmocka_unit_test(lti_amm),
         cmocka_unit_test(nonlinear_pd),
+        cmocka_unit_test(sampled_pd_amm),
+        cmocka_unit_test(sampled_pd_fem),
+        cmocka_unit_test(sampled_discrete_lti),
+        cmocka_unit_test(user_zero_order_hold),
+        cmocka_unit_test(saturation),
+        cmocka_unit_test(reference_maneuver),
         cmocka_unit_test(refusals),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
