@@ -18,6 +18,7 @@ set(PL_TEST_LABELS
   test_cli:cli
   test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
+  test_closed_loop:unit,slow,threads
   test_config:unit
   test_controller:unit
   test_design:unit

@@ -177,8 +177,8 @@ static pl_status are_solve_scaled(const are_words *words, int checks, int n, int
             "reordering the generalized Schur form failed",
             "",
             "",
-            "the stable deflating subspace is singular (a mode not stabilizable or not "
-            "detectable to working precision)",
+            /* one literal: clang warns of concatenation inside an array of strings */
+            "the stable deflating subspace is singular (a mode not stabilizable or not detectable to working precision)",
         };
         st = pl_fail(err, PL_E_NUMERIC, "%s: the Riccati equation has no stabilizing solution: "
                      "%s (SLICOT SB02OD info %d)", who, info > 0 && info <= 6 ? why[info] : "bad argument",
