@@ -198,14 +198,14 @@ static void parse_help(const char *help, help_rows *h)
             snprintf(left, sizeof left, "%.*s", split ? 28 : len, p);
             char a[64] = "", b[64] = "", m[64] = "";
             if (sscanf(left, " -%63[a-z], %63s %63s", a, b, m) >= 2 && strlen(a) == 1) {
-                snprintf(h->names[h->n][0], 40, "-%s", a);
-                snprintf(h->names[h->n][1], 40, "%s", b);
+                snprintf(h->names[h->n][0], 40, "-%.38s", a);
+                snprintf(h->names[h->n][1], 40, "%.39s", b);
             } else {
                 int k = sscanf(left, " %63s %63s", b, m);
                 assert_true(k >= 1);
-                snprintf(h->names[h->n][0], 40, "%s", b);
+                snprintf(h->names[h->n][0], 40, "%.39s", b);
             }
-            snprintf(h->metas[h->n], sizeof h->metas[0], "%s", m);
+            snprintf(h->metas[h->n], sizeof h->metas[0], "%.*s", (int)sizeof h->metas[0] - 1, m);
             if (split) snprintf(h->texts[h->n], sizeof h->texts[0], "%.*s", len - 28, p + 28);
             h->n++;
         }
