@@ -718,6 +718,13 @@ PL_API pl_status pl_balred(int n, int m, int p, const double *A, const double *B
                            double tol, int *nr, int *ns, double *Ar, double *Br, double *Cr,
                            double *Dr, double *hsv, double *bound, pl_error *err);
 
+/* Zero-order-hold discretization of x' = A x + B u with sample time Ts > 0 (s): the input held
+ * over each interval gives x[k+1] = Ad x[k] + Bd u[k], [Ad Bd; 0 I] = expm([A B; 0 0] Ts)
+ * (scaling and squaring, degree-13 Pade, after a diagonal scaling by powers of 2). A n x n, B
+ * n x m (m >= 0; B and Bd may be NULL when m == 0); Ad n x n, Bd n x m, column-major. */
+PL_API pl_status pl_c2d(int n, int m, const double *A, const double *B, double Ts, double *Ad,
+                        double *Bd, pl_error *err);
+
 #ifdef __cplusplus
 }
 #endif

@@ -15,6 +15,7 @@ set(PL_TEST_LABELS
   test_amm:unit
   test_atomic_output:unit,cli
   test_band:unit
+  test_c2d:unit
   test_cli:cli
   test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
