@@ -110,7 +110,8 @@ add_library(piezolink::piezolink ALIAS piezolink_shared)
 file(GLOB PL_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(piezolink ${PL_CLI_SOURCES})
 target_include_directories(piezolink PRIVATE ${PROJECT_SOURCE_DIR}/cli)
-target_link_libraries(piezolink PRIVATE piezolink_shared PkgConfig::CJSON m pl_flags)
+# matio: design and reduce write MAT files of their own (controllers, reduced models).
+target_link_libraries(piezolink PRIVATE piezolink_shared PkgConfig::CJSON PkgConfig::MATIO m pl_flags)
 set_target_properties(piezolink PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 if(PL_BUILD_TESTS)

@@ -176,6 +176,8 @@ int cmd_modes(int argc, char **argv);
 int cmd_eig(int argc, char **argv);
 int cmd_bode(int argc, char **argv);
 int cmd_export(int argc, char **argv);
+int cmd_design(int argc, char **argv);
+int cmd_reduce(int argc, char **argv);
 int cmd_reproduce(int argc, char **argv);
 
 #endif

@@ -10,6 +10,8 @@ static const cli_command commands[] = {
     {"eig", "eigenvalues of the FEM stiffness K and K_red (Tables 2 and 3)", cmd_eig},
     {"bode", "frequency response of the linearized model (CSV, JSON)", cmd_bode},
     {"export", "write M, D, K, B, C and the state space A, B, C, D (.mat, JSON, CSV)", cmd_export},
+    {"design", "LQR gain, Kalman filter or LQG controller for simulate --controller", cmd_design},
+    {"reduce", "balanced truncation of the state space, the rigid mode kept exactly", cmd_reduce},
     {"reproduce", "regenerate the paper: tables, figures and an HTML report (the main job)", cmd_reproduce},
 };
 static const int n_commands = (int)(sizeof commands / sizeof commands[0]);
