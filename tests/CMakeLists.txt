@@ -17,6 +17,7 @@ set(PL_TEST_LABELS
   test_band:unit
   test_c2d:unit
   test_cli:cli
+  test_cli_design:cli,slow
   test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
   test_config:unit
