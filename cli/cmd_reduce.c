@@ -34,7 +34,7 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_DMODES},
     {.shared = CLI_OPT_OUTPUT, .deflt = "required",
      .help = "the reduced model, FILE.mat (MAT5) or FILE.json (export's layout): A, B, C, D, "
-             "state_names (xr1, ..), input_names, output_names, hsv, bound, n_exact"},
+             "state_names (xr1, ..), input_names, output_names, hsv, bound, n_exact, alpha"},
     {.shared = CLI_OPT_JSON, .help = "the report (Hankel singular values, bound) as JSON on stdout"},
     {.shared = CLI_OPT_DRY_RUN},
     {.shared = CLI_OPT_HELP},
@@ -291,6 +291,7 @@ int cmd_reduce(int argc, char **argv)
             {.name = "hsv", .kind = CLI_VAR_MATRIX, .rows = r.ns, .cols = 1, .v = r.hsv},
             {.name = "bound", .kind = CLI_VAR_SCALAR, .v = &r.bound},
             {.name = "n_exact", .kind = CLI_VAR_SCALAR, .v = &nexact},
+            {.name = "alpha", .kind = CLI_VAR_SCALAR, .v = &alpha},
         };
         rc = cli_write_vars(f, c.out, fmt, 1, vars, (int)(sizeof vars / sizeof vars[0]));
         if (!rc) {

@@ -42,6 +42,7 @@ set(PL_TEST_LABELS
   test_system:unit
   interop:interop,cli,slow
   interop_design:interop,cli,slow
+  interop_design_cli:interop,cli,slow
   examples:examples)
 set(PL_LABELED_TESTS "")
 foreach(entry ${PL_TEST_LABELS})
@@ -84,6 +85,12 @@ add_test(NAME interop_design COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run_
   $<TARGET_FILE:piezolink> $<TARGET_FILE:design_dump> ${PROJECT_SOURCE_DIR})
 set_tests_properties(interop_design PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
+# The commands design and reduce against Octave (+ control) on the exported models; skipped (77)
+# without Octave.
+add_test(NAME interop_design_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run_design_cli.sh
+  $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
+set_tests_properties(interop_design_cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
 # The C examples, built against the INSTALLED library (pkg-config and find_package) and run.
 add_test(NAME examples COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/examples.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 if(PL_SANITIZE)
@@ -94,6 +101,7 @@ set_tests_properties(examples PROPERTIES TIMEOUT 300
 
 pl_label_test(interop)
 pl_label_test(interop_design)
+pl_label_test(interop_design_cli)
 pl_label_test(examples)
 foreach(name ${PL_LABELED_TESTS})
   if(NOT TEST ${name})
