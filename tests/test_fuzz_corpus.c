@@ -2,7 +2,8 @@
  * every seed of tests/fuzz/corpus/<harness>/ and a fixed set of deterministic mutations of it
  * (bit flips, byte changes, insertions, deletions, splices of two seeds) go through the same
  * contract checks as under libFuzzer; a broken contract aborts the harness and fails the test.
- * The CLI's number parsers (cli/common.c) are compiled in for fuzz_cli_numbers.
+ * The CLI's number parsers (cli/common.c) are compiled in for fuzz_cli_numbers, its NAME=VALUE
+ * parser (cli/assign.c) for fuzz_cli_assign.
  * Longer, coverage-guided runs: make fuzz FUZZ_SECONDS=N. */
 #define _GNU_SOURCE
 #include "support.h"
@@ -30,8 +31,12 @@
 #define LLVMFuzzerTestOneInput fuzz_cli_numbers_one
 #include "fuzz/fuzz_cli_numbers.c"
 #undef LLVMFuzzerTestOneInput
+#define LLVMFuzzerTestOneInput fuzz_cli_assign_one
+#include "fuzz/fuzz_cli_assign.c"
+#undef LLVMFuzzerTestOneInput
 /* the CLI's parsers are not in the library: compile them in */
 #include "../cli/common.c"
+#include "../cli/assign.c"
 
 typedef int (*harness_fn)(const uint8_t *data, size_t size);
 
@@ -178,6 +183,12 @@ static void cli_numbers_corpus(void **state)
     run_harness("fuzz_cli_numbers", fuzz_cli_numbers_one);
 }
 
+static void cli_assign_corpus(void **state)
+{
+    (void)state;
+    run_harness("fuzz_cli_assign", fuzz_cli_assign_one);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -187,6 +198,7 @@ int main(void)
         cmocka_unit_test(table_corpus),
         cmocka_unit_test(controller_corpus),
         cmocka_unit_test(cli_numbers_corpus),
+        cmocka_unit_test(cli_assign_corpus),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
