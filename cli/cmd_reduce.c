@@ -9,7 +9,7 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum { OPT_ORDER = CLI_OPT_FIRST_FREE, OPT_TOL, OPT_INPUT, OPT_OUTPUT };
+enum { OPT_ORDER = CLI_OPT_FIRST_FREE, OPT_TOL, OPT_INPUT, OPT_OUTPUT, OPT_ALPHA };
 
 static const cli_option options[] = {
     {.shared = CLI_OPT_CONFIG},
@@ -24,6 +24,9 @@ static const cli_option options[] = {
     {.name = "tol", .id = OPT_TOL, .metavar = "TOL", .deflt = "none",
      .help = "instead of --order: keep the stable states whose Hankel singular value exceeds TOL (in "
              "the units of the outputs per input)"},
+    {.name = "alpha", .id = OPT_ALPHA, .metavar = "ALPHA", .deflt = "-sqrt(eps max(1, ||A||_1))", .unit = "1/s",
+     .help = "the stability boundary, < 0: the poles with Re s >= ALPHA are kept exactly, the others "
+             "balanced and truncated"},
     {.name = "input", .id = OPT_INPUT, .metavar = "INPUT", .deflt = "every input",
      .help = "an input of the reduced model (tau, V1 .. Vp, F_tip); repeatable, in this order"},
     {.name = "output", .id = OPT_OUTPUT, .metavar = "SIGNAL", .deflt = "every output",
@@ -45,13 +48,13 @@ static const cli_spec spec = {
     .name = "reduce",
     .synopsis = "--order R | --tol TOL -o FILE.mat|FILE.json [--input IN ...] [--output OUT ...] [OPTIONS]",
     .about = "Balanced truncation of the model linearized at rest, x = [q; q'] (export's A, B, C, D with\n"
-             "the chosen inputs and outputs). The poles with Re s >= alpha = -sqrt(eps max(1, ||A||_1))\n"
-             "(the rigid rotation, a double pole at 0, and any undamped mode) are kept exactly; the\n"
-             "asymptotically stable rest is balanced and truncated (square-root method, SLICOT AB09MD via\n"
-             "pl_balred). Prints its Hankel singular values and the bound on the error of the\n"
-             "frequency response, ||G - Gr||_inf <= 2 * (sum of the discarded values), at least the first\n"
-             "discarded one. The model needs damping (--damping-beta, --damping-zeta): undamped, every\n"
-             "elastic pole lies on the imaginary axis and nothing can be truncated.\n",
+             "the chosen inputs and outputs). The poles with Re s >= alpha are kept exactly: the rigid\n"
+             "rotation (a double pole at 0) and any mode damped less than alpha; the asymptotically\n"
+             "stable rest is balanced and truncated (square-root method, SLICOT AB09MD via pl_balred).\n"
+             "Prints its Hankel singular values and the bound on the error of the frequency response,\n"
+             "||G - Gr||_inf <= 2 * (sum of the discarded values), at least the first discarded one. The\n"
+             "model needs damping (--damping-beta, --damping-zeta): undamped, every elastic pole lies on\n"
+             "the imaginary axis and nothing can be truncated.\n",
     .notes = "The reduced states: first the n_exact kept exactly (real Schur form), then the balanced ones,\n"
              "named xr1, xr2, ...; D passes unchanged.\n"
              "Exit status: 0 ok, 1 a numerical failure, 2 bad input or an output that cannot be written\n"
@@ -66,7 +69,7 @@ static const cli_spec spec = {
 
 typedef struct reduce_args {
     int order, order_given;
-    double tol;
+    double tol, alpha;
     int tol_given;
     const char *in[MAX_SIGNALS], *out[MAX_SIGNALS];
     int nin, nout;
@@ -88,6 +91,7 @@ static int reduce_option(void *user, int id, const char *arg)
     switch (id) {
     case OPT_ORDER: a->order_given = 1; return cli_parse_int("--order", arg, 1, 100000, &a->order);
     case OPT_TOL: a->tol_given = 1; return cli_parse_double("--tol", arg, DBL_MIN, 1e300, &a->tol);
+    case OPT_ALPHA: return cli_parse_double("--alpha", arg, -1e300, -DBL_MIN, &a->alpha);
     case OPT_INPUT: return add_name("--input", a->in, &a->nin, arg);
     case OPT_OUTPUT: return add_name("--output", a->out, &a->nout, arg);
     default: return cli_fail(CLI_RUNTIME, "internal error: reduce option %d", id);
@@ -171,7 +175,7 @@ static void print_report(const cli_setup *c, const cli_plant *pl, const reductio
            cli_model_name(c->model.kind), c->model.size, c->model.kind == PL_MODEL_AMM ? "modes" : "elements", pl->n,
            r->nr);
     printf("# kept exactly: %d states (poles with Re s >= alpha = %.6g 1/s: the rigid rotation%s)\n", nexact, alpha,
-           nexact > 2 ? " and modes without damping" : "");
+           nexact > 2 ? " and modes damped less" : "");
     printf("# inputs:");
     for (int j = 0; j < r->mi; j++) printf("%s %s", j ? "," : "", r->in[j]);
     printf("; outputs:");
@@ -252,9 +256,9 @@ int cmd_reduce(int argc, char **argv)
         for (int i = 0; i < n; i++) col += fabs(pl.A[(size_t)i + (size_t)n * (size_t)j]);
         anorm = fmax(anorm, col);
     }
-    double alpha = -sqrt(DBL_EPSILON * fmax(1.0, anorm));
+    double alpha = a.alpha < 0.0 ? a.alpha : -sqrt(DBL_EPSILON * fmax(1.0, anorm));
     pl_error e = {0};
-    if (!rc && pl_balred(n, r.mi, r.po, pl.A, r.B, r.C, r.D, 0.0, 0.0, a.order_given ? a.order : -1, a.tol, &r.nr,
+    if (!rc && pl_balred(n, r.mi, r.po, pl.A, r.B, r.C, r.D, 0.0, alpha, a.order_given ? a.order : -1, a.tol, &r.nr,
                          &r.ns, r.Ar, r.Br, r.Cr, r.Dr, r.hsv, &r.bound, &e))
         rc = cli_report_design(&c, &pl, &e);
     if (!rc && r.ns == 0)

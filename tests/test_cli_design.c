@@ -772,6 +772,16 @@ static void reduce_tol_and_signals(void **state)
     mat_names(path, "input_names", 2, ins);
     cJSON_Delete(rep);
     free(C), free(B);
+    /* the reduced FEM: a boundary closer to the axis keeps only the rigid pair exactly */
+    assert_int_equal(cli(dir, "reduce --model fem --elements 4 --damping-beta 1e-5 --order 6 --alpha -1e-3 -o f.json "
+                              "--json"),
+                     0);
+    rep = cJSON_Parse(g_out);
+    assert_non_null(rep);
+    assert_int_equal(cJSON_GetObjectItem(rep, "n_exact")->valueint, 2);
+    assert_true(cJSON_GetObjectItem(rep, "alpha")->valuedouble == -1e-3);
+    assert_int_equal(cJSON_GetObjectItem(rep, "states")->valueint, 18);
+    cJSON_Delete(rep);
     pl_test_rmdir(dir);
 }
 
@@ -859,6 +869,7 @@ static void refusals(void **state)
     refused(dir, "reduce --modes 4 --damping-beta 1e-4 --order 6 --tol 1e-3 -o r.mat",
             "reduce: --order and --tol exclude each other");
     refused(dir, "reduce --modes 4 --damping-beta 1e-4 -o r.mat", "reduce: give --order R or --tol TOL");
+    refused(dir, "reduce --modes 4 --damping-beta 1e-4 --order 6 --alpha 1 -o r.mat", "--alpha = 1: out of range");
     refused(dir, "reduce --modes 4 --damping-beta 1e-4 --order 6 --input tau --input tau -o r.mat",
             "--input tau: given twice");
     refused(dir, "reduce --modes 4 --damping-beta 1e-4 --order 6 --output tipp -o r.mat",
@@ -900,7 +911,7 @@ static void help_and_defaults(void **state)
         {"design kalman", {"--process-noise INPUT=Q", "--measurement-noise SIGNAL=R", "--sample-time T"}},
         {"design lqg", {"--weight NAME=W", "--input-weight INPUT=R", "--process-noise INPUT=Q",
                         "--measurement-noise SIGNAL=R"}},
-        {"reduce", {"--order R", "--tol TOL", "--input INPUT", "--output SIGNAL"}},
+        {"reduce", {"--order R", "--tol TOL", "--alpha ALPHA", "--input INPUT", "--output SIGNAL"}},
     };
     static char help[1 << 16];
     for (size_t i = 0; i < sizeof cmds / sizeof cmds[0]; i++) {
