@@ -303,8 +303,8 @@ static void check_poles(const cJSON *doc, const char *key, int n, const double *
 #define WEIGHT_ARGS "--model amm --modes 4 --weight theta=1 --weight tip=1e4 --input-weight tau=1"
 #define LQR_ARGS "design lqr " WEIGHT_ARGS
 
-/* The documented example (docs/control.md) in the three formats: the same K, optimal, its poles, readable by
- * pl_controller_parse as state-feedback:FILE with the driven input tau only. */
+/* The documented example (docs/control.md) in the three formats: the same K, optimal, its poles,
+ * readable by pl_controller_parse as state-feedback:FILE with the driven input tau only. */
 static void lqr_files_round_trip(void **state)
 {
     (void)state;
