@@ -377,7 +377,8 @@ static const char *join(char *buf, size_t len, const char *const *names, int n)
 {
     size_t used = 0;
     buf[0] = '\0';
-    for (int i = 0; i < n && used < len; i++) used += (size_t)snprintf(buf + used, len - used, "%s%s", i ? ", " : "", names[i]);
+    for (int i = 0; i < n && used < len; i++)
+        used += (size_t)snprintf(buf + used, len - used, "%s%s", i ? ", " : "", names[i]);
     return buf;
 }
 
@@ -540,7 +541,8 @@ static int design_lqr(int argc, char **argv)
             print_terms("state weights Q", &r.a.w);
             print_terms("input weights R", &r.a.r);
             unused_inputs(pl, pb, NULL);
-            printf("# closed-loop poles %s\n", r.a.Ts > 0.0 ? "eig(Ad - Bd K), z by |z|, with s = ln(z)/T" : "eig(A - B K), by |s|");
+            printf("# closed-loop poles %s\n",
+                   r.a.Ts > 0.0 ? "eig(Ad - Bd K), z by |z|, with s = ln(z)/T" : "eig(A - B K), by |s|");
             cli_print_poles(stdout, n, pr, pi, r.a.Ts);
             rc = cli_stdout_done();
         }
@@ -595,7 +597,8 @@ static int design_kalman(int argc, char **argv)
             text_head(&r.c, pl, &r.a);
             print_terms("process noise", &r.a.qn);
             print_terms("measurement noise", &r.a.rn);
-            printf("# estimator poles %s\n", r.a.Ts > 0.0 ? "eig(Ad - L C), z by |z|, with s = ln(z)/T" : "eig(A - L C), by |s|");
+            printf("# estimator poles %s\n",
+                   r.a.Ts > 0.0 ? "eig(Ad - L C), z by |z|, with s = ln(z)/T" : "eig(A - L C), by |s|");
             cli_print_poles(stdout, n, pr, pi, r.a.Ts);
             rc = cli_stdout_done();
         }

@@ -135,7 +135,8 @@ static int select_signals(const cli_setup *c, const cli_plant *pl, const reduce_
     r->out = calloc((size_t)r->po, sizeof *r->out);
     double *row = calloc((size_t)n, sizeof(double));
     int *oidx = calloc((size_t)r->po, sizeof(int)), *iidx = calloc((size_t)r->mi, sizeof(int));
-    int rc = r->B && r->C && r->D && r->in && r->out && row && oidx && iidx ? CLI_OK : cli_fail(CLI_RUNTIME, "out of memory");
+    int ok = r->B && r->C && r->D && r->in && r->out && row && oidx && iidx;
+    int rc = ok ? CLI_OK : cli_fail(CLI_RUNTIME, "out of memory");
     for (int j = 0; !rc && j < r->mi; j++) {
         int k = a->nin ? cli_plant_input(c, pl, "--input", a->in[j], a->in[j]) : j;
         if (k < 0) rc = CLI_USAGE;

@@ -50,7 +50,8 @@ static void mul(int r, int c_, int k, const double *a, int ta, const double *b, 
     for (int j = 0; j < c_; j++)
         for (int i = 0; i < r; i++) {
             double s = 0.0;
-            for (int l = 0; l < k; l++) s += (ta ? AT(a, k, l, i) : AT(a, r, i, l)) * (tb ? AT(b, c_, j, l) : AT(b, k, l, j));
+            for (int l = 0; l < k; l++)
+                s += (ta ? AT(a, k, l, i) : AT(a, r, i, l)) * (tb ? AT(b, c_, j, l) : AT(b, k, l, j));
             AT(c, r, i, j) = s;
         }
 }
@@ -184,7 +185,8 @@ static double *output_weight(const plant *pl, int count, const int *k, const dou
     double *Q = dnew((size_t)pl->n * pl->n);
     for (int t = 0; t < count; t++)
         for (int j = 0; j < pl->n; j++)
-            for (int i = 0; i < pl->n; i++) AT(Q, pl->n, i, j) += w[t] * AT(pl->C, pl->p, k[t], i) * AT(pl->C, pl->p, k[t], j);
+            for (int i = 0; i < pl->n; i++)
+                AT(Q, pl->n, i, j) += w[t] * AT(pl->C, pl->p, k[t], i) * AT(pl->C, pl->p, k[t], j);
     return Q;
 }
 
@@ -520,7 +522,10 @@ static void kalman_gain_and_poles(void **state)
     assert_true(cJSON_GetObjectItem(doc, "Ts")->valuedouble == 0.0);
     cJSON_Delete(doc);
     double *Cm = dnew((size_t)p * n);
-    for (int j = 0; j < n; j++) AT(Cm, p, 0, j) = AT(pl.C, pl.p, PL_OUT_THETA, j), AT(Cm, p, 1, j) = AT(pl.C, pl.p, PL_OUT_TIP, j);
+    for (int j = 0; j < n; j++) {
+        AT(Cm, p, 0, j) = AT(pl.C, pl.p, PL_OUT_THETA, j);
+        AT(Cm, p, 1, j) = AT(pl.C, pl.p, PL_OUT_TIP, j);
+    }
     double rn[2] = {1e-6, 1e-8}, qn[2] = {1e-2, 1e-4};
     int gin[2] = {PL_IN_TORQUE, pl_system_input_tipforce(pl.s)};
     double defect = kalman_defect(&pl, L, p, Cm, rn, gin, qn, 2);
