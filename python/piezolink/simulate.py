@@ -1,0 +1,402 @@
+"""Time simulation (pl_simulate): options, input signals, Python controllers and the Result with
+named columns. A Python callable never lets an exception cross into C: the ctypes trampolines
+catch it (KeyboardInterrupt included), stop the run and it is raised again, with its traceback,
+once pl_simulate has returned."""
+import ctypes
+import math
+import sys
+
+import numpy as np
+
+from . import _lib
+from .errors import InvalidInput, check, from_status
+from .signal import Signal
+
+_memmove = ctypes.memmove
+_string_at = ctypes.string_at
+_frombuffer = np.frombuffer
+
+
+class StopFlag:
+    """A flag that stops a running simulation when set (pl_sim_options.stop), from any thread:
+    flag = StopFlag(); simulate(..., stop=flag); elsewhere flag.set(). The run then raises
+    piezolink.Interrupted, its rows so far in the exception's .result."""
+
+    def __init__(self):
+        self._v = ctypes.c_int(0)
+
+    def set(self):
+        self._v.value = 1
+
+    def clear(self):
+        self._v.value = 0
+
+    def is_set(self):
+        return self._v.value != 0
+
+
+class Result:
+    """The rows of a run: r["t"] and every named column as a numpy array, the blocks r.q, r.qdot
+    (rows x ndof), r.y (rows x noutputs), r.u (rows x ninputs, signals plus controller),
+    r.field (rows x field_points, w(x) at r.x_field), r.energy, r.tip_rate, r.controller_states,
+    and r.stats (the integrator's counts and the extrema of the tip, pl_sim_stats).
+
+    Columns: "t" (s); the outputs ("theta" rad, "tip" m, "strain", "charge1"...); "omega"
+    (theta', rad/s), "tip_rate" (m/s), "energy" (J); the inputs ("tau" N m, "V1".. V, "F_tip" N);
+    every coordinate q ("v3", "q2", ...) and its rate ("v3_dot"); "w_x0.250" (m) for the field
+    points; the controller states by name."""
+
+    def __init__(self, system, data, layout, stats, x_field, ctrl_names=()):
+        self.system = system
+        n, no, nu, nf, nc = layout
+        self.t = data[:, 0]
+        o = 1
+        self.q = data[:, o:o + n]
+        o += n
+        self.qdot = data[:, o:o + n]
+        o += n
+        self.y = data[:, o:o + no]
+        o += no
+        self.u = data[:, o:o + nu]
+        o += nu
+        self.energy = data[:, o]
+        self.tip_rate = data[:, o + 1]
+        o += 2
+        self.field = data[:, o:o + nf]
+        o += nf
+        self.controller_states = data[:, o:o + nc]
+        self.x_field = x_field
+        self.stats = stats
+        self.data = data
+        cols = {"t": self.t}
+        for i, name in enumerate(system.dof_names):
+            cols[name] = self.q[:, i]
+            cols[name + "_dot"] = self.qdot[:, i]
+        for k, name in enumerate(system.output_names):
+            cols[name] = self.y[:, k]
+        cols["omega"] = self.qdot[:, 0]
+        cols["tip_rate"] = self.tip_rate
+        cols["energy"] = self.energy
+        for j, name in enumerate(system.input_names):
+            cols[name] = self.u[:, j]
+        for k, x in enumerate(x_field):
+            cols["w_x%.3f" % x] = self.field[:, k]
+        for k, name in enumerate(ctrl_names):
+            cols[name] = self.controller_states[:, k]
+        first = ["t", "theta", "omega", "tip", "tip_rate", "strain", "energy"] + list(system.input_names)
+        self.columns = first + [c for c in cols if c not in first]
+        self._cols = cols
+
+    def __getitem__(self, name):
+        try:
+            return self._cols[name]
+        except KeyError:
+            raise KeyError("%s: no such column (allowed: %s)" % (name, ", ".join(self.columns))) from None
+
+    def __contains__(self, name):
+        return name in self._cols
+
+    def __len__(self):
+        return len(self.t)
+
+    def keys(self):
+        return list(self.columns)
+
+    def __repr__(self):
+        return "<piezolink.Result %d rows, t = %g..%g s>" % (
+            len(self), self.t[0] if len(self) else 0.0, self.t[-1] if len(self) else 0.0)
+
+    def to_pandas(self):
+        """A pandas.DataFrame of every column (needs pandas, which piezolink does not require)."""
+        import pandas
+        return pandas.DataFrame({c: self._cols[c] for c in self.columns})
+
+    def to_csv(self, path):
+        """Writes the columns of `piezolink simulate`'s CSV (t_s,theta_rad,...,F_tip_N[,w_x]),
+        numbers as %.15g like the program."""
+        s = self.system
+        head = ["t_s", "theta_rad", "omega_rad_s", "tip_m", "tip_rate_m_s", "root_strain", "energy_J"]
+        head += ["%s_%s" % (n, "Nm" if u == "N m" else u) for n, u in zip(s.input_names, s.input_units)]
+        head += ["w_x%.3f_m" % x for x in self.x_field]
+        cols = [self.t, self["theta"], self["omega"], self["tip"], self.tip_rate, self["strain"],
+                self.energy] + [self.u[:, j] for j in range(s.ninputs)] + \
+            [self.field[:, k] for k in range(self.field.shape[1])]
+        with open(path, "w") as f:
+            f.write(",".join(head) + "\n")
+            for row in zip(*cols):
+                f.write(",".join("%.15g" % v for v in row) + "\n")
+
+
+class _Rows:
+    """The sink: copies each row into a growing float array (t, q, qdot, y, u, energy,
+    tip_rate, field, controller states)."""
+
+    def __init__(self, n, no, nu, nf, nc, capacity):
+        self.layout = (n, no, nu, nf, nc)
+        self.width = 1 + 2 * n + no + nu + 2 + nf + nc
+        self.off = np.cumsum([1, n, n, no, nu, 2, nf]) * 8
+        self.nbytes = (n * 8, n * 8, no * 8, nu * 8, nf * 8)
+        self.buf = np.empty((max(capacity, 2), self.width))
+        self.k = 0
+        self.exc = None
+
+    def _grow(self):
+        new = np.empty((2 * len(self.buf), self.width))
+        new[:self.k] = self.buf[:self.k]
+        self.buf = new
+
+    def add(self, t, q, qdot, y, u, energy, tip_rate, field, xc=None):
+        """One row from addresses (q, qdot, y, u, field) of the library's arrays."""
+        if self.k == len(self.buf):
+            self._grow()
+        base = self.buf.ctypes.data + self.k * self.width * 8
+        off, nb = self.off, self.nbytes
+        row = self.buf[self.k]
+        row[0] = t
+        _memmove(base + int(off[0]), q, nb[0])
+        _memmove(base + int(off[1]), qdot, nb[1])
+        _memmove(base + int(off[2]), y, nb[2])
+        _memmove(base + int(off[3]), u, nb[3])
+        i = int(off[4]) // 8
+        row[i] = energy
+        row[i + 1] = tip_rate
+        if nb[4]:
+            _memmove(base + int(off[5]), field, nb[4])
+        if xc is not None and len(xc):
+            row[self.width - len(xc):] = xc
+        self.k += 1
+
+    def sink(self, rowp, user):
+        try:
+            r = rowp[0]
+            self.add(r.t, r.q, r.qdot, r.y, r.u, r.energy, r.tip_rate, r.field)
+            return 0
+        except BaseException:
+            self.exc = sys.exc_info()[1]
+            return 1
+
+    def data(self):
+        return self.buf[:self.k].copy()
+
+
+class _Control:
+    """The continuous controller inside the right-hand side (pl_control_fn): a Python
+    controller(t, q, qdot, y) -> u and Python input signals u_j(t), called at every evaluation
+    of the equations (slow: a Python call per evaluation)."""
+
+    def __init__(self, system, controller, callables):
+        self.n, self.no, self.nu = system.ndof, system.noutputs, system.ninputs
+        self.system = system
+        self.controller = controller
+        self.callables = callables  # [(index, f)]
+        self.exc = None
+        self.names = {name: j for j, name in enumerate(system.input_names)}
+
+    def __call__(self, t, q, qdot, y, u, user):
+        try:
+            U = (ctypes.c_double * self.nu).from_address(u)
+            if self.controller is not None:
+                n8 = self.n * 8
+                out = self.controller(t, _frombuffer(_string_at(q, n8)),
+                                      _frombuffer(_string_at(qdot, n8)),
+                                      _frombuffer(_string_at(y, self.no * 8)))
+                _write_inputs(self, U, out)
+            for j, f in self.callables:
+                U[j] += float(f(t))
+            return 0
+        except BaseException:
+            self.exc = sys.exc_info()[1]
+            return 1
+
+
+def _write_inputs(c, U, out):
+    """Adds a controller's output (a dict {input name: value} or ninputs values) into U."""
+    if isinstance(out, dict):
+        for k, v in out.items():
+            j = c.names.get(k)
+            if j is None:
+                j = c.system.input_index(k)
+            U[j] += float(v)
+        return
+    a = np.asarray(out, dtype=float).reshape(-1)
+    if a.size != c.nu:
+        raise InvalidInput("controller: returned %d values (allowed: %d, one per input %s, or a "
+                           "dict {input name: value})" % (a.size, c.nu, ", ".join(c.system.input_names)))
+    for j in range(c.nu):
+        U[j] += a[j]
+
+
+def _signals(system, inputs):
+    """Signals (one per input, None for 0) and the Python callables [(index, f)]."""
+    sigs = [None] * system.ninputs
+    callables = []
+    if inputs is None:
+        return sigs, callables
+    if not isinstance(inputs, dict):
+        raise InvalidInput("inputs = %r: not a dict (allowed: {input name: signal spec, number, "
+                           "(t, values), Signal or callable u(t)})" % (inputs,))
+    for name, spec in inputs.items():
+        j = system.input_index(name)
+        if isinstance(spec, Signal):
+            sigs[j] = spec
+        elif callable(spec):
+            callables.append((j, spec))
+        else:
+            sigs[j] = Signal(spec)
+    return sigs, callables
+
+
+def _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, linear,
+             field_points, max_tip, max_steps):
+    o = _lib.SimOptions()
+    _lib.lib.pl_sim_options_default(ctypes.byref(o))
+    o.t_end = float(t_end)
+    if dt_out is not None:
+        o.dt_out = float(dt_out)
+    if rtol is not None:
+        o.rtol = float(rtol)
+    if atol is not None:
+        o.atol = float(atol)
+    if rate_scale is not None:
+        o.rate_scale = float(rate_scale)
+    if method not in _lib.METHODS:
+        raise InvalidInput("method = %s: unknown (allowed: esdirk, bdf, adams)" % (method,))
+    o.method = _lib.METHODS[method]
+    o.max_order = int(max_order)
+    o.linear = 1 if linear else 0
+    o.field_points = int(field_points)
+    o.max_tip = float(max_tip)
+    o.max_steps = int(max_steps)
+    if not (o.t_end > 0 and math.isfinite(o.t_end)):
+        raise InvalidInput("t_end = %r: out of range (allowed: > 0 s, finite)" % (t_end,))
+    if not (o.dt_out > 0 and math.isfinite(o.dt_out)):
+        raise InvalidInput("dt_out = %r: out of range (allowed: > 0 s, finite)" % (dt_out,))
+    if o.field_points < 0:
+        raise InvalidInput("field_points = %d: out of range (allowed: >= 0)" % o.field_points)
+    return o
+
+
+def _stats(st):
+    d = {n: getattr(st, n) for n in _lib.STATS_FIELDS_LONG}
+    d.update({n: getattr(st, n) for n in _lib.STATS_FIELDS_DOUBLE})
+    return d
+
+
+def _x_field(system, nf):
+    L = system.params.length
+    return np.array([L * k / (nf - 1) if nf > 1 else L for k in range(nf)])
+
+
+def _raise_failure(status, err, pending, result):
+    """After a failed run: the Python exception a callback raised, or the library's."""
+    if pending is not None:
+        try:
+            pending.piezolink_result = result
+        except AttributeError:
+            pass
+        raise pending
+    ex = from_status(status, err)
+    ex.result = result
+    raise ex
+
+
+def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, dt_out=None,
+             linear=False, rtol=None, atol=None, rate_scale=None, method="esdirk", max_order=0,
+             q0=None, qdot0=None, field_points=0, max_tip=0.0, max_steps=0, stop=None,
+             delay=0, u_min=None, u_max=None, reference=None):
+    """Integrates the equations of `system` from t = 0 to t_end (s); rows every dt_out
+    (default 1 ms) and at t_end, returned as a Result.
+
+    inputs: {input name: signal}, a signal being a spec string ("pulse:0.1,0.1", as the CLI's
+      --torque), a number (constant), a (t, values) pair (piecewise linear), a Signal, or a
+      Python callable u(t) (evaluated inside the right-hand side: slow). Inputs not named are 0.
+    controller: closed loop, added to the signal inputs:
+      - a Python callable controller(t, q, qdot, y) -> u (u: a dict {input name: value} or
+        ninputs values; q, qdot, y: read-only arrays). Without sample_time it runs inside the
+        right-hand side at every evaluation of the equations (continuous; slow, one Python call
+        per evaluation). With sample_time = Ts (s) it is called once per sample at t = k Ts and
+        its u is held until the next one, the integrator running in C in between (fast; needs
+        the library's stepping API, piezolink.HAVE_STEPPING);
+      - a piezolink.Controller or a spec string ("pd:2,0.5,0.5", "state-feedback:K.mat",
+        "lti:C.json"; pl_controller_parse) run by the library (needs the stepping API); with
+        sample_time, delay (samples), u_min, u_max (ninputs values or dicts) as the library's
+        pl_sim_options; reference: a maneuver spec ("step:0.5", "cycloid:1,0.5").
+    linear: integrate the equations linearized at rest. rtol, atol (m, rad; None: the library's
+      default), rate_scale (1/s), method "esdirk" | "bdf" | "adams", max_order: as
+      `piezolink simulate`. q0, qdot0: the initial state (ndof values or {coordinate: value};
+      default rest). field_points: also w(x) at that many points of [0, L]. max_tip (m),
+      max_steps: the divergence and work limits. stop: a StopFlag.
+    Errors raise SolverError, NumericError (the rows so far in e.result), InvalidInput; an
+    exception in a Python callable is raised again as it was, with its traceback."""
+    ctrl_obj = None
+    if isinstance(controller, str) or _is_c_controller(controller):
+        ctrl_obj = controller
+        controller = None
+    if sample_time is not None and controller is not None:
+        from .stepper import run_sampled
+        return run_sampled(system, t_end, inputs, controller, float(sample_time), dt_out, linear,
+                           rtol, atol, rate_scale, method, max_order, q0, qdot0, field_points,
+                           max_tip, max_steps, stop, delay, u_min, u_max)
+    if ctrl_obj is not None or sample_time is not None or delay or u_min is not None \
+            or u_max is not None or reference is not None:
+        if not _lib.HAVE_STEPPING:
+            raise InvalidInput("controller = %r: a library controller, sample_time, delay, u_min, "
+                               "u_max and reference need the stepping API (pl_sim_create), which "
+                               "the library %s lacks; a Python controller runs without sample_time"
+                               % (ctrl_obj, _lib.path))
+    o = _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, linear,
+                 field_points, max_tip, max_steps)
+    keep = []  # what the options point to, alive until pl_simulate returns
+    sigs, callables = _signals(system, inputs)
+    arr = (ctypes.c_void_p * system.ninputs)(*[None if s is None else s.handle for s in sigs])
+    keep += [sigs, arr]
+    o.inputs = ctypes.cast(arr, ctypes.c_void_p)
+    ctl = None
+    if controller is not None or callables:
+        if controller is not None and not callable(controller):
+            raise InvalidInput("controller = %r: not callable (allowed: controller(t, q, qdot, y) "
+                               "-> u, a piezolink.Controller or a spec string)" % (controller,))
+        ctl = _Control(system, controller, callables)
+        o.controller = _lib.CONTROL_FN(ctl)
+        keep.append(o.controller)
+    if ctrl_obj is not None or sample_time is not None or delay or u_min is not None or u_max is not None:
+        from .stepper import set_library_control
+        keep += set_library_control(system, o, ctrl_obj, sample_time, delay, u_min, u_max, reference)
+    keep += _initial_state(system, o, q0, qdot0)
+    if stop is not None:
+        o.stop = ctypes.pointer(stop._v)
+    nc = 0
+    rows = _Rows(system.ndof, system.noutputs, system.ninputs, o.field_points, nc,
+                 int(min(o.t_end / o.dt_out, 1e6)) + 2)
+    sink = _lib.SIM_SINK(rows.sink)
+    st = _lib.SimStats()
+    e = _lib.Error()
+    status = _lib.lib.pl_simulate(system.handle, ctypes.byref(o), sink, None, ctypes.byref(st),
+                                  ctypes.byref(e))
+    result = Result(system, rows.data(), rows.layout, _stats(st), _x_field(system, o.field_points))
+    if status != _lib.PL_OK:
+        pending = rows.exc or (ctl.exc if ctl is not None else None)
+        _raise_failure(status, e, pending, result)
+    return result
+
+
+def _is_c_controller(c):
+    from .controller import Controller
+    return isinstance(c, Controller)
+
+
+def _initial_state(system, o, q0, qdot0):
+    keep = []
+    if q0 is not None:
+        q = system.state_vector(q0, "q0")
+        o.q0 = q.ctypes.data_as(_lib.c_double_p)
+        keep.append(q)
+    if qdot0 is not None:
+        qd = system.state_vector(qdot0, "qdot0")
+        o.qdot0 = qd.ctypes.data_as(_lib.c_double_p)
+        keep.append(qd)
+    return keep
+
+
+# check is re-exported for the stepping module
+_check = check
