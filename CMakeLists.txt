@@ -155,4 +155,16 @@ if(PL_INSTALL)
     COMPATIBILITY ${PL_COMPATIBILITY})
   install(FILES ${PROJECT_BINARY_DIR}/piezolinkConfig.cmake ${PROJECT_BINARY_DIR}/piezolinkConfigVersion.cmake
     DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/piezolink)
+  # The Python package (pure Python, python/piezolink) into lib/python3.X/dist-packages, where
+  # Debian's /usr/bin/python3 looks under /usr and /usr/local; it finds the library in the
+  # prefix's lib folder from its own location.
+  execute_process(COMMAND /usr/bin/python3 -c "import sys; print('%d.%d' % sys.version_info[:2])"
+    OUTPUT_VARIABLE PL_PYTHON_VERSION OUTPUT_STRIP_TRAILING_WHITESPACE ERROR_QUIET)
+  if(NOT PL_PYTHON_VERSION)
+    set(PL_PYTHON_VERSION 3)
+  endif()
+  set(PL_PYTHON_INSTALL_DIR lib/python${PL_PYTHON_VERSION}/dist-packages CACHE STRING
+    "Folder (relative to the prefix) of the installed Python package")
+  install(DIRECTORY python/piezolink DESTINATION ${PL_PYTHON_INSTALL_DIR}
+    FILES_MATCHING PATTERN "*.py" PATTERN "__pycache__" EXCLUDE)
 endif()

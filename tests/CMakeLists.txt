@@ -8,6 +8,7 @@ pkg_check_modules(CMOCKA REQUIRED IMPORTED_TARGET cmocka)
 #   slow      takes more than about 10 s
 #   interop   checks exported files with GNU Octave and python3-scipy (skipped without them)
 #   examples  builds the C examples against the installed library and runs them
+#   python    the Python package's pytest suite (tests/python) on /usr/bin/python3
 # A quick run: ctest -LE slow; the library alone: ctest -L unit -LE slow. A test without an
 # entry, or an entry without a test, stops the configuration.
 set(PL_TEST_LABELS
@@ -40,7 +41,8 @@ set(PL_TEST_LABELS
   test_system:unit
   interop:interop,cli,slow
   interop_design:interop,cli,slow
-  examples:examples)
+  examples:examples
+  python:python,slow)
 set(PL_LABELED_TESTS "")
 foreach(entry ${PL_TEST_LABELS})
   string(REPLACE ":" ";" parts "${entry}")
@@ -90,8 +92,15 @@ endif()
 set_tests_properties(examples PROPERTIES TIMEOUT 300
   ENVIRONMENT "OPENBLAS_NUM_THREADS=1;PL_EXAMPLE_CFLAGS=${PL_EXAMPLE_CFLAGS}")
 
+# The Python package (python/piezolink) with pytest, on the build tree's library and program;
+# skipped (77) without python3-numpy and python3-pytest.
+add_test(NAME python COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/python/run.sh ${PROJECT_SOURCE_DIR})
+set_tests_properties(python PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT
+  "PIEZOLINK_LIB=$<TARGET_FILE:piezolink_shared>;PIEZOLINK_CLI=$<TARGET_FILE:piezolink>;PIEZOLINK_BUILD_DIR=${PROJECT_BINARY_DIR};PIEZOLINK_INCLUDE=${PROJECT_SOURCE_DIR}/include:${PROJECT_BINARY_DIR}/include")
+
 pl_label_test(interop)
 pl_label_test(interop_design)
+pl_label_test(python)
 pl_label_test(examples)
 foreach(name ${PL_LABELED_TESTS})
   if(NOT TEST ${name})
