@@ -2,14 +2,17 @@
 named columns. A Python callable never lets an exception cross into C: the ctypes trampolines
 catch it (KeyboardInterrupt included), stop the run and it is raised again, with its traceback,
 once pl_simulate has returned."""
+import contextlib
 import ctypes
 import math
+import signal
 import sys
+import threading
 
 import numpy as np
 
 from . import _lib
-from .errors import InvalidInput, check, from_status
+from .errors import InvalidInput, from_status
 from .signal import Signal
 
 _memmove = ctypes.memmove
@@ -33,6 +36,33 @@ class StopFlag:
 
     def is_set(self):
         return self._v.value != 0
+
+
+@contextlib.contextmanager
+def sigint_stops(flag, own):
+    """Ctrl-C during a run sets the run's stop flag (pl_sim_options.stop) instead of raising
+    inside a ctypes callback, where a KeyboardInterrupt could arrive before the callback's own
+    handler; the run then stops cleanly and the caller raises KeyboardInterrupt once it has
+    returned (yields a list, non-empty after a Ctrl-C; an own flag, the package's rather than
+    the caller's, is cleared). Only in the main thread, and only while SIGINT has Python's
+    default handler."""
+    hit = []
+    if threading.current_thread() is not threading.main_thread() or \
+            signal.getsignal(signal.SIGINT) is not signal.default_int_handler:
+        yield hit
+        return
+
+    def handler(signum, frame):
+        hit.append(signum)
+        flag.set()
+
+    old = signal.signal(signal.SIGINT, handler)
+    try:
+        yield hit
+    finally:
+        signal.signal(signal.SIGINT, old)
+        if hit and own:
+            flag.clear()
 
 
 class Result:
@@ -300,6 +330,93 @@ def _raise_failure(status, err, pending, result):
     raise ex
 
 
+def _limits(system, u, what):
+    if u is None:
+        return None
+    if isinstance(u, dict):
+        v = np.full(system.ninputs, -math.inf if what == "u_min" else math.inf)
+        for k, x in u.items():
+            v[system.input_index(k)] = float(x)
+        return v
+    return system._vec(u, system.ninputs, what)
+
+
+_NEEDS = ("%s needs the library's stepping API (pl_sim_create, the pl_sim_options fields ctrl, "
+          "sample_time, delay, u_min, u_max), which %s lacks; a Python controller runs without "
+          "sample_time, inside the right-hand side")
+
+
+def closed_loop(system, o, inputs, controller, sample_time, delay, u_min, u_max, reference, q0,
+                qdot0, stop):
+    """Fills the options o with the signals, the controllers, the initial state and the stop
+    flag. controller: a Python callable, a Controller, a spec string, or a tuple of a library
+    controller and a callable. Returns (what must stay alive while o is used, the trampoline
+    holding a callback's exception)."""
+    from .controller import Controller
+    keep = []
+    sigs, callables = _signals(system, inputs)
+    arr = (ctypes.c_void_p * system.ninputs)(*[None if g is None else g.handle for g in sigs])
+    keep += [sigs, arr]
+    o.inputs = ctypes.cast(arr, ctypes.c_void_p)
+    parts = list(controller) if isinstance(controller, (tuple, list)) else [controller]
+    lib_ctrl = [c for c in parts if isinstance(c, (str, Controller))]
+    py_ctrl = [c for c in parts if c is not None and not isinstance(c, (str, Controller))]
+    if len(lib_ctrl) > 1 or len(py_ctrl) > 1:
+        raise InvalidInput("controller: at most one library controller and one Python callable")
+    for c in py_ctrl:
+        if not callable(c):
+            raise InvalidInput("controller = %r: not callable (allowed: controller(t, q, qdot, y) "
+                               "-> u, a piezolink.Controller or a spec string)" % (c,))
+    sampled = sample_time is not None and float(sample_time) != 0.0
+    extras = lib_ctrl or sampled or delay or u_min is not None or u_max is not None \
+        or reference is not None
+    if extras and not _lib.HAVE_STEPPING:
+        what = "a library controller" if lib_ctrl else "sample_time, delay, u_min, u_max, reference"
+        raise InvalidInput(_NEEDS % (what, _lib.path))
+    ctl = None
+    if py_ctrl or callables:
+        if sampled and callables:
+            raise InvalidInput("inputs: a Python callable u(t) with sample_time (allowed: signal "
+                               "specs, (t, values) or numbers; or put it in the controller)")
+        ctl = _Control(system, py_ctrl[0] if py_ctrl else None, callables)
+        o.controller = _lib.CONTROL_FN(ctl)
+        keep.append(o.controller)
+    if _lib.HAVE_STEPPING:
+        if lib_ctrl:
+            c = lib_ctrl[0]
+            if isinstance(c, str):
+                c = Controller.parse(system, c)
+            if reference is not None:
+                c.set_reference(reference)
+            o.ctrl = c.handle
+            keep.append(c)
+        elif reference is not None:
+            raise InvalidInput("reference = %r: needs a library controller (controller=\"pd:...\" "
+                               "or a piezolink.Controller)" % (reference,))
+        if sampled:
+            o.sample_time = float(sample_time)
+            if not (o.sample_time > 0 and math.isfinite(o.sample_time)):
+                raise InvalidInput("sample_time = %r: out of range (allowed: > 0 s)" % (sample_time,))
+        o.delay = int(delay)
+        for name, u in (("u_min", u_min), ("u_max", u_max)):
+            v = _limits(system, u, name)
+            if v is not None:
+                setattr(o, name, v.ctypes.data_as(_lib.c_double_p))
+                keep.append(v)
+    if q0 is not None:
+        q = system.state_vector(q0, "q0")
+        o.q0 = q.ctypes.data_as(_lib.c_double_p)
+        keep.append(q)
+    if qdot0 is not None:
+        qd = system.state_vector(qdot0, "qdot0")
+        o.qdot0 = qd.ctypes.data_as(_lib.c_double_p)
+        keep.append(qd)
+    if stop is not None:
+        o.stop = ctypes.pointer(stop._v)
+        keep.append(stop)
+    return keep, ctl
+
+
 def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, dt_out=None,
              linear=False, rtol=None, atol=None, rate_scale=None, method="esdirk", max_order=0,
              q0=None, qdot0=None, field_points=0, max_tip=0.0, max_steps=0, stop=None,
@@ -313,90 +430,42 @@ def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, 
     controller: closed loop, added to the signal inputs:
       - a Python callable controller(t, q, qdot, y) -> u (u: a dict {input name: value} or
         ninputs values; q, qdot, y: read-only arrays). Without sample_time it runs inside the
-        right-hand side at every evaluation of the equations (continuous; slow, one Python call
-        per evaluation). With sample_time = Ts (s) it is called once per sample at t = k Ts and
-        its u is held until the next one, the integrator running in C in between (fast; needs
-        the library's stepping API, piezolink.HAVE_STEPPING);
+        right-hand side at every evaluation of the equations (continuous; slow: one Python
+        call per evaluation, and the integrator iterates every stage to convergence). With
+        sample_time = Ts (s) it is called once per sample t = k Ts and its u held until the
+        next, the integrator running in C in between (fast; needs piezolink.HAVE_STEPPING);
       - a piezolink.Controller or a spec string ("pd:2,0.5,0.5", "state-feedback:K.mat",
-        "lti:C.json"; pl_controller_parse) run by the library (needs the stepping API); with
-        sample_time, delay (samples), u_min, u_max (ninputs values or dicts) as the library's
-        pl_sim_options; reference: a maneuver spec ("step:0.5", "cycloid:1,0.5").
+        "lti:C.json"; pl_controller_parse) run by the library, in the Newton matrix (needs
+        piezolink.HAVE_STEPPING); reference: its hub maneuver ("step:0.5", "cycloid:1,0.5");
+      - a tuple (library controller, Python callable): both act.
+      sample_time (s), delay (0 or 1 sample), u_min, u_max (limits of the controllers' part
+      of each input: ninputs values or {input name: value}) as pl_sim_options.
     linear: integrate the equations linearized at rest. rtol, atol (m, rad; None: the library's
       default), rate_scale (1/s), method "esdirk" | "bdf" | "adams", max_order: as
       `piezolink simulate`. q0, qdot0: the initial state (ndof values or {coordinate: value};
       default rest). field_points: also w(x) at that many points of [0, L]. max_tip (m),
       max_steps: the divergence and work limits. stop: a StopFlag.
-    Errors raise SolverError, NumericError (the rows so far in e.result), InvalidInput; an
-    exception in a Python callable is raised again as it was, with its traceback."""
-    ctrl_obj = None
-    if isinstance(controller, str) or _is_c_controller(controller):
-        ctrl_obj = controller
-        controller = None
-    if sample_time is not None and controller is not None:
-        from .stepper import run_sampled
-        return run_sampled(system, t_end, inputs, controller, float(sample_time), dt_out, linear,
-                           rtol, atol, rate_scale, method, max_order, q0, qdot0, field_points,
-                           max_tip, max_steps, stop, delay, u_min, u_max)
-    if ctrl_obj is not None or sample_time is not None or delay or u_min is not None \
-            or u_max is not None or reference is not None:
-        if not _lib.HAVE_STEPPING:
-            raise InvalidInput("controller = %r: a library controller, sample_time, delay, u_min, "
-                               "u_max and reference need the stepping API (pl_sim_create), which "
-                               "the library %s lacks; a Python controller runs without sample_time"
-                               % (ctrl_obj, _lib.path))
+    Errors raise SolverError, NumericError, Interrupted (the rows so far in e.result),
+    InvalidInput; an exception in a Python callable (KeyboardInterrupt included) stops the run
+    and is raised again as it was, with its traceback (the rows in e.piezolink_result)."""
     o = _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, linear,
                  field_points, max_tip, max_steps)
-    keep = []  # what the options point to, alive until pl_simulate returns
-    sigs, callables = _signals(system, inputs)
-    arr = (ctypes.c_void_p * system.ninputs)(*[None if s is None else s.handle for s in sigs])
-    keep += [sigs, arr]
-    o.inputs = ctypes.cast(arr, ctypes.c_void_p)
-    ctl = None
-    if controller is not None or callables:
-        if controller is not None and not callable(controller):
-            raise InvalidInput("controller = %r: not callable (allowed: controller(t, q, qdot, y) "
-                               "-> u, a piezolink.Controller or a spec string)" % (controller,))
-        ctl = _Control(system, controller, callables)
-        o.controller = _lib.CONTROL_FN(ctl)
-        keep.append(o.controller)
-    if ctrl_obj is not None or sample_time is not None or delay or u_min is not None or u_max is not None:
-        from .stepper import set_library_control
-        keep += set_library_control(system, o, ctrl_obj, sample_time, delay, u_min, u_max, reference)
-    keep += _initial_state(system, o, q0, qdot0)
-    if stop is not None:
-        o.stop = ctypes.pointer(stop._v)
-    nc = 0
-    rows = _Rows(system.ndof, system.noutputs, system.ninputs, o.field_points, nc,
+    flag = StopFlag() if stop is None else stop
+    keep, ctl = closed_loop(system, o, inputs, controller, sample_time, delay, u_min, u_max,
+                            reference, q0, qdot0, flag)
+    rows = _Rows(system.ndof, system.noutputs, system.ninputs, o.field_points, 0,
                  int(min(o.t_end / o.dt_out, 1e6)) + 2)
     sink = _lib.SIM_SINK(rows.sink)
     st = _lib.SimStats()
     e = _lib.Error()
-    status = _lib.lib.pl_simulate(system.handle, ctypes.byref(o), sink, None, ctypes.byref(st),
-                                  ctypes.byref(e))
+    with sigint_stops(flag, stop is None) as hit:
+        status = _lib.lib.pl_simulate(system.handle, ctypes.byref(o), sink, None, ctypes.byref(st),
+                                      ctypes.byref(e))
+    del keep
     result = Result(system, rows.data(), rows.layout, _stats(st), _x_field(system, o.field_points))
     if status != _lib.PL_OK:
         pending = rows.exc or (ctl.exc if ctl is not None else None)
+        if pending is None and hit:
+            pending = KeyboardInterrupt()
         _raise_failure(status, e, pending, result)
     return result
-
-
-def _is_c_controller(c):
-    from .controller import Controller
-    return isinstance(c, Controller)
-
-
-def _initial_state(system, o, q0, qdot0):
-    keep = []
-    if q0 is not None:
-        q = system.state_vector(q0, "q0")
-        o.q0 = q.ctypes.data_as(_lib.c_double_p)
-        keep.append(q)
-    if qdot0 is not None:
-        qd = system.state_vector(qdot0, "qdot0")
-        o.qdot0 = qd.ctypes.data_as(_lib.c_double_p)
-        keep.append(qd)
-    return keep
-
-
-# check is re-exported for the stepping module
-_check = check

@@ -4,6 +4,8 @@ matrix exponential of the closed loop, and on the nonlinear model."""
 import numpy as np
 import pytest
 
+import piezolink
+
 scipy_linalg = pytest.importorskip("scipy.linalg")
 
 
@@ -29,10 +31,12 @@ def test_scipy_and_the_library_agree(pl, plant):
     assert np.allclose(np.sort_complex(lib.poles), np.sort_complex(eig), rtol=1e-6)
 
 
-ESDIRK_XFAIL = pytest.mark.xfail(
-    strict=True, reason="with linear=1 the ESDIRK path declares the problem linear "
-    "(ARKStepSetLinear): one Newton iteration on a matrix without the controller's Jacobian, so "
-    "closed-loop stages are not converged (error ~1e-4 whatever rtol)")
+# Libraries before the stepping API declare the linearized problem linear to ESDIRK
+# (ARKStepSetLinear): one Newton iteration on a matrix without the callback's Jacobian, so
+# closed-loop stages are not converged (an error near 1e-4 whatever rtol); the stepping API's
+# integrator iterates callback runs to convergence.
+ESDIRK_XFAIL = pytest.mark.xfail(not piezolink.HAVE_STEPPING, strict=True,
+                                 reason="ESDIRK with linear=1 and a callback controller")
 
 
 @pytest.mark.parametrize("method", ["bdf", "adams", pytest.param("esdirk", marks=ESDIRK_XFAIL)])

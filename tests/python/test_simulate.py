@@ -67,17 +67,25 @@ def pd(t, q, qdot, y):
     return {"tau": 2 * (0.5 - q[0]) - 0.5 * qdot[0]}
 
 
+def close_to_cli(r, args, tmp_path, tol):
+    """The run r against the program's CSV of args: theta, omega, tip and the inputs within tol."""
+    ref = tmp_path / "cli.csv"
+    run_cli("simulate", *args, "-o", ref)
+    c = np.loadtxt(ref, delimiter=",", skiprows=1)
+    assert c.shape[0] == len(r) and np.allclose(c[:, 0], r["t"], rtol=1e-14, atol=0)
+    for col, name in ((1, "theta"), (2, "omega"), (3, "tip"), (7, "tau")):
+        assert np.max(np.abs(r[name] - c[:, col])) <= tol, name
+
+
 def test_python_pd_equals_the_programs_pd(pl, cli, tmp_path):
     """The issue's case: a continuous Python PD in the right-hand side against the program's
-    --controller pd:2,0.5,0.5 (the same law in C): the same run, to 1e-9 and in fact bit for bit."""
+    --controller pd:2,0.5,0.5 (the same law in C), to 1e-9."""
     s = pl.build(pl.Params.default(), model="amm", modes=6)
-    args = ["--model", "amm", "--modes", "6", "--linear", "--torque", "0", "--controller",
-            "pd:2,0.5,0.5", "--t-end", "1", "--rtol", "1e-10"]
-    r = same_csv(pl, cli, tmp_path, args, s, t_end=1.0, linear=True, rtol=1e-10, controller=pd)
-    ref = np.loadtxt(tmp_path / "cli.csv", delimiter=",", skiprows=1)
-    assert np.max(np.abs(r["theta"] - ref[:, 1])) <= 1e-9
-    assert np.max(np.abs(r["tip"] - ref[:, 3])) <= 1e-9
+    r = s.simulate(t_end=1.0, linear=True, rtol=1e-10, controller=pd)
+    close_to_cli(r, ["--model", "amm", "--modes", "6", "--linear", "--torque", "0", "--controller",
+                     "pd:2,0.5,0.5", "--t-end", "1", "--rtol", "1e-10"], tmp_path, 1e-9)
     assert r["tau"][0] == 1.0  # 2 (0.5 - 0) at rest
+    assert abs(r["theta"][-1] - 0.5) < 0.05
 
 
 def test_python_pd_nonlinear_fem_and_array_output(pl, cli, tmp_path):
@@ -89,8 +97,9 @@ def test_python_pd_nonlinear_fem_and_array_output(pl, cli, tmp_path):
         u[0] = 3 * (0.2 - q[0]) - 0.4 * qdot[0] - 0.1 * y[2]
         return u
 
-    same_csv(pl, cli, tmp_path, ["--model", "fem", "--elements", "4", "--torque", "0", "--controller",
-                                 "pd:3,0.4,0.2,0.1", "--t-end", "0.3"], s, t_end=0.3, controller=ctl)
+    r = s.simulate(0.3, controller=ctl, rtol=1e-10)
+    close_to_cli(r, ["--model", "fem", "--elements", "4", "--torque", "0", "--controller",
+                     "pd:3,0.4,0.2,0.1", "--t-end", "0.3", "--rtol", "1e-10"], tmp_path, 1e-9)
 
 
 def test_callable_signal_matches_the_spec(pl):
@@ -179,20 +188,35 @@ def test_keyboard_interrupt_in_a_callback_propagates(pl):
         s.simulate(1.0, controller=ctl)
 
 
-def test_ctrl_c_stops_a_run(tmp_path):
-    """A real SIGINT to a Python process inside simulate(): KeyboardInterrupt, promptly."""
+@pytest.mark.parametrize("callback", ["controller", "sink"])
+def test_ctrl_c_stops_a_run(tmp_path, callback):
+    """A real SIGINT to a Python process inside simulate() (while the library integrates, Python
+    running only in the row sink, or also in a controller): KeyboardInterrupt, promptly."""
+    ctl = "lambda t, q, qd, y: started() or {}" if callback == "controller" else "None"
+    inputs = "{}" if callback == "controller" else "{'tau': lambda t: started() or 0.0}"
     code = ("import sys; sys.path.insert(0, %r)\n"
             "import piezolink as pl\n"
+            "said = []\n"
+            "def started():\n"
+            "    if not said:\n"
+            "        said.append(1); print('started', flush=True)\n"
             "s = pl.build(model='fem', elements=40)\n"
-            "print('started', flush=True)\n"
-            "s.simulate(1000.0, inputs={'tau': 'sine:0.1,5'}, dt_out=0.01)\n"
-            "print('finished')\n" % os.path.join(SOURCE_DIR, "python"))
+            "s.simulate(1000.0, inputs=%s, controller=%s, dt_out=0.01)\n"
+            "print('finished')\n" % (os.path.join(SOURCE_DIR, "python"), inputs, ctl))
+    if callback == "sink":  # the signal input in the right-hand side only starts the clock
+        code = code.replace("s.simulate(1000.0", "s.simulate(0.001").replace(
+            "print('finished')", "s.simulate(1000.0, inputs={'tau': 'sine:0.1,5'}, dt_out=0.01)\n"
+            "print('finished')")
     p = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          text=True)
-    assert p.stdout.readline().strip() == "started"
-    p.send_signal(signal.SIGINT)
-    out, err = p.communicate(timeout=120)
+    try:
+        assert p.stdout.readline().strip() == "started"
+        p.send_signal(signal.SIGINT)
+        out, err = p.communicate(timeout=120)
+    finally:
+        p.kill()
     assert p.returncode != 0 and "KeyboardInterrupt" in err and "finished" not in out
+    assert "Exception ignored" not in err
 
 
 def test_stop_flag(pl):
@@ -222,6 +246,16 @@ def test_library_errors_carry_the_rows(pl):
         s.simulate(-1.0)
     with pytest.raises(pl.InvalidInput):
         s.simulate(0.1, q0=np.zeros(2))
+
+
+@pytest.mark.skipif(__import__("piezolink").HAVE_STEPPING, reason="the library has the stepping API")
+def test_without_the_stepping_api(pl):
+    s = pl.build(model="amm", modes=3)
+    for kw in (dict(controller=pd, sample_time=1e-3), dict(controller="pd:1,0.1,0"), dict(delay=1)):
+        with pytest.raises(pl.InvalidInput, match="stepping API"):
+            s.simulate(0.1, **kw)
+    with pytest.raises(pl.InvalidInput, match="stepping API"):
+        s.stepper()
 
 
 def test_threads_equal_sequential(pl):

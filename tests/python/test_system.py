@@ -195,12 +195,16 @@ def test_close_and_context(pl):
         s.modes(2)
 
 
-if True:  # poles only where the library has them
-    def test_poles_equal_modes_when_undamped(pl):
-        s = pl.build(model="amm", modes=4)
-        if not hasattr(s, "poles"):
-            pytest.skip("library without pl_poles")
-        p = s.poles(5)
-        w = s.modes(5).omega_rad_s
-        assert np.array_equal(p.real, np.zeros(len(p)))
-        assert np.array_equal(np.sort(p.imag[p.imag > 0]), np.sort(w[w > 0]))
+def test_poles(pl):
+    s = pl.build(model="amm", modes=4)
+    if not hasattr(s, "poles"):
+        pytest.skip("library without pl_poles")
+    p = s.poles(5)
+    w = s.modes(5).omega_rad_s
+    assert np.array_equal(p.real, np.zeros(len(p)))
+    assert np.array_equal(np.sort(p.imag[p.imag > 0]), np.sort(w[w > 0]))
+    d = pl.build(model="amm", modes=4, damping=dict(zeta=0.05, n_modes=4))
+    eig = np.linalg.eigvals(d.state_space().A)
+    pd = d.poles(5)
+    for z in pd[np.abs(pd) > 1]:
+        assert np.min(np.abs(eig - z)) <= 1e-8 * abs(z)
