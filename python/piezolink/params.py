@@ -6,7 +6,7 @@ import ctypes
 import os
 
 from . import _lib
-from .errors import check
+from .errors import InvalidInput, check
 
 # The parameter file's section.key of each field (docs/config.md).
 CONFIG_KEYS = {
@@ -130,7 +130,6 @@ class Params:
     def patches(self, pairs):
         pairs = [(float(a), float(b)) for a, b in pairs]
         if len(pairs) > _lib.PL_MAX_PATCHES:
-            from .errors import InvalidInput
             raise InvalidInput("patches = %d: too many (allowed: 0 to %d)"
                                % (len(pairs), _lib.PL_MAX_PATCHES))
         old = self.copy()

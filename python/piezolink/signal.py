@@ -10,7 +10,7 @@ import weakref
 import numpy as np
 
 from . import _lib
-from .errors import InvalidInput, check
+from .errors import Error, InvalidInput, check
 
 
 class Signal:
@@ -72,7 +72,11 @@ def _table(t, values):
                 f.write("%r,%r\n" % (float(a), float(b)))
         h = ctypes.c_void_p()
         e = _lib.Error()
-        check(_lib.lib.pl_signal_parse(("table:" + path).encode(), ctypes.byref(h), ctypes.byref(e)), e)
+        try:
+            check(_lib.lib.pl_signal_parse(("table:" + path).encode(), ctypes.byref(h), ctypes.byref(e)), e)
+        except Error as ex:  # name the rows, not the temporary file
+            ex.message = ex.message.replace("table:" + path, "signal table").replace(path, "signal table")
+            raise
         return h.value
     finally:
         os.unlink(path)

@@ -14,6 +14,7 @@ from .errors import InvalidInput, check
 from .params import Params
 
 _KIND_NAMES = {v: k for k, v in _lib.MODEL_KINDS.items()}
+MAX_DENSE_STATES = 2000  # PL_EXPORT_MAX_DENSE, the limit of export's dense A
 # CLI-style names of the inputs and outputs, besides the system's own ("tau", "V1", "F_tip")
 _INPUT_ALIASES = {"torque": "tau", "tipforce": "F_tip"}
 
@@ -232,6 +233,8 @@ class System:
                     sing |= s.astype(bool)
         if siso:
             G = G[:, 0, 0]
+        if np.ndim(f_hz) == 0:  # one frequency: one value (or matrix)
+            G, sing = G[0], sing[0]
         return (G, sing) if return_singular else G
 
     if _lib.HAVE_POLES:
@@ -274,7 +277,7 @@ class System:
         """StateSpace (A, B, C, D numpy arrays) of the linearized model at rest, x = [q; q']
         (refused above max_states states, default 2000 as export's limit)."""
         ns = 2 * self.ndof
-        limit = _lib_max_dense() if max_states is None else int(max_states)
+        limit = MAX_DENSE_STATES if max_states is None else int(max_states)
         A = np.zeros((ns, ns), order="F")
         B = np.zeros((ns, self.ninputs), order="F")
         C = np.zeros((self.noutputs, ns), order="F")
@@ -400,10 +403,6 @@ class System:
         see piezolink.Stepper (needs the library's stepping API)."""
         from .stepper import Stepper
         return Stepper(self, **kwargs)
-
-
-def _lib_max_dense():
-    return 2000  # PL_EXPORT_MAX_DENSE
 
 
 def _model_options(model, elements, modes, size, magnetic, damping):

@@ -120,6 +120,19 @@ def test_library_lookup(pl, tmp_path):
     assert pl.library_version == pl.__version__
 
 
+def test_a_library_of_another_version_is_refused(pl, tmp_path):
+    import shutil
+    pkg = tmp_path / "piezolink"
+    shutil.copytree(os.path.join(SOURCE_DIR, "python", "piezolink"), pkg,
+                    ignore=shutil.ignore_patterns("__pycache__"))
+    (pkg / "_version.py").write_text('__version__ = "9.8.7"\n')
+    code = "import sys; sys.path.insert(0, %r); import piezolink" % str(tmp_path)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                       env=dict(os.environ, PIEZOLINK_LIB=pl.library_path))
+    assert r.returncode != 0
+    assert "is version %s, the Python package 9.8.7" % pl.library_version in r.stderr
+
+
 def test_version_matches_cmake(pl):
     import re
     text = open(os.path.join(SOURCE_DIR, "CMakeLists.txt")).read()

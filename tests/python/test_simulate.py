@@ -139,9 +139,8 @@ def test_columns_and_blocks(pl):
     assert r.q.shape == (11, s.ndof) and r.u.shape == (11, s.ninputs)
     with pytest.raises(KeyError, match="no such column"):
         r["nope"]
-    try:
-        import pandas  # noqa: F401
-    except ImportError:
+    import importlib.util
+    if importlib.util.find_spec("pandas") is None:
         with pytest.raises(ImportError):
             r.to_pandas()
     else:

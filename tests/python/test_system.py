@@ -66,6 +66,13 @@ def test_freqresp_equals_bode(case, cli, inp, out):
     assert list(G.imag[ok]) == [p["im"] for p, k in zip(doc["points"], ok) if k]
 
 
+def test_freqresp_of_one_frequency(case):
+    args, s = case
+    g = s.freqresp(3.0, "tau", "tip")
+    assert np.ndim(g) == 0 and g == s.freqresp([3.0], "tau", "tip")[0]
+    assert s.freqresp(3.0, ["tau"], ["tip", "theta"]).shape == (2, 1)
+
+
 def test_freqresp_mimo_is_the_pairs(case):
     args, s = case
     f = np.logspace(-1, 3, 17)
