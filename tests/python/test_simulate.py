@@ -237,6 +237,9 @@ def test_library_errors_carry_the_rows(pl):
     with pytest.raises(pl.NumericError, match="diverged|beyond|max") as info:
         s.simulate(1.0, inputs={"tau": "pulse:0.1,0.1"}, max_tip=1e-4)
     assert 0 < len(info.value.result) < 1001
+    with pytest.raises(pl.SolverError, match="TOO_MUCH_WORK") as info:
+        pl.build(model="fem", elements=8).simulate(0.5, inputs={"tau": "pulse:0.1,0.1"}, max_steps=2)
+    assert info.value.status_name == "integrator failure" and len(info.value.result) >= 1
     with pytest.raises(pl.InvalidInput, match="pulse:1"):
         s.simulate(0.1, inputs={"tau": "pulse:1"})
     with pytest.raises(pl.InvalidInput, match="method = rk4"):
