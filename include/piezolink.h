@@ -93,8 +93,9 @@ typedef struct pl_patch {
 
 typedef struct pl_params {
     double hub_inertia; /* I_h, kg m^2 */
+    double hub_radius;  /* r, m: distance of the beam root from the hub axis (0 in the paper) */
     double a;           /* beam thickness, m */
-    double c1;          /* upper piezo layer thickness, m */
+    double c1;          /* upper piezo layer thickness, m (c1 = c2 = 0: a bare beam, no patches) */
     double c2;          /* lower piezo layer thickness, m */
     double b;           /* width of beam and layers, m */
     double rho1;        /* beam density, kg/m^3 */
@@ -115,22 +116,26 @@ typedef struct pl_derived {
     double rho_L;        /* kg/m */
     double c_L;          /* N m^2 */
     double h_L;          /* V (coupling per unit length) */
-    double beta_L;       /* m^3/F (b (c1 + c2) beta22) */
+    double beta_L;       /* m^3/F (b (c1 + c2) beta22; 0 for a bare beam) */
     double mu_L;         /* H m */
-    double EI_eff;       /* c_L - h_L^2/beta_L, N m^2 */
+    double EI_eff;       /* c_L - h_L^2/beta_L, N m^2 (c_L for a bare beam) */
     double h12_critical; /* h12 at which c_L beta_L = h_L^2, V/m (inf when c1 == c2) */
-    double J_total;      /* I_h + rho_L L^3/3 + m3 L^2, kg m^2 (rigid-body inertia) */
-    int stability_case;  /* 1: c_L beta_L > h_L^2 (harmonic), 2: < (divergent), 3: = (trivial) */
+    double J_total;      /* I_h + rho_L ((r + L)^3 - r^3)/3 + m3 (r + L)^2, kg m^2 (rigid-body
+                            inertia; r = hub_radius) */
+    int stability_case;  /* 1: c_L beta_L > h_L^2 (harmonic; a bare beam), 2: < (divergent),
+                            3: = (trivial) */
 } pl_derived;
 
 /* Table 1 exactly, with the default actuator patches (4 equal patches from the root). */
 PL_API void pl_params_default(pl_params *p);
-/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping). */
+/* Checks every field (finite, positive sizes, patches inside [0, L] and not overlapping; piezo
+ * layers of zero total thickness only without patches: a bare beam, whose electrical
+ * quantities h_L, beta_L, mu_L vanish). */
 PL_API pl_status pl_params_validate(const pl_params *p, pl_error *err);
 PL_API void pl_params_derive(const pl_params *p, pl_derived *d);
 
 /* ------------------------------------------------------------------------------------------ */
-/* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N]          */
+/* Parameter files (config.c): INI sections [hub] [beam] [piezo] [payload] [patch.N] [model]  */
 /* ------------------------------------------------------------------------------------------ */
 
 /* Reads FILE (the sections above, each key as pl_config_write writes it) over the values already
@@ -144,8 +149,16 @@ PL_API pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
  * Errors read "--set ASSIGNMENT: why (allowed: ...)"; *p is left unchanged on failure. */
 PL_API pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);
 /* Writes *p (validated first) as an INI file that pl_config_load reads back to the same values
- * (%.17g), atomically ("-" writes to standard output). */
+ * (%.17g), atomically ("-" writes to standard output). It has no [model] section. */
 PL_API pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
+struct pl_model_options; /* defined with the models below */
+/* The build options a parameter file sets in its [model] section, over *o: `stiffening = on|off`
+ * (o->stiffening 1 or 0); options the file does not give keep their values. The whole file is
+ * read as pl_config_load reads it (the same one-line errors for a bad line, key or value) but
+ * the parameters are not checked against each other: that is pl_config_load's job. In --set,
+ * "model.KEY" is refused: build options are the commands' options (--stiffening). *o is left
+ * unchanged on failure. */
+PL_API pl_status pl_config_load_model(const char *path, struct pl_model_options *o, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Models and the common system (system.c, amm.c, fem.c)                                       */
@@ -177,10 +190,25 @@ typedef struct pl_model_options {
     int size;                  /* modes (AMM) or elements (FEM) */
     pl_magnetic_field magnetic; /* FEM full only */
     pl_damping damping;        /* applied by the build; all zero: undamped */
+    /* Geometric (centrifugal) stiffening, 0 off (the paper's model) or 1 on: the axial
+     * foreshortening u(x) = -1/2 int_0^x w'^2 ds of the link is kept in the kinetic energy, so
+     * that M(q) = M0 + e_theta e_theta^T (w^T (G_rho - G_N) w) with the geometric matrix
+     * G_N = int N(x) psi' psi'^T dx, N(x) = rho_L [r (L - x) + (L^2 - x^2)/2] + m3 (r + L) the
+     * axial force per unit hub rate squared (docs/models.md, "Fast rotation"). */
+    int stiffening;
+    /* rad/s; 0: the linearization at rest. Otherwise the system is the model linearized about
+     * the steady spin theta' = spin_rate with the beam straight: K becomes K - spin_rate^2 G
+     * (G = G_rho, or G_rho - G_N with stiffening) on the elastic coordinates, theta is the angle
+     * relative to the spinning frame, and the system is linear (no hub term: pl_simulate
+     * integrates the linearized model). Damping D = beta K uses this K. The linear tools below
+     * (pl_system_dense, pl_system_state_space, pl_modes, pl_freqresp, pl_export) then work about
+     * the spin where they say "at rest". */
+    double spin_rate;
 } pl_model_options;
 
 /* kind PL_MODEL_FEM (the reduced FEM), size 16 elements, magnetic PL_MAGNETIC_ELEMENT, no
- * damping. For the AMM set kind PL_MODEL_AMM and size (10 modes is the CLI's default). */
+ * damping, no stiffening, at rest (spin_rate 0). For the AMM set kind PL_MODEL_AMM and size (10
+ * modes is the CLI's default). */
 PL_API void pl_model_options_default(pl_model_options *o);
 
 /* Limits that a model build refuses beyond (with the memory it would need). */
@@ -235,6 +263,8 @@ PL_API const char *pl_system_input_unit(const pl_system *s, int j);
 PL_API const char *pl_system_output_name(const pl_system *s, int k);
 PL_API const char *pl_system_output_unit(const pl_system *s, int k);
 PL_API const pl_params *pl_system_params(const pl_system *s);
+/* The build options of s (its copy; kind, size, damping, stiffening, spin rate). */
+PL_API const pl_model_options *pl_system_options(const pl_system *s);
 
 /* Dense copies of the linearized matrices at rest, in the paper's coordinates q (n = ndof):
  * M, D, K are n x n (reduced FEM: K = K^M - K^CT K^E^-1 K^C), B is n x ninputs, C is
@@ -449,6 +479,102 @@ PL_API pl_status pl_sim_static_deflection(const pl_system *s, const double *u, d
  * makes the call return PL_E_NUMERIC naming its frequency (every point is still computed). */
 PL_API pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                              double *re, double *im, int *singular, pl_error *err);
+
+/* ------------------------------------------------------------------------------------------ */
+/* Poles, zeros and grids (freq.c, poles.c, zeros.c, grid.c)                                   */
+/* ------------------------------------------------------------------------------------------ */
+
+/* The ni x no matrix of responses G(j 2 pi f) from inputs[j] to outputs[k] at n frequencies
+ * (Hz, finite, >= 0), one factorization per frequency and ni solves: each value equals
+ * pl_freqresp of its pair bit for bit. re, im: n * no * ni values, [point][output][input]:
+ * re[(p * no + k) * ni + j]. singular (n values, may be NULL) as in pl_freqresp: 1 where any pair
+ * is singular (those pairs are NaN). Inputs or outputs may repeat. */
+PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs,
+                                  int no, const double *f_hz, int n, double *re, double *im,
+                                  int *singular, pl_error *err);
+
+/* Poles of the linearized system at rest, det(s^2 M + s D + K) = 0 (s in rad/s), mode by mode:
+ * each pole belongs to a mode of pl_modes (its index `mode`, 0-based in pl_modes' order); a
+ * mode gives a conjugate pair re +- j im (listed im > 0 first) or, overdamped or divergent, two
+ * real poles (larger re first). The free hub's rigid rotation is a double pole at 0 (mode 0,
+ * never damped). Undamped: re = 0, im = pl_modes' omega_rad_s (bit for bit; a divergent mode of
+ * stability case 2 gives +-sigma). Listed by mode, which for damping ratios below 1/sqrt(2) is
+ * also the order of |im|.
+ *  - PL_POLES_AUTO: when the damping is classical (D phi = d M phi for each mode phi, to 1e-6
+ *    relative: stiffness-proportional and modal damping are), the pair of each mode is the root
+ *    pair of s^2 + d s + omega^2 with d = phi^T D phi (phi M-normalized): exact to the modes'
+ *    accuracy, any size. Otherwise as PL_POLES_DENSE.
+ *  - PL_POLES_DENSE: the first-order pencil of the quadratic problem with the rigid mode deflated
+ *    exactly, by LAPACKE_dggev, every pole assigned to the undamped mode that carries most of
+ *    its eigenvector; ndof <= PL_EXPORT_MAX_DENSE / 2 (refused above). Its accuracy is that of a
+ *    dense QZ: eps times the spread of the spectrum (the poles of low modes of fine meshes lose
+ *    digits).
+ * `count` modes (1 to ndof) are wanted; the result holds their poles (2 count when each mode
+ * has two). */
+typedef enum pl_pole_method { PL_POLES_AUTO = 0, PL_POLES_DENSE = 1 } pl_pole_method;
+typedef enum pl_pole_kind {
+    PL_POLE_RIGID = 0,
+    PL_POLE_ELASTIC = 1,
+    PL_POLE_ELECTRICAL = 2
+} pl_pole_kind;
+typedef struct pl_pole_result {
+    int count;
+    double *re, *im;       /* rad/s */
+    int *mode;             /* the undamped mode (0: rigid, when the hub is free) */
+    int *kind;             /* pl_pole_kind of that mode (electrical: the full FEM's) */
+    pl_pole_method method; /* the method used (AUTO: the modal formula) */
+} pl_pole_result;
+PL_API pl_status pl_poles(const pl_system *s, int count, pl_pole_method method, pl_pole_result *out,
+                          pl_error *err);
+PL_API void pl_pole_result_free(pl_pole_result *r);
+
+/* Transmission (invariant) zeros of the channel from input `input` to output `output` (indices
+ * as in pl_freqresp): the finite generalized eigenvalues s (rad/s) of the Rosenbrock pencil
+ * [[s^2 M + s D + K, -b], [c, 0]] [q; u] = 0, in first-order form (x = [q; q'], order
+ * 2 ndof + 1, E = blockdiag(I, M, 0)) by LAPACKE_dggev. Exactly 2 ndof - r are finite, r the
+ * relative degree (the first k with C A^(k-1) B above 1e-8 of the size of its terms; 2 when
+ * c M^-1 b != 0): the 2 ndof - r eigenvalues of smallest |s| are kept, the r + 1 infinite ones
+ * discarded. Undamped, each zero within 1e-3 of the imaginary axis is refined on it as a sign
+ * change of the real G(j omega) of pl_freqresp, and each real pair +-sigma as a sign change of
+ * G(sigma) (the same solver at s^2 = +sigma^2): exact to the model; the QZ value is kept where no
+ * sign change is found (within 1e-4, 1e-2 on the real axis), as for a zero off the axes or one
+ * that a pole nearly cancels. Decoupling zeros are included: when the input does not turn the
+ * hub (a patch) or the output does not see the rigid rotation (tip, strain, charge), the rigid
+ * double pole is matched by an exact double zero at 0 and the others are those of the elastic
+ * part (r is then its relative degree). Cases: theta/torque (collocated): +-j times the natural
+ * frequencies of the beam clamped at the hub, interlacing the poles; collocated pairs
+ * interlace in general; the absolute tip position L theta + w(L) from the torque has real
+ * pairs +-sigma (non-minimum phase). Sorted by |im|, then re descending (im > 0 first).
+ * ndof <= PL_EXPORT_MAX_DENSE / 2; PL_E_INVALID for a channel that is identically zero. */
+typedef struct pl_zero_result {
+    int count;           /* finite zeros */
+    double *re, *im;     /* rad/s */
+    int relative_degree; /* r */
+    int refined;         /* zeros refined on an axis */
+} pl_zero_result;
+PL_API pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *out,
+                          pl_error *err);
+PL_API void pl_zero_result_free(pl_zero_result *r);
+
+/* Frequency grids (Hz) of n points with both ends exact and strictly increasing: linear from
+ * f_min >= 0, or logarithmic from f_min > 0 (interior points 10^(log10 f_min + (log10 f_max -
+ * log10 f_min) i / (n - 1))). n = 1 needs f_min = f_max, n >= 2 needs f_min < f_max. f_hz: n
+ * values (caller's). PL_E_INVALID names the bad value. */
+PL_API pl_status pl_grid_linear(double f_min_hz, double f_max_hz, int n, double *f_hz,
+                                pl_error *err);
+PL_API pl_status pl_grid_log(double f_min_hz, double f_max_hz, int n, double *f_hz,
+                             pl_error *err);
+/* A log grid of n_base points (>= 2) on [f_min, f_max] (f_min > 0) plus, around every pole of
+ * pl_poles with im > 0 (and, when input and output are >= 0, every zero of that channel
+ * (pl_zeros) nearer the imaginary axis than 45 degrees) whose f_c = im / (2 pi) is in the
+ * range, the points f_c (1 +- 10^-k), k = 2..6, inside the range: a peak is drawn within 1e-6
+ * of where it is. An exact undamped pole is never one of its own points (a base point that falls
+ * on it stays, and pl_freqresp flags it). Sorted, no duplicates. *f_hz is allocated by the
+ * library (free it with pl_free), *n its length. input = output = -1: poles only. The poles of
+ * every mode up to f_max are used (for a full FEM above the size at which pl_modes gives its
+ * electrical modes, the mechanical ones). */
+PL_API pl_status pl_grid_refined(const pl_system *s, double f_min_hz, double f_max_hz, int n_base,
+                                 int input, int output, double **f_hz, int *n, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */
