@@ -14,8 +14,8 @@ from . import _lib
 from .errors import (Error, ExternalError, Interrupted, InvalidInput, IOError, NoMemory,
                      NumericError, SolverError)
 from .params import Derived, Params
-from .system import (Matrices, Modes, StateSpace, System, build, estimate_memory, pde_freqresp,
-                     pde_frequencies)
+from .system import (Matrices, Modes, StateSpace, System, build, estimate_memory, model_section,
+                     pde_freqresp, pde_frequencies)
 from .signal import Signal
 from .simulate import Result, StopFlag, simulate
 from .stepper import Stepper
@@ -30,6 +30,6 @@ HAVE_STEPPING = _lib.HAVE_STEPPING
 
 __all__ = ["__version__", "Error", "ExternalError", "Interrupted", "InvalidInput", "IOError",
            "NoMemory", "NumericError", "SolverError", "Derived", "Params", "Matrices", "Modes",
-           "StateSpace", "System", "build", "estimate_memory", "pde_freqresp", "pde_frequencies",
+           "StateSpace", "System", "build", "estimate_memory", "model_section", "pde_freqresp", "pde_frequencies",
            "Signal", "Result", "StopFlag", "simulate", "Stepper", "Controller", "Reference",
            "balred", "kalman", "lqg", "lqr", "library_path", "library_version", "HAVE_STEPPING"]

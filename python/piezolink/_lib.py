@@ -33,7 +33,7 @@ class Patch(ctypes.Structure):
     _fields_ = [("x_start", ctypes.c_double), ("x_end", ctypes.c_double)]
 
 
-PARAM_FIELDS = ("hub_inertia", "a", "c1", "c2", "b", "rho1", "rho2", "tip_mass", "length",
+PARAM_FIELDS = ("hub_inertia", "hub_radius", "a", "c1", "c2", "b", "rho1", "rho2", "tip_mass", "length",
                 "c11_beam", "c11_piezo", "mu33", "beta22", "h12")
 
 
@@ -56,7 +56,7 @@ class Damping(ctypes.Structure):
 
 class ModelOptions(ctypes.Structure):
     _fields_ = [("kind", ctypes.c_int), ("size", ctypes.c_int), ("magnetic", ctypes.c_int),
-                ("damping", Damping)]
+                ("damping", Damping), ("stiffening", ctypes.c_int), ("spin_rate", ctypes.c_double)]
 
 
 class ModeResult(ctypes.Structure):
@@ -207,6 +207,8 @@ _proto("pl_config_write", _i, _s, _params, _err)
 
 _mopts = ctypes.POINTER(ModelOptions)
 _proto("pl_model_options_default", None, _mopts)
+_proto("pl_config_load_model", _i, _s, _mopts, _err)
+_proto("pl_system_options", _mopts, _v)
 _proto("pl_system_estimate", _i, _params, _mopts, c_double_p, _err)
 _proto("pl_system_build", _i, _params, _mopts, ctypes.POINTER(_v), _err)
 _proto("pl_system_free", None, _v)

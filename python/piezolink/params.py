@@ -10,7 +10,7 @@ from .errors import InvalidInput, check
 
 # The parameter file's section.key of each field (docs/config.md).
 CONFIG_KEYS = {
-    "hub.inertia": "hub_inertia", "beam.length": "length", "beam.thickness": "a",
+    "hub.inertia": "hub_inertia", "hub.radius": "hub_radius", "beam.length": "length", "beam.thickness": "a",
     "beam.width": "b", "beam.density": "rho1", "beam.c11": "c11_beam",
     "piezo.upper_thickness": "c1", "piezo.lower_thickness": "c2", "piezo.density": "rho2",
     "piezo.c11": "c11_piezo", "piezo.mu33": "mu33", "piezo.beta22": "beta22", "piezo.h12": "h12",
@@ -50,6 +50,7 @@ class Params:
     refused); set("beam.length", 0.8) applies a parameter-file key."""
 
     hub_inertia = _field("hub_inertia", "I_h, hub moment of inertia, kg m^2 (hub.inertia)")
+    hub_radius = _field("hub_radius", "r, distance of the beam root from the hub axis, m (hub.radius)")
     a = _field("a", "beam (core) thickness, m (beam.thickness)")
     c1 = _field("c1", "upper piezo layer thickness, m (piezo.upper_thickness)")
     c2 = _field("c2", "lower piezo layer thickness, m (piezo.lower_thickness)")

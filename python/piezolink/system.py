@@ -74,9 +74,8 @@ class System:
     """A model built by piezolink.build(): the common second-order system
     M(q) q'' + g(q, q') + D q' + K q = B u, y = C q in the paper's coordinates q."""
 
-    def __init__(self, handle, options):
+    def __init__(self, handle):
         self._h = handle
-        self._opt = options
         self._finalizer = weakref.finalize(self, _lib.lib.pl_system_free, handle)
         L = _lib.lib
         self.kind = _KIND_NAMES[L.pl_system_kind(handle)]
@@ -136,8 +135,18 @@ class System:
     @property
     def damping(self):
         """The damping build option: dict(beta=s, zeta=ratio, n_modes=count)."""
-        d = self._opt.damping
+        d = _lib.lib.pl_system_options(self.handle).contents.damping
         return {"beta": d.beta, "zeta": d.zeta, "n_modes": d.n_modes}
+
+    @property
+    def stiffening(self):
+        """True when built with the geometric stiffening of the rotating link."""
+        return bool(_lib.lib.pl_system_options(self.handle).contents.stiffening)
+
+    @property
+    def spin_rate(self):
+        """The steady spin (rad/s) the system is linearized about (0: at rest)."""
+        return _lib.lib.pl_system_options(self.handle).contents.spin_rate
 
     def input_index(self, name):
         """Index of an input: its name ("tau", "V1", ..., "F_tip"; also "torque", "tipforce",
@@ -405,7 +414,7 @@ class System:
         return Stepper(self, **kwargs)
 
 
-def _model_options(model, elements, modes, size, magnetic, damping):
+def _model_options(model, elements, modes, size, magnetic, damping, stiffening, spin_rate):
     if model not in _lib.MODEL_KINDS or model == "pde":
         raise InvalidInput("model = %s: unknown (allowed: amm, fem, fem-full; the exact PDE "
                            "through piezolink.pde_frequencies and pde_freqresp)" % (model,))
@@ -432,35 +441,49 @@ def _model_options(model, elements, modes, size, magnetic, damping):
         o.damping.beta = float(damping.get("beta", 0.0))
         o.damping.zeta = float(damping.get("zeta", 0.0))
         o.damping.n_modes = int(damping.get("n_modes", 0))
+    o.stiffening = 1 if stiffening else 0
+    o.spin_rate = float(spin_rate)
     return o
 
 
 def build(params=None, model="fem", elements=None, modes=None, size=None, magnetic="element",
-          damping=None):
+          damping=None, stiffening=False, spin_rate=0.0):
     """Builds a model of the robot (pl_system_build): model "amm" (assumed modes, `modes`,
     default 10), "fem" (reduced FEM, `elements`, default 16) or "fem-full" (the electrical
     coordinates kept; magnetic "element" or "root"); damping dict(beta=s, zeta=ratio,
-    n_modes=count) (D = beta K plus modal damping zeta on the first n_modes elastic modes).
-    params: a Params (default Table 1)."""
+    n_modes=count) (D = beta K plus modal damping zeta on the first n_modes elastic modes);
+    stiffening: the geometric (centrifugal) stiffening of the rotating link; spin_rate (rad/s):
+    the model linearized about that steady spin instead of at rest. params: a Params (default
+    Table 1)."""
     p = Params.default() if params is None else params
-    o = _model_options(model, elements, modes, size, magnetic, damping)
+    o = _model_options(model, elements, modes, size, magnetic, damping, stiffening, spin_rate)
     h = ctypes.c_void_p()
     e = _err()
     check(_lib.lib.pl_system_build(ctypes.byref(p._p), ctypes.byref(o), ctypes.byref(h),
                                    ctypes.byref(e)), e)
-    return System(h.value, o)
+    return System(h.value)
 
 
 def estimate_memory(params=None, model="fem", elements=None, modes=None, size=None,
-                    magnetic="element", damping=None):
+                    magnetic="element", damping=None, stiffening=False, spin_rate=0.0):
     """Bytes a build would take (pl_system_estimate), after the same checks; builds nothing."""
     p = Params.default() if params is None else params
-    o = _model_options(model, elements, modes, size, magnetic, damping)
+    o = _model_options(model, elements, modes, size, magnetic, damping, stiffening, spin_rate)
     b = ctypes.c_double()
     e = _err()
     check(_lib.lib.pl_system_estimate(ctypes.byref(p._p), ctypes.byref(o), ctypes.byref(b),
                                       ctypes.byref(e)), e)
     return b.value
+
+
+def model_section(path):
+    """The build options a parameter file's [model] section sets (pl_config_load_model):
+    dict(stiffening=bool), the defaults for keys it does not give; for build(**...)."""
+    o = _lib.ModelOptions()
+    _lib.lib.pl_model_options_default(ctypes.byref(o))
+    e = _err()
+    check(_lib.lib.pl_config_load_model(os.fsencode(path), ctypes.byref(o), ctypes.byref(e)), e)
+    return {"stiffening": bool(o.stiffening)}
 
 
 def pde_frequencies(params=None, count=5):

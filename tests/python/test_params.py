@@ -6,7 +6,7 @@ import pytest
 
 from conftest import cli_json
 
-SECTIONS = {"hub": {"inertia": "hub.inertia"},
+SECTIONS = {"hub": {"inertia": "hub.inertia", "radius": "hub.radius"},
             "beam": {k: "beam." + k for k in ("length", "thickness", "width", "density", "c11")},
             "piezo": {k: "piezo." + k for k in ("upper_thickness", "lower_thickness", "density",
                                                "c11", "mu33", "beta22", "h12")},

@@ -186,6 +186,23 @@ def test_the_amm_converges_to_the_pde(pl):
     assert np.allclose(m.omega_rad_s[1:], w[1:], rtol=2e-3)
 
 
+def test_stiffening_and_spin_equal_the_program(pl, cli, tmp_path):
+    p = pl.Params.default().set("hub.radius", 0.05)
+    s = pl.build(p, model="fem", elements=6, stiffening=True, spin_rate=3.0)
+    assert s.stiffening and s.spin_rate == 3.0 and s.params.hub_radius == 0.05
+    doc = cli_json("modes", "--model", "fem", "--elements", "6", "--set", "hub.radius=0.05",
+                   "--stiffening", "--spin-rate", "3", "--count", "5", "--json")
+    assert list(s.modes(5).freq_hz) == [f["freq_hz"] for f in doc["frequencies"]]
+    rest = pl.build(p, model="fem", elements=6).modes(3).freq_hz
+    assert s.modes(3).freq_hz[1] > rest[1]  # the stiffened spinning link is stiffer
+    ini = tmp_path / "m.ini"
+    ini.write_text("[model]\nstiffening = on\n")
+    assert pl.model_section(ini) == {"stiffening": True}
+    with pytest.raises(pl.InvalidInput, match="stiffening = yes"):
+        ini.write_text("[model]\nstiffening = yes\n")
+        pl.model_section(ini)
+
+
 def test_estimate_and_export(pl, tmp_path):
     assert pl.estimate_memory(model="fem", elements=1000) > 0
     s = pl.build(model="amm", modes=3)
