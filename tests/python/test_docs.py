@@ -25,6 +25,7 @@ def test_the_page_has_examples_of_the_whole_api():
 
 
 def test_the_examples_run(pl, tmp_path, monkeypatch, capsys):
+    pytest.importorskip("scipy")  # the page's design and state-space examples use it
     monkeypatch.chdir(tmp_path)
     ns = {}
     for i, code in enumerate(blocks()):

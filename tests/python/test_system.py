@@ -1,8 +1,12 @@
 """System against the program's JSON of the same case, bit for bit (the same library calls):
 modes, bode, export (names, units, M D K B C and A B C D), eig, the PDE; and the products
 against the dense matrices."""
+import importlib.util
+
 import numpy as np
 import pytest
+
+HAVE_SCIPY = importlib.util.find_spec("scipy") is not None
 
 from conftest import cli_json
 
@@ -117,8 +121,9 @@ def test_state_space_equals_export(case, cli):
     ss = s.state_space()
     for name, mat in zip("ABCD", ss):
         assert np.array_equal(mat, _dense(doc, name)), name
-    sc = ss.to_scipy()
-    assert np.array_equal(sc.A, ss.A) and np.array_equal(sc.D, ss.D)
+    if HAVE_SCIPY:
+        sc = ss.to_scipy()
+        assert np.array_equal(sc.A, ss.A) and np.array_equal(sc.D, ss.D)
 
 
 def test_matrices_against_export_and_state_space(case, cli, tmp_path):
@@ -130,6 +135,8 @@ def test_matrices_against_export_and_state_space(case, cli, tmp_path):
     Minv = np.linalg.inv(M)
     assert np.allclose(ss.A[n:, :n], -Minv @ K, rtol=1e-8, atol=1e-8 * np.abs(Minv @ K).max())
     assert np.allclose(ss.B[n:], Minv @ B, rtol=1e-8, atol=1e-8 * np.abs(Minv @ B).max())
+    if not HAVE_SCIPY:
+        return
     sp = s.matrices(sparse=True)
     for name, dense in (("Mq", M), ("Bq", B), ("Cq", C)):
         v = sp[name]
