@@ -13,7 +13,7 @@
 
 enum {
     OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD,
-    OPT_RATESCALE, OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_CONTROLLER,
+    OPT_RATESCALE, OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_DELAY, OPT_SATURATE,
     OPT_FIELD, OPT_SUMMARY, OPT_OUTPUTS
 };
 
@@ -58,8 +58,23 @@ static const cli_option options[] = {
     {.shared = CLI_OPT_STIFFENING},
     {.shared = CLI_OPT_SPIN_RATE, .refuse = "simulate integrates the nonlinear model: start a spin "
                                             "with --omega0"},
-    {.name = "controller", .id = OPT_CONTROLLER, .metavar = "pd:KP,KD,THETA_REF[,KSTRAIN]", .deflt = "none",
-     .help = "closed loop: tau += KP (THETA_REF - theta) - KD theta' - KSTRAIN root_strain (SI units)"},
+    {.name = "controller", .id = OPT_CONTROLLER, .metavar = "SPEC", .deflt = "none",
+     .help = "closed loop, added to the signal inputs: pd:KP,KD,THETA_REF[,KSTRAIN] (tau += KP "
+             "(THETA_REF - theta) - KD theta' - KSTRAIN root_strain), pd-strain-rate:KP,KD,THETA_REF,G[,G2,..] "
+             "(and V_k = -G_k d/dt of patch k's strain), state-feedback:FILE (u = -K x; .mat, .json, .csv), "
+             "lti:FILE (Ac, Bc, Cc, Dc; .mat, .json)"},
+    {.name = "reference", .id = OPT_REFERENCE, .metavar = "SPEC", .deflt = "the controller's own",
+     .unit = "rad, s", .help = "hub reference maneuver of the controller: step:ANGLE[,T0] or "
+                               "cycloid:ANGLE,DURATION[,T0] (rest to rest)", .needs = "controller"},
+    {.name = "sample-time", .id = OPT_SAMPLE, .metavar = "SECONDS", .deflt = "0 (continuous)", .unit = "s",
+     .help = "sampled-data control: the controller runs at t = 0, T, 2T, ... and its output is held "
+             "(zero-order hold)", .needs = "controller"},
+    {.name = "delay", .id = OPT_DELAY, .deflt = "off",
+     .help = "one sample of computation delay: the output computed at a sample acts from the next "
+             "one", .needs = "sample-time"},
+    {.name = "saturate", .id = OPT_SATURATE, .metavar = "INPUT=LIMIT[,...]", .deflt = "none",
+     .unit = "N m, V, N", .help = "limit the controller's part of each named input (tau, V1, ..., "
+                                  "F_tip) to [-LIMIT, LIMIT]", .needs = "controller"},
     {.name = "output", .id = OPT_OUTPUTS, .metavar = "NAME", .deflt = "none",
      .help = "also write the named output NAME as a column (see Outputs; with --summary or --json its "
              "final value, minimum and maximum); repeatable"},
@@ -111,20 +126,6 @@ static void on_sigint(int sig)
 {
     (void)sig;
     g_stop = 1;
-}
-
-typedef struct pd_ctrl {
-    double kp, kd, ref, kstrain;
-} pd_ctrl;
-
-/* tau = KP (THETA_REF - theta) - KD theta' - KSTRAIN root_strain */
-static int pd_control(double t, const double *q, const double *qdot, const double *y, double *u,
-                      void *user)
-{
-    (void)t;
-    const pd_ctrl *c = user;
-    u[PL_IN_TORQUE] = c->kp * (c->ref - q[0]) - c->kd * qdot[0] - c->kstrain * y[PL_OUT_STRAIN];
-    return 0;
 }
 
 #define MAX_OUTPUTS 32
@@ -253,11 +254,12 @@ typedef struct sim_args {
     pl_sim_options o;
     const char *torque, *tipforce;
     const char *volt_spec[MAX_INPUTS];
-    int volt_k[MAX_INPUTS], n_volt, summary, have_ctrl, mode_k, have_static;
+    int volt_k[MAX_INPUTS], n_volt, summary, mode_k, have_static, delay;
+    const char *ctrl_spec, *ref_spec, *saturate;
+    double sample_time;
     const char *out_name[MAX_OUTPUTS];
     int n_out;
     double theta0, omega0, mode_amp, tip_static;
-    pd_ctrl pd;
 } sim_args;
 
 static int sim_option(void *user, int id, const char *arg)
@@ -265,8 +267,6 @@ static int sim_option(void *user, int id, const char *arg)
     sim_args *a = user;
     pl_sim_options *o = &a->o;
     const char *rest;
-    double v[4];
-    int nv = 0;
     switch (id) {
     case OPT_TORQUE: a->torque = arg; return 0;
     case OPT_TIPFORCE: a->tipforce = arg; return 0;
@@ -296,16 +296,11 @@ static int sim_option(void *user, int id, const char *arg)
     case OPT_TIPSTATIC:
         a->have_static = 1;
         return cli_parse_double("--tip-static", arg, -1e9, 1e9, &a->tip_static);
-    case OPT_CONTROLLER:
-        if (strncmp(arg, "pd:", 3) != 0)
-            return cli_fail(CLI_USAGE, "--controller = %s: unknown (allowed: pd:KP,KD,THETA_REF[,KSTRAIN])", arg);
-        if (cli_parse_list("--controller", arg + 3, -1e12, 1e12, v, 4, &nv)) return CLI_USAGE;
-        if (nv < 3)
-            return cli_fail(CLI_USAGE, "--controller = %s: needs KP,KD,THETA_REF (allowed: pd:KP,KD,THETA_REF[,KSTRAIN])",
-                            arg);
-        a->pd.kp = v[0], a->pd.kd = v[1], a->pd.ref = v[2], a->pd.kstrain = nv > 3 ? v[3] : 0.0;
-        a->have_ctrl = 1;
-        return 0;
+    case OPT_CONTROLLER: a->ctrl_spec = arg; return 0;
+    case OPT_REFERENCE: a->ref_spec = arg; return 0;
+    case OPT_SAMPLE: return cli_parse_double("--sample-time", arg, 1e-9, 1e6, &a->sample_time);
+    case OPT_DELAY: a->delay = 1; return 0;
+    case OPT_SATURATE: a->saturate = arg; return 0;
     case OPT_FIELD: return cli_parse_int("--field-points", arg, 0, 10000, &o->field_points);
     case OPT_OUTPUTS:
         if (a->n_out >= MAX_OUTPUTS) return cli_fail(CLI_USAGE, "--output given more than %d times", MAX_OUTPUTS);
@@ -314,6 +309,46 @@ static int sim_option(void *user, int id, const char *arg)
     case OPT_SUMMARY: a->summary = 1; return 0;
     default: return cli_fail(CLI_RUNTIME, "internal error: simulate option %d", id);
     }
+}
+
+/* The controller of --controller, its --reference, and the symmetric limits of --saturate
+ * (u_lim: ninputs minima, then ninputs maxima). Prints the error and returns an exit status. */
+static int setup_controller(const sim_args *a, const pl_system *s, pl_controller **ctrl, double *u_lim)
+{
+    pl_error e = {0};
+    if (pl_controller_parse(s, a->ctrl_spec, ctrl, &e))
+        return cli_fail(cli_status_code(e.status), "--controller = %s", e.message);
+    if (a->ref_spec) {
+        pl_reference r;
+        if (pl_reference_parse(a->ref_spec, &r, &e) || pl_controller_set_reference(*ctrl, &r, &e))
+            return cli_fail(cli_status_code(e.status), "--reference = %s", e.message);
+    }
+    int nu = pl_system_ninputs(s);
+    for (int j = 0; j < nu; j++) u_lim[j] = -INFINITY, u_lim[nu + j] = INFINITY;
+    for (const char *p = a->saturate; p && *p;) {
+        const char *end = strchr(p, ','), *eq = strchr(p, '=');
+        size_t n = end ? (size_t)(end - p) : strlen(p);
+        if (!eq || eq >= p + n || eq == p)
+            return cli_fail(CLI_USAGE, "--saturate = %s: expected INPUT=LIMIT[,INPUT=LIMIT...]", a->saturate);
+        char name[PL_NAME_LEN + 1], val[64];
+        size_t nn = (size_t)(eq - p), nv = n - nn - 1;
+        if (nn > PL_NAME_LEN || nv >= sizeof val)
+            return cli_fail(CLI_USAGE, "--saturate = %s: entry too long", a->saturate);
+        memcpy(name, p, nn);
+        name[nn] = '\0';
+        memcpy(val, eq + 1, nv);
+        val[nv] = '\0';
+        int j = 0;
+        while (j < nu && strcmp(pl_system_input_name(s, j), name) != 0) j++;
+        if (j == nu)
+            return cli_fail(CLI_USAGE, "--saturate = %s: no input '%s' (allowed: tau, V1, ..., F_tip)", a->saturate, name);
+        double lim;
+        if (cli_parse_double("--saturate limit", val, 0.0, 1e12, &lim)) return CLI_USAGE;
+        u_lim[j] = -lim;
+        u_lim[nu + j] = lim;
+        p += n + (end ? 1 : 0);
+    }
+    return CLI_OK;
 }
 
 int cmd_simulate(int argc, char **argv)
@@ -341,11 +376,12 @@ int cmd_simulate(int argc, char **argv)
     int nu = pl_system_ninputs(s), nq = pl_system_ndof(s);
     pl_signal *sig[MAX_INPUTS] = {0};
     double *q0 = calloc((size_t)nq, sizeof(double)), *qd0 = calloc((size_t)nq, sizeof(double));
-    double *ub = calloc((size_t)nu, sizeof(double));
+    double *ub = calloc((size_t)nu, sizeof(double)), *u_lim = calloc(2 * (size_t)nu, sizeof(double));
+    pl_controller *ctrl = NULL;
     FILE *fp = NULL;
     int code = CLI_OK;
     out_cols oc = {.s = s, .linear = o.linear, .qdd = calloc((size_t)nq, sizeof(double))};
-    if (!q0 || !qd0 || !ub || !oc.qdd) {
+    if (!q0 || !qd0 || !ub || !u_lim || !oc.qdd) {
         code = cli_fail(CLI_RUNTIME, "out of memory");
         goto out;
     }
@@ -419,9 +455,12 @@ int cmd_simulate(int argc, char **argv)
     o.q0 = q0;
     o.qdot0 = qd0;
     o.inputs = (const pl_signal *const *)sig;
-    if (a.have_ctrl) {
-        o.controller = pd_control;
-        o.controller_user = &a.pd;
+    if (a.ctrl_spec) {
+        if ((code = setup_controller(&a, s, &ctrl, u_lim)) != CLI_OK) goto out;
+        o.ctrl = ctrl;
+        o.sample_time = a.sample_time;
+        o.delay = a.delay;
+        if (a.saturate) o.u_min = u_lim, o.u_max = u_lim + nu;
     }
     g_stop = 0;
     o.stop = &g_stop;
@@ -589,6 +628,8 @@ out:
     free(q0);
     free(qd0);
     free(ub);
+    free(u_lim);
+    pl_controller_free(ctrl);
     pl_system_free(s);
     return code;
 }

@@ -72,7 +72,7 @@ static void mistyped_options(void **state)
     assert_refused("modes -json", "modes: unknown option '-j' (did you mean --json?)");
     /* an abbreviation that fits several options */
     assert_refused("simulate --d 1", "simulate: option '--d' is ambiguous (--dt-out, --damping-beta, --damping-zeta, "
-                                      "--damping-modes, --dry-run)");
+                                      "--damping-modes, --delay, --dry-run)");
     /* a value for a flag, an extra argument, an unknown command */
     assert_refused("simulate --summary=1", "simulate: option '--summary' takes no value");
     assert_refused("eig --json=yes", "eig: option '--json' takes no value");
@@ -111,6 +111,8 @@ static void model_refusals(void **state)
     assert_refused("export --magnetic root --format mat -o x.mat",
                    "export: option '--magnetic' is not for --model amm (only fem-full)");
     assert_refused("simulate --damping-modes 3", "simulate: option '--damping-modes' needs --damping-zeta ZETA");
+    assert_refused("simulate --delay", "simulate: option '--delay' needs --sample-time SECONDS");
+    assert_refused("simulate --sample-time 0.001", "simulate: option '--sample-time' needs --controller SPEC");
     assert_refused("simulate --damping-zeta 0.02", "simulate: option '--damping-zeta' needs --damping-modes N");
     assert_refused("bode --input torque --output tip --damping-modes 2",
                    "bode: option '--damping-modes' needs --damping-zeta ZETA");
@@ -237,7 +239,8 @@ static void help_lists_every_option(void **state)
         {"params", {"-c", "--set", "--json", "--help"}},
         {"simulate", {SHARED_MODEL, "--torque", "--voltage", "--tipforce", "--t-end", "--dt-out", "--rtol", "--atol",
                       "--rate-scale", "--method", "--max-order", "--linear", "--theta0", "--omega0", "--mode-init",
-                      "--tip-static", DAMPING, "--stiffening", "--controller", "--output", "--field-points", "--summary", "-o", "--json", "--plot",
+                      "--tip-static", DAMPING, "--stiffening", "--controller", "--reference", "--sample-time", "--delay",
+                      "--saturate", "--output", "--field-points", "--summary", "-o", "--json", "--plot",
                       "--dry-run", "--help"}},
         {"modes", {SHARED_MODEL, "--count", "--json", "--plot", ROTATION, "--dry-run", "--help"}},
         {"eig", {"-c", "--set", "--elements", "--h12", "--json", "--plot", "--help"}},
