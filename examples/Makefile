@@ -9,7 +9,7 @@ CFLAGS  ?= -O2 -std=c17 -Wall -Wextra -Wpedantic
 PC_CFLAGS := $(shell $(PKG_CONFIG) --cflags piezolink)
 PC_LIBS   := $(shell $(PKG_CONFIG) --libs piezolink) -Wl,-rpath,$(shell $(PKG_CONFIG) --variable=libdir piezolink)
 
-PROGRAMS = basic closed_loop
+PROGRAMS = basic closed_loop sampled_pd state_feedback
 
 all: $(PROGRAMS)
 
@@ -19,9 +19,18 @@ basic: basic.c
 closed_loop: closed_loop.c
 	$(CC) $(CFLAGS) $(PC_CFLAGS) -o $@ $< $(PC_LIBS) -lm
 
+sampled_pd: sampled_pd.c
+	$(CC) $(CFLAGS) $(PC_CFLAGS) -o $@ $< $(PC_LIBS) -lm
+
+state_feedback: state_feedback.c
+	$(CC) $(CFLAGS) $(PC_CFLAGS) -o $@ $< $(PC_LIBS) -lm
+
 run: all
 	./basic
 	./closed_loop
+	./sampled_pd
+	@[ -n "$(GAIN)" ] || { echo "make run: set GAIN=K.mat (a state-feedback gain, e.g. from python/lqr_gain.py)"; exit 1; }
+	./state_feedback $(GAIN)
 
 clean:
 	rm -f $(PROGRAMS)

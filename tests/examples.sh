@@ -24,8 +24,17 @@ mv "$tmp/moved" "$tmp/prefix"
 # a sanitizer build installs an instrumented library: the examples need the same flags
 extra=${PL_EXAMPLE_CFLAGS:-}
 # (run without LD_LIBRARY_PATH: the Makefile sets the RPATH from the .pc's libdir)
+# the state-feedback gain: designed by scipy on the exported model (examples/python/lqr_gain.py)
+# when python3-scipy is installed, else by the installed CLI's design lqr
+"$tmp/prefix/bin/piezolink" export --model amm --modes 6 --format mat -o "$tmp/robot.mat" 2>/dev/null
+if /usr/bin/python3 -c 'import scipy' 2>/dev/null; then
+  /usr/bin/python3 "$src/examples/python/lqr_gain.py" "$tmp/robot.mat" "$tmp/K.mat"
+else
+  "$tmp/prefix/bin/piezolink" design lqr --model amm --modes 6 --weight theta=1 --weight tip=1e4 \
+    --input-weight tau=1 -o "$tmp/K.mat" >/dev/null
+fi
 PKG_CONFIG_PATH=$(dirname "$pc") env -u LD_LIBRARY_PATH \
-  make -s -C "$tmp/examples" run CFLAGS="-O2 -std=c17 -Wall -Wextra -Wpedantic $extra"
+  make -s -C "$tmp/examples" run GAIN="$tmp/K.mat" CFLAGS="-O2 -std=c17 -Wall -Wextra -Wpedantic $extra"
 # the CMake package: find_package(piezolink) -> piezolink::piezolink
 mkdir -p "$tmp/cm"
 cat > "$tmp/cm/CMakeLists.txt" <<'CM'
