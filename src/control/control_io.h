@@ -55,8 +55,6 @@ pl_status pl_ctl_lti(const pl_system *s, const char *label, int nc, int nm, int 
 const char *pl_ctl_quote(const char *text, char buf[PL_CTL_QUOTE]);
 /* The same for len bytes that need not end with a NUL. */
 const char *pl_ctl_quote_n(const char *text, size_t len, char buf[PL_CTL_QUOTE]);
-/* A whole token (no blanks) that is a finite number: 1, else 0. */
-int pl_ctl_number(const char *tok, size_t len, double *out);
 /* The whole file (at most 1 GiB) in a buffer that ends with a NUL (not counted in *len);
  * PL_E_IO when it cannot be read. The caller frees *text with pl_free. */
 pl_status pl_ctl_read_file(const char *path, char **text, size_t *len, pl_error *err);

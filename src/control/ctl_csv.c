@@ -102,7 +102,7 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
         if (header < 0) { /* the first content line decides */
             next_field(&p, end, &more, &f);
             double x;
-            if (pl_ctl_number(f.p, f.n, &x)) {
+            if (pl_parse_number(f.p, f.n, &x)) {
                 header = 0;
                 p = f.p; /* read it again, as a number */
                 more = 1;
@@ -134,7 +134,7 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
         if (header == 1) { /* the input's name first */
             next_field(&p, end, &more, &f);
             double x;
-            if (f.n == 0 || f.n >= PL_CTL_NAME || pl_ctl_number(f.p, f.n, &x)) {
+            if (f.n == 0 || f.n >= PL_CTL_NAME || pl_parse_number(f.p, f.n, &x)) {
                 st = pl_fail(
                     err, PL_E_INVALID,
                     "%s:%d: '%s': not an input name (allowed: rows <input name>,<gains> after the header)",
@@ -149,7 +149,7 @@ pl_status pl_ctl_gain_csv_text(const char *file, const char *text, size_t len, p
         while (!st && next_field(&p, end, &more, &f)) {
             field++;
             double x;
-            if (!pl_ctl_number(f.p, f.n, &x)) {
+            if (!pl_parse_number(f.p, f.n, &x)) {
                 st = pl_fail(err, PL_E_INVALID,
                              "%s:%d: gain %d = '%s': not a finite number (allowed: finite numbers)", fq, line,
                              field, pl_ctl_quote_n(f.p, f.n, q2));

@@ -31,23 +31,6 @@ const char *pl_ctl_quote(const char *text, char buf[PL_CTL_QUOTE])
     return pl_ctl_quote_n(text, len, buf);
 }
 
-int pl_ctl_number(const char *tok, size_t len, double *out)
-{
-    char buf[64];
-    if (len == 0 || len >= sizeof buf) return 0;
-    memcpy(buf, tok, len);
-    buf[len] = '\0';
-    if (buf[0] == ' ' || buf[0] == '\t' || buf[0] == '\n' || buf[0] == '\r' || buf[0] == '\f' ||
-        buf[0] == '\v')
-        return 0;
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(buf, &end);
-    if (end != buf + len || errno == ERANGE || !isfinite(v)) return 0;
-    *out = v;
-    return 1;
-}
-
 int pl_ctl_blank(const char *text, size_t len)
 {
     for (size_t i = 0; i < len; i++)

@@ -27,7 +27,7 @@ pl_status pl_reference_parse(const char *spec, pl_reference *out, pl_error *err)
         size_t len = comma ? (size_t)(comma - p) : strlen(p);
         if (n >= max)
             return pl_fail(err, PL_E_INVALID, "%s: too many values (allowed: " ALLOWED_REFS ")", sq);
-        if (!pl_ctl_number(p, len, &v[n]))
+        if (!pl_parse_number(p, len, &v[n]))
             return pl_fail(err, PL_E_INVALID, "%s: %s is not a finite number (allowed: " ALLOWED_REFS ")", sq,
                            names[n]);
         n++;

@@ -25,7 +25,7 @@ static pl_status numbers(const char *spec, const char *args, const char *allowed
         if (*n >= MAX_VALUES)
             return pl_fail(err, PL_E_INVALID, "%s: too many values (allowed: %s)", pl_ctl_quote(spec, q),
                            allowed);
-        if (!pl_ctl_number(p, len, &v[*n]))
+        if (!pl_parse_number(p, len, &v[*n]))
             return pl_fail(err, PL_E_INVALID, "%s: %s is not a finite number (allowed: %s)",
                            pl_ctl_quote(spec, q), *n < 3 ? names[*n] : "a gain", allowed);
         (*n)++;

@@ -24,6 +24,10 @@ void *pl_calloc(size_t count, size_t size); /* zeroed; checks count*size overflo
 /* Allocates count doubles (zeroed); on failure sets err and returns NULL. */
 double *pl_dalloc(size_t count, pl_error *err);
 
+/* 1 when tok[0..len) is a whole finite number (no blanks, nothing after it; at most 63
+ * characters), stored in *out; 0 otherwise. */
+int pl_parse_number(const char *tok, size_t len, double *out);
+
 #define PL_PI 3.14159265358979323846
 
 /* Gauss-Legendre nodes and weights on [-1, 1] for n points (n <= 64). */

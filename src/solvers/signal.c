@@ -52,24 +52,6 @@ void pl_signal_free(pl_signal *sig)
     pl_free(sig);
 }
 
-/* A whole token that is a finite number (no blanks, nothing after it). */
-static int parse_number(const char *tok, size_t len, double *out)
-{
-    char buf[64];
-    if (len == 0 || len >= sizeof buf) return 0;
-    memcpy(buf, tok, len);
-    buf[len] = '\0';
-    if (buf[0] == ' ' || buf[0] == '\t' || buf[0] == '\n' || buf[0] == '\r' || buf[0] == '\f' ||
-        buf[0] == '\v')
-        return 0;
-    char *end = NULL;
-    errno = 0;
-    double v = strtod(buf, &end);
-    if (end != buf + len || errno == ERANGE || !isfinite(v)) return 0;
-    *out = v;
-    return 1;
-}
-
 static pl_status parse_form(const char *spec, int f, pl_signal **out, pl_error *err)
 {
     const char *args = spec + strlen(forms[f].prefix);
@@ -82,7 +64,7 @@ static pl_status parse_form(const char *spec, int f, pl_signal **out, pl_error *
         if (count >= forms[f].max_args)
             return pl_fail(err, PL_E_INVALID, "%s: too many values (allowed: %s)", spec,
                            forms[f].allowed);
-        if (!parse_number(p, len, &val[count]))
+        if (!pl_parse_number(p, len, &val[count]))
             return pl_fail(err, PL_E_INVALID, "%s: %s is not a number (allowed: %s)", spec,
                            forms[f].names[count], forms[f].allowed);
         count++;
@@ -187,13 +169,13 @@ pl_status pl_signal_table_from_text(const char *name, const char *text, size_t l
         const char *comma = memchr(ln, ',', ll);
         double t = 0.0, v = 0.0;
         size_t l1 = trim_len(ln, comma ? (size_t)(comma - ln) : ll);
-        int first_ok = parse_number(ln, l1, &t);
+        int first_ok = pl_parse_number(ln, l1, &t);
         int ok = first_ok && comma && !memchr(comma + 1, ',', ll - (size_t)(comma - ln) - 1);
         if (ok) {
             const char *f2 = comma + 1;
             size_t l2 = ll - (size_t)(f2 - ln);
             while (l2 > 0 && (*f2 == ' ' || *f2 == '\t')) f2++, l2--;
-            ok = parse_number(f2, l2, &v);
+            ok = pl_parse_number(f2, l2, &v);
         }
         if (!ok) {
             if (content == 1 && !first_ok) continue; /* the header line, e.g. "t_s,tau_Nm" */
