@@ -1,4 +1,4 @@
-/* Frequency responses (issue 6, item 1): models against each other, closed forms, a dense
+/* Frequency responses: models against each other, closed forms, a dense
  * complex solve, interlacing, singular points. */
 #include "support.h"
 #include "system.h"

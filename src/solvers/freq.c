@@ -7,7 +7,7 @@
  * solver coordinates z lose the rigid rotation and the tip deflection to cancellation: in z a
  * rigid rotation has absolute displacements x_j, K z_rigid = 0 only up to eps |K| |z_rigid|, and
  * at 0.1 Hz that rounding is as large as the inertia term omega^2 M z_rigid for a fine mesh.
- * In r the operator is banded except the hub row and column (DESIGN.md):
+ * In r the operator is banded except the hub row and column (docs/architecture.md):
  *     F_r = [[s_hh, s_row], [s_col, S_bb]],
  * S_bb = the z band without the hub (T leaves it unchanged; condensed rows hold K, which gives
  * K_red by condensation), s_col = F_z z_rigid, s_hh = z_rigid^T F_z z_rigid. The stiffness part
