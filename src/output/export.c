@@ -485,6 +485,7 @@ static pl_status write_mat(const ex_doc *d, const char *path, pl_error *err)
     /* a temporary beside the file, renamed into place; for a device or a pipe, one in TMPDIR */
     char *target = pl_malloc(4096);
     if (!target) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
+    target[0] = '\0'; /* a device or a pipe leaves it unset: its temporary goes to TMPDIR */
     int kind = pl_output_kind(path, target, 4096);
     if (kind < 0 || kind == PL_OUTPUT_FOLDER) {
         pl_status st = pl_fail(err, PL_E_IO, "%s: cannot write: %s", path, strerror(kind < 0 ? errno : EISDIR));
