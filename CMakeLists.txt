@@ -111,7 +111,9 @@ file(GLOB PL_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
 add_executable(piezolink ${PL_CLI_SOURCES})
 target_include_directories(piezolink PRIVATE ${PROJECT_SOURCE_DIR}/cli)
 # matio: design and reduce write MAT files of their own (controllers, reduced models).
-target_link_libraries(piezolink PRIVATE piezolink_shared PkgConfig::CJSON PkgConfig::MATIO m pl_flags)
+find_package(Threads REQUIRED) # the worker threads of piezolink sweep
+target_link_libraries(piezolink PRIVATE piezolink_shared PkgConfig::CJSON PkgConfig::MATIO m pl_flags
+  Threads::Threads)
 set_target_properties(piezolink PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 if(PL_BUILD_TESTS)

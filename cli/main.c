@@ -12,6 +12,7 @@ static const cli_command commands[] = {
     {"export", "write M, D, K, B, C and the state space A, B, C, D (.mat, JSON, CSV)", cmd_export},
     {"design", "LQR gain, Kalman filter or LQG controller for simulate --controller", cmd_design},
     {"reduce", "balanced truncation of the state space, the rigid mode kept exactly", cmd_reduce},
+    {"sweep", "a parameter study: one row of metrics per parameter set, on every core", cmd_sweep},
     {"reproduce", "regenerate the paper: tables, figures and an HTML report (the main job)", cmd_reproduce},
 };
 static const int n_commands = (int)(sizeof commands / sizeof commands[0]);

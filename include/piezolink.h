@@ -162,7 +162,8 @@ PL_API const char *pl_patch_role_name(pl_patch_role r);
  * is PL_E_IO "FILE: cannot read: reason". *p is left unchanged on failure. */
 PL_API pl_status pl_config_load(const char *path, pl_params *p, pl_error *err);
 /* Applies one "section.key=value" override (as --set gives it): the keys of the file, with
- * patch.N.start/end/role for the existing patch N (1-based; role = actuator|sensor|both) and
+ * patch.N.start/end/role/length for the existing patch N (1-based; role = actuator|sensor|both;
+ * length = L moves the end to start + L, m) and
  * patches.count=K keeping the first K.
  * Errors read "--set ASSIGNMENT: why (allowed: ...)"; *p is left unchanged on failure. */
 PL_API pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err);

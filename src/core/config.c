@@ -634,8 +634,9 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
         }
         q.n_patches = count;
     } else if (sec == SEC_PATCH) {
-        int which = !strcmp(key, "start") ? 0 : !strcmp(key, "end") ? 1 : !strcmp(key, "role") ? 2 : -1;
-        if (which < 0) return failw(err, &w, NULL, "unknown key (allowed: start, end, role)");
+        int which = !strcmp(key, "start") ? 0 : !strcmp(key, "end") ? 1 : !strcmp(key, "role") ? 2
+                    : !strcmp(key, "length") ? 3 : -1;
+        if (which < 0) return failw(err, &w, NULL, "unknown key (allowed: start, end, role, length)");
         if (n > q.n_patches)
             return failw(err, &w, NULL, "no patch %d (allowed: patch.1 to patch.%d, the current "
                          "patches; define new ones in a parameter file)", n, q.n_patches);
@@ -643,6 +644,9 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
         double v;
         if (which == 2) {
             if (parse_role(value, &pt->role, why, sizeof why)) return failw(err, &w, NULL, "%s", why);
+        } else if (which == 3) { /* length: the end moves, x_end = x_start + length */
+            if (parse_value(value, GT0, "m", &v, why, sizeof why)) return failw(err, &w, NULL, "%s", why);
+            pt->x_end = pt->x_start + v;
         } else {
             if (parse_value(value, GE0, "m from the hub", &v, why, sizeof why))
                 return failw(err, &w, NULL, "%s", why);
