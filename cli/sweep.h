@@ -26,6 +26,8 @@ typedef struct sweep_sets {
 } sweep_sets;
 
 void sweep_sets_free(sweep_sets *s);
+/* v with the fewest of 15, 16 or 17 significant digits that read back to it exactly; buf. */
+const char *sweep_number(double v, char buf[40]);
 
 /* Whether KEY is a parameter a sweep may vary: the numeric --set keys (hub.inertia, ...,
  * payload.mass) and patch.N.start, patch.N.end, patch.N.length for N = 1..32. Prints

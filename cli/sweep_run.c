@@ -47,14 +47,8 @@ static void put(text *t, const char *fmt, ...)
 
 static void put_number(text *t, double v, sweep_format f)
 {
-    if (isfinite(v)) { /* the shortest of %.15g, %.16g, %.17g that reads back to v */
-        char b[40];
-        for (int prec = 15; prec <= 17; prec++) {
-            snprintf(b, sizeof b, "%.*g", prec, v);
-            if (strtod(b, NULL) == v) break;
-        }
-        put(t, "%s", b);
-    }
+    char b[40];
+    if (isfinite(v)) put(t, "%s", sweep_number(v, b));
     else if (f == SWEEP_JSONL) put(t, "null");
 }
 

@@ -62,6 +62,15 @@ static int number(const char *s, size_t n, double *out)
     return 0;
 }
 
+const char *sweep_number(double v, char buf[40])
+{
+    for (int prec = 15; prec <= 17; prec++) {
+        snprintf(buf, 40, "%.*g", prec, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    return buf;
+}
+
 void sweep_sets_free(sweep_sets *s)
 {
     free(s->v);
@@ -341,8 +350,9 @@ pl_status sweep_apply(const pl_params *base, const sweep_sets *s, long i, pl_par
         int n, which = patch_key(s->key[k], &n);
         if (which < 0) continue;
         if (n > q.n_patches) {
-            snprintf(e->message, sizeof e->message, "%s = %.17g: no patch %d (allowed: patch.1 to patch.%d)",
-                     s->key[k], v[k], n, q.n_patches);
+            char b[40];
+            snprintf(e->message, sizeof e->message, "%s = %s: no patch %d (allowed: patch.1 to patch.%d)",
+                     s->key[k], sweep_number(v[k], b), n, q.n_patches);
             return e->status = PL_E_INVALID;
         }
         if (which == PATCH_START) q.patch[n - 1].x_start = v[k];
@@ -352,8 +362,9 @@ pl_status sweep_apply(const pl_params *base, const sweep_sets *s, long i, pl_par
     for (int n = 1; n <= q.n_patches; n++)
         if (has_len[n]) {
             if (!(len[n] > 0.0)) {
-                snprintf(e->message, sizeof e->message, "patch.%d.length = %.17g: out of range (allowed: > 0 m)", n,
-                         len[n]);
+                char b[40];
+                snprintf(e->message, sizeof e->message, "patch.%d.length = %s: out of range (allowed: > 0 m)", n,
+                         sweep_number(len[n], b));
                 return e->status = PL_E_INVALID;
             }
             q.patch[n - 1].x_end = q.patch[n - 1].x_start + len[n];
@@ -361,8 +372,8 @@ pl_status sweep_apply(const pl_params *base, const sweep_sets *s, long i, pl_par
     for (int k = 0; k < s->nkeys; k++) {
         int n;
         if (patch_key(s->key[k], &n) >= 0) continue;
-        char a[SWEEP_KEY_LEN + 40];
-        snprintf(a, sizeof a, "%s=%.17g", s->key[k], v[k]);
+        char a[SWEEP_KEY_LEN + 40], b[40];
+        snprintf(a, sizeof a, "%s=%s", s->key[k], sweep_number(v[k], b));
         if (pl_config_set(&q, a, e)) return e->status;
     }
     pl_error ve = {0};

@@ -43,6 +43,8 @@ set(PL_TEST_LABELS
   test_sim:unit,cli,slow
   test_sensors:unit,cli
   test_sparse:unit
+  test_sweep:cli
+  test_sweep_threads:cli,threads
   test_state_space:unit
   test_stiffening:unit,cli
   test_system:unit

@@ -320,6 +320,7 @@ static void set_overrides(void **state)
     assert_int_equal(pl_config_set(&p, "payload.mass=0.05", &e), PL_OK);
     assert_int_equal(pl_config_set(&p, "patch.4.end=1.75", &e), PL_OK);
     assert_int_equal(pl_config_set(&p, "patch.4.start=1.5", &e), PL_OK);
+    assert_int_equal(pl_config_set(&p, "patch.3.length=0.125", &e), PL_OK); /* end = start + length */
     assert_int_equal(pl_config_set(&p, "hub.inertia=0", &e), PL_OK);
     assert_int_equal(pl_config_set(&p, "patch.2.role=sensor", &e), PL_OK);
     assert_int_equal(pl_config_set(&p, "patch.3.role = both", &e), PL_OK);
@@ -330,6 +331,7 @@ static void set_overrides(void **state)
     expect.tip_mass = 0.05;
     expect.patch[3].x_start = 1.5;
     expect.patch[3].x_end = 1.75;
+    expect.patch[2].x_end = 0.625;
     expect.hub_inertia = 0;
     expect.patch[0].role = PL_PATCH_BOTH;
     expect.patch[1].role = PL_PATCH_SENSOR;
@@ -373,7 +375,10 @@ static void set_errors(void **state)
         {"patch.1.role=sensr", "unknown role"},
         {"patch.1.role=", "empty value"},
         {"patch.5.role=sensor", "no patch 5"},
-        {"patch.1.roles=sensor", "unknown key (allowed: start, end, role)"},
+        {"patch.1.roles=sensor", "unknown key (allowed: start, end, role, length)"},
+        {"patch.1.length=0", "(allowed: a finite number > 0, in m)"},
+        {"patch.1.length=0.3", "overlap patch 2"},
+        {"patch.4.length=0.5", "beyond the tip"},
         {"patches.count=two", "not an integer"},
         {"piezo.upper_thickness=0", NULL}, /* accepted: c2 > 0 remains */
     };
