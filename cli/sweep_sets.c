@@ -9,19 +9,19 @@
 #include <string.h>
 
 /* The numeric keys of --set (pl_config_set) and the patch keys of a sweep. */
-static const char *const scalar_keys[] = {
+static const char *const sweep_scalar_keys[] = {
     "hub.inertia", "hub.radius", "beam.length", "beam.thickness", "beam.width", "beam.density",
     "beam.c11", "piezo.upper_thickness", "piezo.lower_thickness", "piezo.density", "piezo.c11",
     "piezo.mu33", "piezo.beta22", "piezo.h12", "payload.mass"};
-#define N_SCALAR ((int)(sizeof scalar_keys / sizeof scalar_keys[0]))
-#define KEYS_ALLOWED "hub.inertia, hub.radius, beam.length|thickness|width|density|c11, " \
+#define SWEEP_N_SCALAR ((int)(sizeof sweep_scalar_keys / sizeof sweep_scalar_keys[0]))
+#define SWEEP_KEYS_ALLOWED "hub.inertia, hub.radius, beam.length|thickness|width|density|c11, " \
     "piezo.upper_thickness|lower_thickness|density|c11|mu33|beta22|h12, payload.mass, " \
     "patch.N.start|end|length with N = 1 to " CLI_STR(PL_MAX_PATCHES)
 
-enum { PATCH_START = 0, PATCH_END = 1, PATCH_LENGTH = 2 };
+enum { SWEEP_PATCH_START = 0, SWEEP_PATCH_END = 1, SWEEP_PATCH_LENGTH = 2 };
 
 /* patch.N.start|end|length: returns the field and sets *n (1-based), or -1. */
-static int patch_key(const char *key, int *n)
+static int sweep_patch_key(const char *key, int *n)
 {
     if (strncmp(key, "patch.", 6) != 0) return -1;
     const char *p = key + 6;
@@ -31,20 +31,20 @@ static int patch_key(const char *key, int *n)
     if (v > PL_MAX_PATCHES || *p != '.') return -1;
     *n = v;
     p++;
-    return !strcmp(p, "start") ? PATCH_START : !strcmp(p, "end") ? PATCH_END : !strcmp(p, "length") ? PATCH_LENGTH : -1;
+    return !strcmp(p, "start") ? SWEEP_PATCH_START : !strcmp(p, "end") ? SWEEP_PATCH_END : !strcmp(p, "length") ? SWEEP_PATCH_LENGTH : -1;
 }
 
 int sweep_key_check(const char *where, const char *key)
 {
     int n;
-    for (int k = 0; k < N_SCALAR; k++)
-        if (!strcmp(key, scalar_keys[k])) return CLI_OK;
-    if (patch_key(key, &n) >= 0) return CLI_OK;
-    return cli_fail(CLI_USAGE, "%s: unknown key '%s' (allowed: %s)", where, key, KEYS_ALLOWED);
+    for (int k = 0; k < SWEEP_N_SCALAR; k++)
+        if (!strcmp(key, sweep_scalar_keys[k])) return CLI_OK;
+    if (sweep_patch_key(key, &n) >= 0) return CLI_OK;
+    return cli_fail(CLI_USAGE, "%s: unknown key '%s' (allowed: %s)", where, key, SWEEP_KEYS_ALLOWED);
 }
 
 /* The whole token s[0..n) as a finite number. */
-static int number(const char *s, size_t n, double *out)
+static int sweep_token(const char *s, size_t n, double *out)
 {
     char buf[64];
     while (n && (*s == ' ' || *s == '\t')) s++, n--;
@@ -89,7 +89,7 @@ int sweep_vary_parse(const char *arg, char key[SWEEP_KEY_LEN], double **values, 
     if (!eq || eq == arg) return cli_fail(CLI_USAGE, "--vary %s: no KEY= (%s)", arg, form);
     size_t kl = (size_t)(eq - arg);
     if (kl >= SWEEP_KEY_LEN)
-        return cli_fail(CLI_USAGE, "--vary %s: unknown key '%.*s' (allowed: %s)", arg, (int)kl, arg, KEYS_ALLOWED);
+        return cli_fail(CLI_USAGE, "--vary %s: unknown key '%.*s' (allowed: %s)", arg, (int)kl, arg, SWEEP_KEYS_ALLOWED);
     char k[SWEEP_KEY_LEN];
     memcpy(k, arg, kl);
     k[kl] = '\0';
@@ -116,13 +116,13 @@ int sweep_vary_parse(const char *arg, char key[SWEEP_KEY_LEN], double **values, 
             return cli_fail(CLI_USAGE, "--vary %s: spacing '%.*s' (allowed: lin, log)", arg, (int)fl[2], f[2]);
     }
     double a, b, cnt;
-    if (number(f[0], fl[0], &a))
+    if (sweep_token(f[0], fl[0], &a))
         return cli_fail(CLI_USAGE, "--vary %s: START = '%.*s' is not a finite number (%s)", arg, (int)fl[0], f[0], form);
-    if (number(f[1], fl[1], &b))
+    if (sweep_token(f[1], fl[1], &b))
         return cli_fail(CLI_USAGE, "--vary %s: STOP = '%.*s' is not a finite number (%s)", arg, (int)fl[1], f[1], form);
     const char *cf = f[nf - 1];
     size_t cl = fl[nf - 1];
-    if (number(cf, cl, &cnt) || cnt != floor(cnt) || cnt < 1 || cnt > (double)SWEEP_MAX_COUNT)
+    if (sweep_token(cf, cl, &cnt) || cnt != floor(cnt) || cnt < 1 || cnt > (double)SWEEP_MAX_COUNT)
         return cli_fail(CLI_USAGE, "--vary %s: COUNT = '%.*s' (allowed: a whole number from 1 to %ld)", arg, (int)cl,
                         cf, SWEEP_MAX_COUNT);
     long n = (long)cnt;
@@ -194,7 +194,7 @@ int sweep_grid_expand(sweep_sets *s)
 
 /* ---- CSV of sets ----------------------------------------------------------------------------- */
 
-#define CSV_FORM "allowed: a header line of keys, then one line of numbers per set"
+#define SWEEP_CSV_FORM "allowed: a header line of keys, then one line of numbers per set"
 
 int sweep_csv_parse(const char *text, size_t len, const char *name, sweep_sets *s)
 {
@@ -249,7 +249,7 @@ int sweep_csv_parse(const char *text, size_t len, const char *name, sweep_sets *
                 if (kl == 0 || kl >= SWEEP_KEY_LEN) {
                     sweep_sets_free(s);
                     return cli_fail(CLI_USAGE, "%s: column %d: unknown key '%.*s' (allowed: %s)", where, field + 1,
-                                    (int)(kl > 40 ? 40 : kl), l + fb, KEYS_ALLOWED);
+                                    (int)(kl > 40 ? 40 : kl), l + fb, SWEEP_KEYS_ALLOWED);
                 }
                 memcpy(k, l + fb, kl);
                 k[kl] = '\0';
@@ -267,7 +267,7 @@ int sweep_csv_parse(const char *text, size_t len, const char *name, sweep_sets *
                 s->nkeys = field + 1;
             } else if (field < s->nkeys) {
                 double v;
-                if (number(l + fb, fe - fb, &v)) {
+                if (sweep_token(l + fb, fe - fb, &v)) {
                     int w = (int)(fe - fb > 40 ? 40 : fe - fb);
                     cli_fail(CLI_USAGE, "%s:%ld: %s = '%.*s': not a finite number (allowed: a finite number)", name,
                              line, s->key[field], w, l + fb);
@@ -291,10 +291,10 @@ int sweep_csv_parse(const char *text, size_t len, const char *name, sweep_sets *
         }
         s->nsets++;
     }
-    if (!have_header) return cli_fail(CLI_USAGE, "%s: no header line (%s)", name, CSV_FORM);
+    if (!have_header) return cli_fail(CLI_USAGE, "%s: no header line (%s)", name, SWEEP_CSV_FORM);
     if (s->nsets == 0) {
         sweep_sets_free(s);
-        return cli_fail(CLI_USAGE, "%s: no parameter sets after the header (%s)", name, CSV_FORM);
+        return cli_fail(CLI_USAGE, "%s: no parameter sets after the header (%s)", name, SWEEP_CSV_FORM);
     }
     return CLI_OK;
 }
@@ -333,7 +333,7 @@ int sweep_check_patches(const sweep_sets *s, const pl_params *base)
 {
     for (int k = 0; k < s->nkeys; k++) {
         int n;
-        if (patch_key(s->key[k], &n) >= 0 && n > base->n_patches)
+        if (sweep_patch_key(s->key[k], &n) >= 0 && n > base->n_patches)
             return cli_fail(CLI_USAGE, "sweep: key '%s': no patch %d (allowed: patch.1 to patch.%d, the patches of "
                             "-c and --set)", s->key[k], n, base->n_patches);
     }
@@ -347,7 +347,7 @@ pl_status sweep_apply(const pl_params *base, const sweep_sets *s, long i, pl_par
     double len[PL_MAX_PATCHES + 1];
     unsigned char has_len[PL_MAX_PATCHES + 1] = {0};
     for (int k = 0; k < s->nkeys; k++) {
-        int n, which = patch_key(s->key[k], &n);
+        int n, which = sweep_patch_key(s->key[k], &n);
         if (which < 0) continue;
         if (n > q.n_patches) {
             char b[40];
@@ -355,8 +355,8 @@ pl_status sweep_apply(const pl_params *base, const sweep_sets *s, long i, pl_par
                      s->key[k], sweep_number(v[k], b), n, q.n_patches);
             return e->status = PL_E_INVALID;
         }
-        if (which == PATCH_START) q.patch[n - 1].x_start = v[k];
-        else if (which == PATCH_END) q.patch[n - 1].x_end = v[k];
+        if (which == SWEEP_PATCH_START) q.patch[n - 1].x_start = v[k];
+        else if (which == SWEEP_PATCH_END) q.patch[n - 1].x_end = v[k];
         else has_len[n] = 1, len[n] = v[k];
     }
     for (int n = 1; n <= q.n_patches; n++)
@@ -371,7 +371,7 @@ pl_status sweep_apply(const pl_params *base, const sweep_sets *s, long i, pl_par
         }
     for (int k = 0; k < s->nkeys; k++) {
         int n;
-        if (patch_key(s->key[k], &n) >= 0) continue;
+        if (sweep_patch_key(s->key[k], &n) >= 0) continue;
         char a[SWEEP_KEY_LEN + 40], b[40];
         snprintf(a, sizeof a, "%s=%s", s->key[k], sweep_number(v[k], b));
         if (pl_config_set(&q, a, e)) return e->status;

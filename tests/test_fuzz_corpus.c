@@ -3,7 +3,7 @@
  * (bit flips, byte changes, insertions, deletions, splices of two seeds) go through the same
  * contract checks as under libFuzzer; a broken contract aborts the harness and fails the test.
  * The CLI's number parsers (cli/common.c) are compiled in for fuzz_cli_numbers, its NAME=VALUE
- * parser (cli/assign.c) for fuzz_cli_assign.
+ * parser (cli/assign.c) for fuzz_cli_assign, the sweep's parsers (cli/sweep_sets.c) for fuzz_sweep.
  * Longer, coverage-guided runs: make fuzz FUZZ_SECONDS=N. */
 #define _GNU_SOURCE
 #include "support.h"
@@ -37,9 +37,13 @@
 #define LLVMFuzzerTestOneInput fuzz_cli_assign_one
 #include "fuzz/fuzz_cli_assign.c"
 #undef LLVMFuzzerTestOneInput
+#define LLVMFuzzerTestOneInput fuzz_sweep_one
+#include "fuzz/fuzz_sweep.c"
+#undef LLVMFuzzerTestOneInput
 /* the CLI's parsers are not in the library: compile them in */
 #include "../cli/common.c"
 #include "../cli/assign.c"
+#include "../cli/sweep_sets.c"
 
 typedef int (*harness_fn)(const uint8_t *data, size_t size);
 
@@ -193,6 +197,12 @@ static void cli_assign_corpus(void **state)
     run_harness("fuzz_cli_assign", fuzz_cli_assign_one);
 }
 
+static void sweep_corpus(void **state)
+{
+    (void)state;
+    run_harness("fuzz_sweep", fuzz_sweep_one);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -204,6 +214,7 @@ int main(void)
         cmocka_unit_test(output_corpus),
         cmocka_unit_test(cli_numbers_corpus),
         cmocka_unit_test(cli_assign_corpus),
+        cmocka_unit_test(sweep_corpus),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -38,7 +38,8 @@ set(PROJECT_VERSION_PATCH ${CMAKE_MATCH_3})
 configure_file(${PL_ROOT}/cmake/piezolink_version.h.in ${CMAKE_CURRENT_BINARY_DIR}/include/piezolink_version.h @ONLY)
 
 file(GLOB PL_SOURCES CONFIGURE_DEPENDS ${PL_ROOT}/src/*/*.c)
-add_library(pl_fuzz_lib STATIC ${PL_SOURCES} ${PL_ROOT}/cli/common.c ${PL_ROOT}/cli/assign.c)
+add_library(pl_fuzz_lib STATIC ${PL_SOURCES} ${PL_ROOT}/cli/common.c ${PL_ROOT}/cli/assign.c
+  ${PL_ROOT}/cli/sweep_sets.c)
 target_include_directories(pl_fuzz_lib PUBLIC ${PL_ROOT}/include ${CMAKE_CURRENT_BINARY_DIR}/include ${PL_ROOT}/src/core
   ${PL_ROOT}/src/models ${PL_ROOT}/src/control ${PL_ROOT}/src/solvers ${PL_ROOT}/src/output ${PL_ROOT}/cli)
 target_compile_definitions(pl_fuzz_lib PRIVATE PL_VERSION_STRING="fuzz")
