@@ -108,12 +108,28 @@ add_library(piezolink::piezolink ALIAS piezolink_shared)
 # exported functions of the shared library. Installed beside it in bin/, it finds it in
 # ../lib (RPATH relative to its own location); the build-tree binary finds the build tree's.
 file(GLOB PL_CLI_SOURCES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/cli/*.c)
+# MPI (optional): piezolink sweep spreads its sets over the ranks of mpirun (cli/sweep_mpi.c).
+option(PL_MPI "Build piezolink sweep with MPI when CMake finds it" ON)
+list(FILTER PL_CLI_SOURCES EXCLUDE REGEX "/sweep_mpi\\.c$")
+if(PL_MPI)
+  find_package(MPI COMPONENTS C)
+endif()
+if(MPI_C_FOUND)
+  list(APPEND PL_CLI_SOURCES ${PROJECT_SOURCE_DIR}/cli/sweep_mpi.c)
+  message(STATUS "piezolink sweep: MPI ${MPI_C_VERSION} (mpirun: ${MPIEXEC_EXECUTABLE})")
+else()
+  message(STATUS "piezolink sweep: without MPI (libopenmpi-dev not found, or -DPL_MPI=OFF)")
+endif()
 add_executable(piezolink ${PL_CLI_SOURCES})
 target_include_directories(piezolink PRIVATE ${PROJECT_SOURCE_DIR}/cli)
 # matio: design and reduce write MAT files of their own (controllers, reduced models).
 find_package(Threads REQUIRED) # the worker threads of piezolink sweep
 target_link_libraries(piezolink PRIVATE piezolink_shared PkgConfig::CJSON PkgConfig::MATIO m pl_flags
   Threads::Threads)
+if(MPI_C_FOUND)
+  target_link_libraries(piezolink PRIVATE MPI::MPI_C)
+  target_compile_definitions(piezolink PRIVATE PL_HAVE_MPI)
+endif()
 set_target_properties(piezolink PROPERTIES INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 if(PL_BUILD_TESTS)

@@ -301,6 +301,8 @@ int cmd_sweep(int argc, char **argv)
     g_stop = 0;
     an.stop = &g_stop;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
+    const char *local = getenv("OMPI_COMM_WORLD_LOCAL_SIZE"); /* ranks on this machine share its cores */
+    if (local && atol(local) > 1) cores = cores / atol(local) > 0 ? cores / atol(local) : 1;
     sweep_run_options ro = {.threads = a.jobs ? a.jobs : cores > 0 ? (int)cores : 1, .format = fmt, .out = c.out,
                             .progress = isatty(STDERR_FILENO), .stop = &g_stop};
     struct sigaction sa, old;
@@ -309,9 +311,16 @@ int cmd_sweep(int argc, char **argv)
     sigemptyset(&sa.sa_mask);
     sigaction(SIGINT, &sa, &old);
     long done = 0;
+#ifdef PL_HAVE_MPI
+    int mpi = 0;
+    rc = sweep_mpi(&sets, &base, &an, &ro, &mpi);
+    if (!mpi) rc = sweep_run(&sets, &base, &an, &ro, &done);
+    else done = -1; /* rank 0 said what was written */
+#else
     rc = sweep_run(&sets, &base, &an, &ro, &done);
+#endif
     sigaction(SIGINT, &old, NULL);
-    if (rc == 130)
+    if (rc == 130 && done >= 0)
         cli_fail(130, "sweep: interrupted: %ld of %ld sets written%s%s", done, sets.nsets, c.out ? " to " : "",
                  c.out ? c.out : "");
 out:

@@ -123,4 +123,17 @@ typedef struct sweep_run_options {
 int sweep_run(const sweep_sets *s, const pl_params *base, const sweep_analysis *a,
               const sweep_run_options *o, long *n_done);
 
+/* The rows of the sets [first, first + count) on `threads` threads into rows[0..count) (malloc'd;
+ * NULL for a set stopped by *stop before its end). Returns 0, or 1 when memory or threads ran out. */
+int sweep_rows(const sweep_sets *s, const pl_params *base, const sweep_analysis *a, int threads, sweep_format f,
+               volatile int *stop, long first, long count, char **rows);
+
+#ifdef PL_HAVE_MPI
+/* Under mpirun (the launcher's environment names more than one rank): the sets spread over the
+ * ranks by a dynamic queue (sweep_mpi.c). *used is 0 when not launched by mpirun with several
+ * ranks (nothing done: run serially); otherwise the exit status of the rank is returned. */
+int sweep_mpi(const sweep_sets *s, const pl_params *base, const sweep_analysis *a, const sweep_run_options *o,
+              int *used);
+#endif
+
 #endif

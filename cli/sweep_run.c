@@ -128,8 +128,11 @@ typedef struct pool {
     const pl_params *base;
     const sweep_analysis *a;
     const sweep_run_options *o;
+    sweep_format format;
+    volatile int *stop;
     pthread_mutex_t mu;
     pthread_cond_t cv;
+    long first, end; /* the sets [first, end) of this pool; rows[i - first] */
     long next, finished;
     int running, oom;
     char **rows;
@@ -142,7 +145,7 @@ static void *worker(void *arg)
     for (;;) {
         pthread_mutex_lock(&p->mu);
         long i = p->next;
-        int stop = !m || p->oom || i >= p->s->nsets || *p->o->stop;
+        int stop = !m || p->oom || i >= p->end || *p->stop;
         if (!stop) p->next++;
         pthread_mutex_unlock(&p->mu);
         if (stop) break;
@@ -153,15 +156,15 @@ static void *worker(void *arg)
         else
             for (int k = 0; k < p->a->nmetrics; k++) m[k] = NAN;
         char *row = NULL;
-        if (st == PL_E_INTERRUPTED && *p->o->stop) row = INTERRUPTED;
-        else row = sweep_row(p->s, i, p->a, m, st, e.message, p->o->format);
-        if (p->o->keep && row != INTERRUPTED) {
+        if (st == PL_E_INTERRUPTED && *p->stop) row = INTERRUPTED;
+        else row = sweep_row(p->s, i, p->a, m, st, e.message, p->format);
+        if (p->o && p->o->keep && row != INTERRUPTED) {
             memcpy(p->o->keep + i * p->a->nmetrics, m, (size_t)p->a->nmetrics * sizeof(double));
             p->o->keep_ok[i] = st == PL_OK;
         }
         pthread_mutex_lock(&p->mu);
         if (!row) p->oom = 1;
-        p->rows[i] = row;
+        p->rows[i - p->first] = row;
         p->finished++;
         pthread_cond_signal(&p->cv);
         pthread_mutex_unlock(&p->mu);
@@ -193,11 +196,57 @@ static void progress(long done, long total, double t0, int final)
     if (final) fputc('\n', stderr);
 }
 
+/* Starts up to n workers on p; returns how many started (their ids in tid). */
+static int pool_start(pool *p, int n, pthread_t *tid)
+{
+    pthread_mutex_init(&p->mu, NULL);
+    pthread_cond_init(&p->cv, NULL);
+    int started = 0;
+    for (; started < n; started++) {
+        pthread_mutex_lock(&p->mu);
+        p->running++;
+        pthread_mutex_unlock(&p->mu);
+        if (pthread_create(&tid[started], NULL, worker, p) != 0) {
+            pthread_mutex_lock(&p->mu);
+            p->running--;
+            pthread_mutex_unlock(&p->mu);
+            break;
+        }
+    }
+    return started;
+}
+
+static int pool_threads(int threads, long n)
+{
+    return threads < 1 ? 1 : (long)threads > n ? (int)n : threads;
+}
+
+int sweep_rows(const sweep_sets *s, const pl_params *base, const sweep_analysis *a, int threads, sweep_format f,
+               volatile int *stop, long first, long count, char **rows)
+{
+    pool p = {.s = s, .base = base, .a = a, .format = f, .stop = stop, .first = first, .end = first + count,
+              .next = first, .rows = rows};
+    for (long i = 0; i < count; i++) rows[i] = NULL;
+    int nt = pool_threads(threads, count);
+    pthread_t *tid = malloc((size_t)nt * sizeof(pthread_t));
+    int started = tid ? pool_start(&p, nt, tid) : 0;
+    for (int k = 0; k < started; k++) pthread_join(tid[k], NULL);
+    free(tid);
+    if (tid) {
+        pthread_cond_destroy(&p.cv);
+        pthread_mutex_destroy(&p.mu);
+    }
+    for (long i = 0; i < count; i++)
+        if (rows[i] == INTERRUPTED) rows[i] = NULL;
+    return started == 0 || p.oom;
+}
+
 int sweep_run(const sweep_sets *s, const pl_params *base, const sweep_analysis *a, const sweep_run_options *o,
               long *n_done)
 {
     *n_done = 0;
-    pool p = {.s = s, .base = base, .a = a, .o = o};
+    pool p = {.s = s, .base = base, .a = a, .o = o, .format = o->format, .stop = o->stop, .first = 0,
+              .end = s->nsets};
     p.rows = calloc((size_t)s->nsets, sizeof(char *));
     if (!p.rows) return cli_fail(CLI_RUNTIME, "out of memory for %ld rows", s->nsets);
     const char *path = o->out ? o->out : "-";
@@ -216,27 +265,19 @@ int sweep_run(const sweep_sets *s, const pl_params *base, const sweep_analysis *
     }
     fputs(head, fp);
     free(head);
-    pthread_mutex_init(&p.mu, NULL);
-    pthread_cond_init(&p.cv, NULL);
-    int nt = o->threads < 1 ? 1 : (long)o->threads > s->nsets ? (int)s->nsets : o->threads;
+    int nt = pool_threads(o->threads, s->nsets);
     pthread_t *tid = malloc((size_t)nt * sizeof(pthread_t));
-    int started = 0;
-    for (; tid && started < nt; started++) {
-        pthread_mutex_lock(&p.mu);
-        p.running++;
-        pthread_mutex_unlock(&p.mu);
-        if (pthread_create(&tid[started], NULL, worker, &p) != 0) {
-            pthread_mutex_lock(&p.mu);
-            p.running--;
-            pthread_mutex_unlock(&p.mu);
-            break;
-        }
-    }
+    int started = tid ? pool_start(&p, nt, tid) : 0;
     long written = 0;
     double t0 = now(), shown = t0;
     int stopped_at_gap = 0;
+    if (started == 0) { /* not even one thread: nothing runs */
+        free(tid);
+        free(p.rows);
+        pl_outfile_abort(f);
+        return cli_fail(CLI_RUNTIME, "sweep: cannot start a worker thread");
+    }
     pthread_mutex_lock(&p.mu);
-    if (started == 0) p.oom = 1;
     for (;;) {
         while (written < s->nsets && p.rows[written] && p.rows[written] != INTERRUPTED) {
             char *row = p.rows[written];
@@ -270,8 +311,10 @@ int sweep_run(const sweep_sets *s, const pl_params *base, const sweep_analysis *
     for (long i = 0; i < s->nsets; i++)
         if (p.rows[i] != INTERRUPTED) free(p.rows[i]);
     free(p.rows);
-    pthread_cond_destroy(&p.cv);
-    pthread_mutex_destroy(&p.mu);
+    if (tid) {
+        pthread_cond_destroy(&p.cv);
+        pthread_mutex_destroy(&p.mu);
+    }
     *n_done = written;
     if (oom && !*o->stop) {
         pl_outfile_abort(f);
