@@ -218,6 +218,27 @@ static int parse_signals(const sweep_args *a, const pl_params *p, pl_signal **si
     return CLI_OK;
 }
 
+/* The controller and its reference on the base parameters: a spec that fits no set fails here,
+ * once, rather than in every row. */
+static int check_controller(const sweep_analysis *an, const pl_params *base)
+{
+    pl_error e = {0};
+    pl_system *s = NULL;
+    pl_controller *ctrl = NULL;
+    if (pl_system_build(base, &an->model, &s, &e)) return cli_report(&e);
+    int rc = CLI_OK;
+    if (pl_controller_parse(s, an->ctrl_spec, &ctrl, &e))
+        rc = cli_fail(cli_status_code(e.status), "--controller = %s", e.message);
+    else if (an->ref_spec) {
+        pl_reference r;
+        if (pl_reference_parse(an->ref_spec, &r, &e) || pl_controller_set_reference(ctrl, &r, &e))
+            rc = cli_fail(cli_status_code(e.status), "--reference = %s", e.message);
+    }
+    pl_controller_free(ctrl);
+    pl_system_free(s);
+    return rc;
+}
+
 /* -o FILE's extension chooses the format unless --format is given. */
 static int choose_format(const cli_setup *c, const char *format, sweep_format *f)
 {
@@ -297,6 +318,7 @@ int cmd_sweep(int argc, char **argv)
         an.parse_lock = &lock;
         if ((rc = parse_signals(&a, &base, sig, &an))) goto out;
     }
+    if (an.ctrl_spec && (rc = check_controller(&an, &base))) goto out;
     sweep_metric_names(&an);
     g_stop = 0;
     an.stop = &g_stop;

@@ -163,10 +163,15 @@ static int root_rank(const sweep_sets *s, const sweep_analysis *a, const sweep_r
         if (w[1] == 0) active--;
     }
     int incomplete = written < s->nsets;
-    for (int r = 1; r < size && incomplete; r++)
-        if (held[r][1] > 0)
+    for (int r = 1; r < size && incomplete; r++) {
+        if (held[r][1] <= 0) continue;
+        if (held[r][1] == 1)
+            cli_fail(CLI_RUNTIME, "sweep: rank %d %s holding set %ld", r, failed ? "failed" : "stopped or died",
+                     held[r][0] + 1);
+        else
             cli_fail(CLI_RUNTIME, "sweep: rank %d %s holding sets %ld to %ld", r,
                      failed ? "failed" : "stopped or died", held[r][0] + 1, held[r][0] + held[r][1]);
+    }
     sigaction(SIGTERM, &old_term, NULL);
     sigaction(SIGINT, &old_int, NULL);
     for (long i = 0; i < s->nsets; i++) free(rows[i]);
