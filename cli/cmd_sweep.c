@@ -11,7 +11,7 @@
 enum {
     OPT_VARY = CLI_OPT_FIRST_FREE, OPT_CSV, OPT_JOBS, OPT_FORMAT, OPT_FREQ, OPT_BODE, OPT_COUNT, OPT_FMIN, OPT_FMAX,
     OPT_SIM, OPT_TORQUE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_METHOD, OPT_LINEAR,
-    OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_SETTLE
+    OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_SETTLE, OPT_PLOT_METRIC, OPT_PLOT_X, OPT_PLOT_BY
 };
 
 static const cli_option options[] = {
@@ -75,6 +75,14 @@ static const cli_option options[] = {
     {.name = "format", .id = OPT_FORMAT, .metavar = "csv|jsonl", .deflt = "from -o's extension, else csv",
      .help = "CSV with a header, or JSON Lines (one object per set)"},
     {.shared = CLI_OPT_OUTPUT, .help = "write the rows to FILE atomically (- for stdout)"},
+    {.shared = CLI_OPT_PLOT, .help = "also draw a metric against a varied key, a curve per value of another "
+                                     "(see Plot)"},
+    {.name = "plot-metric", .id = OPT_PLOT_METRIC, .metavar = "NAME", .deflt = "the first metric", .needs = "plot",
+     .help = "the metric drawn (a column name: f1_hz, peak_tip_m, ...)"},
+    {.name = "plot-x", .id = OPT_PLOT_X, .metavar = "KEY", .deflt = "the first key", .needs = "plot",
+     .help = "the key of the x axis"},
+    {.name = "plot-by", .id = OPT_PLOT_BY, .metavar = "KEY", .deflt = "the next key", .needs = "plot",
+     .help = "a curve per value of KEY (at most 16)"},
     {.shared = CLI_OPT_HELP},
     {0},
 };
@@ -93,6 +101,10 @@ static const cli_spec spec = {
              "Output: CSV set,KEYS...,METRICS...,status,message (numbers %.17g, a missing value empty)\n"
              "or JSON Lines (-o FILE.jsonl or --format jsonl; a missing value null). The file appears\n"
              "when the sweep ends; Ctrl-C stops it and keeps the rows of the sets finished in order.\n"
+             "Plot: --plot FILE.png|.svg|.pdf draws the metric of the sets with status ok against the key\n"
+             "of --plot-x (a log axis when its range spans two decades), a curve per value of --plot-by,\n"
+             "with gnuplot, with FILE.csv and FILE.gp beside it; the other keys must be fixed. Not under\n"
+             "mpirun (draw the output there).\n"
              "Exit status: 0 every set ran (whatever their status), 1 a runtime failure, 2 bad input or\n"
              "an output that cannot be written, 130 interrupted (SIGINT).\n",
     .models = CLI_ALL_MODELS,
@@ -106,7 +118,7 @@ static const cli_spec spec = {
 typedef struct sweep_args {
     const char *vary[MAX_VARY];
     int n_vary;
-    const char *csv, *format, *bode, *torque, *tipforce, *ctrl, *ref, *method;
+    const char *csv, *format, *bode, *torque, *tipforce, *ctrl, *ref, *method, *plot_metric, *plot_x, *plot_by;
     const char *volt_spec[SWEEP_MAX_INPUTS];
     int volt_k[SWEEP_MAX_INPUTS], n_volt;
     int jobs, frequencies, count, simulate, linear;
@@ -160,6 +172,9 @@ static int sweep_option(void *user, int id, const char *arg)
     case OPT_CONTROLLER: a->ctrl = arg; return 0;
     case OPT_REFERENCE: a->ref = arg; return 0;
     case OPT_SAMPLE: return cli_parse_double("--sample-time", arg, 1e-9, 1e6, &a->sample_time);
+    case OPT_PLOT_METRIC: a->plot_metric = arg; return 0;
+    case OPT_PLOT_X: a->plot_x = arg; return 0;
+    case OPT_PLOT_BY: a->plot_by = arg; return 0;
     case OPT_SETTLE: return cli_parse_double("--settle-band", arg, 1e-12, 1.0, &a->settle);
     default: return cli_fail(CLI_RUNTIME, "internal error: sweep option %d", id);
     }
@@ -291,6 +306,9 @@ int cmd_sweep(int argc, char **argv)
     memset(&an, 0, sizeof an);
     pl_signal *sig[PL_MAX_PATCHES + 2] = {0};
     pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
+    sweep_plot plot = {0};
+    double *keep = NULL;
+    unsigned char *keep_ok = NULL;
     if ((rc = cli_setup_params(&c, &base)) || (rc = sweep_check_patches(&sets, &base)) ||
         (rc = cli_model_build_options(&c, &an.model)))
         goto out;
@@ -320,13 +338,23 @@ int cmd_sweep(int argc, char **argv)
     }
     if (an.ctrl_spec && (rc = check_controller(&an, &base))) goto out;
     sweep_metric_names(&an);
+    if (c.plot) {
+        if ((rc = sweep_plot_check(&sets, &an, a.plot_metric, a.plot_x, a.plot_by, &plot))) goto out;
+        keep = malloc((size_t)sets.nsets * (size_t)an.nmetrics * sizeof(double));
+        keep_ok = calloc((size_t)sets.nsets, 1);
+        if (!keep || !keep_ok) {
+            rc = cli_fail(CLI_RUNTIME, "--plot: out of memory for %ld sets", sets.nsets);
+            goto out;
+        }
+    }
     g_stop = 0;
     an.stop = &g_stop;
     long cores = sysconf(_SC_NPROCESSORS_ONLN);
     const char *local = getenv("OMPI_COMM_WORLD_LOCAL_SIZE"); /* ranks on this machine share its cores */
     if (local && atol(local) > 1) cores = cores / atol(local) > 0 ? cores / atol(local) : 1;
     sweep_run_options ro = {.threads = a.jobs ? a.jobs : cores > 0 ? (int)cores : 1, .format = fmt, .out = c.out,
-                            .progress = isatty(STDERR_FILENO), .stop = &g_stop};
+                            .progress = isatty(STDERR_FILENO), .stop = &g_stop, .keep = keep,
+                            .keep_ok = keep_ok};
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sigint;
@@ -345,7 +373,14 @@ int cmd_sweep(int argc, char **argv)
     if (rc == 130 && done >= 0)
         cli_fail(130, "sweep: interrupted: %ld of %ld sets written%s%s", done, sets.nsets, c.out ? " to " : "",
                  c.out ? c.out : "");
+    if (c.plot && done < 0) cli_fail(CLI_OK, "note: --plot = %s: not drawn under mpirun (draw the output)", c.plot);
+    else if (c.plot && (rc == CLI_OK || rc == 130)) {
+        int pc = sweep_plot_draw(&c, &sets, &an, &plot, keep, keep_ok, done);
+        if (rc == CLI_OK) rc = pc;
+    }
 out:
+    free(keep);
+    free(keep_ok);
     for (int k = 0; k < PL_MAX_PATCHES + 2; k++) pl_signal_free(sig[k]);
     sweep_sets_free(&sets);
     return rc;

@@ -128,6 +128,22 @@ int sweep_run(const sweep_sets *s, const pl_params *base, const sweep_analysis *
 int sweep_rows(const sweep_sets *s, const pl_params *base, const sweep_analysis *a, int threads, sweep_format f,
                volatile int *stop, long first, long count, char **rows);
 
+/* ---- --plot (sweep_plot.c) ------------------------------------------------------------------ */
+
+/* The figure: metric index, the key of the x axis, the key whose values make the curves (-1:
+ * one curve). */
+typedef struct sweep_plot {
+    int metric, x, by;
+} sweep_plot;
+/* Resolves --plot-metric (NULL: the first metric), --plot-x (NULL: the first key) and --plot-by
+ * (NULL: the next key, if any) before the sweep; every other key must be constant, and the
+ * curves at most 16. Prints and returns 2 when not. */
+int sweep_plot_check(const sweep_sets *s, const sweep_analysis *a, const char *metric, const char *x,
+                     const char *by, sweep_plot *p);
+/* Draws the metric of the first n sets (those with status ok) with gnuplot: returns an exit status. */
+int sweep_plot_draw(const cli_setup *c, const sweep_sets *s, const sweep_analysis *a, const sweep_plot *p,
+                    const double *keep, const unsigned char *ok, long n);
+
 #ifdef PL_HAVE_MPI
 /* Under mpirun (the launcher's environment names more than one rank): the sets spread over the
  * ranks by a dynamic queue (sweep_mpi.c). *used is 0 when not launched by mpirun with several

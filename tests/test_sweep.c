@@ -259,6 +259,39 @@ static void bad_input(void **state)
     pl_test_rmdir(dir);
 }
 
+/* --plot: a curve per value of the second key, the data beside the figure. */
+static void plot_curves(void **state)
+{
+    (void)state;
+    char dir[256], args[1200], path[400];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(args, sizeof args, "sweep --model pde --vary payload.mass=0:0.1:5 --vary piezo.h12=1e7:1e9:log:3 "
+             "--frequencies 2 --plot %s/f.png --plot-metric f2_hz -o %s/rows.csv", dir, dir);
+    int rc = run(args);
+    if (rc) print_error("%s", err);
+    assert_int_equal(rc, 0);
+    snprintf(path, sizeof path, "%s/f.png", dir);
+    assert_png_size(path, 1000, 700);
+    snprintf(path, sizeof path, "%s/f.csv", dir);
+    char *t = pl_test_read_file(path, NULL);
+    assert_non_null(t);
+    assert_int_equal(lines(t), 6); /* a header and the 5 masses; a column per h12 */
+    char *rows = NULL;
+    snprintf(path, sizeof path, "%s/rows.csv", dir);
+    rows = pl_test_read_file(path, NULL);
+    assert_non_null(rows);
+    /* the last mass at h12 = 1e9 (set 15) is the last point of the third curve */
+    assert_true(num(t, 5, 0) == num(rows, 15, 1));
+    assert_rel(num(t, 5, 3), num(rows, 15, 4), 1e-11); /* the figure's data: 12 digits */
+    free(t);
+    free(rows);
+    snprintf(args, sizeof args, "sweep --vary payload.mass=0:0.1:5 --frequencies 1 --plot %s/g.png --plot-x beam.length",
+             dir);
+    assert_int_equal(run(args), 2);
+    assert_non_null(strstr(err, "--plot-x = beam.length: not a key of this sweep (allowed: payload.mass)"));
+    pl_test_rmdir(dir);
+}
+
 /* Ctrl-C: exit 130, the file holds the header and the rows of the sets finished in order. */
 static void interrupted(void **state)
 {
@@ -308,6 +341,7 @@ int main(void)
         cmocka_unit_test(patches_and_bode),
         cmocka_unit_test(failing_set_and_jsonl),
         cmocka_unit_test(bad_input),
+        cmocka_unit_test(plot_curves),
         cmocka_unit_test(interrupted),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

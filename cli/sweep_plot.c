@@ -1,0 +1,155 @@
+/* piezolink sweep --plot: one metric against one varied key, a curve per value of a second key
+ * (gnuplot, through pl_plot_xy). */
+#define _POSIX_C_SOURCE 200809L
+#include "sweep.h"
+
+#include <stdlib.h>
+#include <string.h>
+
+#define MAX_CURVES 16
+
+static int key_index(const sweep_sets *s, const char *key)
+{
+    for (int k = 0; k < s->nkeys; k++)
+        if (!strcmp(s->key[k], key)) return k;
+    return -1;
+}
+
+static void key_list(const sweep_sets *s, char *buf, size_t len)
+{
+    buf[0] = '\0';
+    for (int k = 0; k < s->nkeys; k++) {
+        size_t n = strlen(buf);
+        snprintf(buf + n, len - n, "%s%s", k ? ", " : "", s->key[k]);
+    }
+}
+
+int sweep_plot_check(const sweep_sets *s, const sweep_analysis *a, const char *metric, const char *x,
+                     const char *by, sweep_plot *p)
+{
+    char list[SWEEP_MAX_KEYS * (SWEEP_KEY_LEN + 2)];
+    key_list(s, list, sizeof list);
+    p->metric = 0;
+    if (metric) {
+        p->metric = -1;
+        for (int k = 0; k < a->nmetrics; k++)
+            if (!strcmp(a->metric[k], metric)) p->metric = k;
+        if (p->metric < 0)
+            return cli_fail(CLI_USAGE, "--plot-metric = %s: not a metric of this sweep (allowed: %s, ..., %s)", metric,
+                            a->metric[0], a->metric[a->nmetrics - 1]);
+    }
+    p->x = x ? key_index(s, x) : 0;
+    if (p->x < 0) return cli_fail(CLI_USAGE, "--plot-x = %s: not a key of this sweep (allowed: %s)", x, list);
+    p->by = by ? key_index(s, by) : s->nkeys > 1 ? (p->x == 0 ? 1 : 0) : -1;
+    if (by && p->by < 0) return cli_fail(CLI_USAGE, "--plot-by = %s: not a key of this sweep (allowed: %s)", by, list);
+    if (p->by == p->x) return cli_fail(CLI_USAGE, "--plot-by = %s: the key of the x axis (allowed: another key)", by);
+    /* the other keys must not vary, or their points would fall on one curve */
+    for (int k = 0; k < s->nkeys; k++) {
+        if (k == p->x || k == p->by) continue;
+        for (long i = 1; i < s->nsets; i++)
+            if (s->v[i * s->nkeys + k] != s->v[k])
+                return cli_fail(CLI_USAGE, "--plot: key %s varies too (allowed: the keys of --plot-x and --plot-by "
+                                "vary, the others fixed)", s->key[k]);
+    }
+    long curves = 0;
+    if (p->by >= 0)
+        for (long i = 0; i < s->nsets && curves <= MAX_CURVES; i++) {
+            long j = 0;
+            while (j < i && s->v[j * s->nkeys + p->by] != s->v[i * s->nkeys + p->by]) j++;
+            curves += j == i;
+        }
+    if (curves > MAX_CURVES)
+        return cli_fail(CLI_USAGE, "--plot: key %s takes more than %d values (allowed: at most %d curves)",
+                        s->key[p->by], MAX_CURVES, MAX_CURVES);
+    return CLI_OK;
+}
+
+/* A name as literal gnuplot enhanced text: _ ^ { } @ & ~ after a backslash (the script doubles it). */
+static const char *literal(const char *name, char *buf, size_t len)
+{
+    size_t n = 0;
+    for (const char *c = name; *c && n + 3 < len; c++) {
+        if (strchr("_^{}@&~", *c)) buf[n++] = '\\';
+        buf[n++] = *c;
+    }
+    buf[n] = '\0';
+    return buf;
+}
+
+typedef struct point {
+    double x, y;
+} point;
+
+static int by_x(const void *a, const void *b)
+{
+    double u = ((const point *)a)->x, v = ((const point *)b)->x;
+    return (u > v) - (u < v);
+}
+
+int sweep_plot_draw(const cli_setup *c, const sweep_sets *s, const sweep_analysis *a, const sweep_plot *p,
+                    const double *keep, const unsigned char *ok, long n)
+{
+    double byv[MAX_CURVES];
+    int nc = 0;
+    for (long i = 0; i < n && p->by >= 0; i++) {
+        double v = s->v[i * s->nkeys + p->by];
+        int j = 0;
+        while (j < nc && byv[j] != v) j++;
+        if (j == nc && nc < MAX_CURVES) byv[nc++] = v;
+    }
+    if (p->by < 0) nc = 1;
+    point *pt = malloc((size_t)(n > 0 ? n : 1) * sizeof(point));
+    double *xy = malloc(2 * (size_t)(n > 0 ? n : 1) * sizeof(double));
+    pl_plot_series ser[MAX_CURVES];
+    char label[MAX_CURVES][SWEEP_KEY_LEN + 48];
+    if (!pt || !xy) {
+        free(pt);
+        free(xy);
+        return cli_fail(CLI_RUNTIME, "--plot = %s: out of memory", c->plot);
+    }
+    long used = 0;
+    double xmin = 0.0, xmax = 0.0;
+    int drawn = 0;
+    for (int j = 0; j < nc; j++) {
+        long m = 0;
+        for (long i = 0; i < n; i++) {
+            if (!ok[i] || (p->by >= 0 && s->v[i * s->nkeys + p->by] != byv[j])) continue;
+            pt[m].x = s->v[i * s->nkeys + p->x];
+            pt[m++].y = keep[i * a->nmetrics + p->metric];
+        }
+        if (m == 0) continue;
+        qsort(pt, (size_t)m, sizeof *pt, by_x);
+        for (long i = 0; i < m; i++) {
+            xy[used + i] = pt[i].x;
+            xy[n + used + i] = pt[i].y;
+            if (!drawn && i == 0) xmin = xmax = pt[i].x;
+            if (pt[i].x < xmin) xmin = pt[i].x;
+            if (pt[i].x > xmax) xmax = pt[i].x;
+        }
+        char b[40];
+        if (p->by >= 0) snprintf(label[drawn], sizeof label[drawn], "%s = %s", s->key[p->by], sweep_number(byv[j], b));
+        else snprintf(label[drawn], sizeof label[drawn], "%s", a->metric[p->metric]);
+        ser[drawn] = (pl_plot_series){label[drawn], xy + used, xy + n + used, NULL, (int)m, 1};
+        used += m;
+        drawn++;
+    }
+    free(pt);
+    int rc = CLI_OK;
+    if (drawn == 0) rc = cli_fail(CLI_RUNTIME, "--plot = %s: no set with status ok to draw", c->plot);
+    else {
+        char title[400], target[4096], xl[2 * SWEEP_KEY_LEN], yl[2 * SWEEP_KEY_LEN];
+        snprintf(title, sizeof title, "%s against %s", literal(a->metric[p->metric], yl, sizeof yl),
+                 literal(s->key[p->x], xl, sizeof xl));
+        pl_plot_options po;
+        pl_plot_options_default(&po);
+        po.title = title;
+        po.xlabel = xl;
+        po.ylabel = yl;
+        po.logx = xmin > 0.0 && xmax >= 100.0 * xmin; /* a range over decades (a log --vary) */
+        pl_error e = {0};
+        rc = cli_plot_target(c, target, sizeof target);
+        if (!rc && pl_plot_xy(ser, drawn, &po, target, &e)) rc = cli_report(&e);
+    }
+    free(xy);
+    return rc;
+}
