@@ -38,6 +38,7 @@ set(PL_TEST_LABELS
   test_pde:unit
   test_plot:unit,cli
   test_poles:unit
+  test_report_study:cli,slow
   test_reproduce:cli,slow
   test_signal:unit
   test_sim:unit,cli,slow
