@@ -108,7 +108,6 @@ static const cli_spec spec = {
              "Exit status: 0 every set ran (whatever their status), 1 a runtime failure, 2 bad input or\n"
              "an output that cannot be written, 130 interrupted (SIGINT).\n",
     .models = CLI_ALL_MODELS,
-    .models_why = "",
     .default_model = PL_MODEL_AMM,
     .options = options,
 };
