@@ -195,13 +195,23 @@ typedef enum pl_magnetic_field {
     PL_MAGNETIC_ROOT = 1     /* H_z(x) = -int_0^x D-dot from the root (eq. 9) */
 } pl_magnetic_field;
 
-/* Damping (none when zero, as in the paper): D = beta K (stiffness-proportional; K_red for the
- * reduced FEM) plus modal damping with ratio zeta on the first n_modes elastic modes of the
- * undamped linearized model. The rigid rotation is never damped. */
+/* Damping (none when zero, as in the paper), one meaning in every solver (docs/models.md,
+ * "Damping"): D = alpha M0 + beta K (Rayleigh; K_red for the reduced FEM, M0 the linearized
+ * mass) plus a modal term on the first n elastic modes of the undamped linearized model, each
+ * mode i of them with the ratio zeta_i = zeta (or zeta_list[i]) + loss_factor/2 kappa_i, kappa_i
+ * the fraction of the mode's strain energy stored in the piezo layers (their c11^S share).
+ * n = n_modes, or n_zeta_list when a list is given. Only alpha M0 damps the rigid rotation (a
+ * pole at -alpha: viscous drag proportional to the mass). */
+#define PL_DAMPING_MAX_LIST 64
 typedef struct pl_damping {
     double beta; /* s, D = beta K; >= 0 */
     double zeta; /* modal damping ratio, >= 0; > 0 needs n_modes >= 1 */
     int n_modes; /* 0 to ndof - 1 elastic modes (electrical modes of the full FEM skipped) */
+    double alpha;       /* 1/s, D = alpha M0; >= 0 */
+    double loss_factor; /* eta of the piezo layers, >= 0; > 0 needs modes (n_modes or a list) */
+    int n_zeta_list;    /* 0 to PL_DAMPING_MAX_LIST: ratios of the first modes, one each (then
+                         * zeta must be 0 and n_modes 0 or n_zeta_list) */
+    double zeta_list[PL_DAMPING_MAX_LIST];
 } pl_damping;
 
 typedef struct pl_model_options {
@@ -255,7 +265,7 @@ PL_API pl_status pl_system_estimate(const pl_params *p, const pl_model_options *
  * PL_E_NOMEM naming the memory a too large model would need), the magnetic field, and the
  * damping ("damping beta = B: out of range (allowed: >= 0 s)", "damping zeta = Z: ...",
  * "damping modes = N: out of range (allowed: 0 to ndof - 1, the elastic modes)", a zeta > 0
- * without modes). Modal damping computes the first modes of the undamped model (pl_modes); a
+ * without modes, alpha, loss_factor and the zeta list likewise). Modal damping computes the first modes of the undamped model (pl_modes); a
  * divergent one (stability case 2) is refused. *out is the new system, owned by the caller
  * (pl_system_free); NULL on failure. */
 PL_API pl_status pl_system_build(const pl_params *p, const pl_model_options *o, pl_system **out,
@@ -651,12 +661,12 @@ PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni,
 /* Poles of the linearized system at rest, det(s^2 M + s D + K) = 0 (s in rad/s), mode by mode:
  * each pole belongs to a mode of pl_modes (its index `mode`, 0-based in pl_modes' order); a
  * mode gives a conjugate pair re +- j im (listed im > 0 first) or, overdamped or divergent, two
- * real poles (larger re first). The free hub's rigid rotation is a double pole at 0 (mode 0,
- * never damped). Undamped: re = 0, im = pl_modes' omega_rad_s (bit for bit; a divergent mode of
- * stability case 2 gives +-sigma). Listed by mode, which for damping ratios below 1/sqrt(2) is
+ * real poles (larger re first). The free hub's rigid rotation is a double pole at 0 (mode 0;
+ * with Rayleigh alpha the poles 0 and -alpha). Undamped: re = 0, im = pl_modes' omega_rad_s
+ * (bit for bit; a divergent mode of stability case 2 gives +-sigma). Listed by mode, which for damping ratios below 1/sqrt(2) is
  * also the order of |im|.
  *  - PL_POLES_AUTO: when the damping is classical (D phi = d M phi for each mode phi, to 1e-6
- *    relative: stiffness-proportional and modal damping are), the pair of each mode is the root
+ *    relative: Rayleigh, modal and loss-factor damping are), the pair of each mode is the root
  *    pair of s^2 + d s + omega^2 with d = phi^T D phi (phi M-normalized): exact to the modes'
  *    accuracy, any size. Otherwise as PL_POLES_DENSE.
  *  - PL_POLES_DENSE: the first-order pencil of the quadratic problem with the rigid mode deflated

@@ -50,8 +50,13 @@ class DerivedStruct(ctypes.Structure):
         ("stability_case", ctypes.c_int)]
 
 
+DAMPING_MAX_LIST = 64  # PL_DAMPING_MAX_LIST
+
+
 class Damping(ctypes.Structure):
-    _fields_ = [("beta", ctypes.c_double), ("zeta", ctypes.c_double), ("n_modes", ctypes.c_int)]
+    _fields_ = [("beta", ctypes.c_double), ("zeta", ctypes.c_double), ("n_modes", ctypes.c_int),
+                ("alpha", ctypes.c_double), ("loss_factor", ctypes.c_double),
+                ("n_zeta_list", ctypes.c_int), ("zeta_list", ctypes.c_double * DAMPING_MAX_LIST)]
 
 
 class ModelOptions(ctypes.Structure):

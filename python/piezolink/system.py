@@ -134,9 +134,12 @@ class System:
 
     @property
     def damping(self):
-        """The damping build option: dict(beta=s, zeta=ratio, n_modes=count)."""
+        """The damping build option: dict(alpha=1/s, beta=s, zeta=ratio or a list of ratios,
+        n_modes=count, loss_factor=eta)."""
         d = _lib.lib.pl_system_options(self.handle).contents.damping
-        return {"beta": d.beta, "zeta": d.zeta, "n_modes": d.n_modes}
+        zeta = [d.zeta_list[i] for i in range(d.n_zeta_list)] if d.n_zeta_list else d.zeta
+        return {"alpha": d.alpha, "beta": d.beta, "zeta": zeta, "n_modes": d.n_modes,
+                "loss_factor": d.loss_factor}
 
     @property
     def stiffening(self):
@@ -434,13 +437,24 @@ def _model_options(model, elements, modes, size, magnetic, damping, stiffening, 
         raise InvalidInput("magnetic = %s: unknown (allowed: element, root)" % (magnetic,))
     o.magnetic = _lib.MAGNETIC[magnetic]
     if damping:
-        unknown = set(damping) - {"beta", "zeta", "n_modes"}
+        unknown = set(damping) - {"alpha", "beta", "zeta", "n_modes", "loss_factor"}
         if unknown:
-            raise InvalidInput("damping: key %s unknown (allowed: beta, zeta, n_modes)"
-                               % sorted(unknown)[0])
+            raise InvalidInput("damping: key %s unknown (allowed: alpha, beta, zeta, n_modes, "
+                               "loss_factor)" % sorted(unknown)[0])
+        o.damping.alpha = float(damping.get("alpha", 0.0))
         o.damping.beta = float(damping.get("beta", 0.0))
-        o.damping.zeta = float(damping.get("zeta", 0.0))
+        zeta = damping.get("zeta", 0.0)
+        if isinstance(zeta, (list, tuple)):
+            if len(zeta) > _lib.DAMPING_MAX_LIST:
+                raise InvalidInput("damping zeta: %d ratios (allowed: up to %d)"
+                                   % (len(zeta), _lib.DAMPING_MAX_LIST))
+            o.damping.n_zeta_list = len(zeta)
+            for i, z in enumerate(zeta):
+                o.damping.zeta_list[i] = float(z)
+        else:
+            o.damping.zeta = float(zeta)
         o.damping.n_modes = int(damping.get("n_modes", 0))
+        o.damping.loss_factor = float(damping.get("loss_factor", 0.0))
     o.stiffening = 1 if stiffening else 0
     o.spin_rate = float(spin_rate)
     return o
@@ -450,8 +464,9 @@ def build(params=None, model="fem", elements=None, modes=None, size=None, magnet
           damping=None, stiffening=False, spin_rate=0.0):
     """Builds a model of the robot (pl_system_build): model "amm" (assumed modes, `modes`,
     default 10), "fem" (reduced FEM, `elements`, default 16) or "fem-full" (the electrical
-    coordinates kept; magnetic "element" or "root"); damping dict(beta=s, zeta=ratio,
-    n_modes=count) (D = beta K plus modal damping zeta on the first n_modes elastic modes);
+    coordinates kept; magnetic "element" or "root"); damping dict(alpha=1/s, beta=s,
+    zeta=ratio or a list of ratios (one per mode), n_modes=count, loss_factor=eta) (D = alpha M
+    + beta K plus modal damping on the first n_modes elastic modes, docs/models.md "Damping");
     stiffening: the geometric (centrifugal) stiffening of the rotating link; spin_rate (rad/s):
     the model linearized about that steady spin instead of at rest. params: a Params (default
     Table 1)."""

@@ -4,7 +4,7 @@
  *
  * In q the matrices are the z bands (T leaves the elastic block unchanged) plus a dense hub row
  * and column: M z_rigid for the mass, zero for the stiffness and the damping (a rigid rotation
- * stores no energy and is never damped; K z_rigid is rounding and is set to exactly zero). The
+ * stores no energy and only alpha M0 damps it; K z_rigid is rounding and is set to exactly zero). The
  * reduced FEM's K_red and a modal D are not banded: they come dense from pl_system_dense.
  */
 #include "system.h"
@@ -133,12 +133,14 @@ pl_status pl_system_state_space(const pl_system *s, int max_states, double *A, d
         zero_rigid(X + nn, n);
     } else {
         dense_block(s, &s->K, 1.0, zero, 0.0, X);
-        if (s->nr == 0) dense_block(s, &s->K, s->beta_K, zero, 0.0, X + nn);
+        if (s->nr == 0 && s->alpha_M == 0.0) dense_block(s, &s->K, s->beta_K, zero, 0.0, X + nn);
         else {
             if ((st = pl_system_dense(s, n, NULL, X + nn, NULL, NULL, NULL, err))) goto out;
             zero_rigid(X + nn, n);
         }
     }
+    if (s->alpha_M != 0.0) /* the rigid row and column of D = alpha_M M0 + ...: alpha_M M z_rigid */
+        for (int i = 0; i < n; i++) X[nn + (size_t)i] = X[nn + (size_t)i * (size_t)n] = s->alpha_M * Md[i];
     if ((st = pl_system_dense(s, n, NULL, NULL, NULL, X + 2 * nn, NULL, err))) goto out;
     lapack_int info = LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', n, 2 * n + nu, Md, n, X, n);
     if (info != 0) {

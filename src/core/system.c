@@ -217,6 +217,14 @@ void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const
         pl_band_gemv(&s->K, zc, work);
         for (int i = 0; i < nz; i++) f[i] -= s->beta_K * work[i];
     }
+    if (zdot && s->alpha_M != 0.0) /* -alpha_M M0 zdot on the dynamic rows and columns */
+        for (int i = 0; i < nz; i++) {
+            if (is_alg(s, i)) continue;
+            double a = 0.0;
+            for (int j = i - s->k < 0 ? 0 : i - s->k; j <= i + s->k && j < nz; j++)
+                if (!is_alg(s, j)) a += PL_BAND_AT(&s->M0, i, j) * zdot[j];
+            f[i] -= s->alpha_M * a;
+        }
     if (zdot && s->nr > 0) { /* modal damping: f -= U diag(c) U^T zdot */
         for (int r = 0; r < s->nr; r++) {
             const double *ur = &s->U[(size_t)r * (size_t)nz];
@@ -310,13 +318,13 @@ pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double 
         pl_status st = pl_bandlu_init(lu, nz, k, err);
         if (st) return st;
     }
-    double g = gamma + beta * s->beta_K;
+    double g = gamma + beta * s->beta_K, am = alpha + beta * s->alpha_M;
     for (int j = 0; j < nz; j++)
         for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
             double v;
             if (is_alg(s, i)) v = g != 0.0 ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
             else if (is_alg(s, j)) v = g * PL_BAND_AT(&s->K, i, j);
-            else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
+            else v = am * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
             if (scale) v *= scale[i] * scale[j];
             PL_BANDLU_AT(lu, i, j) = v;
         }
@@ -333,12 +341,12 @@ pl_status pl_sys_factor_spd(const pl_system *s, pl_bandchol *f, double alpha, do
         pl_status st = pl_bandchol_init(f, nz, k, err);
         if (st) return st;
     }
-    double g = gamma + beta * s->beta_K;
+    double g = gamma + beta * s->beta_K, am = alpha + beta * s->alpha_M;
     for (int j = 0; j < nz; j++)
         for (int i = j; i <= j + k && i < nz; i++) {
             double v;
             if (is_alg(s, i) || is_alg(s, j)) v = g != 0.0 ? g * PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
-            else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
+            else v = am * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
             PL_BANDCHOL_AT(f, i, j) = v;
         }
     PL_BANDCHOL_AT(f, s->hub, s->hub) += alpha * phi;
@@ -355,13 +363,13 @@ pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alph
         pl_status st = pl_zbandlu_init(lu, nz, k, err);
         if (st) return st;
     }
-    double complex g = gamma + beta * s->beta_K;
+    double complex g = gamma + beta * s->beta_K, am = alpha + beta * s->alpha_M;
     for (int j = 0; j < nz; j++)
         for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
             double complex v;
-            if (is_alg(s, i)) v = PL_BAND_AT(&s->K, i, j);
-            else if (is_alg(s, j)) v = g * PL_BAND_AT(&s->K, i, j);
-            else v = alpha * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
+            if (is_alg(s, j)) v = PL_BAND_AT(&s->K, i, j);
+            else if (is_alg(s, i)) v = g * PL_BAND_AT(&s->K, i, j);
+            else v = am * PL_BAND_AT(&s->M0, i, j) + g * PL_BAND_AT(&s->K, i, j);
             if (scale) v *= scale[i] * scale[j];
             lu->ab[(size_t)(2 * k + i - j) + (size_t)(3 * k + 1) * (size_t)j] = v;
         }

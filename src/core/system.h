@@ -41,6 +41,7 @@ struct pl_system {
                               * minus the geometric G_N with the stiffening; empty for a system
                               * linearized about a spin) in r, with its own half bandwidth G.k */
     double beta_K;           /* stiffness-proportional damping D = beta_K K (K condensed), s */
+    double alpha_M;          /* mass-proportional damping D = alpha_M M0 (dynamic rows), 1/s */
     int nr;                  /* modal damping D_m = U diag(c) U^T, rank nr (z coordinates) */
     double *U, *c;
     int nu, ny;
@@ -100,7 +101,7 @@ void pl_sys_output_matrix(const pl_system *s, const double *zr, double *Cq, doub
 /* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0). */
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work);
 /* f = B u - K z - D zdot on dynamic rows (0 on condensed rows); z condensed; zdot, u may be NULL.
- * D = beta_K K_red + U diag(c) U^T. work has 2 nz. */
+ * D = alpha_M M0 + beta_K K_red + U diag(c) U^T. work has 2 nz. */
 void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,
                   double *f, double *work);
 /* Hub term: phi = r^T G r, psi = r^T G rdot (r = T z); work has 2 nz. */
@@ -116,10 +117,10 @@ void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zd
 /* Solves (M0 + phi e_hub e_hub^T) a = f in place (condensed rows give 0). */
 void pl_sys_mass_solve(const pl_system *s, double phi, double *f);
 
-/* S = alpha (M0 + phi e e^T) + (gamma + beta beta_K) K on dynamic rows; condensed rows hold K
- * (or the identity when gamma + beta beta_K == 0), dynamic rows of condensed columns
- * (gamma + beta beta_K) K. Solving S x = [b; 0] applies (alpha M + beta D + gamma K_red)^-1 for
- * D = beta_K K_red. Modal damping (rank nr) is not in S: add it by Woodbury. scale (NULL: none)
+/* S = alpha (M0 + phi e e^T) + beta alpha_M M0 + (gamma + beta beta_K) K on dynamic rows;
+ * condensed rows hold K (or the identity when gamma + beta beta_K == 0), dynamic rows of
+ * condensed columns (gamma + beta beta_K) K. Solving S x = [b; 0] applies
+ * (alpha M + beta D + gamma K_red)^-1 for D = alpha_M M0 + beta_K K_red. Modal damping (rank nr) is not in S: add it by Woodbury. scale (NULL: none)
  * factors diag(scale) S diag(scale) instead (the real twin of pl_sys_zfactor's scaling). */
 pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double beta,
                         double gamma, double phi, const double *scale, pl_error *err);
@@ -129,6 +130,12 @@ pl_status pl_sys_factor(const pl_system *s, pl_bandlu *lu, double alpha, double 
  * of S x = [b; 0] is that of pl_sys_factor's S. PL_E_NUMERIC when not positive definite. */
 pl_status pl_sys_factor_spd(const pl_system *s, pl_bandchol *f, double alpha, double beta,
                             double gamma, double phi, pl_error *err);
+/* The complex S of pl_sys_factor, except that every row holds K on the condensed columns and
+ * the condensed rows (gamma + beta beta_K) K on the dynamic ones (the scaling diag(1, g) S
+ * diag(1, 1/g) of pl_sys_factor's S, g = gamma + beta beta_K on the condensed part): solving
+ * S x = [b; b_c] then gives the dynamic x of (alpha M + beta D + gamma K_red) x = b - K_dc
+ * K_cc^-1 b_c, the input on condensed rows (a patch voltage) not scaled by gamma + beta beta_K
+ * (the condensed entries of x are then not the electrical state). */
 pl_status pl_sys_zfactor(const pl_system *s, pl_zbandlu *lu, double complex alpha,
                          double complex beta, double complex gamma, const double *scale,
                          pl_error *err);

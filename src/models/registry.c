@@ -4,6 +4,7 @@
 #include "models.h"
 
 #include <math.h>
+#include <string.h>
 
 typedef struct pl_model_entry {
     pl_model_kind kind;
@@ -76,6 +77,10 @@ void pl_model_options_default(pl_model_options *o)
     o->damping.beta = 0.0;
     o->damping.zeta = 0.0;
     o->damping.n_modes = 0;
+    o->damping.alpha = 0.0;
+    o->damping.loss_factor = 0.0;
+    o->damping.n_zeta_list = 0;
+    memset(o->damping.zeta_list, 0, sizeof o->damping.zeta_list);
     o->stiffening = 0;
     o->spin_rate = 0.0;
 }
@@ -91,9 +96,31 @@ static pl_status check_damping(const pl_damping *d, int nq, pl_error *err)
         return pl_fail(err, PL_E_INVALID,
                        "damping modes = %d: out of range (allowed: 0 to %d, the elastic modes)",
                        d->n_modes, nq - 1);
-    if (d->zeta > 0.0 && d->n_modes == 0)
+    if (!(isfinite(d->alpha) && d->alpha >= 0.0))
+        return pl_fail(err, PL_E_INVALID, "damping alpha = %g: out of range (allowed: >= 0 1/s)", d->alpha);
+    if (!(isfinite(d->loss_factor) && d->loss_factor >= 0.0))
+        return pl_fail(err, PL_E_INVALID, "damping loss_factor = %g: out of range (allowed: >= 0)",
+                       d->loss_factor);
+    if (d->n_zeta_list < 0 || d->n_zeta_list > PL_DAMPING_MAX_LIST || d->n_zeta_list > nq - 1)
         return pl_fail(err, PL_E_INVALID,
-                       "damping zeta = %g needs the number of damped modes (allowed: 1 to %d)", d->zeta,
+                       "damping zeta list of %d values: out of range (allowed: 0 to %d, the elastic modes)",
+                       d->n_zeta_list, PL_DAMPING_MAX_LIST < nq - 1 ? PL_DAMPING_MAX_LIST : nq - 1);
+    for (int i = 0; i < d->n_zeta_list; i++)
+        if (!(isfinite(d->zeta_list[i]) && d->zeta_list[i] >= 0.0))
+            return pl_fail(err, PL_E_INVALID, "damping zeta %d = %g: out of range (allowed: >= 0)", i + 1,
+                           d->zeta_list[i]);
+    if (d->n_zeta_list > 0 && d->zeta != 0.0)
+        return pl_fail(err, PL_E_INVALID,
+                       "damping zeta = %g with a list of %d ratios: give one or the other", d->zeta,
+                       d->n_zeta_list);
+    if (d->n_zeta_list > 0 && d->n_modes != 0 && d->n_modes != d->n_zeta_list)
+        return pl_fail(err, PL_E_INVALID,
+                       "damping modes = %d with a list of %d ratios (allowed: 0 or %d)", d->n_modes,
+                       d->n_zeta_list, d->n_zeta_list);
+    int n = d->n_zeta_list > 0 ? d->n_zeta_list : d->n_modes;
+    if ((d->zeta > 0.0 || d->loss_factor > 0.0) && n == 0)
+        return pl_fail(err, PL_E_INVALID, "damping %s = %g needs the number of damped modes (allowed: 1 to %d)",
+                       d->zeta > 0.0 ? "zeta" : "loss_factor", d->zeta > 0.0 ? d->zeta : d->loss_factor,
                        nq - 1);
     return PL_OK;
 }

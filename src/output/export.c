@@ -143,7 +143,7 @@ static int named_rows(const pl_system *s, const pl_export_options *o, int which,
 /* Sparse block of a q-space matrix: rows/cols are the dynamic (set 0) or condensed (set 1)
  * coordinates; band entries from `b` scaled by `fac`, hub column/row from hubv, hub-hub hubhub. */
 static pl_status add_sparse(ex_doc *d, const char *name, const pl_system *s, const pl_band *b, double fac,
-                            int rowset, int colset, const double *hubv, double hubhub, const int *idx,
+                            double facm, int rowset, int colset, const double *hubv, double hubhub, const int *idx,
                             pl_error *err)
 {
     int nz = s->nz, k = s->k, h = s->hub;
@@ -176,6 +176,7 @@ static pl_status add_sparse(ex_doc *d, const char *name, const pl_system *s, con
         for (int i = j - k < 1 ? 1 : j - k; i <= j + k && i < nz; i++) {
             if (i == h || is_alg(s, i) != rowset) continue;
             double v = fac * PL_BAND_AT(b, i, j);
+            if (facm != 0.0 && !is_alg(s, i) && !is_alg(s, j)) v += facm * PL_BAND_AT(&s->M0, i, j);
             if (v != 0.0) it->ri[nnz] = idx[i], it->v[nnz++] = v;
         }
     }
@@ -251,9 +252,10 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
                        "[KM KC'; KC KE] [q; e] = [BM; BE] u with e the condensed electrical coordinates." : "");
     if ((st = add_text(d, "info", info, err))) goto out;
     if ((st = add_text(d, "model", amm ? "amm" : reduced ? "fem" : "fem-full", err))) goto out;
-    double meta[2] = {(double)s->opt.size, s->beta_K};
+    double meta[3] = {(double)s->opt.size, s->beta_K, s->alpha_M};
     if ((st = add_dense(d, "size", 1, 1, &meta[0], err))) goto out;
     if ((st = add_dense(d, "beta_K", 1, 1, &meta[1], err))) goto out;
+    if (s->alpha_M != 0.0 && (st = add_dense(d, "alpha_M", 1, 1, &meta[2], err))) goto out;
     if (s->opt.spin_rate != 0.0 && (st = add_dense(d, "spin_rate", 1, 1, &s->opt.spin_rate, err))) goto out;
     if ((st = add_strings(d, "dof_names", s, n, NULL, "", 0, err))) goto out;
     if ((st = add_strings(d, "dof_units", s, n, pl_system_dof_unit, "", 0, err))) goto out;
@@ -263,15 +265,20 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     if ((st = add_output_strings(d, "output_units", s, o, 1, err))) goto out;
 
     /* Mq: band + hub row/column M z_rigid, hub-hub J_total */
-    if ((st = add_sparse(d, "Mq", s, &s->M0, 1.0, 0, 0, m, J, idx, err))) goto out;
+    if ((st = add_sparse(d, "Mq", s, &s->M0, 1.0, 0.0, 0, 0, m, J, idx, err))) goto out;
     memset(zero, 0, sizeof(double) * (size_t)nz);
     if (!reduced) {
-        if ((st = add_sparse(d, "Kq", s, &s->K, 1.0, 0, 0, zero, 0.0, idx, err))) goto out;
-        if (s->nr == 0 && (st = add_sparse(d, "Dq", s, &s->K, s->beta_K, 0, 0, zero, 0.0, idx, err))) goto out;
+        if ((st = add_sparse(d, "Kq", s, &s->K, 1.0, 0.0, 0, 0, zero, 0.0, idx, err))) goto out;
+        if (s->nr == 0) { /* D = alpha_M M0 + beta_K K: the hub column alpha_M M z_rigid */
+            for (int i = 0; i < nz; i++) zero[i] = s->alpha_M * m[i];
+            st = add_sparse(d, "Dq", s, &s->K, s->beta_K, s->alpha_M, 0, 0, zero, s->alpha_M * J, idx, err);
+            memset(zero, 0, sizeof(double) * (size_t)nz);
+            if (st) goto out;
+        }
     } else {
-        if ((st = add_sparse(d, "KM", s, &s->K, 1.0, 0, 0, zero, 0.0, idx, err))) goto out;
-        if ((st = add_sparse(d, "KC", s, &s->K, 1.0, 1, 0, zero, 0.0, idx, err))) goto out;
-        if ((st = add_sparse(d, "KE", s, &s->K, 1.0, 1, 1, zero, 0.0, idx, err))) goto out;
+        if ((st = add_sparse(d, "KM", s, &s->K, 1.0, 0.0, 0, 0, zero, 0.0, idx, err))) goto out;
+        if ((st = add_sparse(d, "KC", s, &s->K, 1.0, 0.0, 1, 0, zero, 0.0, idx, err))) goto out;
+        if ((st = add_sparse(d, "KE", s, &s->K, 1.0, 0.0, 1, 1, zero, 0.0, idx, err))) goto out;
     }
     /* Bq (condensed) and Cq, O(N) each */
     ex_item *Bq = NULL, *Cq = NULL;
@@ -330,10 +337,16 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
         }
         double *Kd = dense, *Dd = dense + (size_t)n * (size_t)n;
         if ((st = pl_system_dense(s, n, NULL, Dd, Kd, NULL, NULL, err))) goto out;
-        for (int i = 0; i < n; i++) { /* rigid rotation: no stiffness, never damped (exact zeros) */
+        for (int i = 0; i < n; i++) { /* rigid rotation: no stiffness, no damping but alpha M */
             Kd[i] = Kd[(size_t)i * (size_t)n] = 0.0;
             Dd[i] = Dd[(size_t)i * (size_t)n] = 0.0;
         }
+        if (s->alpha_M != 0.0)
+            for (int i = 0; i < nz; i++) {
+                if (is_alg(s, i)) continue;
+                size_t a = (size_t)idx[i], hq = (size_t)idx[s->hub];
+                Dd[a + (size_t)n * hq] = Dd[hq + (size_t)n * a] = s->alpha_M * (i == s->hub ? J : m[i]);
+            }
         if (reduced && (st = add_dense(d, "Kq", n, n, Kd, err))) goto out;
         if ((st = add_dense(d, "Dq", n, n, Dd, err))) goto out;
     }

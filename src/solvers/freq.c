@@ -2,7 +2,12 @@
  * pairs from one factorization per frequency (pl_freqresp_mimo).
  *
  * At each frequency omega (rad/s) we solve F(omega) x = b u with
- *     F = K + j omega D - omega^2 M0,   D = beta_K K_red + U diag(c) U^T,
+ *     F = (1 + j omega beta_K) K + (j omega alpha_M - omega^2) M0 + j omega U diag(c) U^T,
+ * D = alpha_M M0 + beta_K K_red + U diag(c) U^T (system.h). A patch voltage loads the condensed
+ * rows; D acts on the rates of the dynamic coordinates only, so its path through K_dc K_cc^-1
+ * is not scaled by 1 + j omega beta_K: the condensed rows hold (1 + j omega beta_K) K on the
+ * dynamic columns and the dynamic rows K on the condensed columns (pl_sys_zfactor), which leaves
+ * the dynamic unknowns those of (K_red + j omega D - omega^2 M) x = b - K_dc K_cc^-1 b_c.
  * and take y = C x. The solve runs in the paper's (relative) coordinates r = T z, because the
  * solver coordinates z lose the rigid rotation and the tip deflection to cancellation: in z a
  * rigid rotation has absolute displacements x_j, K z_rigid = 0 only up to eps |K| |z_rigid|, and
@@ -35,6 +40,7 @@
 #define FR_RIGID_TOL 1e-9     /* |K z_rigid| / (|K| |z_rigid|) below this: rigid rotation is free */
 
 typedef double complex cplx;
+typedef long double complex lcplx;
 
 typedef struct fr_ws {
     const pl_system *s;
@@ -56,8 +62,8 @@ typedef struct fr_ws {
     /* per frequency */
     double kabs, mmax;   /* size of the terms of K z_rigid that cancel; max |M~ z_rigid| */
     double omega;        /* rad/s: s = j omega, or s = omega on the real axis (raxis) */
-    double m2;           /* the factor of M0 in F: s^2 = -omega^2, or omega^2 (raxis) */
-    long double m2L;     /* the same from the extended product */
+    cplx m2;             /* the factor of M0 in F: s^2 + s alpha_M, s = j omega (or omega: raxis) */
+    lcplx m2L;           /* the same from the extended product */
     cplx g;              /* 1 + j omega beta_K (raxis: undamped, 1) */
     int path;            /* 0: bordered r solve, 1: z solve (S_bb singular) */
     cplx s_hh, sigma;
@@ -76,8 +82,8 @@ static cplx entry(const fr_ws *w, int i, int j)
 {
     const pl_system *s = w->s;
     double kij = PL_BAND_AT(&s->K, i, j);
-    if (is_alg(s, i)) return kij;
-    if (is_alg(s, j)) return w->g * kij;
+    if (is_alg(s, i)) return is_alg(s, j) ? kij : w->g * kij;
+    if (is_alg(s, j)) return kij;
     return w->m2 * PL_BAND_AT(&s->M0, i, j) + w->g * kij;
 }
 
@@ -116,10 +122,10 @@ static pl_status z_factor(fr_ws *w, pl_error *err)
     const pl_system *s = w->s;
     if (!w->real) {
         pl_zbandlu_free(&w->lu);
-        return pl_sys_zfactor(s, &w->zlu, w->m2, I * w->omega, 1.0, w->scz, err);
+        return pl_sys_zfactor(s, &w->zlu, creal(w->m2), I * w->omega, 1.0, w->scz, err);
     }
     pl_bandlu_free(&w->rlu);
-    return pl_sys_factor(s, &w->rzlu, w->m2, 0.0, 1.0, 0.0, w->scz, err);
+    return pl_sys_factor(s, &w->rzlu, creal(w->m2), 0.0, 1.0, 0.0, w->scz, err);
 }
 
 static void z_solve(const fr_ws *w, cplx *v)
@@ -164,7 +170,7 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     int ok = w->zr && w->m && w->mL && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
              (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
              w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
-    w->real = s->beta_K == 0.0;
+    w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
     if (!ok) {
         ws_free(w);
@@ -242,12 +248,12 @@ static int ez(const fr_ws *w, int e) { return e < w->s->hub ? e : e + 1; }
 
 static cplx hub_col(const fr_ws *w, int i) /* s_col at z index i != hub */
 {
-    if (is_alg(w->s, i)) return w->kap[i];
+    if (is_alg(w->s, i)) return w->g * w->kap[i];
     return w->m2 * w->m[i] + w->g * w->kap[i];
 }
 static cplx hub_row(const fr_ws *w, int j) /* s_row at z index j != hub (F symmetric) */
 {
-    if (is_alg(w->s, j)) return w->g * w->kap[j];
+    if (is_alg(w->s, j)) return w->kap[j];
     return w->m2 * w->m[j] + w->g * w->kap[j];
 }
 
@@ -307,34 +313,36 @@ static void full_solve(fr_ws *w, cplx *v)
 /* r = v - F x (r-space) in extended precision, with K x and M x formed separately from the
  * stored (exact) matrix entries, so that refinement improves the forward error and not only the
  * backward error; returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
-typedef long double complex lcplx;
 static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, k = s->k;
-    long double om2 = fabsl(w->m2L), m2 = w->m2L; /* |s^2| and s^2 */
+    lcplx m2 = w->m2L; /* s^2 + s alpha_M */
+    long double om2 = cabsl(m2);
     lcplx g = 1.0L + I * (long double)w->omega * (long double)s->beta_K;
     double num = 0.0, den = 0.0;
     lcplx xh = x[h];
     for (int i = 0; i < nz; i++) {
         lcplx kx = 0.0L, mx = 0.0L;
         double mag = 0.0;
-        if (i == h) { /* hub row: z_rigid^T F (symmetric: M~ z_rigid, K z_rigid) */
+        if (i == h) { /* hub row: z_rigid^T F (M~ z_rigid, K z_rigid) */
             mx = w->JL * xh;
             kx = (long double)w->kap_hh * xh;
+            lcplx kc = 0.0L; /* condensed columns: K unscaled */
             for (int j = 0; j < nz; j++) {
                 if (j == h) continue;
                 if (!is_alg(s, j)) mx += w->mL[j] * (lcplx)x[j];
-                kx += (long double)w->kap[j] * (lcplx)x[j]; /* g K for every column of the hub row */
-                mag += (om2 * fabsl(w->mL[j]) + cabsl(g) * fabs(w->kap[j])) * cabs(x[j]);
+                if (is_alg(s, j)) kc += (long double)w->kap[j] * (lcplx)x[j];
+                else kx += (long double)w->kap[j] * (lcplx)x[j];
+                mag += (om2 * fabsl(w->mL[j]) + (is_alg(s, j) ? 1.0L : cabsl(g)) * fabs(w->kap[j])) * cabs(x[j]);
             }
             mag += (om2 * fabsl(w->JL) + cabsl(g) * fabs(w->kap_hh)) * cabs(x[h]);
-            r[i] = (cplx)((lcplx)v[i] - (g * kx + m2 * mx));
+            r[i] = (cplx)((lcplx)v[i] - (g * kx + kc + m2 * mx));
         } else {
             int alg_i = is_alg(s, i);
             if (!alg_i) mx = w->mL[i] * xh;
             kx = (long double)w->kap[i] * xh;
-            mag = (alg_i ? fabs(w->kap[i]) : om2 * fabsl(w->mL[i]) + cabsl(g) * fabs(w->kap[i])) * cabs(x[h]);
+            mag = (alg_i ? cabsl(g) * fabs(w->kap[i]) : om2 * fabsl(w->mL[i]) + cabsl(g) * fabs(w->kap[i])) * cabs(x[h]);
             int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
             /* real long double accumulators (K, M real): re/im parts apart, cheap */
             long double kr = 0.0L, ki = 0.0L, ar = 0.0L, ai = 0.0L, mr = 0.0L, mi = 0.0L;
@@ -343,7 +351,7 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
                 if (j == h) continue;
                 double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
                 double kij = PL_BAND_AT(&s->K, i, j);
-                if (is_alg(s, j) && !alg_i) {
+                if (is_alg(s, j)) { /* condensed column: K unscaled in every row */
                     ar += (long double)kij * xr;
                     ai += (long double)kij * xi;
                 } else {
@@ -361,9 +369,9 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
             kx += kr + I * ki;
             mx += mr + I * mi;
             lcplx kalg = ar + I * ai;
-            mag += alg_i ? kabs : cabsl(g) * kabs + om2 * mabs;
-            /* dynamic row: g (K x) - w^2 (M x); condensed row: K x (its columns unscaled) */
-            lcplx acc = alg_i ? kx : g * (kx + kalg) + m2 * mx;
+            mag += cabsl(g) * kabs + (alg_i ? 0.0L : om2 * mabs);
+            /* g K x on the dynamic columns, K x on the condensed ones, m2 M x (dynamic rows) */
+            lcplx acc = g * kx + kalg + m2 * mx;
             r[i] = (cplx)((lcplx)v[i] - acc);
         }
         double si = w->sc[i];
@@ -388,9 +396,10 @@ static double safe_scale(double d) { return d > 0.0 && isfinite(d) ? 1.0 / sqrt(
 static void set_point(fr_ws *w, double omega, int raxis)
 {
     w->omega = omega;
-    w->m2 = raxis ? omega * omega : -(omega * omega);
+    double al = w->s->alpha_M; /* raxis: undamped only */
+    w->m2 = raxis ? omega * omega : -(omega * omega) + I * omega * al;
     long double l2 = (long double)omega * (long double)omega;
-    w->m2L = raxis ? l2 : -l2;
+    w->m2L = raxis ? l2 : -l2 + I * (long double)omega * (long double)al;
     w->g = 1.0 + I * omega * w->s->beta_K;
 }
 
@@ -400,7 +409,7 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, ne = w->ne, ke = w->ke;
-    double omega = w->omega, om2 = fabs(w->m2);
+    double omega = w->omega, om2 = cabs(w->m2);
     *singular = 0;
     double ag = cabs(w->g);
     for (int i = 0; i < nz; i++) {
@@ -510,7 +519,7 @@ static pl_status z_prepare(fr_ws *w, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz;
-    double om2 = fabs(w->m2);
+    double om2 = cabs(w->m2);
     cplx g = w->g;
     *singular = 0;
     for (int i = 0; i < nz; i++) {
@@ -546,13 +555,13 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
 {
     const pl_system *s = w->s;
     int nz = w->nz, k = s->k, no = w->no;
-    double om2 = fabs(w->m2), omega = w->omega;
+    double om2 = cabs(w->m2), omega = w->omega;
     cplx g = w->g;
     cplx *x = w->x, *r = w->r;
     for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i];
     z_solve(w, x);
     for (int i = 0; i < nz; i++) x[i] *= w->scz[i];
-    long double L2 = w->m2L; /* s^2 */
+    lcplx L2 = w->m2L; /* s^2 + s alpha_M */
     long double complex gl = 1.0L + I * (long double)omega * (long double)s->beta_K;
     double eta = 0.0;
     int active = no;
@@ -560,11 +569,17 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
     for (int it = 0; it < 4 && active > 0; it++) {
         double num = 0.0, den = 0.0;
         for (int i = 0; i < nz; i++) { /* r = b - S_z x, K and M products kept apart */
-            long double kr = 0.0L, kim = 0.0L, mr = 0.0L, mim = 0.0L;
-            double kabs = 0.0, mabs = 0.0;
+            long double kr = 0.0L, kim = 0.0L, mr = 0.0L, mim = 0.0L, cr = 0.0L, cim = 0.0L;
+            double kabs = 0.0, mabs = 0.0, cabs_ = 0.0;
             for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
                 double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
                 double kij = PL_BAND_AT(&s->K, i, j);
+                if (is_alg(s, j)) { /* condensed column: K unscaled in every row */
+                    cr += (long double)kij * xr;
+                    cim += (long double)kij * xi;
+                    cabs_ += fabs(kij) * xa;
+                    continue;
+                }
                 kr += (long double)kij * xr;
                 kim += (long double)kij * xi;
                 kabs += fabs(kij) * xa;
@@ -575,9 +590,9 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
                     mabs += fabs(mij) * xa;
                 }
             }
-            long double complex kx = kr + I * kim, mx = mr + I * mim;
-            double mag = fabs(b[i]) + (is_alg(s, i) ? kabs : cabs(g) * kabs + om2 * mabs);
-            long double complex acc = is_alg(s, i) ? kx : gl * kx + L2 * mx;
+            long double complex kx = kr + I * kim, mx = mr + I * mim, kc = cr + I * cim;
+            double mag = fabs(b[i]) + cabs(g) * kabs + cabs_ + (is_alg(s, i) ? 0.0 : om2 * mabs);
+            long double complex acc = gl * kx + kc + (is_alg(s, i) ? 0.0L : L2 * mx);
             r[i] = (cplx)((long double)b[i] - acc);
             num = fmax(num, w->scz[i] * cabs(r[i]));
             den = fmax(den, w->scz[i] * mag);
@@ -834,7 +849,7 @@ pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const 
 
 pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double sigma, double *g, pl_error *err)
 {
-    if (s->beta_K != 0.0 || s->nr != 0)
+    if (s->beta_K != 0.0 || s->alpha_M != 0.0 || s->nr != 0)
         return pl_fail(err, PL_E_INVALID, "response on the real axis: undamped systems only");
     if (!(sigma > 0.0) || !isfinite(sigma))
         return pl_fail(err, PL_E_INVALID, "response on the real axis: s = %.17g: not a finite value > 0", sigma);

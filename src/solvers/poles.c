@@ -4,8 +4,9 @@
  * (pl_modes, M-normalized), a damping matrix for which D phi = d M phi holds leaves the mode
  * uncoupled: (s^2 M + s D + K) phi = (s^2 + d s + omega^2) M phi, so the two poles of the mode
  * are the roots of s^2 + d s + omega^2 = 0 exactly, with d = phi^T D phi. The damping the
- * models build, D = beta_K K_red + U diag(c) U^T (system.h), is checked to be what pl_sys_force
- * applies (on a generic vector); its stiffness part is classical (d = beta_K omega^2, from
+ * models build, D = alpha_M M0 + beta_K K_red + U diag(c) U^T (system.h), is checked to be what
+ * pl_sys_force applies (on a generic vector); its Rayleigh part is classical (d = alpha_M +
+ * beta_K omega^2, the rigid mode's pair 0 and -alpha_M; omega^2 from
  * pl_modes' Rayleigh quotient: K phi formed in double loses the smooth modes of a fine mesh
  * to cancellation), its modal part (U = M Phi_damped, c = 2 zeta omega) is checked mode by mode
  * (PL_CLASSICAL_TOL). This path works at any size (pl_modes is O(ndof) per iteration) and
@@ -166,7 +167,7 @@ static void mode_pair(double omega, double d, double re[2], double im[2])
 
 /* ---- classical damping ---------------------------------------------------------------- */
 
-/* 1 when the damping pl_sys_force applies is D = beta_K K_red + U diag(c) U^T (system.h), the
+/* 1 when the damping pl_sys_force applies is D = alpha_M M0 + beta_K K_red + U diag(c) U^T, the
  * form the modal formula below knows, checked on one generic rate vector; 0 otherwise (another
  * kind of damping: the dense pencil takes it as it is); -1 out of memory. */
 static int damping_known(const pl_system *s)
@@ -183,7 +184,11 @@ static int damping_known(const pl_system *s)
     double diff = 0.0, size = 0.0;
     for (size_t i = 0; i < nz; i++) {
         if (s->alg && s->alg[i]) continue;
-        double known = s->beta_K * w[nz + i], mag = fabs(known);
+        double known = s->beta_K * w[nz + i], mag = fabs(known), mg = 0.0; /* + alpha_M M0 g */
+        for (size_t j = i < (size_t)s->k ? 0 : i - (size_t)s->k; j <= i + (size_t)s->k && j < nz; j++)
+            if (!(s->alg && s->alg[j])) mg += PL_BAND_AT(&s->M0, (int)i, (int)j) * g[j];
+        known -= s->alpha_M * mg;
+        mag += fabs(s->alpha_M * mg);
         for (int q = 0; q < s->nr; q++) {
             const double *u = &s->U[(size_t)q * nz];
             double a = 0.0;
@@ -210,7 +215,7 @@ static int modal_damping(const pl_system *s, const double *phi, double lambda, d
 {
     size_t nz = (size_t)s->nz;
     double *z = work, *mz = z + nz, *r = mz + nz, *a = r + nz;
-    *d = s->beta_K * lambda;
+    *d = s->beta_K * lambda + s->alpha_M; /* alpha_M M0 phi = alpha_M M phi: classical */
     if (s->nr == 0) return 1;
     pl_sys_q_to_z(s, phi, z);
     long double dm = 0.0L;

@@ -87,17 +87,11 @@ def test_freqresp_mimo_is_the_pairs(case):
             assert np.array_equal(G[:, a, b], s.freqresp(f, i, o))
 
 
-VOLTAGE_XFAIL = pytest.mark.xfail(
-    strict=True, reason="pl_freqresp scales the patch-voltage input of the reduced FEM with "
-    "D = beta K by (1 + j w beta); pl_simulate and pl_system_dense do not")
-
-
 @pytest.mark.parametrize("inp", ["tau", pytest.param("V2", id="V2")])
-def test_freqresp_against_the_second_order_form(case, inp, request):
-    """An independent route: C (K + j w D - w^2 M)^-1 B by a dense solve of the matrices."""
+def test_freqresp_against_the_second_order_form(case, inp):
+    """An independent route: C (K + j w D - w^2 M)^-1 B by a dense solve of the matrices
+    (the reduced FEM's voltage path included: D = beta K_red acts on the rates only)."""
     args, s = case
-    if inp == "V2" and s.kind == "fem" and s.damping["beta"] > 0:
-        request.node.add_marker(VOLTAGE_XFAIL)
     M, D, K, B, C = s.matrices()
     f = np.array([0.7, 3.0, 25.0, 400.0])
     G = s.freqresp(f, [inp], ["theta", "tip", "strain"])[:, :, 0]
