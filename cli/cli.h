@@ -43,8 +43,13 @@ int cli_status_code(pl_status s);
 enum {
     CLI_OPT_HELP = 1000, CLI_OPT_CONFIG, CLI_OPT_SET, CLI_OPT_MODEL, CLI_OPT_MODES, CLI_OPT_ELEMENTS,
     CLI_OPT_MAGNETIC, CLI_OPT_DBETA, CLI_OPT_DZETA, CLI_OPT_DMODES, CLI_OPT_OUTPUT, CLI_OPT_JSON,
-    CLI_OPT_PLOT, CLI_OPT_DRY_RUN, CLI_OPT_STIFFENING, CLI_OPT_SPIN_RATE, CLI_OPT_FIRST_FREE = 1100
+    CLI_OPT_PLOT, CLI_OPT_DRY_RUN, CLI_OPT_STIFFENING, CLI_OPT_SPIN_RATE, CLI_OPT_DALPHA,
+    CLI_OPT_DLOSS, CLI_OPT_FIRST_FREE = 1100
 };
+/* The damping rows of a command's table (one meaning in every command, docs/models.md). */
+#define CLI_DAMPING_ROWS                                                                           \
+    {.shared = CLI_OPT_DALPHA}, {.shared = CLI_OPT_DBETA}, {.shared = CLI_OPT_DZETA},              \
+        {.shared = CLI_OPT_DMODES}, {.shared = CLI_OPT_DLOSS}
 
 /* One row of a command's option table. A row naming only `shared` takes the shared option of
  * that id as defined in options.c; its other non-NULL (non-zero) fields override the shared

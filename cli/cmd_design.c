@@ -16,7 +16,7 @@ enum { USE_LQR = 1, USE_KALMAN = 2 };
     {.shared = CLI_OPT_CONFIG}, {.shared = CLI_OPT_SET}, {.shared = CLI_OPT_MODEL},                 \
         {.shared = CLI_OPT_MODES}, {.shared = CLI_OPT_ELEMENTS}, {.shared = CLI_OPT_MAGNETIC}
 #define DESIGN_SHARED_TAIL                                                                          \
-    {.shared = CLI_OPT_DBETA}, {.shared = CLI_OPT_DZETA}, {.shared = CLI_OPT_DMODES},               \
+    CLI_DAMPING_ROWS,                                                                              \
         {.shared = CLI_OPT_JSON, .help = "the report (poles) as JSON on stdout, numbers with %.17g"}, \
         {.shared = CLI_OPT_DRY_RUN}, {.shared = CLI_OPT_HELP}
 

@@ -32,9 +32,7 @@ static const cli_option options[] = {
     {.name = "output", .id = OPT_OUTPUTS, .metavar = "NAME", .deflt = "none",
      .help = "add the named output NAME (theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, "
              "charge:K, voltage:K) after the model's outputs; repeatable"},
-    {.shared = CLI_OPT_DBETA},
-    {.shared = CLI_OPT_DZETA},
-    {.shared = CLI_OPT_DMODES},
+    CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_STIFFENING},
     {.shared = CLI_OPT_SPIN_RATE},
     {.shared = CLI_OPT_DRY_RUN},

@@ -32,9 +32,7 @@ static const cli_option options[] = {
     {.name = "output", .id = OPT_OUTPUT, .metavar = "SIGNAL", .deflt = "every output",
      .help = "an output of the reduced model: an output of the model (theta, tip, strain, ...), its "
              "rate NAME_dot or a state name; repeatable, in this order"},
-    {.shared = CLI_OPT_DBETA},
-    {.shared = CLI_OPT_DZETA},
-    {.shared = CLI_OPT_DMODES},
+    CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_OUTPUT, .deflt = "required",
      .help = "the reduced model, FILE.mat (MAT5) or FILE.json (export's layout): A, B, C, D, "
              "state_names (xr1, ..), input_names, output_names, hsv, bound, n_exact, alpha"},
@@ -224,7 +222,8 @@ int cmd_reduce(int argc, char **argv)
     if (!c.out) return cli_usage(&c, "-o FILE is required");
     cli_file_format fmt;
     if ((rc = cli_file_format_of(&c, c.out, CLI_FILE_MAT | CLI_FILE_JSON, "the reduced model", &fmt))) return rc;
-    if (c.model.damping.beta == 0.0 && c.model.damping.zeta == 0.0)
+    const pl_damping *dm = &c.model.damping;
+    if (dm->beta == 0.0 && dm->zeta == 0.0 && dm->alpha == 0.0 && dm->loss_factor == 0.0 && dm->n_zeta_list == 0)
         return cli_usage(&c, "the undamped model has no asymptotically stable part to truncate (every elastic pole "
                              "is on the imaginary axis): give --damping-beta BETA or --damping-zeta Z "
                              "--damping-modes N");

@@ -52,9 +52,7 @@ static const cli_option options[] = {
      .help = "initial shape: elastic mode K scaled to a tip deflection TIP_M"},
     {.name = "tip-static", .id = OPT_TIPSTATIC, .metavar = "F_N", .deflt = "rest", .unit = "N",
      .help = "initial shape: the static deflection under a tip force F_N, hub pinned"},
-    {.shared = CLI_OPT_DBETA},
-    {.shared = CLI_OPT_DZETA},
-    {.shared = CLI_OPT_DMODES},
+    CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_STIFFENING},
     {.shared = CLI_OPT_SPIN_RATE, .refuse = "simulate integrates the nonlinear model: start a spin "
                                             "with --omega0"},

@@ -27,14 +27,22 @@ static const cli_option shared[] = {
      .help = "magnetic field H_z of the full FEM: integrated element by element, or from the root "
              "(eq. 9)",
      .models = CLI_FULL},
+    {.name = "damping-alpha", .id = CLI_OPT_DALPHA, .metavar = "ALPHA", .deflt = "0", .unit = "1/s",
+     .help = "mass-proportional (Rayleigh) damping D = ALPHA M (it also damps the rigid rotation)",
+     .models = CLI_FINITE},
     {.name = "damping-beta", .id = CLI_OPT_DBETA, .metavar = "BETA", .deflt = "0", .unit = "s",
      .help = "stiffness-proportional damping D = BETA K", .models = CLI_FINITE},
-    {.name = "damping-zeta", .id = CLI_OPT_DZETA, .metavar = "ZETA", .deflt = "0",
-     .help = "modal damping ratio of the first --damping-modes elastic modes", .models = CLI_FINITE,
-     .needs = "damping-modes"},
+    {.name = "damping-zeta", .id = CLI_OPT_DZETA, .metavar = "ZETA|Z1,Z2,...", .deflt = "0",
+     .help = "modal damping ratio of the first --damping-modes elastic modes, or one ratio per mode "
+             "from a list (the first modes, as many as listed)",
+     .models = CLI_FINITE},
     {.name = "damping-modes", .id = CLI_OPT_DMODES, .metavar = "N", .deflt = "0",
-     .help = "number of elastic modes damped with --damping-zeta", .models = CLI_FINITE,
-     .needs = "damping-zeta"},
+     .help = "number of elastic modes with modal damping (--damping-zeta, --damping-loss-factor)",
+     .models = CLI_FINITE},
+    {.name = "damping-loss-factor", .id = CLI_OPT_DLOSS, .metavar = "ETA", .deflt = "0",
+     .help = "loss factor of the piezo layers: each damped mode gets the ratio ETA/2 times the share "
+             "of its strain energy in the layers",
+     .models = CLI_FINITE},
     {.short_name = 'o', .id = CLI_OPT_OUTPUT, .metavar = "FILE", .deflt = "stdout",
      .help = "write the output to FILE (- for stdout)"},
     {.name = "json", .id = CLI_OPT_JSON, .deflt = "off", .help = "JSON on stdout, numbers with %.17g"},
@@ -219,7 +227,17 @@ static int shared_value(cli_setup *c, int id, const char *arg)
         else return cli_fail(CLI_USAGE, "--magnetic = %s: unknown (allowed: element, root)", arg);
         return 0;
     case CLI_OPT_DBETA: return cli_parse_double("--damping-beta", arg, 0.0, 1e6, &c->model.damping.beta);
-    case CLI_OPT_DZETA: return cli_parse_double("--damping-zeta", arg, 0.0, 1e6, &c->model.damping.zeta);
+    case CLI_OPT_DZETA:
+        if (!strchr(arg, ',')) {
+            c->model.damping.n_zeta_list = 0;
+            return cli_parse_double("--damping-zeta", arg, 0.0, 1e6, &c->model.damping.zeta);
+        }
+        c->model.damping.zeta = 0.0;
+        return cli_parse_list("--damping-zeta", arg, 0.0, 1e6, c->model.damping.zeta_list, PL_DAMPING_MAX_LIST,
+                              &c->model.damping.n_zeta_list);
+    case CLI_OPT_DALPHA: return cli_parse_double("--damping-alpha", arg, 0.0, 1e6, &c->model.damping.alpha);
+    case CLI_OPT_DLOSS:
+        return cli_parse_double("--damping-loss-factor", arg, 0.0, 1e6, &c->model.damping.loss_factor);
     case CLI_OPT_DMODES: return cli_parse_int("--damping-modes", arg, 0, 1000000, &c->model.damping.n_modes);
     case CLI_OPT_OUTPUT:
         if (!*arg) return cli_fail(CLI_USAGE, "-o = '': empty name (allowed: a path)");
@@ -264,6 +282,15 @@ static int check_combinations(cli_setup *c)
                                  c->opt[j].metavar ? c->opt[j].metavar : "");
         }
     }
+    /* the modal damping's companions: a count, or a list that gives it */
+    const pl_damping *d = &c->model.damping;
+    int list = d->n_zeta_list > 0, zeta = cli_given(c, CLI_OPT_DZETA), modes = cli_given(c, CLI_OPT_DMODES);
+    if (zeta && !list && !modes)
+        return cli_usage(c, "option '--damping-zeta' needs --damping-modes N (or a list of ratios Z1,Z2,...)");
+    if (modes && !zeta && !cli_given(c, CLI_OPT_DLOSS))
+        return cli_usage(c, "option '--damping-modes' needs --damping-zeta ZETA or --damping-loss-factor ETA");
+    if (cli_given(c, CLI_OPT_DLOSS) && !modes && !list)
+        return cli_usage(c, "option '--damping-loss-factor' needs --damping-modes N (or a --damping-zeta list)");
     return 0;
 }
 

@@ -21,6 +21,7 @@ set(PL_TEST_LABELS
   test_cli_design:cli,slow
   test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
+  test_damping:unit
   test_closed_loop:unit,slow
   test_config:unit
   test_controller:unit

@@ -71,8 +71,8 @@ static void mistyped_options(void **state)
     assert_refused("simulate -x", "simulate: unknown option '-x'");
     assert_refused("modes -json", "modes: unknown option '-j' (did you mean --json?)");
     /* an abbreviation that fits several options */
-    assert_refused("simulate --d 1", "simulate: option '--d' is ambiguous (--dt-out, --damping-beta, --damping-zeta, "
-                                      "--damping-modes, --delay, --dry-run)");
+    assert_refused("simulate --d 1", "simulate: option '--d' is ambiguous (--dt-out, --damping-alpha, --damping-beta, "
+                                      "--damping-zeta, --damping-modes, --damping-loss-factor, --delay, --dry-run)");
     /* a value for a flag, an extra argument, an unknown command */
     assert_refused("simulate --summary=1", "simulate: option '--summary' takes no value");
     assert_refused("eig --json=yes", "eig: option '--json' takes no value");
@@ -110,12 +110,17 @@ static void model_refusals(void **state)
                    "bode: option '--magnetic' is not for --model amm (only fem-full)");
     assert_refused("export --magnetic root --format mat -o x.mat",
                    "export: option '--magnetic' is not for --model amm (only fem-full)");
-    assert_refused("simulate --damping-modes 3", "simulate: option '--damping-modes' needs --damping-zeta ZETA");
+    assert_refused("simulate --damping-modes 3",
+                   "simulate: option '--damping-modes' needs --damping-zeta ZETA or --damping-loss-factor ETA");
+    assert_refused("simulate --damping-loss-factor 0.1",
+                   "simulate: option '--damping-loss-factor' needs --damping-modes N (or a --damping-zeta list)");
+    assert_refused("simulate --damping-zeta 0.01,x", "simulate: --damping-zeta = x: not a number (allowed: 0 to 1e+06)");
     assert_refused("simulate --delay", "simulate: option '--delay' needs --sample-time SECONDS");
     assert_refused("simulate --sample-time 0.001", "simulate: option '--sample-time' needs --controller SPEC");
-    assert_refused("simulate --damping-zeta 0.02", "simulate: option '--damping-zeta' needs --damping-modes N");
+    assert_refused("simulate --damping-zeta 0.02",
+                   "simulate: option '--damping-zeta' needs --damping-modes N (or a list of ratios Z1,Z2,...)");
     assert_refused("bode --input torque --output tip --damping-modes 2",
-                   "bode: option '--damping-modes' needs --damping-zeta ZETA");
+                   "bode: option '--damping-modes' needs --damping-zeta ZETA or --damping-loss-factor ETA");
     assert_refused("modes --model fem --modes 4", "modes: option '--modes' is not for --model fem (only amm)");
     assert_refused("simulate --model fem-full --modes 4", "simulate: option '--modes' is not for --model fem-full (only amm)");
     assert_refused("export --elements 4 --format json -o x.json",
@@ -230,7 +235,7 @@ static void help_lists_every_option(void **state)
 {
     (void)state;
 #define SHARED_MODEL "-c", "--set", "--model", "--modes", "--elements", "--magnetic"
-#define DAMPING "--damping-beta", "--damping-zeta", "--damping-modes"
+#define DAMPING "--damping-alpha", "--damping-beta", "--damping-zeta", "--damping-modes", "--damping-loss-factor"
 #define ROTATION "--stiffening", "--spin-rate"
     static const struct {
         const char *cmd;
