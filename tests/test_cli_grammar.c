@@ -114,7 +114,7 @@ static void model_refusals(void **state)
                    "simulate: option '--damping-modes' needs --damping-zeta ZETA or --damping-loss-factor ETA");
     assert_refused("simulate --damping-loss-factor 0.1",
                    "simulate: option '--damping-loss-factor' needs --damping-modes N (or a --damping-zeta list)");
-    assert_refused("simulate --damping-zeta 0.01,x", "simulate: --damping-zeta = x: not a number (allowed: 0 to 1e+06)");
+    assert_refused("simulate --damping-zeta 0.01,x", "--damping-zeta = x: not a number (allowed: 0 to 1e+06)");
     assert_refused("simulate --delay", "simulate: option '--delay' needs --sample-time SECONDS");
     assert_refused("simulate --sample-time 0.001", "simulate: option '--sample-time' needs --controller SPEC");
     assert_refused("simulate --damping-zeta 0.02",
@@ -239,7 +239,7 @@ static void help_lists_every_option(void **state)
 #define ROTATION "--stiffening", "--spin-rate"
     static const struct {
         const char *cmd;
-        const char *opts[40];
+        const char *opts[48];
     } tables[] = {
         {"params", {"-c", "--set", "--json", "--help"}},
         {"simulate", {SHARED_MODEL, "--torque", "--voltage", "--tipforce", "--t-end", "--dt-out", "--rtol", "--atol",

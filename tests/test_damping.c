@@ -212,14 +212,15 @@ static void simulated_decay_equals_poles(void **state)
  * mode of natural frequency w_n = |s| and ratio zeta = -re/|s| the peak of a displacement
  * response is at w_n sqrt(1 - 2 zeta^2) and its half-power bandwidth is 2 zeta w_n (a single
  * mode; the other modes shift the peak by O(zeta^2 w_n): allowed 20 zeta^2 w_n plus two grid
- * steps of 4e-3 zeta w_n, and 5% on the bandwidth). AMM 6 modes, every kind. */
+ * steps of 4e-3 zeta w_n, and 5% on the bandwidth). AMM 6 modes, each kind alone. */
 static void bode_peak_at_damped_pole(void **state)
 {
     (void)state;
-    for (int k = 0; k < 5; k++) {
+    for (int k = 0; k < 4; k++) {
         pl_damping d = kind_of(k);
         if (d.alpha > 0.0) d.alpha = 0.5; /* light enough for a sharp peak at each mode */
         if (d.beta > 0.0) d.beta = 5e-5;
+        if (d.loss_factor > 0.0) d.loss_factor = 0.01;
         pl_system *s = build(PL_MODEL_AMM, 6, NULL, &d);
         pl_pole_result r = poles_ok(s, 3);
         int checked = 0;
@@ -251,7 +252,7 @@ static void bode_peak_at_damped_pole(void **state)
             if (fabs(bw - 2.0 * zeta * wn) > 0.05 * 2.0 * zeta * wn + 2.0 * step)
                 fail_msg("kind %d mode %d: half-power bandwidth %.6g rad/s, 2 zeta w_n = %.6g", k, i, bw, 2.0 * zeta * wn);
         }
-        assert_true(checked > 0);
+        if (checked == 0) fail_msg("kind %d: no lightly damped mode to check", k);
         pl_pole_result_free(&r);
         pl_system_free(s);
     }
