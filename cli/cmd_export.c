@@ -9,7 +9,7 @@
 #include <unistd.h>
 
 
-enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND, OPT_OUTPUTS };
+enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND, OPT_OUTPUTS, OPT_MODAL, OPT_TS };
 
 #define MAX_OUTPUTS 32
 
@@ -32,6 +32,11 @@ static const cli_option options[] = {
     {.name = "output", .id = OPT_OUTPUTS, .metavar = "NAME", .deflt = "none",
      .help = "add the named output NAME (theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, "
              "charge:K, voltage:K) after the model's outputs; repeatable"},
+    {.name = "modal", .id = OPT_MODAL, .metavar = "N", .deflt = "0 (the full model)",
+     .help = "a modal state space: the rigid mode and the first N elastic modes, the others as their "
+             "static flexibility in D"},
+    {.name = "sample-time", .id = OPT_TS, .metavar = "T", .deflt = "0 (continuous)", .unit = "s",
+     .help = "a discrete-time state space by zero-order hold with sample time T (exact matrix exponential)"},
     CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_STIFFENING},
     {.shared = CLI_OPT_SPIN_RATE},
@@ -54,6 +59,8 @@ static const cli_spec spec = {
     .notes = "Named outputs (--output): y = Cq q + Cv q' + Ca q'' + Du u in the second-order form (Cv,\n"
              "Ca, Du written when some output has them) and rows of C and D of the state space, named in\n"
              "output_names and output_units after the model's theta, tip, strain (and charges).\n"
+             "--modal N and --sample-time T (both may be given) replace A, B, C, D by the reduced or\n"
+             "discrete ones (x[k+1] = A x[k] + B u[k]); the file records kind, sample_time, modal_order.\n"
              "Output: mat and json write one file; csv writes the folder FILE with one NAME.csv per\n"
              "matrix, names.csv and info.txt. The file or folder appears whole or not at all.\n"
              "Exit status: 0 ok, 1 a numerical failure, 2 bad input or an output that cannot be\n"
@@ -84,6 +91,8 @@ static int export_option(void *user, int id, const char *arg)
         return 0;
     case OPT_MAXDENSE: return cli_parse_int("--max-dense", arg, 2, 100000, &a->eo.max_dense_states);
     case OPT_SECOND: a->eo.second_order_only = 1; return 0;
+    case OPT_MODAL: return cli_parse_int("--modal", arg, 1, 1000000, &a->eo.modal_order);
+    case OPT_TS: return cli_parse_double("--sample-time", arg, 1e-12, 1e6, &a->eo.sample_time);
     case OPT_OUTPUTS:
         if (a->n_out >= MAX_OUTPUTS) return cli_fail(CLI_USAGE, "--output given more than %d times", MAX_OUTPUTS);
         a->out_name[a->n_out++] = arg;
@@ -127,8 +136,11 @@ int cmd_export(int argc, char **argv)
     if (!rc && pl_export(s, eo, path, &e)) rc = cli_report(&e);
     if (!rc && strcmp(path, "-")) {
         int n = pl_system_ndof(s);
-        fprintf(stderr, "piezolink: wrote %s: %d coordinates q%s, %d inputs, %d outputs\n", path, n,
-                eo->second_order_only ? "" : " (2x as states)", pl_system_ninputs(s), pl_system_noutputs(s) + a.n_out);
+        char states[64] = " (2x as states)";
+        if (eo->modal_order > 0) snprintf(states, sizeof states, " (%d modal states)", 2 * (eo->modal_order + 1));
+        if (eo->second_order_only) states[0] = 0;
+        fprintf(stderr, "piezolink: wrote %s: %d coordinates q%s%s, %d inputs, %d outputs\n", path, n, states,
+                eo->sample_time > 0.0 ? ", discrete" : "", pl_system_ninputs(s), pl_system_noutputs(s) + a.n_out);
     }
     for (int k = 0; k < a.n_out; k++) pl_output_free(yo[k]);
     pl_system_free(s);

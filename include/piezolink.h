@@ -753,6 +753,14 @@ typedef struct pl_export_options {
     int second_order_only; /* 1: only Mq, Dq, Kq, Bq, Cq (sparse where large), any size */
     const pl_output *const *outputs; /* n_outputs named outputs of the system appended to the */
     int n_outputs;                   /* system's outputs (rows of Cq, C, D, names); NULL, 0: none */
+    /* Reduced state spaces (docs/frequency.md, "Reduced exports"); 0: the full continuous one.
+     * modal_order N >= 1: A, B, C, D of the first N elastic modes and the rigid one, x =
+     * [eta; eta'] (q ~ modal_shapes eta, M-normalized), the modes left out kept as their
+     * residual static flexibility in D (the static gain of every finite channel exact).
+     * sample_time T > 0 (s): A, B discretized by zero-order hold (pl_c2d). The file records
+     * "kind" (continuous, discrete), "sample_time" (0 continuous) and "modal_order" (0 full). */
+    int modal_order;
+    double sample_time;
 } pl_export_options;
 /* Writes the linearized model at rest: the second-order matrices Mq, Dq, Kq, Bq, Cq in the
  * paper's coordinates q (FEM: Mq, Kq, Dq sparse; reduced FEM: also the augmented KM, KC, KE,
@@ -767,7 +775,7 @@ typedef struct pl_export_options {
 PL_API pl_status pl_export(const pl_system *s, const pl_export_options *o, const char *path,
                            pl_error *err);
 /* format PL_EXPORT_MAT, max_dense_states PL_EXPORT_MAX_DENSE, second_order_only 0 (the
- * limit the CLI uses too), no named outputs. */
+ * limit the CLI uses too), no named outputs, the full continuous state space. */
 PL_API void pl_export_options_default(pl_export_options *o);
 
 /* ------------------------------------------------------------------------------------------ */

@@ -22,6 +22,7 @@ set(PL_TEST_LABELS
   test_cli_grammar:cli,slow
   test_cli_plot:cli,slow
   test_damping:unit
+  test_export_reduced:unit,interop
   test_closed_loop:unit,slow
   test_config:unit
   test_controller:unit

@@ -9,6 +9,7 @@
  * stated number of states.
  */
 #define _POSIX_C_SOURCE 200809L
+#include "export_reduced.h"
 #include "outfile.h"
 #include "system.h"
 
@@ -22,7 +23,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
-#define EX_MAX_ITEMS 48
+#define EX_MAX_ITEMS 64
 
 enum { EX_DENSE, EX_SPARSE, EX_STRINGS, EX_TEXT };
 
@@ -208,6 +209,41 @@ static pl_status densify(ex_item *it, pl_error *err)
 }
 
 /* Collects every variable of the export. */
+/* The modal state space (pl_export_modal) in place of the full one in the items A, B, C, D
+ * (their buffers are larger), its state names eta0.., eta0_dot.. and the shapes and frequencies. */
+static pl_status modal_items(ex_doc *d, const pl_system *s, int order, int ny, ex_item *A, ex_item *B,
+                             ex_item *C, ex_item *D, pl_error *err)
+{
+    int n = s->nq, nu = s->nu, m = order + 1, nx = 2 * m;
+    size_t sz = (size_t)nx * (size_t)nx + (size_t)nx * (size_t)nu + (size_t)ny * (size_t)nx + (size_t)ny * (size_t)nu;
+    double *w = pl_dalloc(sz + (size_t)n * (size_t)m + (size_t)m + 1, err);
+    if (!w) return PL_E_NOMEM;
+    double *Am = w, *Bm = Am + (size_t)nx * (size_t)nx, *Cm = Bm + (size_t)nx * (size_t)nu;
+    double *Dm = Cm + (size_t)ny * (size_t)nx, *Phi = Dm + (size_t)ny * (size_t)nu, *om = Phi + (size_t)n * (size_t)m;
+    pl_status st = pl_export_modal(s, order, ny, A->v, B->v, C->v, D->v, Am, Bm, Cm, Dm, Phi, om, err);
+    if (!st) {
+        memcpy(A->v, Am, sizeof(double) * (size_t)nx * (size_t)nx);
+        memcpy(B->v, Bm, sizeof(double) * (size_t)nx * (size_t)nu);
+        memcpy(C->v, Cm, sizeof(double) * (size_t)ny * (size_t)nx);
+        memcpy(D->v, Dm, sizeof(double) * (size_t)ny * (size_t)nu);
+        A->rows = A->cols = B->rows = C->cols = nx;
+        st = add_dense(d, "modal_shapes", n, m, Phi, err);
+        if (!st) st = add_dense(d, "modal_omega", m, 1, om, err);
+    }
+    pl_free(w);
+    if (st) return st;
+    ex_item *nm = doc_add(d, "state_names", EX_STRINGS, nx, 1), *un = nm ? doc_add(d, "state_units", EX_STRINGS, nx, 1) : NULL;
+    if (!nm || !un) return pl_fail(err, PL_E_NOMEM, "export: too many variables");
+    nm->str = pl_calloc((size_t)nx + 1, sizeof *nm->str);
+    un->str = pl_calloc((size_t)nx + 1, sizeof *un->str);
+    if (!nm->str || !un->str) return pl_fail(err, PL_E_NOMEM, "export: out of memory");
+    for (int i = 0; i < nx; i++) {
+        snprintf(nm->str[i], sizeof nm->str[i], "eta%d%s", i % m, i < m ? "" : "_dot");
+        snprintf(un->str[i], sizeof un->str[i], "%s", i < m ? "kg^0.5 m" : "kg^0.5 m/s");
+    }
+    return PL_OK;
+}
+
 static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc *d, pl_error *err)
 {
     int n = s->nq, nz = s->nz, nu = s->nu, ny0 = s->ny, ny = ny0 + (o->n_outputs > 0 ? o->n_outputs : 0);
@@ -216,6 +252,15 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     for (int k = 0; k < o->n_outputs; k++)
         if (!o->outputs || !o->outputs[k] || pl_output_system(o->outputs[k]) != s)
             return pl_fail(err, PL_E_INVALID, "export: named output %d is missing or made for another system", k + 1);
+    if (o->modal_order < 0 || o->modal_order > n - 1)
+        return pl_fail(err, PL_E_INVALID, "export modal order = %d: out of range (allowed: 0 full, 1 to %d elastic modes)",
+                       o->modal_order, n - 1);
+    if (!(isfinite(o->sample_time) && o->sample_time >= 0.0))
+        return pl_fail(err, PL_E_INVALID, "export sample time = %g s: out of range (allowed: 0 continuous, > 0 s)",
+                       o->sample_time);
+    if (o->second_order_only && (o->modal_order > 0 || o->sample_time > 0.0))
+        return pl_fail(err, PL_E_INVALID, "export: a %s state space needs the first-order form (not with second_order_only)",
+                       o->modal_order > 0 ? "modal" : "discrete");
     if (!o->second_order_only && 2 * n > limit)
         return pl_fail(err, PL_E_INVALID,
                        "dense state space of %d states refused (limit %d): write the sparse second-order "
@@ -240,7 +285,7 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
     }
     for (int i = 0, a = 0, q = 0; i < nz; i++) idx[i] = is_alg(s, i) ? a++ : q++;
 
-    char info[640], about[160] = "at rest";
+    char info[1024], about[160] = "at rest";
     if (s->opt.spin_rate != 0.0) /* K - Omega^2 G (pl_model_options.spin_rate) */
         snprintf(about, sizeof about, "about the steady spin theta' = %.17g rad/s (geometric stiffening "
                  "%s; theta relative to the spinning frame)", s->opt.spin_rate, s->opt.stiffening ? "on" : "off");
@@ -250,6 +295,17 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
              pl_version(), amm ? "amm" : reduced ? "fem (reduced)" : "fem-full", s->opt.size, about,
              reduced ? " Reduced FEM: Kq = KM - KC' * (KE \\ KC), Bq = BM - KC' * (KE \\ BE); "
                        "[KM KC'; KC KE] [q; e] = [BM; BE] u with e the condensed electrical coordinates." : "");
+    if (o->modal_order > 0 || o->sample_time > 0.0) { /* what A, B, C, D are */
+        size_t len = strlen(info);
+        char kind[200] = "";
+        if (o->modal_order > 0)
+            snprintf(kind, sizeof kind, " Modal: x = [eta; eta'] of the rigid and the first %d elastic modes (q ~ "
+                     "modal_shapes eta), the others' static flexibility in D.", o->modal_order);
+        if (o->sample_time > 0.0)
+            snprintf(kind + strlen(kind), sizeof kind - strlen(kind),
+                     " Discrete (zero-order hold, T = %.17g s): x[k+1] = A x[k] + B u[k].", o->sample_time);
+        snprintf(info + len, sizeof info - len, "%s", kind);
+    }
     if ((st = add_text(d, "info", info, err))) goto out;
     if ((st = add_text(d, "model", amm ? "amm" : reduced ? "fem" : "fem-full", err))) goto out;
     double meta[3] = {(double)s->opt.size, s->beta_K, s->alpha_M};
@@ -409,9 +465,32 @@ static pl_status collect(const pl_system *s, const pl_export_options *o, ex_doc 
                 }
             }
         }
-        if ((st = add_strings(d, "state_names", s, n, NULL, "_dot", 1, err))) goto out;
-        if ((st = add_strings(d, "state_units", s, n, pl_system_dof_unit, "unit/s", 1, err))) goto out;
+        if (o->modal_order > 0) {
+            if ((st = modal_items(d, s, o->modal_order, ny, A, B, C, D, err))) goto out;
+        } else {
+            if ((st = add_strings(d, "state_names", s, n, NULL, "_dot", 1, err))) goto out;
+            if ((st = add_strings(d, "state_units", s, n, pl_system_dof_unit, "unit/s", 1, err))) goto out;
+        }
+        if (o->sample_time > 0.0) { /* x[k+1] = Ad x[k] + Bd u[k] */
+            int nx = A->rows;
+            double *ad = pl_dalloc((size_t)nx * ((size_t)nx + (size_t)nu) + 1, err);
+            if (!ad) {
+                st = PL_E_NOMEM;
+                goto out;
+            }
+            st = pl_c2d(nx, nu, A->v, B->v, o->sample_time, ad, ad + (size_t)nx * (size_t)nx, err);
+            if (!st) {
+                memcpy(A->v, ad, sizeof(double) * (size_t)nx * (size_t)nx);
+                memcpy(B->v, ad + (size_t)nx * (size_t)nx, sizeof(double) * (size_t)nx * (size_t)nu);
+            }
+            pl_free(ad);
+            if (st) goto out;
+        }
     }
+    double kind_meta[2] = {o->sample_time, (double)o->modal_order};
+    if ((st = add_text(d, "kind", o->sample_time > 0.0 ? "discrete" : "continuous", err))) goto out;
+    if ((st = add_dense(d, "sample_time", 1, 1, &kind_meta[0], err))) goto out;
+    if ((st = add_dense(d, "modal_order", 1, 1, &kind_meta[1], err))) goto out;
 out:
     pl_free(zr);
     pl_free(idx);
@@ -743,4 +822,6 @@ void pl_export_options_default(pl_export_options *o)
     o->second_order_only = 0;
     o->outputs = NULL;
     o->n_outputs = 0;
+    o->modal_order = 0;
+    o->sample_time = 0.0;
 }
