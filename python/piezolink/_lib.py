@@ -123,7 +123,8 @@ class SimStats(ctypes.Structure):
 class ExportOptions(ctypes.Structure):
     _fields_ = [("format", ctypes.c_int), ("max_dense_states", ctypes.c_int),
                 ("second_order_only", ctypes.c_int), ("outputs", ctypes.c_void_p),
-                ("n_outputs", ctypes.c_int)]
+                ("n_outputs", ctypes.c_int), ("modal_order", ctypes.c_int),
+                ("sample_time", ctypes.c_double)]
 
 
 class Reference(ctypes.Structure):

@@ -300,9 +300,12 @@ class System:
         return StateSpace(A, B, C, D, list(self.state_names), list(self.input_names),
                           list(self.output_names))
 
-    def export(self, path, format=None, second_order_only=False, max_dense_states=0):
+    def export(self, path, format=None, second_order_only=False, max_dense_states=0, modal=0,
+               sample_time=0.0):
         """Writes the linearized model as `piezolink export` does: format "mat", "json" or
-        "csv" (default: from the extension of path; a folder for csv)."""
+        "csv" (default: from the extension of path; a folder for csv); modal=N: the modal state
+        space of the rigid and first N elastic modes with the static correction; sample_time=T:
+        its zero-order-hold discretization (docs/frequency.md, "Reduced exports")."""
         if format is None:
             ext = os.path.splitext(os.fspath(path))[1].lower().lstrip(".")
             format = ext if ext in _lib.EXPORT_FORMATS else "csv"
@@ -313,6 +316,8 @@ class System:
         o.format = _lib.EXPORT_FORMATS[format]
         o.max_dense_states = int(max_dense_states)
         o.second_order_only = 1 if second_order_only else 0
+        o.modal_order = int(modal)
+        o.sample_time = float(sample_time)
         e = _err()
         check(_lib.lib.pl_export(self.handle, ctypes.byref(o), os.fsencode(path), ctypes.byref(e)), e)
 

@@ -73,7 +73,7 @@ def test_bad_builds(pl, cli):
     with pytest.raises(pl.InvalidInput, match="elements"):
         pl.build(model="amm", elements=3)
     with pytest.raises(pl.InvalidInput, match="damping: key"):
-        pl.build(model="amm", modes=2, damping=dict(alpha=1))
+        pl.build(model="amm", modes=2, damping=dict(gamma=1))
 
 
 def test_bad_names_and_sizes(pl):

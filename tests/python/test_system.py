@@ -2,6 +2,7 @@
 modes, bode, export (names, units, M D K B C and A B C D), eig, the PDE; and the products
 against the dense matrices."""
 import importlib.util
+import json
 
 import numpy as np
 import pytest
@@ -233,3 +234,32 @@ def test_poles(pl):
     pd = d.poles(5)
     for z in pd[np.abs(pd) > 1]:
         assert np.min(np.abs(eig - z)) <= 1e-8 * abs(z)
+
+
+def test_damping_kinds_round_trip_and_poles(pl):
+    """alpha, a zeta list and the loss factor through build(damping=): the options read back,
+    the poles (modal formula) are eigenvalues of the state space, the rigid pair is 0, -alpha."""
+    d = pl.build(model="amm", modes=5, damping=dict(alpha=2.0, zeta=[0.01, 0.03], loss_factor=0.1))
+    assert d.damping["alpha"] == 2.0 and d.damping["zeta"] == [0.01, 0.03]
+    assert d.damping["loss_factor"] == 0.1
+    eig = np.linalg.eigvals(d.state_space().A)
+    pd = d.poles(4)
+    for z in pd:
+        assert np.min(np.abs(eig - z)) <= 1e-8 * max(abs(z), 1.0)
+    assert np.min(np.abs(pd + 2.0)) <= 1e-12
+    with pytest.raises(pl.InvalidInput, match="with a list of 2 ratios"):
+        pl.build(model="amm", modes=5, damping=dict(zeta=[0.01, 0.03], n_modes=3))
+
+
+def test_reduced_export_records_its_kind(pl, tmp_path):
+    """export(modal=, sample_time=): the discrete modal A is expm of the continuous one."""
+    from scipy import linalg as scipy_linalg
+    s = pl.build(model="amm", modes=6, damping=dict(beta=1e-4))
+    c, d = str(tmp_path / "c.json"), str(tmp_path / "d.json")
+    s.export(c, modal=2)
+    s.export(d, modal=2, sample_time=0.01)
+    jc, jd = json.load(open(c)), json.load(open(d))
+    assert (jc["kind"], jd["kind"], jd["sample_time"], jd["modal_order"]) == ("continuous", "discrete", 0.01, 2)
+    Ac, Ad = _dense(jc, "A"), _dense(jd, "A")
+    assert Ac.shape == (6, 6)
+    assert np.allclose(Ad, scipy_linalg.expm(Ac * 0.01), rtol=1e-12, atol=1e-14)
