@@ -251,7 +251,8 @@ static void help_lists_every_option(void **state)
         {"eig", {"-c", "--set", "--elements", "--h12", "--json", "--plot", "--help"}},
         {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", DAMPING, ROTATION, "--with-mu", "-o", "--json",
                   "--summary", "--plot", "--dry-run", "--help"}},
-        {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", "--output", DAMPING, ROTATION,
+        {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", "--output", "--modal", "--sample-time",
+                    DAMPING, ROTATION,
                     "--dry-run", "--help"}},
         {"reproduce", {"-c", "--set", "-o", "--quick", "--help"}},
     };
