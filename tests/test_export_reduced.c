@@ -198,13 +198,13 @@ static void discrete_against_octave(void **state)
     }
     char dir[512], cmd[3072];
     pl_test_tmpdir(dir, sizeof dir);
-    snprintf(cmd, sizeof cmd,
-             "export --model fem --elements 6 --damping-beta 1e-4 --modal 4 --format mat -o %s/c.mat && "
-             "./piezolink export --model fem --elements 6 --damping-beta 1e-4 --modal 4 --sample-time 0.002 "
-             "--format mat -o %s/d.mat",
-             dir, dir);
     char out[512], err[1024];
-    if (pl_test_cli(cmd, out, sizeof out, err, sizeof err) != 0) fail_msg("export: %s", err);
+    for (int k = 0; k < 2; k++) {
+        snprintf(cmd, sizeof cmd,
+                 "export --model fem --elements 6 --damping-beta 1e-4 --modal 4%s --format mat -o %s/%s.mat",
+                 k ? " --sample-time 0.002" : "", dir, k ? "d" : "c");
+        if (pl_test_cli(cmd, out, sizeof out, err, sizeof err) != 0) fail_msg("export: %s", err);
+    }
     snprintf(cmd, sizeof cmd,
              "octave-cli --norc --no-history --quiet --eval \"pkg load control; c = load('%s/c.mat'); "
              "d = load('%s/d.mat'); sd = c2d(ss(c.A, c.B, c.C, c.D), d.sample_time, 'zoh'); "
