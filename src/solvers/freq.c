@@ -251,7 +251,7 @@ static cplx hub_col(const fr_ws *w, int i) /* s_col at z index i != hub */
     if (is_alg(w->s, i)) return w->g * w->kap[i];
     return w->m2 * w->m[i] + w->g * w->kap[i];
 }
-static cplx hub_row(const fr_ws *w, int j) /* s_row at z index j != hub (F symmetric) */
+static cplx hub_row(const fr_ws *w, int j) /* s_row at z index j != hub (a dynamic row) */
 {
     if (is_alg(w->s, j)) return w->kap[j];
     return w->m2 * w->m[j] + w->g * w->kap[j];
