@@ -50,8 +50,13 @@ class DerivedStruct(ctypes.Structure):
         ("stability_case", ctypes.c_int)]
 
 
+DAMPING_MAX_LIST = 64  # PL_DAMPING_MAX_LIST
+
+
 class Damping(ctypes.Structure):
-    _fields_ = [("beta", ctypes.c_double), ("zeta", ctypes.c_double), ("n_modes", ctypes.c_int)]
+    _fields_ = [("beta", ctypes.c_double), ("zeta", ctypes.c_double), ("n_modes", ctypes.c_int),
+                ("alpha", ctypes.c_double), ("loss_factor", ctypes.c_double),
+                ("n_zeta_list", ctypes.c_int), ("zeta_list", ctypes.c_double * DAMPING_MAX_LIST)]
 
 
 class ModelOptions(ctypes.Structure):
@@ -118,7 +123,8 @@ class SimStats(ctypes.Structure):
 class ExportOptions(ctypes.Structure):
     _fields_ = [("format", ctypes.c_int), ("max_dense_states", ctypes.c_int),
                 ("second_order_only", ctypes.c_int), ("outputs", ctypes.c_void_p),
-                ("n_outputs", ctypes.c_int)]
+                ("n_outputs", ctypes.c_int), ("modal_order", ctypes.c_int),
+                ("sample_time", ctypes.c_double)]
 
 
 class Reference(ctypes.Structure):
