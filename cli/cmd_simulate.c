@@ -14,7 +14,7 @@
 enum {
     OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD,
     OPT_RATESCALE, OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_DELAY, OPT_SATURATE,
-    OPT_FIELD, OPT_SUMMARY, OPT_OUTPUTS
+    OPT_FIELD, OPT_SUMMARY, OPT_OUTPUTS, OPT_HUBMOTION
 };
 
 static const cli_option options[] = {
@@ -28,6 +28,10 @@ static const cli_option options[] = {
      .help = "hub motor torque tau(t)"},
     {.name = "voltage", .id = OPT_VOLTAGE, .metavar = "K=SPEC", .deflt = "0", .unit = "V",
      .help = "voltage on patch K (1-based); repeatable, once per patch"},
+    {.name = "hub-motion", .id = OPT_HUBMOTION, .metavar = "SPEC", .deflt = "none (the torque drives the hub)",
+     .unit = "rad/s, rad, s", .help = "prescribed hub angle theta(t) instead of the torque: spinup:OMEGA,T (Kane's "
+     "spin-up to OMEGA over T), cycloid:ANGLE,T (rest to rest) or table:FILE.csv (rows t_s,theta_rad from 0, cubic "
+     "spline); the tau_Nm column is the torque that realizes it"},
     {.name = "tipforce", .id = OPT_TIPFORCE, .metavar = "SPEC", .deflt = "0", .unit = "N",
      .help = "transverse force at the tip x = L"},
     {.name = "t-end", .id = OPT_TEND, .metavar = "SECONDS", .deflt = "2", .unit = "s", .help = "end time, from t = 0"},
@@ -114,7 +118,8 @@ static const cli_spec spec = {
         "these, the figure's files are FILE.plot.png|.svg|.pdf, FILE.plot.csv and FILE.plot.gp.\n"
         "Exit status: 0 ok, 1 integrator failure (the rows so far stay valid) or gnuplot missing or\n"
         "failing (FILE.csv and FILE.gp kept), 2 bad input or an output that cannot be written (the\n"
-        "file named, with the reason; no partial file), 130 interrupted (SIGINT).\n",
+        "file named, with the reason; no partial file), 130 interrupted (SIGINT). With --hub-motion a\n"
+        "failed run (the divergence of the conventional model: add --stiffening) leaves no file.\n",
     .models = CLI_FINITE,
     .models_why = "the exact PDE is frequency-domain only",
     .default_model = PL_MODEL_AMM,
@@ -259,6 +264,7 @@ typedef struct sim_args {
     double sample_time;
     const char *out_name[MAX_OUTPUTS];
     int n_out;
+    const char *hub_spec;
     double theta0, omega0, mode_amp, tip_static;
 } sim_args;
 
@@ -307,6 +313,7 @@ static int sim_option(void *user, int id, const char *arg)
         a->out_name[a->n_out++] = arg;
         return 0;
     case OPT_SUMMARY: a->summary = 1; return 0;
+    case OPT_HUBMOTION: a->hub_spec = arg; return 0;
     default: return cli_fail(CLI_RUNTIME, "internal error: simulate option %d", id);
     }
 }
@@ -361,6 +368,14 @@ int cmd_simulate(int argc, char **argv)
     int rc = cli_parse(&spec, &c, argc, argv, sim_option, &a);
     if (rc) return rc;
     if (a.mode_k && a.have_static) return cli_usage(&c, "--mode-init and --tip-static: give one initial shape");
+    if (a.hub_spec) { /* the prescribed motion replaces the torque input and the hub's initial state */
+        static const struct { int id; const char *name; } clash[] = {
+            {OPT_TORQUE, "--torque"}, {OPT_REFERENCE, "--reference"}, {OPT_THETA0, "--theta0"}, {OPT_OMEGA0, "--omega0"}};
+        for (size_t i = 0; i < sizeof clash / sizeof clash[0]; i++)
+            if (cli_given(&c, clash[i].id))
+                return cli_usage(&c, "--hub-motion and %s: the prescribed theta(t) replaces the torque input and "
+                                 "the hub's state (allowed: one of them)", clash[i].name);
+    }
     pl_sim_options o = a.o;
     const char *torque = a.torque, *tipforce = a.tipforce, *out_path = c.out;
     int summary = a.summary, mode_k = a.mode_k;
@@ -378,6 +393,7 @@ int cmd_simulate(int argc, char **argv)
     double *q0 = calloc((size_t)nq, sizeof(double)), *qd0 = calloc((size_t)nq, sizeof(double));
     double *ub = calloc((size_t)nu, sizeof(double)), *u_lim = calloc(2 * (size_t)nu, sizeof(double));
     pl_controller *ctrl = NULL;
+    pl_hub_motion *hm = NULL;
     FILE *fp = NULL;
     int code = CLI_OK;
     out_cols oc = {.s = s, .linear = o.linear, .qdd = calloc((size_t)nq, sizeof(double))};
@@ -393,7 +409,11 @@ int cmd_simulate(int argc, char **argv)
         oc.n++;
         if (pl_output_row(oc.o[k], PL_OUTPUT_QDDOT)) oc.need_acc = 1;
     }
-    if (pl_signal_parse(torque, &sig[PL_IN_TORQUE], &e)) {
+    if (a.hub_spec && pl_hub_motion_parse(a.hub_spec, &hm, &e)) {
+        code = cli_fail(cli_status_code(e.status), "--hub-motion = %s", e.message);
+        goto out;
+    }
+    if (!hm && pl_signal_parse(torque, &sig[PL_IN_TORQUE], &e)) {
         code = cli_fail(cli_status_code(e.status), "--torque = %s", e.message);
         goto out;
     }
@@ -462,6 +482,7 @@ int cmd_simulate(int argc, char **argv)
         o.delay = a.delay;
         if (a.saturate) o.u_min = u_lim, o.u_max = u_lim + nu;
     }
+    o.hub_motion = hm;
     g_stop = 0;
     o.stop = &g_stop;
 
@@ -531,6 +552,13 @@ int cmd_simulate(int argc, char **argv)
         if (regular) unlink(out_path); /* no partial file */
         free(sc.t_plot);
         free(sc.tip_plot);
+        goto out;
+    }
+    if (r != PL_OK && hm && r != PL_E_INTERRUPTED) { /* a prescribed motion that failed: no file */
+        if (regular) unlink(out_path);
+        free(sc.t_plot);
+        free(sc.tip_plot);
+        code = cli_fail(CLI_RUNTIME, "simulate: %s", e.message);
         goto out;
     }
     if (r != PL_OK) {
@@ -630,6 +658,7 @@ out:
     free(ub);
     free(u_lim);
     pl_controller_free(ctrl);
+    pl_hub_motion_free(hm);
     pl_system_free(s);
     return code;
 }

@@ -489,6 +489,17 @@ typedef enum pl_sim_method {
  * rtol and L = 1 m), s = 1e-5 for rtol <= 1e-10, geometric in between. */
 #define PL_SIM_ATOL_SIZE 1e-2
 
+/* A prescribed hub motion theta(t) (rad) for pl_sim_options.hub_motion: "spinup:OMEGA,T" (Kane's
+ * spin-up, theta' = (OMEGA/T) (t - (T/(2 pi)) sin(2 pi t/T)) for t < T, then OMEGA; rad/s, s),
+ * "cycloid:ANGLE,T" (rest to rest, theta = ANGLE (t/T - sin(2 pi t/T)/(2 pi)); rad, s) or
+ * "table:FILE.csv" (rows t_s,theta_rad from t = 0, strictly increasing, at least 2: the natural
+ * cubic spline through them, continuous in theta''; straight on at the end rates outside). */
+typedef struct pl_hub_motion pl_hub_motion;
+PL_API pl_status pl_hub_motion_parse(const char *spec, pl_hub_motion **out, pl_error *err);
+/* theta, theta' and theta'' at t (s): th[0] rad, th[1] rad/s, th[2] rad/s^2. */
+PL_API void pl_hub_motion_eval(const pl_hub_motion *m, double t, double th[3]);
+PL_API void pl_hub_motion_free(pl_hub_motion *m);
+
 typedef struct pl_sim_options {
     double t_end;        /* s */
     double dt_out;       /* output interval, s */
@@ -528,6 +539,14 @@ typedef struct pl_sim_options {
     double max_tip;      /* m: |w(L)| beyond this stops the run as diverged (0: 10 L) */
     long max_steps;      /* integrator steps allowed per output interval (0: 100000) */
     volatile int *stop;  /* set to nonzero (from a signal handler) to stop the run */
+    /* Prescribed hub motion (NULL: none, the torque drives the hub): theta(t) replaces the
+     * torque input, the elastic equations take its acceleration as a load, and the inputs'
+     * torque entry of every row (pl_sim_row.u, pl_sim_inputs) is the torque that realizes the
+     * motion. Refused with a torque signal, a controller on the torque or with a reference, and
+     * on a system linearized about a spin. The hub state follows theta(t) from the start (the
+     * theta entries of q0, qdot0 are replaced). Without the stiffening a tip deflection beyond
+     * L/2 stops the run as diverged (the conventional model's spurious loss of stiffness). */
+    const pl_hub_motion *hub_motion;
 } pl_sim_options;
 
 /* 2 s, 1 ms rows, rtol 1e-8, atol 0 (automatic: 1e-10 m and rad at L = 1 m), ESDIRK,

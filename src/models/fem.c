@@ -222,15 +222,10 @@ static pl_status spin_dense_hub(pl_system *s, double om2, pl_error *err)
     return PL_OK;
 }
 
-pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out,
-                       pl_error *err)
+pl_status pl_fem_check_dense(const pl_model_options *o, pl_error *err)
 {
-    *out = NULL;
-    int N = o->size, full = o->kind == PL_MODEL_FEM_FULL, root = root_field(o);
-    if (o->kind != PL_MODEL_FEM && !full)
-        return pl_fail(err, PL_E_INVALID, "model = %d: not a finite-element model", (int)o->kind);
-    if (N < 1) return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: >= 1)", N);
-    if (root && N > PL_FEM_ROOT_MAX_ELEMENTS)
+    int N = o->size;
+    if (root_field(o) && N > PL_FEM_ROOT_MAX_ELEMENTS)
         return pl_fail(err, PL_E_INVALID,
                        "elements = %d with magnetic = root: the root-integrated field makes the "
                        "electrical mass dense (allowed: 1 to %d elements, or magnetic = element)",
@@ -241,6 +236,19 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
                        "couples the hub to every node, a dense row (allowed: 1 to %d elements, or "
                        "the stiffening on)",
                        N, PL_FEM_DENSE_MAX_ELEMENTS);
+    return PL_OK;
+}
+
+pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out,
+                       pl_error *err)
+{
+    *out = NULL;
+    int N = o->size, full = o->kind == PL_MODEL_FEM_FULL, root = root_field(o);
+    if (o->kind != PL_MODEL_FEM && !full)
+        return pl_fail(err, PL_E_INVALID, "model = %d: not a finite-element model", (int)o->kind);
+    if (N < 1) return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: >= 1)", N);
+    pl_status st = pl_fem_check_dense(o, err);
+    if (st) return st;
     double bytes = pl_fem_estimate_bytes(o, p->n_patches);
     if (bytes > PL_FEM_MAX_BYTES)
         return pl_fail(err, PL_E_NOMEM, "elements = %d: the model would need %.3g GB (limit %.3g GB)",
@@ -249,7 +257,7 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     int ny = 3 + (full ? p->n_patches : 0);
     pl_system *s;
     /* G couples [v_a, phi_a, v_b, phi_b] of one element only: half bandwidth 4 */
-    pl_status st = pl_sys_alloc(&s, p, o, nz, k, 4, ny, 1, !full, err);
+    st = pl_sys_alloc(&s, p, o, nz, k, 4, ny, 1, !full, err);
     if (st) return st;
     const pl_derived *d = &s->d;
     double L = p->length, h = L / N, r = p->hub_radius;

@@ -40,7 +40,7 @@ static pl_status fem_check(const pl_params *p, const pl_model_options *o, pl_err
         return pl_fail(err, PL_E_INVALID,
                        "model = fem-full: a bare beam (piezo.upper_thickness + "
                        "piezo.lower_thickness = 0) has no electrical coordinates (allowed: amm, fem)");
-    return PL_OK;
+    return pl_fem_check_dense(o, err);
 }
 
 /* theta and the modes; theta, v and phi at the N nodes (the d's condensed); and the N + 1 d's,

@@ -40,8 +40,9 @@ static void scatter(const pl_sim_ctx *c, const double *v, double *z)
     for (int i = 0; i < c->nd; i++) z[c->s->qz[i]] = v[i];
 }
 
-/* Acceleration a = M(q)^-1 (B u - K z - D z' - g) in c->f, from c->z, c->zd, c->u. */
-static void acceleration(pl_sim_ctx *c)
+/* Acceleration a = M(q)^-1 (B u - K z - D z' - g) in c->f, from c->z, c->zd, c->u; with a
+ * prescribed hub motion the hub's theta''(t) and the elastic rows (sim_prescribed.c). */
+void pl_sim_accel(pl_sim_ctx *c, double t)
 {
     const pl_system *s = c->s;
     pl_sys_condense(s, c->z, c->u, c->work);
@@ -52,7 +53,8 @@ static void acceleration(pl_sim_ctx *c)
         pl_sys_hub_terms(s, c->z, NULL, &phi, NULL, c->work);
     }
     c->phi_last = phi;
-    pl_sys_mass_solve(s, phi, c->f);
+    if (c->o->hub_motion) c->tau = pl_simp_solve(c, t, phi, c->f);
+    else pl_sys_mass_solve(s, phi, c->f);
 }
 
 int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
@@ -79,7 +81,7 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
         c->fail_t = t;
         return -1;
     }
-    acceleration(c);
+    pl_sim_accel(c, t);
     c->n_rhs++;
     for (int i = 0; i < nd; i++) {
         dv[i] = xv[nd + i];

@@ -33,6 +33,8 @@ typedef struct pl_sim_ctx {
     double *wood;          /* nr, the Woodbury coefficients of the linear solve */
     double seg_mid;        /* midpoint of the current integration segment (signal pieces) */
     double phi_last;       /* hub term r^T G r at the last right-hand side */
+    double pin;            /* prescribed hub motion: the hub pivot added to the Newton matrix */
+    double tau;            /* prescribed hub motion: the realizing torque at the last acceleration */
     long n_rhs;
     int fail_nan, fail_stop, fail_ctrl, fail_lu, fail_nomem;
     double fail_t;
@@ -150,5 +152,23 @@ pl_status pl_sim_advance_to(pl_sim *sim, double t_target, int dense, pl_error *e
 /* The row of the current state; field points computed when asked. Returns nonzero when
  * the last advance stopped because the tip diverged (its message in *div). */
 int pl_sim_row_of(pl_sim *sim, pl_sim_row *row, pl_error *div);
+
+/* The acceleration of c->z, c->zd, c->u at time t into c->f (sim.c). */
+void pl_sim_accel(pl_sim_ctx *c, double t);
+
+/* Prescribed hub motion (sim_prescribed.c). The refusals (torque signal, controller on the
+ * torque or with a reference, a system linearized about a spin). */
+pl_status pl_simp_check(const pl_system *s, const pl_sim_options *o, pl_error *err);
+/* The pin added to the hub pivot of the Newton matrix, far above every mass entry. */
+double pl_simp_pin(const pl_system *s);
+/* The hub diagonal of the pinned Newton matrix M + gamma D + gamma^2 K (+ pin) of phi. */
+double pl_simp_pivot(const pl_sim_ctx *c, double gamma, double phi);
+/* f (forces, z) -> accelerations with the hub's prescribed theta''(t); returns tau (N m). */
+double pl_simp_solve(const pl_sim_ctx *c, double t, double phi, double *f);
+/* Sets the hub entries of the state x (2 nd values) to theta(t), theta'(t) in the paper's
+ * coordinates (uses c->z, c->q). */
+void pl_simp_set_hub(pl_sim_ctx *c, double t, double *xv);
+/* Without the stiffening: |tip| beyond L/2 is the spurious divergence; its message in *div. */
+int pl_simp_diverged(const pl_system *s, double t, double tip, pl_error *div);
 
 #endif

@@ -205,7 +205,7 @@ static pl_status refactor(pl_sim_ctx *c, double gamma, double phi)
     const pl_system *s = c->s;
     pl_error e = {0};
     c->have_lu = 0;
-    pl_status st = pl_sys_factor_spd(s, &c->lu, 1.0, gamma, gamma * gamma, phi, &e);
+    pl_status st = pl_sys_factor_spd(s, &c->lu, 1.0, gamma, gamma * gamma, phi + c->pin, &e);
     if (st != PL_OK) {
         snprintf(c->lu_msg, sizeof c->lu_msg, "%s", e.message);
         return st == PL_E_NOMEM ? st : PL_E_NUMERIC;
@@ -318,6 +318,8 @@ static int structured_solve(pl_sim_ctx *c, const double *b, double *x)
                 for (int i = 0; i < nz; i++) rhs[i] += a * bj[i];
         }
     }
+    /* prescribed hub motion: the pinned hub row returns its correction r2_hub (sim_prescribed.c) */
+    if (c->pin > 0.0) rhs[s->hub] = pl_simp_pivot(c, g, phi) * v2[s->hub];
     solve_plant(c, rhs);
     if (c->newton_fb && k->nd > 0) { /* bordering: dv += W_c H_c^-1 G F dv */
         double *t = c->fb_t;

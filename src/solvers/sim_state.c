@@ -7,6 +7,7 @@
 #define _POSIX_C_SOURCE 200809L
 #include "sim.h"
 
+#include <float.h>
 #include <math.h>
 #include <nvector/nvector_serial.h>
 #include <stdio.h>
@@ -50,13 +51,41 @@ static void scatter(const pl_sim_ctx *c, const double *v, double *z)
     for (int i = 0; i < c->nd; i++) z[c->s->qz[i]] = v[i];
 }
 
-/* Root function: the tip rate w'(L) (its zeros are the extrema of the tip deflection). */
+/* The elastic tip w(L) (or its rate) of the dynamic entries x: the row C of w(L) on z, which in
+ * the FEM's absolute coordinates is y_N - (r + L) theta. At a fast spin the rigid parts cancel to
+ * a small difference; the compensated dot product (exact products by fma, their rounding errors
+ * summed) gives the difference of the stored values as if in twice the precision. *rigid gets
+ * the largest |C_j x_j|, the scale of what cancelled. */
+static double tip_rel(const pl_sim_ctx *c, const double *x, double *rigid)
+{
+    const pl_spvec *row = &c->s->C[PL_OUT_TIP];
+    double v = 0.0, e = 0.0, big = 0.0;
+    for (int n = 0; n < row->n; n++) {
+        int i = pl_sys_q_index(c->s, row->idx[n]);
+        if (i < 0) continue;
+        double p = row->val[n] * x[i], pe = fma(row->val[n], x[i], -p); /* p + pe exact */
+        double sv = v + p, bb = sv - v, se = (v - (sv - bb)) + (p - bb); /* v + p = sv + se */
+        v = sv;
+        e += pe + se;
+        big = fmax(big, fabs(p));
+    }
+    if (rigid) *rigid = big;
+    return v + e;
+}
+
+/* Root function: the tip rate w'(L) (its zeros are the extrema of the tip deflection), less a
+ * floor of 4096 roundings of the largest rigid term: when the elastic rate is nothing but the
+ * rounding left of the cancellation (a steady spin, a straight beam), it stays below the floor
+ * instead of crossing zero at every step (ARKODE then stopped: "root found at and very near t").
+ * At rest the floor is 0. */
 static int tip_rate_root(sunrealtype t, N_Vector x, sunrealtype *g, void *user)
 {
     (void)t;
     pl_sim_ctx *c = user;
     const double *xv = N_VGetArrayPointer(x);
-    g[0] = pl_sys_output_dot_q(c->s, PL_OUT_TIP, xv + c->nd);
+    double rigid;
+    double rate = tip_rel(c, xv + c->nd, &rigid);
+    g[0] = rate - 4096.0 * DBL_EPSILON * rigid;
     return 0;
 }
 
@@ -70,8 +99,8 @@ static void err_handler(int code, const char *module, const char *function, char
 /* Tip deflection and rate of the state x. */
 static void tip_of(const pl_sim_ctx *c, const double *xv, double *tip, double *rate)
 {
-    *tip = pl_sys_output_dot_q(c->s, PL_OUT_TIP, xv);
-    *rate = pl_sys_output_dot_q(c->s, PL_OUT_TIP, xv + c->nd);
+    *tip = tip_rel(c, xv, NULL);
+    *rate = tip_rel(c, xv + c->nd, NULL);
 }
 
 static void track_peak(pl_sim *sim, double t, double tip)
@@ -192,10 +221,16 @@ static pl_status observe(pl_sim *sim, int record, pl_error *err)
     c->seg_mid = t; /* right-continuous inputs */
     pl_simc_inputs(c, t, xv + 2 * c->nd, NULL);
     c->seg_mid = save_mid;
+    double tau = 0.0;
+    if (sim->o.hub_motion) { /* the torque that realizes the motion (c->f, c->work overwritten) */
+        pl_sim_accel(c, t);
+        tau = c->tau;
+    }
     pl_sys_z_to_q(s, c->z, sim->oq);
     pl_sys_z_to_q(s, c->zd, sim->oqd);
     pl_system_outputs(s, sim->oq, sim->oy);
     memcpy(sim->ou, c->u, sizeof(double) * (size_t)s->nu);
+    if (sim->o.hub_motion) sim->ou[PL_IN_TORQUE] = tau;
     const pl_controller *k = sim->o.ctrl;
     if (k && k->nc > 0) memcpy(sim->oxc, c->nc > 0 ? xv + 2 * c->nd : c->xc_disc, sizeof(double) * (size_t)k->nc);
     tip_of(c, xv, &sim->tip, &sim->tip_rate);
@@ -221,6 +256,10 @@ static pl_status observe(pl_sim *sim, int record, pl_error *err)
     sim->stats.final_theta = sim->oq[0];
     sim->stats.t_reached = t;
     sim->rows++;
+    if (sim->o.hub_motion && pl_simp_diverged(s, t, sim->tip, &sim->div)) {
+        sim->diverged = 1;
+        return pl_fail(err, PL_E_NUMERIC, "%s", sim->div.message);
+    }
     double lim = sim->o.max_tip > 0.0 ? sim->o.max_tip : 10.0 * s->params.length;
     if (fabs(sim->tip) > lim) {
         sim->diverged = 1;
@@ -292,6 +331,7 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
     double wall0 = now_seconds();
     *out = NULL;
     pl_status st = pl_sim_check_options(s, o, err);
+    if (!st) st = pl_simp_check(s, o, err);
     if (st) return st;
     pl_sim *sim = pl_calloc(1, sizeof *sim);
     if (!sim) return pl_fail(err, PL_E_NOMEM, "out of memory for the simulation state");
@@ -388,6 +428,10 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
         pl_sys_q_to_z(s, o->qdot0, c->zd);
         for (int i = 0; i < nd; i++) xv[nd + i] = c->zd[s->qz[i]];
     }
+    if (o->hub_motion) {
+        pl_simp_set_hub(c, 0.0, xv);
+        c->pin = pl_simp_pin(s);
+    }
     double atol = o->atol > 0.0 ? o->atol : pl_sim_auto_atol(o->rtol, s->params.length);
     fill_atol(c, atol, o->rate_scale > 0.0 ? o->rate_scale : 1e3, N_VGetArrayPointer(av));
 
@@ -441,6 +485,7 @@ pl_status pl_sim_reset(pl_sim *sim, double t, const double *q, const double *qdo
         pl_sys_q_to_z(s, qdot, c->zd);
         for (int i = 0; i < nd; i++) xv[nd + i] = c->zd[s->qz[i]];
     }
+    if (sim->o.hub_motion) pl_simp_set_hub(c, t, xv);
     pl_simc_clear(c);
     c->fail_nan = c->fail_stop = c->fail_ctrl = c->fail_lu = c->fail_nomem = 0;
     c->integ_msg[0] = '\0';
