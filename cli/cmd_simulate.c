@@ -558,7 +558,7 @@ int cmd_simulate(int argc, char **argv)
         if (regular) unlink(out_path);
         free(sc.t_plot);
         free(sc.tip_plot);
-        code = cli_fail(CLI_RUNTIME, "simulate: %s", e.message);
+        code = cli_fail(cli_status_code(r), "simulate: %s", e.message);
         goto out;
     }
     if (r != PL_OK) {

@@ -31,6 +31,7 @@ set(PL_TEST_LABELS
   test_freq:unit,cli,slow
   test_fuzz_corpus:unit
   test_grid:unit
+  test_hub_motion:unit,cli
   test_limits:unit,cli
   test_modes:unit,cli
   test_numeric_errors:unit
