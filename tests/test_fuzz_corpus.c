@@ -31,6 +31,9 @@
 #define LLVMFuzzerTestOneInput fuzz_output_one
 #include "fuzz/fuzz_output.c"
 #undef LLVMFuzzerTestOneInput
+#define LLVMFuzzerTestOneInput fuzz_hub_motion_one
+#include "fuzz/fuzz_hub_motion.c"
+#undef LLVMFuzzerTestOneInput
 #define LLVMFuzzerTestOneInput fuzz_cli_numbers_one
 #include "fuzz/fuzz_cli_numbers.c"
 #undef LLVMFuzzerTestOneInput
@@ -181,6 +184,7 @@ static void signal_corpus(void **state) { (void)state; run_harness("fuzz_signal"
 static void table_corpus(void **state) { (void)state; run_harness("fuzz_table", fuzz_table_one); }
 static void controller_corpus(void **state) { (void)state; run_harness("fuzz_controller", fuzz_controller_one); }
 static void output_corpus(void **state) { (void)state; run_harness("fuzz_output", fuzz_output_one); }
+static void hub_motion_corpus(void **state) { (void)state; run_harness("fuzz_hub_motion", fuzz_hub_motion_one); }
 static void cli_numbers_corpus(void **state)
 {
     (void)state;
@@ -198,6 +202,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(config_corpus),
         cmocka_unit_test(set_corpus),
+        cmocka_unit_test(hub_motion_corpus),
         cmocka_unit_test(signal_corpus),
         cmocka_unit_test(table_corpus),
         cmocka_unit_test(controller_corpus),

@@ -100,7 +100,7 @@ class SimOptionsCallback(ctypes.Structure):
 
 class SimOptionsStepping(ctypes.Structure):
     """pl_sim_options of a library with the stepping API (pl_sim_create)."""
-    _fields_ = _SIM_HEAD + _SIM_STEPPING + _SIM_TAIL
+    _fields_ = _SIM_HEAD + _SIM_STEPPING + _SIM_TAIL + [("hub_motion", ctypes.c_void_p)]
 
 
 STATS_FIELDS_LONG = ("steps", "rhs_evals", "jac_evals", "lin_solves", "nonlin_iters",

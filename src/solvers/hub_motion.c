@@ -15,7 +15,7 @@ struct pl_hub_motion {
     double *t, *th, *m;   /* knot times (s, from 0, increasing), angles (rad), theta'' (rad/s^2) */
 };
 
-#define ALLOWED_HM "spinup:OMEGA,T, cycloid:ANGLE,T with T > 0 s, or table:FILE.csv (rows t_s,theta_rad from t = 0)"
+#define ALLOWED_HM "spinup:OMEGA,T, cycloid:ANGLE,T with T from 1e-6 to 1e9 s, or table:FILE.csv (rows t_s,theta_rad from t = 0)"
 
 void pl_hub_motion_free(pl_hub_motion *m)
 {
@@ -93,7 +93,8 @@ pl_status pl_hub_motion_parse(const char *spec, pl_hub_motion **out, pl_error *e
         return pl_fail(err, PL_E_INVALID, "%s: too many values (allowed: " ALLOWED_HM ")", sq);
     if (!pl_parse_number(comma + 1, strlen(comma + 1), &v[1]))
         return pl_fail(err, PL_E_INVALID, "%s: T is not a finite number (allowed: " ALLOWED_HM ")", sq);
-    if (!(v[1] > 0.0)) return pl_fail(err, PL_E_INVALID, "%s: T = %g s (allowed: T > 0 s)", sq, v[1]);
+    if (!(v[1] >= 1e-6 && v[1] <= 1e9))
+        return pl_fail(err, PL_E_INVALID, "%s: T = %g s (allowed: 1e-6 to 1e9 s)", sq, v[1]);
     if (!(fabs(v[0]) <= 1e6))
         return pl_fail(err, PL_E_INVALID, "%s: %s = %g out of range (allowed: |%s| <= 1e6)", sq, first, v[0], first);
     pl_hub_motion *m = pl_calloc(1, sizeof *m);
