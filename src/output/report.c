@@ -316,7 +316,8 @@ pl_status pl_reproduce(const pl_params *p, const pl_report_options *opt, pl_erro
 
     typedef pl_status (*artefact_fn)(pl_report *, pl_error *);
     static const artefact_fn steps[] = {pl_report_table1, pl_report_tables23, pl_report_fig45, pl_report_bode,
-                                        pl_report_frequencies, pl_report_stability, pl_report_shapes};
+                                        pl_report_frequencies, pl_report_stability, pl_report_shapes,
+                                        pl_report_motion};
     for (size_t i = 0; i < sizeof steps / sizeof steps[0] && !st; i++) st = steps[i](&r, err);
 
     if (!st) {
