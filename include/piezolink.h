@@ -542,7 +542,7 @@ typedef struct pl_sim_options {
     /* Prescribed hub motion (NULL: none, the torque drives the hub): theta(t) replaces the
      * torque input, the elastic equations take its acceleration as a load, and the inputs'
      * torque entry of every row (pl_sim_row.u, pl_sim_inputs) is the torque that realizes the
-     * motion. Refused with a torque signal, a controller on the torque or with a reference, and
+     * motion (a torque a callback or a held input adds is part of it, the motion unchanged). Refused with a torque signal, a controller on the torque or with a reference, and
      * on a system linearized about a spin. The hub state follows theta(t) from the start (the
      * theta entries of q0, qdot0 are replaced). Without the stiffening a tip deflection beyond
      * L/2 stops the run as diverged (the conventional model's spurious loss of stiffness). */

@@ -237,7 +237,7 @@ static void help_lists_every_option(void **state)
         const char *opts[40];
     } tables[] = {
         {"params", {"-c", "--set", "--json", "--help"}},
-        {"simulate", {SHARED_MODEL, "--torque", "--voltage", "--tipforce", "--t-end", "--dt-out", "--rtol", "--atol",
+        {"simulate", {SHARED_MODEL, "--torque", "--hub-motion", "--voltage", "--tipforce", "--t-end", "--dt-out", "--rtol", "--atol",
                       "--rate-scale", "--method", "--max-order", "--linear", "--theta0", "--omega0", "--mode-init",
                       "--tip-static", DAMPING, "--stiffening", "--controller", "--reference", "--sample-time", "--delay",
                       "--saturate", "--output", "--field-points", "--summary", "-o", "--json", "--plot",

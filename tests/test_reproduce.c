@@ -51,7 +51,7 @@ static int teardown(void **state)
 }
 
 static const char *const figures[] = {"fig4", "fig4_zoom", "fig5", "fig5_zoom", "fig6", "fig7", "fig8",
-                                      "fig9", "convergence", "stability", "modeshapes"};
+                                      "fig9", "convergence", "stability", "modeshapes", "spinup", "slew"};
 enum { NFIG = sizeof figures / sizeof figures[0] };
 
 static void every_file_written(void **state)
@@ -387,6 +387,34 @@ static void peaks_match_simulate(void **state)
     cJSON_Delete(s);
 }
 
+/* The fast-motion chapter: Kane's spin-up peak as simulate --hub-motion gives it, near the
+ * large-deformation references' -0.575 m; the conventional runs stopped by their divergence. */
+static void motion_matches_simulate(void **state)
+{
+    (void)state;
+    cJSON *s = summary();
+    cJSON *m = cJSON_GetObjectItemCaseSensitive(s, "spinup_peak_tip_m");
+    assert_non_null(m);
+    char args[1200];
+    snprintf(args, sizeof args, "simulate -c " PL_SOURCE_DIR "/examples/kane1987.ini --model fem --elements 10 "
+             "--stiffening --hub-motion spinup:6,15 --t-end 20 --dt-out 0.05 --rtol %.17g --summary --json",
+             num(m, "rtol"));
+    cJSON *j = cli_json(args);
+    assert_rel(num(m, "fem"), num(j, "peak_tip_m"), 1e-9);
+    assert_rel(num(m, "fem"), -0.575, 0.01);
+    assert_rel(num(m, "amm"), num(m, "fem"), 1e-3);
+    double div = num(m, "fem_conventional_diverged_at_s");
+    assert_true(div > 5.0 && div < 15.0);
+    cJSON_Delete(j);
+    cJSON_Delete(s);
+    char *csv = pl_test_read_file(report_file("motion_peaks.csv"), NULL);
+    assert_non_null(csv);
+    assert_non_null(strstr(csv, "spinup,\"spinup:6,15\",fem,10,off,diverged,"));
+    assert_non_null(strstr(csv, "slew,\"cycloid:25,3\",fem,8,off,diverged,"));
+    assert_non_null(strstr(csv, "slew,\"cycloid:25,3\",fem,8,on,ok,"));
+    free(csv);
+}
+
 /* ------------------------------------------------------------------------------------------ */
 /* Failures                                                                                    */
 /* ------------------------------------------------------------------------------------------ */
@@ -485,6 +513,7 @@ int main(void)
         cmocka_unit_test(tables_match_eig),
         cmocka_unit_test(frequencies_match_modes),
         cmocka_unit_test(peaks_match_simulate),
+        cmocka_unit_test(motion_matches_simulate),
         cmocka_unit_test(missing_gnuplot),
         cmocka_unit_test(unwritable_folder),
         cmocka_unit_test(bad_usage),

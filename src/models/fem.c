@@ -225,11 +225,6 @@ static pl_status spin_dense_hub(pl_system *s, double om2, pl_error *err)
 pl_status pl_fem_check_dense(const pl_model_options *o, pl_error *err)
 {
     int N = o->size;
-    if (root_field(o) && N > PL_FEM_ROOT_MAX_ELEMENTS)
-        return pl_fail(err, PL_E_INVALID,
-                       "elements = %d with magnetic = root: the root-integrated field makes the "
-                       "electrical mass dense (allowed: 1 to %d elements, or magnetic = element)",
-                       N, PL_FEM_ROOT_MAX_ELEMENTS);
     if (dense_hub(o) && N > PL_FEM_DENSE_MAX_ELEMENTS)
         return pl_fail(err, PL_E_INVALID,
                        "elements = %d with a spin rate and no stiffening: the centrifugal softening "
@@ -247,6 +242,11 @@ pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system 
     if (o->kind != PL_MODEL_FEM && !full)
         return pl_fail(err, PL_E_INVALID, "model = %d: not a finite-element model", (int)o->kind);
     if (N < 1) return pl_fail(err, PL_E_INVALID, "elements = %d: out of range (allowed: >= 1)", N);
+    if (root && N > PL_FEM_ROOT_MAX_ELEMENTS)
+        return pl_fail(err, PL_E_INVALID,
+                       "elements = %d with magnetic = root: the root-integrated field makes the "
+                       "electrical mass dense (allowed: 1 to %d elements, or magnetic = element)",
+                       N, PL_FEM_ROOT_MAX_ELEMENTS);
     pl_status st = pl_fem_check_dense(o, err);
     if (st) return st;
     double bytes = pl_fem_estimate_bytes(o, p->n_patches);

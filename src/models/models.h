@@ -14,8 +14,8 @@ double pl_amm_estimate_bytes(const pl_model_options *o, int n_patches);
 /* Finite elements (fem.c), o->size elements, reduced or full by o->kind. */
 pl_status pl_fem_build(const pl_params *p, const pl_model_options *o, pl_system **out,
                        pl_error *err);
-/* The FEM sizes refused for a dense band: magnetic = root or a spin without the stiffening
- * above 500 elements (fem.c; pl_system_estimate and pl_system_build both check). */
+/* The FEM sizes refused for a dense hub row: a spin without the stiffening above 500 elements
+ * (fem.c; pl_system_estimate and pl_system_build both check). */
 pl_status pl_fem_check_dense(const pl_model_options *o, pl_error *err);
 /* Memory estimate of a FEM build, bytes. */
 double pl_fem_estimate_bytes(const pl_model_options *o, int n_patches);

@@ -201,11 +201,13 @@ pl_status pl_report_motion(pl_report *r, pl_error *err)
                         "overestimates the deflection, and at the faster slew diverges.</p>\n");
         pl_report_html_figure(r, "slew.png", "Fast slews of the robot, stiffening on and off.", 1000, 700);
         curves_html(h, w, 4, 3.0);
-        double at;
+        /* the peaks located by the integrator's root finding, as simulate --summary gives them */
         pl_sb_printf(&r->json, ",\n  \"spinup_peak_tip_m\": {\"fem\": ");
-        pl_sb_json_number(&r->json, peak_of(&k[0], 0.0, &at));
+        pl_sb_json_number(&r->json, k[0].stats.peak_tip);
         pl_sb_printf(&r->json, ", \"amm\": ");
-        pl_sb_json_number(&r->json, peak_of(&k[1], 0.0, &at));
+        pl_sb_json_number(&r->json, k[1].stats.peak_tip);
+        pl_sb_printf(&r->json, ", \"rtol\": ");
+        pl_sb_json_number(&r->json, r->quick ? 1e-7 : 1e-9);
         pl_sb_printf(&r->json, ", \"fem_conventional_diverged_at_s\": ");
         pl_sb_json_number(&r->json, k[2].st ? k[2].t[k[2].n - 1] : NAN);
         pl_sb_printf(&r->json, "}");

@@ -230,7 +230,7 @@ static pl_status observe(pl_sim *sim, int record, pl_error *err)
     pl_sys_z_to_q(s, c->zd, sim->oqd);
     pl_system_outputs(s, sim->oq, sim->oy);
     memcpy(sim->ou, c->u, sizeof(double) * (size_t)s->nu);
-    if (sim->o.hub_motion) sim->ou[PL_IN_TORQUE] = tau;
+    if (sim->o.hub_motion) sim->ou[PL_IN_TORQUE] += tau; /* with any torque of a held input or callback */
     const pl_controller *k = sim->o.ctrl;
     if (k && k->nc > 0) memcpy(sim->oxc, c->nc > 0 ? xv + 2 * c->nd : c->xc_disc, sizeof(double) * (size_t)k->nc);
     tip_of(c, xv, &sim->tip, &sim->tip_rate);
