@@ -7,38 +7,18 @@
 #define _GNU_SOURCE
 #include "fuzz_common.h"
 
+#include "fuzz_table_spec.h"
+
 #include <math.h>
-#include <sys/mman.h>
-#include <unistd.h>
 
-static int hm_fd = -1;
-static char hm_table_spec[64];
-
-static void hm_init(void)
-{
-    if (hm_fd >= 0) return;
-    hm_fd = memfd_create("fuzz_hub_motion.csv", 0);
-    if (hm_fd < 0) abort();
-    snprintf(hm_table_spec, sizeof hm_table_spec, "table:/proc/self/fd/%d", hm_fd);
-}
+static fuzz_table_file hm_file = {.fd = -1};
 
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static const char *H = "fuzz_hub_motion";
-    hm_init();
     char *text = fuzz_cstring(data, size);
-    size_t len = size > FUZZ_MAX_INPUT ? FUZZ_MAX_INPUT : size;
-    char *nl = memchr(text, '\n', len);
-    const char *body = nl ? nl + 1 : text + len;
-    size_t body_len = (size_t)(text + len - body);
-    if (nl) *nl = '\0';
-    const char *spec = text;
-    int table = !strncmp(text, "table:", 6);
-    if (table) {
-        if (ftruncate(hm_fd, 0) != 0) abort();
-        if (body_len && pwrite(hm_fd, body, body_len, 0) != (ssize_t)body_len) abort();
-        spec = hm_table_spec;
-    }
+    int table;
+    const char *spec = fuzz_table_spec(&hm_file, "fuzz_hub_motion.csv", text, size, &table);
     pl_hub_motion *m = (pl_hub_motion *)&m; /* a non-NULL sentinel: the parser must clear it */
     pl_error e = {0};
     pl_status st = pl_hub_motion_parse(spec, &m, &e);
@@ -46,7 +26,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (st != PL_OK) {
         if (m != NULL) fuzz_fail(H, "failure left *out set", e.message);
         if (st != PL_E_INVALID && st != PL_E_NOMEM) fuzz_fail(H, "unexpected status", e.message);
-        const char *prefix = table ? hm_table_spec + 6 : spec;
+        const char *prefix = table ? hm_file.spec + 6 : spec;
         size_t cmp = strlen(prefix) < 150 ? strlen(prefix) : 150;
         if (table && !strstr(e.message, prefix)) fuzz_fail(H, "message does not name the file", e.message);
         if (!table && *prefix && strncmp(e.message, prefix, cmp) != 0)

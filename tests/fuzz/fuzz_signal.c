@@ -9,20 +9,11 @@
 #include "fuzz_common.h"
 #include "input_signal.h" /* src/signal.h was renamed: it shadowed <signal.h> */
 
+#include "fuzz_table_spec.h"
+
 #include <math.h>
-#include <sys/mman.h>
-#include <unistd.h>
 
-static int signal_fd = -1;
-static char signal_table_spec[64];
-
-static void signal_init(void)
-{
-    if (signal_fd >= 0) return;
-    signal_fd = memfd_create("fuzz_signal.csv", 0);
-    if (signal_fd < 0) abort();
-    snprintf(signal_table_spec, sizeof signal_table_spec, "table:/proc/self/fd/%d", signal_fd);
-}
+static fuzz_table_file signal_file = {.fd = -1};
 
 static void signal_check(const char *H, const char *spec, const pl_signal *sig)
 {
@@ -53,20 +44,9 @@ static void signal_check(const char *H, const char *spec, const pl_signal *sig)
 int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
 {
     static const char *H = "fuzz_signal";
-    signal_init();
     char *text = fuzz_cstring(data, size);
-    size_t len = size > FUZZ_MAX_INPUT ? FUZZ_MAX_INPUT : size;
-    char *nl = memchr(text, '\n', len);
-    const char *body = nl ? nl + 1 : text + len;
-    size_t body_len = (size_t)(text + len - body);
-    if (nl) *nl = '\0';
-    const char *spec = text;
-    int table = !strncmp(text, "table:", 6);
-    if (table) {
-        if (ftruncate(signal_fd, 0) != 0) abort();
-        if (body_len && pwrite(signal_fd, body, body_len, 0) != (ssize_t)body_len) abort();
-        spec = signal_table_spec;
-    }
+    int table;
+    const char *spec = fuzz_table_spec(&signal_file, "fuzz_signal.csv", text, size, &table);
     pl_signal *sig = (pl_signal *)&sig; /* a non-NULL sentinel: the parser must clear it */
     pl_error e = {0};
     pl_status st = pl_signal_parse(spec, &sig, &e);
@@ -74,7 +54,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     if (st != PL_OK) {
         if (sig != NULL) fuzz_fail(H, "failure left *out set", e.message);
         if (st != PL_E_INVALID && st != PL_E_NOMEM) fuzz_fail(H, "unexpected status", e.message);
-        const char *prefix = table ? signal_table_spec + 6 : spec;
+        const char *prefix = table ? signal_file.spec + 6 : spec;
         /* messages quote the spec in full only while it fits the message */
         size_t cmp = strlen(prefix) < 200 ? strlen(prefix) : 200;
         if (*prefix && strncmp(e.message, prefix, cmp) != 0)
