@@ -370,7 +370,8 @@ int cmd_simulate(int argc, char **argv)
     if (a.mode_k && a.have_static) return cli_usage(&c, "--mode-init and --tip-static: give one initial shape");
     if (a.hub_spec) { /* the prescribed motion replaces the torque input and the hub's initial state */
         static const struct { int id; const char *name; } clash[] = {
-            {OPT_TORQUE, "--torque"}, {OPT_REFERENCE, "--reference"}, {OPT_THETA0, "--theta0"}, {OPT_OMEGA0, "--omega0"}};
+            {OPT_TORQUE, "--torque"}, {OPT_REFERENCE, "--reference"}, {OPT_THETA0, "--theta0"},
+            {OPT_OMEGA0, "--omega0"}};
         for (size_t i = 0; i < sizeof clash / sizeof clash[0]; i++)
             if (cli_given(&c, clash[i].id))
                 return cli_usage(&c, "--hub-motion and %s: the prescribed theta(t) replaces the torque input and "

@@ -385,6 +385,38 @@ static void kane_spinup(void **state)
     free(f);
 }
 
+/* The stepping API with a prescribed motion: advancing to t = 7 s gives pl_simulate's row
+ * there, the torque in pl_sim_inputs, and a reset to t = 0 starts the motion again. */
+static void stepping_api(void **state)
+{
+    (void)state;
+    pl_params p;
+    pl_error e = {0};
+    assert_int_equal(pl_config_load(KANE, &p, &e), PL_OK);
+    pl_system *s = build(&p, PL_MODEL_AMM, 5, 1);
+    rows *w = malloc(sizeof *w);
+    assert_int_equal(run(s, "spinup:6,15", 7.0, 0.5, 0, w, &e), PL_OK);
+    pl_hub_motion *m = parse_ok("spinup:6,15");
+    pl_sim_options o;
+    pl_sim_options_default(&o);
+    o.rtol = 1e-10;
+    o.hub_motion = m;
+    pl_sim *sim = NULL;
+    assert_int_equal(pl_sim_create(s, &o, &sim, &e), PL_OK);
+    for (int pass = 0; pass < 2; pass++) {
+        assert_int_equal(pl_sim_advance(sim, 7.0, &e), PL_OK);
+        assert_rel(pl_sim_outputs(sim)[PL_OUT_TIP], w->tip[w->n - 1], 1e-6);
+        assert_rel(pl_sim_inputs(sim)[PL_IN_TORQUE], w->tau[w->n - 1], 1e-6);
+        assert_rel(pl_sim_q(sim)[0], w->theta[w->n - 1], 1e-9);
+        assert_int_equal(pl_sim_reset(sim, 0.0, NULL, NULL, &e), PL_OK);
+        assert_true(fabs(pl_sim_q(sim)[0]) < 1e-15 && fabs(pl_sim_qdot(sim)[0]) < 1e-15);
+    }
+    pl_sim_free(sim);
+    pl_hub_motion_free(m);
+    free(w);
+    pl_system_free(s);
+}
+
 static int never(double t, const double *q, const double *qd, const double *y, double *u, void *user)
 {
     (void)q, (void)qd, (void)t, (void)y, (void)u, (void)user;
@@ -530,9 +562,10 @@ static void cli(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
-        cmocka_unit_test(spinup_laws),     cmocka_unit_test(table_spline),      cmocka_unit_test(bad_specs),
-        cmocka_unit_test(linear_limit_expm), cmocka_unit_test(work_energy),     cmocka_unit_test(kane_spinup),
-        cmocka_unit_test(refusals),        cmocka_unit_test(steady_spin_roots), cmocka_unit_test(cli),
+        cmocka_unit_test(spinup_laws),       cmocka_unit_test(table_spline), cmocka_unit_test(bad_specs),
+        cmocka_unit_test(linear_limit_expm), cmocka_unit_test(work_energy),  cmocka_unit_test(kane_spinup),
+        cmocka_unit_test(stepping_api),      cmocka_unit_test(refusals),     cmocka_unit_test(steady_spin_roots),
+        cmocka_unit_test(cli),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -15,7 +15,9 @@ struct pl_hub_motion {
     double *t, *th, *m;   /* knot times (s, from 0, increasing), angles (rad), theta'' (rad/s^2) */
 };
 
-#define ALLOWED_HM "spinup:OMEGA,T, cycloid:ANGLE,T with T from 1e-6 to 1e9 s, or table:FILE.csv (rows t_s,theta_rad from t = 0)"
+#define ALLOWED_HM                                                                           \
+    "spinup:OMEGA,T, cycloid:ANGLE,T with T from 1e-6 to 1e9 s, or table:FILE.csv (rows " \
+    "t_s,theta_rad from t = 0)"
 
 void pl_hub_motion_free(pl_hub_motion *m)
 {
