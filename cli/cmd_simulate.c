@@ -34,10 +34,14 @@ static const cli_option options[] = {
     {.name = "dt-out", .id = OPT_DTOUT, .metavar = "SECONDS", .deflt = "0.001", .unit = "s",
      .help = "interval of the output rows"},
     {.name = "rtol", .id = OPT_RTOL, .metavar = "R", .deflt = "1e-8", .help = "relative tolerance of the integrator"},
-    {.name = "atol", .id = OPT_ATOL, .metavar = "A", .deflt = "1e-10", .unit = "m, rad",
-     .help = "absolute tolerance of the coordinates (of the rates: A times --rate-scale)"},
-    {.name = "rate-scale", .id = OPT_RATESCALE, .metavar = "S", .deflt = "1e3", .unit = "1/s",
-     .help = "scale from the coordinates' absolute tolerance to the rates'"},
+    {.name = "atol", .id = OPT_ATOL, .metavar = "A", .deflt = "automatic: rtol x s x L",
+     .unit = "m, rad", .help = "absolute tolerance of the coordinates (of the rates: A times "
+                               "--rate-scale); automatic: s = 1e-2 for rtol >= 1e-8 (1e-10 at the "
+                               "default rtol and L = 1 m), 1e-5 for rtol <= 1e-10, geometric between"},
+    {.name = "rate-scale", .id = OPT_RATESCALE, .metavar = "S",
+     .deflt = "automatic: omega_1 (AMM), 1e3 (FEM)", .unit = "1/s",
+     .help = "scale from the coordinates' absolute tolerance to the rates'; automatic: the AMM's "
+             "first elastic frequency (rad/s), 1e3 on the FEM"},
     {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams", .deflt = "esdirk",
      .help = "integrator: L-stable 4th-order ESDIRK (ARKODE) with the structured Newton matrix, CVODE "
              "BDF, or Adams (non-stiff: the AMM only)"},

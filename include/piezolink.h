@@ -498,9 +498,11 @@ typedef struct pl_sim_options {
      * times for ESDIRK, 100 for BDF). atol is in m and rad (scaled by h_L/beta_L for the electrical coordinates
      * of the full FEM; controller states use atol as it is); 0 (the default) is automatic (see
      * PL_SIM_ATOL_SIZE): at rtol <= 1e-10 the error follows rtol for motions above 10 um; at
-     * the default rtol 1e-8 the rates' absolute part, 1e-7 m/s, bounds it. */
+     * the default rtol 1e-8 the rates' absolute part (atol rate_scale) bounds it. */
     double rtol, atol;
-    double rate_scale;   /* 1/s: the rates' absolute tolerance is atol * rate_scale (0: 1e3) */
+    double rate_scale;   /* 1/s: the rates' absolute tolerance is atol * rate_scale; 0 (the
+                            default) is automatic: the AMM's first elastic frequency omega_1
+                            (rad/s), 1e3 on the FEM */
     int max_order;       /* BDF: largest order (1-5; 0: 2 for the FEM, whose undamped high modes
                             make orders 3-5 unstable, and 5 for the AMM); Adams: 1-12 (0: 12);
                             ESDIRK: must be 0 (one fixed method) */

@@ -22,7 +22,7 @@ void pl_sim_options_default(pl_sim_options *o)
     o->dt_out = 1e-3;
     o->rtol = 1e-8;
     o->atol = 0.0; /* automatic: rtol * PL_SIM_ATOL_SIZE * L */
-    o->rate_scale = 1e3;
+    o->rate_scale = 0.0; /* automatic (sim_state.c) */
     o->method = PL_SIM_ESDIRK;
 }
 

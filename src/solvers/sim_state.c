@@ -82,7 +82,13 @@ static void track_peak(pl_sim *sim, double t, double tip)
     }
 }
 
-/* Per-coordinate absolute tolerances: atol for mechanical coordinates (m, rad) and their rates;
+/* Per-coordinate absolute tolerances: atol for mechanical coordinates (m, rad); on their rates
+ * atol rate_scale, or, automatic (rate_scale 0): on the AMM atol omega_1, omega_1 the smallest
+ * sqrt(K_ii / M0_ii) of its modal coordinates (rad/s, the first elastic mode's frequency): a
+ * vibration of amplitude atol at omega_1 has rate amplitude atol omega_1, and every modal rate's
+ * error goes straight into the tip through psi_i(L) (with 1e3 1/s the rates' absolute part, not
+ * rtol, bounded the tip in slow closed loops); on the FEM atol PL_FEM_RATE_SCALE, its nodal
+ * coordinates' own frequencies being far above it (docs/simulation.md: errors and step counts).
  * atol h_L/beta_L for the electrical coordinates d of the full FEM (they are about h_L/beta_L
  * times the strain: an unscaled atol would leave them unchecked);
  * a loose atol PL_ELEC_RATE_FACTOR atol on their rates, which are round-off (the electrical modes
@@ -91,14 +97,28 @@ static void track_peak(pl_sim *sim, double t, double tip)
  * of the pulse with the scaled rate tolerance, 72000 steps like the reduced model with this one).
  * Controller states take atol. */
 #define PL_ELEC_RATE_FACTOR 1e3
+#define PL_FEM_RATE_SCALE 1e3
+static double auto_rate_scale(const pl_system *s)
+{
+    if (s->opt.kind != PL_MODEL_AMM) return PL_FEM_RATE_SCALE;
+    double w1 = INFINITY;
+    for (int i = 0; i < s->nq; i++) {
+        int j = s->qz[i];
+        double k = PL_BAND_AT(&s->K, j, j), m = PL_BAND_AT(&s->M0, j, j);
+        if (k > 0.0 && m > 0.0) w1 = fmin(w1, sqrt(k / m));
+    }
+    return isfinite(w1) ? w1 : PL_FEM_RATE_SCALE; /* no elastic coordinate */
+}
+
 static void fill_atol(const pl_sim_ctx *c, double atol, double rate_scale, double *a)
 {
     const pl_system *s = c->s;
     double es = s->d.h_L > 0.0 ? s->d.h_L / s->d.beta_L : 1.0 / s->d.beta_L;
+    double w = rate_scale > 0.0 ? rate_scale : auto_rate_scale(s);
     for (int i = 0; i < c->nd; i++) {
-        double v = s->dof_elec[s->qz[i]] ? atol * es : atol;
-        a[i] = v;
-        a[c->nd + i] = s->dof_elec[s->qz[i]] ? atol * PL_ELEC_RATE_FACTOR : atol * rate_scale;
+        int elec = s->dof_elec[s->qz[i]];
+        a[i] = elec ? atol * es : atol;
+        a[c->nd + i] = elec ? atol * PL_ELEC_RATE_FACTOR : atol * w;
     }
     for (int i = 2 * c->nd; i < c->nx; i++) a[i] = atol;
 }
@@ -389,7 +409,7 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
         for (int i = 0; i < nd; i++) xv[nd + i] = c->zd[s->qz[i]];
     }
     double atol = o->atol > 0.0 ? o->atol : pl_sim_auto_atol(o->rtol, s->params.length);
-    fill_atol(c, atol, o->rate_scale > 0.0 ? o->rate_scale : 1e3, N_VGetArrayPointer(av));
+    fill_atol(c, atol, o->rate_scale, N_VGetArrayPointer(av));
 
     /* BDF orders 3-5 are unstable near the imaginary axis, where the undamped high modes of a
      * fine FEM mesh sit: they would hold the step to h ~ 1/omega_max. Orders 1-2 are A-stable. */
