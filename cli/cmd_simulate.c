@@ -108,7 +108,8 @@ static const cli_spec spec = {
         "SPEC: 0 | pulse:AMP,DURATION | step:AMP[,T0] | sine:AMP,FREQ_HZ[,PHASE_rad] |\n"
         "      chirp:AMP,F0,F1,DURATION | table:FILE.csv (rows t_s,value, piecewise linear)\n"
         "Output: CSV t_s,theta_rad,omega_rad_s,tip_m,tip_rate_m_s,root_strain,energy_J,tau_Nm,\n"
-        "V1_V,...,F_tip_N[,w_x..._m][,OUTPUT_UNIT...] to -o FILE or stdout; --summary / --json print\n"
+        "V1_V,...,F_tip_N[,w_x..._m][,OUTPUT_UNIT...][,controller states: the lti file's\n"
+        "state_names, else xc1..xcN] to -o FILE or stdout; --summary / --json print\n"
         "the summary instead of the rows on stdout.\n"
         "Outputs (--output): theta, tip, strain, strain@X (at x = X m), hub_rate, tip_abs\n"
         "(L theta + w(L)), tip_acc (its acceleration, from the equations of motion), charge:K,\n"
@@ -186,6 +187,8 @@ typedef struct sink_ctx {
     /* --plot: t (s) and tip deflection (m) of every row, grown by doubling */
     int plot, n_plot, cap_plot, plot_oom;
     double *t_plot, *tip_plot;
+    int n_xc;       /* controller states: columns after the outputs, their last values for --json */
+    double *xc_last;
 } sink_ctx;
 
 /* Keeps one row for --plot; out of memory stops the collecting, not the simulation. */
@@ -212,6 +215,7 @@ static int csv_sink(const pl_sim_row *r, void *user)
 {
     sink_ctx *c = user;
     plot_keep(c, r);
+    if (c->n_xc) memcpy(c->xc_last, r->xc, sizeof(double) * (size_t)c->n_xc);
     if (c->oc->n && out_eval(c->oc, r)) return 1;
     if (c->fp) {
         int bad = fprintf(c->fp, "%.15g,%.15g,%.15g,%.15g,%.15g,%.15g,%.15g", r->t, r->q[0], r->qdot[0],
@@ -219,6 +223,7 @@ static int csv_sink(const pl_sim_row *r, void *user)
         for (int j = 0; j < c->nu; j++) bad |= fprintf(c->fp, ",%.15g", r->u[j]) < 0;
         for (int k = 0; k < c->fp_points; k++) bad |= fprintf(c->fp, ",%.15g", r->field[k]) < 0;
         for (int k = 0; k < c->oc->n; k++) bad |= fprintf(c->fp, ",%.15g", c->oc->last[k]) < 0;
+        for (int k = 0; k < c->n_xc; k++) bad |= fprintf(c->fp, ",%.15g", r->xc[k]) < 0;
         bad |= fputc('\n', c->fp) == EOF;
         bad |= fflush(c->fp) != 0;
         if (bad) {
@@ -382,6 +387,7 @@ int cmd_simulate(int argc, char **argv)
     double *q0 = calloc((size_t)nq, sizeof(double)), *qd0 = calloc((size_t)nq, sizeof(double));
     double *ub = calloc((size_t)nu, sizeof(double)), *u_lim = calloc(2 * (size_t)nu, sizeof(double));
     pl_controller *ctrl = NULL;
+    double *xc_last = NULL; /* the controller states of the last row */
     FILE *fp = NULL;
     int code = CLI_OK;
     out_cols oc = {.s = s, .linear = o.linear, .qdd = calloc((size_t)nq, sizeof(double))};
@@ -468,6 +474,12 @@ int cmd_simulate(int argc, char **argv)
     }
     g_stop = 0;
     o.stop = &g_stop;
+    int n_xc = ctrl ? pl_controller_nstates(ctrl) : 0;
+    xc_last = n_xc ? calloc((size_t)n_xc, sizeof(double)) : NULL;
+    if (n_xc && !xc_last) {
+        code = cli_fail(CLI_RUNTIME, "out of memory for %d controller states", n_xc);
+        goto out;
+    }
 
     /* The CSV streams: to the final path directly (a failed run keeps its valid rows). */
     int csv = out_path != NULL || (!summary && !c.json), regular = 0;
@@ -497,6 +509,7 @@ int cmd_simulate(int argc, char **argv)
             out_column(oc.o[k], col, sizeof col);
             fprintf(fp, ",%s", col);
         }
+        for (int k = 0; k < n_xc; k++) fprintf(fp, ",%s", pl_controller_state_name(ctrl, k));
         fputc('\n', fp);
         errno = 0;
         if (fflush(fp) != 0 || ferror(fp)) head_errno = errno ? errno : EIO;
@@ -509,7 +522,7 @@ int cmd_simulate(int argc, char **argv)
     }
     sink_ctx sc = {.oc = &oc, .fp = fp, .nu = nu, .fp_points = o.field_points, .write_ok = 1,
                    .progress = isatty(STDERR_FILENO), .t_end = o.t_end, .last_progress = -1.0, .L = p.length,
-                   .plot = plot != NULL};
+                   .plot = plot != NULL, .n_xc = n_xc, .xc_last = xc_last};
     struct sigaction sa, old;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_sigint;
@@ -577,6 +590,15 @@ int cmd_simulate(int argc, char **argv)
                 cJSON_AddItemToArray(arr, it);
             }
         }
+        if (n_xc) {
+            cJSON *arr = cJSON_AddArrayToObject(doc, "controller_states");
+            for (int k = 0; k < n_xc; k++) {
+                cJSON *it = cJSON_CreateObject();
+                cJSON_AddStringToObject(it, "name", pl_controller_state_name(ctrl, k));
+                cli_json_add_number(it, "final", xc_last[k]);
+                cJSON_AddItemToArray(arr, it);
+            }
+        }
         int jc = cli_json_emit(doc);
         if (code == CLI_OK) code = jc;
     } else if (summary) {
@@ -633,6 +655,7 @@ out:
     free(qd0);
     free(ub);
     free(u_lim);
+    free(xc_last);
     pl_controller_free(ctrl);
     pl_system_free(s);
     return code;

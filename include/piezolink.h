@@ -546,6 +546,8 @@ typedef struct pl_sim_row {
     double energy;          /* kinetic (mechanical + magnetic) + potential, J */
     double tip_rate;        /* m/s */
     const double *field;    /* field_points values of w(x), m, or NULL */
+    const double *xc;       /* n_xc controller states (as pl_sim_controller_states), or NULL */
+    int n_xc;
 } pl_sim_row;
 typedef int (*pl_sim_sink)(const pl_sim_row *row, void *user); /* nonzero stops the run */
 

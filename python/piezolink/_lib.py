@@ -74,7 +74,8 @@ class SimRow(ctypes.Structure):
     # the pointers as addresses: the sink copies them with memmove
     _fields_ = [("t", ctypes.c_double), ("q", ctypes.c_void_p), ("qdot", ctypes.c_void_p),
                 ("y", ctypes.c_void_p), ("u", ctypes.c_void_p), ("energy", ctypes.c_double),
-                ("tip_rate", ctypes.c_double), ("field", ctypes.c_void_p)]
+                ("tip_rate", ctypes.c_double), ("field", ctypes.c_void_p),
+                ("xc", ctypes.c_void_p), ("n_xc", ctypes.c_int)]
 
 
 SIM_SINK = ctypes.CFUNCTYPE(ctypes.c_int, ctypes.POINTER(SimRow), ctypes.c_void_p)

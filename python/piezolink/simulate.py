@@ -95,6 +95,7 @@ class Result:
         self.field = data[:, o:o + nf]
         o += nf
         self.controller_states = data[:, o:o + nc]
+        self.controller_state_names = list(ctrl_names)
         self.x_field = x_field
         self.stats = stats
         self.data = data
@@ -142,15 +143,18 @@ class Result:
         return pandas.DataFrame({c: self._cols[c] for c in self.columns})
 
     def to_csv(self, path):
-        """Writes the columns of `piezolink simulate`'s CSV (t_s,theta_rad,...,F_tip_N[,w_x]),
+        """Writes the columns of `piezolink simulate`'s CSV (t_s,theta_rad,...,F_tip_N[,w_x]
+        [,controller states]),
         numbers as %.15g like the program."""
         s = self.system
         head = ["t_s", "theta_rad", "omega_rad_s", "tip_m", "tip_rate_m_s", "root_strain", "energy_J"]
         head += ["%s_%s" % (n, "Nm" if u == "N m" else u) for n, u in zip(s.input_names, s.input_units)]
         head += ["w_x%.3f_m" % x for x in self.x_field]
+        head += self.controller_state_names
         cols = [self.t, self["theta"], self["omega"], self["tip"], self.tip_rate, self["strain"],
                 self.energy] + [self.u[:, j] for j in range(s.ninputs)] + \
-            [self.field[:, k] for k in range(self.field.shape[1])]
+            [self.field[:, k] for k in range(self.field.shape[1])] + \
+            [self.controller_states[:, k] for k in range(self.controller_states.shape[1])]
         with open(path, "w") as f:
             f.write(",".join(head) + "\n")
             for row in zip(*cols):
@@ -200,6 +204,9 @@ class _Rows:
         try:
             r = rowp[0]
             self.add(r.t, r.q, r.qdot, r.y, r.u, r.energy, r.tip_rate, r.field)
+            nc = self.layout[4]
+            if nc and r.n_xc == nc:  # the controller states, at the end of the row
+                _memmove(self.buf.ctypes.data + (self.k * self.width - nc) * 8, r.xc, nc * 8)
             return 0
         except BaseException:
             self.exc = sys.exc_info()[1]
@@ -453,7 +460,9 @@ def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, 
     flag = StopFlag() if stop is None else stop
     keep, ctl = closed_loop(system, o, inputs, controller, sample_time, delay, u_min, u_max,
                             reference, q0, qdot0, flag)
-    rows = _Rows(system.ndof, system.noutputs, system.ninputs, o.field_points, 0,
+    from .controller import Controller
+    names = next((list(c.state_names) for c in keep if isinstance(c, Controller)), [])
+    rows = _Rows(system.ndof, system.noutputs, system.ninputs, o.field_points, len(names),
                  int(min(o.t_end / o.dt_out, 1e6)) + 2)
     sink = _lib.SIM_SINK(rows.sink)
     st = _lib.SimStats()
@@ -462,7 +471,7 @@ def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, 
         status = _lib.lib.pl_simulate(system.handle, ctypes.byref(o), sink, None, ctypes.byref(st),
                                       ctypes.byref(e))
     del keep
-    result = Result(system, rows.data(), rows.layout, _stats(st), _x_field(system, o.field_points))
+    result = Result(system, rows.data(), rows.layout, _stats(st), _x_field(system, o.field_points), names)
     if status != _lib.PL_OK:
         pending = rows.exc or (ctl.exc if ctl is not None else None)
         if pending is None and hit:

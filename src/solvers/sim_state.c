@@ -621,6 +621,8 @@ int pl_sim_row_of(pl_sim *sim, pl_sim_row *row, pl_error *div)
     row->energy = sim->ek + sim->ep;
     row->tip_rate = sim->tip_rate;
     row->field = sim->o.field_points > 0 ? sim->c.field : NULL;
+    row->n_xc = pl_sim_ncontroller_states(sim);
+    row->xc = pl_sim_controller_states(sim);
     if (sim->diverged && div) *div = sim->div;
     return sim->diverged;
 }
