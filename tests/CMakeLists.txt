@@ -41,6 +41,7 @@ set(PL_TEST_LABELS
   test_reproduce:cli,slow
   test_signal:unit
   test_sim:unit,cli,slow
+  test_threads:unit,threads
   test_sensors:unit,cli
   test_sparse:unit
   test_state_space:unit

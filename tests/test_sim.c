@@ -1,6 +1,6 @@
 /* Time simulation: linear limit against the modal solution, energy balance, full vs reduced FEM,
  * AMM vs FEM, divergence, closed loop, damping, the static shape, the CLI, the tolerances, and
- * the stepping API (against pl_simulate, reset, held inputs, several threads on one system). */
+ * the stepping API (against pl_simulate, reset, held inputs; threads: test_threads.c). */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 #include "controller.h"
@@ -8,7 +8,6 @@
 #include <cjson/cJSON.h>
 #include <lapacke.h>
 #include <math.h>
-#include <pthread.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -971,79 +970,6 @@ static void callback_stops(void **state)
     pl_system_free(s);
 }
 
-/* Several states on one system from several threads: two threads run (a PD block on the FEM,
- * nonlinear; a callback and a signal) on one shared system and give, bit for bit, what the
- * same runs give one after the other. */
-typedef struct thread_run {
-    const pl_system *s;
-    const pl_controller *k;
-    int use_callback;
-    pd gains;
-    double out[40][2];
-    long steps;
-    pl_status st;
-} thread_run;
-
-static void *thread_body(void *arg)
-{
-    thread_run *r = arg;
-    pl_signal *tau = NULL;
-    pl_error e = {0};
-    const pl_signal *in[PL_MAX_PATCHES + 2] = {0};
-    r->st = pl_signal_parse("pulse:0.05,0.1", &tau, &e);
-    in[PL_IN_TORQUE] = tau;
-    pl_sim_options o;
-    pl_sim_options_default(&o);
-    o.inputs = in;
-    o.ctrl = r->k;
-    if (r->use_callback) o.controller = pd_law, o.controller_user = &r->gains;
-    pl_sim *sim = NULL;
-    if (!r->st) r->st = pl_sim_create(r->s, &o, &sim, &e);
-    for (int k = 0; k < 40 && !r->st; k++) {
-        r->st = pl_sim_advance(sim, 0.005 * (k + 1), &e);
-        r->out[k][0] = pl_sim_q(sim)[0];
-        r->out[k][1] = pl_sim_outputs(sim)[PL_OUT_TIP];
-    }
-    pl_sim_stats st;
-    if (sim) pl_sim_get_stats(sim, &st), r->steps = st.steps;
-    pl_sim_free(sim);
-    pl_signal_free(tau);
-    return NULL;
-}
-
-static void threads(void **state)
-{
-    (void)state;
-    pl_system *s = build(PL_MODEL_FEM, 8, 0);
-    int n = pl_system_ndof(s);
-    pl_controller k = {0};
-    double Sx[2 * 2 * 40] = {0}, Dc[2] = {-2.0, -0.5};
-    int drive[1] = {PL_IN_TORQUE};
-    assert_true(n <= 40);
-    Sx[0] = 1.0, Sx[(size_t)n * 2 + 1] = 1.0;
-    k.nq = n, k.nm = 2, k.nd = 1, k.Sx = Sx, k.Dc = Dc, k.in = drive;
-    thread_run seq[2], par[2];
-    memset(seq, 0, sizeof seq);
-    seq[0].s = seq[1].s = s;
-    seq[0].k = &k;
-    seq[1].use_callback = 1;
-    seq[1].gains = (pd){1.0, 0.3, 0.2, 0.0, 0};
-    memcpy(par, seq, sizeof seq);
-    for (int i = 0; i < 2; i++) thread_body(&seq[i]);
-    pthread_t th[2];
-    for (int i = 0; i < 2; i++) assert_int_equal(pthread_create(&th[i], NULL, thread_body, &par[i]), 0);
-    for (int i = 0; i < 2; i++) assert_int_equal(pthread_join(th[i], NULL), 0);
-    for (int i = 0; i < 2; i++) {
-        assert_int_equal(seq[i].st, PL_OK);
-        assert_int_equal(par[i].st, PL_OK);
-        assert_memory_equal(seq[i].out, par[i].out, sizeof seq[i].out);
-        assert_int_equal(seq[i].steps, par[i].steps);
-    }
-    print_message("two threads on one system: %ld and %ld steps, bit for bit as sequential runs\n", par[0].steps,
-                  par[1].steps);
-    pl_system_free(s);
-}
-
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1053,7 +979,7 @@ int main(void)
         cmocka_unit_test(adams_matches_bdf), cmocka_unit_test(integrator_accuracy),
         cmocka_unit_test(integrator_accuracy_nonlinear), cmocka_unit_test(input_forms), cmocka_unit_test(cli),
         cmocka_unit_test(rtol_matters), cmocka_unit_test(stepping), cmocka_unit_test(held_inputs),
-        cmocka_unit_test(callback_stops), cmocka_unit_test(threads),
+        cmocka_unit_test(callback_stops),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
