@@ -421,9 +421,10 @@ static void linear_options(pl_sim_options *o, const pl_controller *k)
     o->ctrl = k;
 }
 
-/* The default options (rtol 1e-8, automatic atol and rate scale, ESDIRK): within 1e-6 of the
+/* The default options (rtol 1e-8, automatic atol and rate scale, ESDIRK): within `limit` of the
  * largest value of theta and of the tip. */
-static void default_tolerances(const char *what, const pl_system *s, const pl_sim_options *o0, const rows *ref)
+static void default_tolerances(const char *what, const pl_system *s, const pl_sim_options *o0, const rows *ref,
+                               double limit)
 {
     pl_sim_options o, d;
     pl_sim_options_default(&d);
@@ -436,7 +437,7 @@ static void default_tolerances(const char *what, const pl_system *s, const pl_si
     double e = row_error(r, ref);
     print_message("%-16s default tolerances (rtol %g, esdirk): error %.2e of the largest value, %ld steps\n",
                   what, d.rtol, e, st.steps);
-    assert_true(e < 1e-6);
+    assert_true(e < limit);
     free(r);
 }
 
@@ -453,8 +454,13 @@ static int pd_callback(double t, const double *q, const double *qdot, const doub
     return 0;
 }
 
-/* PD on the hub with a step reference of 0.5 rad (the CLI's pd:2,0.5,0.5), from rest; on the
- * AMM also as a callback, for which the integrators iterate every stage to convergence. */
+/* PD on the hub with a step reference of 0.5 rad (the CLI's pd:2,0.5,0.5), from rest, at the
+ * default tolerances and in the tolerance study; on the AMM also as a callback, for which the
+ * integrators iterate every stage to convergence. The full FEM (electrical DOFs dynamic, eq. 95)
+ * at the default tolerances only: its reference carries the electrical modes near 1e10 rad/s
+ * (exp of G dt with |G dt| ~ 1e8, 27 squarings) and differs from the integrated run by 4.05e-6
+ * of the largest value at rtol 1e-8 and at rtol 1e-10 alike, so the level asserted there, 1e-5,
+ * is the reference's, not the integrator's. */
 static void pd_one(pl_model_kind kind, int size)
 {
     pl_system *s = build(kind, size);
@@ -471,8 +477,9 @@ static void pd_one(pl_model_kind kind, int size)
     reference_rows(&P, G, NULL, 0, N, X0, 0.01, 101, ref);
     pl_sim_options o;
     linear_options(&o, k);
-    default_tolerances(kind == PL_MODEL_AMM ? "pd amm 6" : "pd fem 16", s, &o, ref);
-    all_methods(kind == PL_MODEL_AMM ? "pd amm 6" : "pd fem 16", s, &o, ref);
+    const char *what = kind == PL_MODEL_AMM ? "pd amm 6" : kind == PL_MODEL_FEM ? "pd fem 16" : "pd fem-full 16";
+    default_tolerances(what, s, &o, ref, kind == PL_MODEL_FEM_FULL ? 1e-5 : 1e-6);
+    if (kind != PL_MODEL_FEM_FULL) all_methods(what, s, &o, ref);
     if (kind == PL_MODEL_AMM) {
         static const double tight[3] = {1e-6, 1e-8, 1e-10};
         pd_gains g = {2.0, 0.5, 0.5};
@@ -500,39 +507,10 @@ static void pd_fem(void **state)
     pd_one(PL_MODEL_FEM, 16);
 }
 
-/* The full FEM (electrical DOFs dynamic, eq. 95; 16 elements) under the PD block against the
- * matrix exponential of its linearized closed loop, ESDIRK at the default tolerances. The
- * reference carries the electrical modes near 1e10 rad/s (exp of G dt with |G dt| ~ 1e8, 27
- * squarings): it differs from the integrated run by 4.05e-6 of the largest value at rtol 1e-8
- * and at rtol 1e-10 alike, so the level asserted is the reference's, not the integrator's. */
 static void pd_fem_full(void **state)
 {
     (void)state;
-    pl_system *s = build(PL_MODEL_FEM_FULL, 16);
-    plant P;
-    plant_build(s, &P);
-    pl_controller *k = ctl_pd(P.n, 2.0, 0.5, 0.5);
-    double rho[2];
-    ref_eval(&k->ref, 0.0, rho);
-    int N;
-    double *G = closed_loop(&P, k, NULL, rho, &N);
-    double *X0 = calloc((size_t)N, sizeof(double));
-    X0[N - 1] = 1.0;
-    rows *ref = malloc(sizeof *ref), *r = malloc(sizeof *r);
-    reference_rows(&P, G, NULL, 0, N, X0, 0.01, 101, ref);
-    pl_sim_options o;
-    linear_options(&o, k);
-    r->M = NULL;
-    pl_sim_stats st;
-    assert_int_equal(simulate(s, &o, r, &st), PL_OK);
-    double e = row_error(r, ref);
-    print_message("pd fem-full 16   esdirk rtol %g: error %.2e of the largest value, %ld steps\n", o.rtol, e,
-                  st.steps);
-    assert_true(e < 1e-5);
-    free(r), free(ref), free(X0), free(G);
-    ctl_free(k);
-    plant_free(&P);
-    pl_system_free(s);
+    pd_one(PL_MODEL_FEM_FULL, 16);
 }
 
 /* Full state feedback on two inputs (a rank-2 correction of the Newton matrix): the hub torque
