@@ -9,18 +9,16 @@
 #include <pthread.h>
 #include <string.h>
 
+/* The hub PD as a callback: tau = kp (ref - theta) - kd theta' (gains per thread). */
 typedef struct pd {
-    double kp, kd, ref, ks;
-    long calls;
+    double kp, kd, ref;
 } pd;
 
-/* The hub PD as a callback, with its own call count (per thread: no shared state). */
 static int pd_law(double t, const double *q, const double *qdot, const double *y, double *u, void *user)
 {
-    (void)t;
-    pd *c = user;
-    c->calls++;
-    u[PL_IN_TORQUE] = c->kp * (c->ref - q[0]) - c->kd * qdot[0] - c->ks * y[PL_OUT_STRAIN];
+    (void)t, (void)y;
+    const pd *c = user;
+    u[PL_IN_TORQUE] = c->kp * (c->ref - q[0]) - c->kd * qdot[0];
     return 0;
 }
 
@@ -80,7 +78,7 @@ static void threads(void **state)
     seq[0].s = seq[1].s = s;
     seq[0].k = &k;
     seq[1].use_callback = 1;
-    seq[1].gains = (pd){1.0, 0.3, 0.2, 0.0, 0};
+    seq[1].gains = (pd){1.0, 0.3, 0.2};
     memcpy(par, seq, sizeof seq);
     for (int i = 0; i < 2; i++) thread_body(&seq[i]);
     pthread_t th[2];
