@@ -38,9 +38,9 @@ static const cli_option options[] = {
      .help = "absolute tolerance of the coordinates (of the rates: A times --rate-scale)"},
     {.name = "rate-scale", .id = OPT_RATESCALE, .metavar = "S", .deflt = "1e3", .unit = "1/s",
      .help = "scale from the coordinates' absolute tolerance to the rates'"},
-    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams", .deflt = "esdirk",
+    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams|exact", .deflt = "esdirk",
      .help = "integrator: L-stable 4th-order ESDIRK (ARKODE) with the structured Newton matrix, CVODE "
-             "BDF, or Adams (non-stiff: the AMM only)"},
+             "BDF, Adams (non-stiff: the AMM only), or exact (the linearized model in closed form: needs --linear)"},
     {.name = "max-order", .id = OPT_MAXORD, .metavar = "Q", .deflt = "2 (bdf, FEM), 5 (bdf, AMM), 12 (adams)",
      .help = "largest order of bdf (the FEM's undamped high modes make orders 3-5 unstable) or adams; "
              "not for esdirk"},
@@ -285,7 +285,8 @@ static int sim_option(void *user, int id, const char *arg)
         if (!strcmp(arg, "bdf")) o->method = PL_SIM_BDF;
         else if (!strcmp(arg, "adams")) o->method = PL_SIM_ADAMS;
         else if (!strcmp(arg, "esdirk")) o->method = PL_SIM_ESDIRK;
-        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams)", arg);
+        else if (!strcmp(arg, "exact")) o->method = PL_SIM_EXACT;
+        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams, exact)", arg);
         return 0;
     case OPT_LINEAR: o->linear = 1; return 0;
     case OPT_THETA0: return cli_parse_double("--theta0", arg, -1e6, 1e6, &a->theta0);

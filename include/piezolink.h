@@ -480,8 +480,11 @@ typedef struct pl_controller pl_controller;
 typedef enum pl_sim_method {
     PL_SIM_BDF = 0,  /* BDF with Newton iterations on the structured Newton matrix (stiff) */
     PL_SIM_ADAMS = 1, /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
-    PL_SIM_ESDIRK = 2 /* ARKODE's ESDIRK436L2SA: L-stable, stiffly accurate, 4th order, 6 stages;
+    PL_SIM_ESDIRK = 2, /* ARKODE's ESDIRK436L2SA: L-stable, stiffly accurate, 4th order, 6 stages;
                          same Newton matrix */
+    PL_SIM_EXACT = 3  /* the linearized model integrated exactly between input breaks (modal
+                         superposition or the matrix exponential; docs/simulation.md): needs
+                         linear = 1 or a model linearized about a spin; pl_simulate only */
 } pl_sim_method;
 
 /* The automatic absolute tolerance (atol = 0): rtol * s * L (L the beam length, m; the same

@@ -16,4 +16,11 @@ double pl_signal_eval_piece(const pl_signal *sig, double t, double mid);
 pl_status pl_signal_table_from_text(const char *name, const char *text, size_t len,
                                     pl_signal **out, pl_error *err);
 
+/* The local form of the piece of sig active at `mid`, about t0, for the exact linear simulation
+ * (sim_exact.c): PL_SIGFORM_LINEAR: u(t0 + tau) = c[0] + c[1] tau (zero, pulse, step, table;
+ * NULL: 0); PL_SIGFORM_SINE: u(t0 + tau) = c[0] sin(c[1] tau + c[2]) (c[1] in rad/s);
+ * PL_SIGFORM_SMOOTH (an active chirp): c[0] = u(t0), c[1] = u'(t0), and c[2] >= max |u''''| / |AMP| (1/s^4). */
+typedef enum { PL_SIGFORM_LINEAR, PL_SIGFORM_SINE, PL_SIGFORM_SMOOTH } pl_sigform;
+pl_sigform pl_signal_form(const pl_signal *sig, double t0, double mid, double c[3]);
+
 #endif

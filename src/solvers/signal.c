@@ -321,3 +321,42 @@ int pl_signal_breaks(const pl_signal *sig, double t0, double t1, double *times, 
 #undef PL_ADD_BREAK
     return n;
 }
+
+pl_sigform pl_signal_form(const pl_signal *sig, double t0, double mid, double c[3])
+{
+    c[0] = c[1] = c[2] = 0.0;
+    if (!sig) return PL_SIGFORM_LINEAR;
+    switch (sig->kind) {
+    case SIG_SINE:
+        if (!(mid >= 0.0)) return PL_SIGFORM_LINEAR;
+        c[0] = sig->amp;
+        c[1] = 2.0 * PL_PI * sig->p[0];
+        c[2] = c[1] * t0 + sig->p[1];
+        return PL_SIGFORM_SINE;
+    case SIG_CHIRP: {
+        if (!(mid >= 0.0 && mid < sig->p[2])) return PL_SIGFORM_LINEAR;
+        double w0 = 2.0 * PL_PI * sig->p[0], k = 2.0 * PL_PI * (sig->p[1] - sig->p[0]) / sig->p[2];
+        double ph = w0 * t0 + 0.5 * k * t0 * t0, w = w0 + k * t0;
+        double wm = 2.0 * PL_PI * fmax(sig->p[0], sig->p[1]), ka = fabs(k);
+        c[0] = sig->amp * sin(ph);
+        c[1] = sig->amp * cos(ph) * w;
+        /* (sin phi)'''' with phi'' = k, phi''' = 0: phi'^4 + 6 phi'^2 k + 3 k^2 bounds it */
+        c[2] = (wm * wm * wm * wm + 6.0 * wm * wm * ka + 3.0 * ka * ka);
+        return PL_SIGFORM_SMOOTH;
+    }
+    case SIG_TABLE: {
+        int i = table_interval(sig, mid);
+        if (i < 0) c[0] = sig->v[0];
+        else if (i >= sig->n - 1) c[0] = sig->v[sig->n - 1];
+        else {
+            double dt = sig->t[i + 1] - sig->t[i], a = (t0 - sig->t[i]) / dt;
+            c[0] = (1.0 - a) * sig->v[i] + a * sig->v[i + 1];
+            c[1] = sig->v[i + 1] / dt - sig->v[i] / dt;
+        }
+        return PL_SIGFORM_LINEAR;
+    }
+    default:
+        c[0] = pl_signal_eval_piece(sig, t0, mid); /* zero, pulse, step: constant on the piece */
+        return PL_SIGFORM_LINEAR;
+    }
+}

@@ -129,6 +129,10 @@ pl_status pl_sim_check_options(const pl_system *s, const pl_sim_options *o, pl_e
     if (!(o->atol >= 0.0 && isfinite(o->atol)))
         return pl_fail(err, PL_E_INVALID, "atol = %g: out of range (allowed: 0 = automatic, or > 0, finite)",
                        o->atol);
+    if (o->method == PL_SIM_EXACT)
+        return pl_fail(err, PL_E_INVALID,
+                       "method = exact: runs through pl_simulate only (allowed in the stepping API: "
+                       "bdf, adams, esdirk)");
     if (o->method != PL_SIM_BDF && o->method != PL_SIM_ADAMS && o->method != PL_SIM_ESDIRK)
         return pl_fail(err, PL_E_INVALID, "method = %d: unknown (allowed: bdf, adams, esdirk)",
                        (int)o->method);
@@ -177,6 +181,7 @@ pl_status pl_simulate(const pl_system *s, const pl_sim_options *o, pl_sim_sink s
     double wall0 = now_seconds();
     pl_status st = check_run(o, err);
     if (st) return st;
+    if (o->method == PL_SIM_EXACT) return pl_sim_exact(s, o, sink, sink_user, stats, err);
     pl_sim *sim = NULL;
     st = pl_sim_create_run(s, o, o->t_end, &sim, err);
     if (st) {

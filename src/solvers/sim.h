@@ -141,6 +141,10 @@ long pl_integ_conv_fails(const pl_sim_ctx *c);
 void pl_integ_counters(const pl_sim_ctx *c, long *steps, long *nonlin_iters, long *err_fails);
 void pl_integ_flag_name(const pl_sim_ctx *c, int flag, char *buf, size_t len);
 
+/* pl_simulate with method PL_SIM_EXACT (sim_exact.c): checks its own options. */
+pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink, void *sink_user,
+                       pl_sim_stats *stats, pl_error *err);
+
 /* The stepping state (sim_state.c) as pl_simulate uses it: horizon > 0 is a stop of the
  * integrator (t_end); dense = 1 takes the state at t_target from the dense output without
  * stopping there. Rows read the state with pl_sim_row_of. */
