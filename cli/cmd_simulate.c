@@ -362,6 +362,8 @@ int cmd_simulate(int argc, char **argv)
     int rc = cli_parse(&spec, &c, argc, argv, sim_option, &a);
     if (rc) return rc;
     if (a.mode_k && a.have_static) return cli_usage(&c, "--mode-init and --tip-static: give one initial shape");
+    if (a.o.method == PL_SIM_EXACT && !a.o.linear)
+        return cli_fail(CLI_USAGE, "--method exact: integrates the linearized model only (allowed with --linear)");
     pl_sim_options o = a.o;
     const char *torque = a.torque, *tipforce = a.tipforce, *out_path = c.out;
     int summary = a.summary, mode_k = a.mode_k;

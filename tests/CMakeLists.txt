@@ -40,6 +40,7 @@ set(PL_TEST_LABELS
   test_poles:unit
   test_reproduce:cli,slow
   test_signal:unit
+  test_sim_exact:unit,slow
   test_sim:unit,cli,slow
   test_sensors:unit,cli
   test_sparse:unit
