@@ -217,6 +217,8 @@ static void test_inputs_against_esdirk(void **state)
     sp.sig[2] = "step:-10,0.1";
     sp.sig[nu - 1] = spec;
     against_integrator(s, &sp, 1e-9);
+    run_spec ch = {.sig = {"chirp:0.1,1,60,0.3"}, .t_end = 0.4}; /* the chirp alone on the torque */
+    against_integrator(s, &ch, 1e-9);
     pl_system_free(s);
     pl_test_rmdir(dir);
 }
