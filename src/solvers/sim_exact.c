@@ -60,7 +60,15 @@ typedef struct ex_run {
     pl_sim_stats *stats;
     int first_root;
     long steps;
+    /* rows queued (modal path): q = Phi eta for EX_BATCH rows at once */
+    pl_sim_sink sink;
+    void *sink_user;
+    long rows;
+    int nbat;
+    double *bat, *beta, *bq, *bt, *buh, *btip;
 } ex_run;
+
+#define EX_BATCH 64
 
 static double now_seconds(void)
 {
@@ -566,26 +574,26 @@ static void sample(ex_run *r, double t)
     for (int j = 0; j < k->nd; j++) uc[k->in[j]] += r->ud[j];
 }
 
-/* The row at t to the sink; a diverged tip is reported after its row. */
-static pl_status deliver(ex_run *r, double t, pl_sim_sink sink, void *su, long *rows, pl_error *err)
+/* The row at t of q, qd (held controller part uhold, tip and its rate) to the sink; a diverged
+ * tip is reported after its row. */
+static pl_status deliver(ex_run *r, double t, const double *q, const double *qd, const double *uhold,
+                         double tip, double rate, pl_error *err)
 {
     const pl_system *s = r->s;
     int nu = r->nu;
-    state_q(r);
     for (int j = 0; j < nu; j++)
-        r->u[j] = (r->o->inputs ? pl_signal_eval_piece(r->o->inputs[j], t, t) : 0.0) + r->uhold[j];
+        r->u[j] = (r->o->inputs ? pl_signal_eval_piece(r->o->inputs[j], t, t) : 0.0) + uhold[j];
     if (r->ctrl_cont) {
         double rho[2];
         pl_simc_reference(r->k, t, t, rho);
-        pl_simc_measure(r->k, r->q, r->qd, rho, r->meas);
+        pl_simc_measure(r->k, q, qd, rho, r->meas);
         ctrl_output(r->k, r->xc, r->meas, r->ud);
         for (int j = 0; j < r->k->nd; j++) r->u[r->k->in[j]] += r->ud[j];
     }
-    pl_system_outputs(s, r->q, r->y);
-    double tip, rate, ek = 0.0, ep = 0.0;
-    tip_of(r, r->x, &tip, &rate);
-    pl_sys_q_to_z(s, r->q, r->z);
-    pl_sys_q_to_z(s, r->qd, r->zd);
+    pl_system_outputs(s, q, r->y);
+    double ek = 0.0, ep = 0.0;
+    pl_sys_q_to_z(s, q, r->z);
+    pl_sys_q_to_z(s, qd, r->zd);
     pl_sys_energy(s, r->z, r->zd, r->u, &ek, &ep, r->work); /* condenses z with u */
     if (!isfinite(ek + ep) || !isfinite(tip) || !isfinite(rate))
         return pl_fail(err, PL_E_NUMERIC, "the state became NaN or Inf at t = %.9g s", t);
@@ -600,20 +608,59 @@ static pl_status deliver(ex_run *r, double t, pl_sim_sink sink, void *su, long *
     }
     pl_sim_stats *S = r->stats;
     track_peak(r, t, tip);
-    if (*rows == 0) S->energy_initial = ek + ep;
+    if (r->rows == 0) S->energy_initial = ek + ep;
     S->energy_final = ek + ep;
-    S->final_theta = r->q[0];
+    S->final_theta = q[0];
     S->t_reached = t;
-    (*rows)++;
-    pl_sim_row row = {.t = t, .q = r->q, .qdot = r->qd, .y = r->y, .u = r->u, .energy = ek + ep,
+    r->rows++;
+    pl_sim_row row = {.t = t, .q = q, .qdot = qd, .y = r->y, .u = r->u, .energy = ek + ep,
                       .tip_rate = rate, .field = fp > 0 ? r->field : NULL};
-    if (sink && sink(&row, su))
+    if (r->sink && r->sink(&row, r->sink_user))
         return pl_fail(err, PL_E_INTERRUPTED, "stopped by the output sink at t = %.9g s", t);
     double lim = r->o->max_tip > 0.0 ? r->o->max_tip : 10.0 * s->params.length;
     if (fabs(tip) > lim)
         return pl_fail(err, PL_E_NUMERIC, "the response diverged: |w(L)| = %.6g m exceeds %.6g m at t = %.9g s",
                        fabs(tip), lim, t);
     return PL_OK;
+}
+
+/* The queued rows to the sink: q = Phi eta and qd = Phi eta' for all of them in one product. */
+static pl_status flush(ex_run *r, pl_error *err)
+{
+    int n = r->n, nb = r->nbat, nu = r->nu;
+    r->nbat = 0;
+    if (nb == 0) return PL_OK;
+    size_t half = (size_t)n * EX_BATCH;
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, nb, n, 1.0, r->Phi, n, r->beta, n, 0.0, r->bq, n);
+    cblas_dgemm(CblasColMajor, CblasNoTrans, CblasNoTrans, n, nb, n, 1.0, r->Phi, n, r->beta + half, n, 0.0,
+                r->bq + half, n);
+    for (int i = 0; i < nb; i++) {
+        pl_status st = deliver(r, r->bt[i], r->bq + (size_t)n * (size_t)i, r->bq + half + (size_t)n * (size_t)i,
+                               r->buh + (size_t)nu * (size_t)i, r->btip[2 * i], r->btip[2 * i + 1], err);
+        if (st) return st;
+    }
+    return PL_OK;
+}
+
+/* The row at t of the current state: delivered now (first-order path) or queued (modal). */
+static pl_status row_at(ex_run *r, double t, pl_error *err)
+{
+    double tip, rate;
+    tip_of(r, r->x, &tip, &rate);
+    if (!r->modal) {
+        state_q(r);
+        return deliver(r, t, r->q, r->qd, r->uhold, tip, rate, err);
+    }
+    int n = r->n, i = r->nbat++;
+    /* positions in columns 0..EX_BATCH-1, rates after them: moved together at the flush */
+    for (int k = 0; k < n; k++) {
+        r->beta[(size_t)n * (size_t)i + (size_t)k] = r->x[2 * k];
+        r->beta[(size_t)n * (size_t)(EX_BATCH + i) + (size_t)k] = r->x[2 * k + 1];
+    }
+    r->bt[i] = t;
+    memcpy(r->buh + (size_t)r->nu * (size_t)i, r->uhold, sizeof(double) * (size_t)r->nu);
+    r->btip[2 * i] = tip, r->btip[2 * i + 1] = rate;
+    return r->nbat == EX_BATCH ? flush(r, err) : PL_OK;
 }
 
 /* ---- the run ------------------------------------------------------------------------------- */
@@ -761,18 +808,27 @@ pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink 
     ex_run r = {.s = s, .o = o, .k = o->ctrl, .n = s->nq, .nu = s->nu, .ny = s->ny, .stats = stats,
                 .first_root = 1};
     r.sampled = o->sample_time > 0.0 && (o->ctrl != NULL);
+    r.sink = sink, r.sink_user = sink_user;
     r.ctrl_cont = o->ctrl && !r.sampled;
     double *breaks = NULL;
     int nbreaks = 0, ib = 0;
-    long rows = 0;
     st = setup(&r, err);
+    size_t nbat = (size_t)EX_BATCH * (4 * (size_t)r.n + (size_t)r.nu + 3);
+    if (!st && r.modal && !(r.bat = pl_dalloc(nbat, err))) st = PL_E_NOMEM;
+    if (!st && r.modal) {
+        r.beta = r.bat;
+        r.bq = r.beta + 2 * (size_t)EX_BATCH * (size_t)r.n;
+        r.bt = r.bq + 2 * (size_t)EX_BATCH * (size_t)r.n;
+        r.buh = r.bt + EX_BATCH;
+        r.btip = r.buh + (size_t)EX_BATCH * (size_t)r.nu;
+    }
     if (!st && !(breaks = collect_breaks(&r, &nbreaks, err))) st = PL_E_NOMEM;
     if (st) goto out;
     double T = o->sample_time, t = 0.0, tol_end = 1e-12 * (o->t_end > 1.0 ? o->t_end : 1.0);
     long k_next = 0, n_out = (long)floor(o->t_end / o->dt_out * (1.0 + 1e-12)), kout = 1;
     double *xn = r.xn;
     if (r.sampled) sample(&r, 0.0), k_next = 1;
-    st = deliver(&r, 0.0, sink, sink_user, &rows, err);
+    st = row_at(&r, 0.0, err);
     while (st == PL_OK) {
         double te = kout <= n_out ? (double)kout * o->dt_out : o->t_end;
         int is_row = 1, is_sample = 0;
@@ -803,12 +859,20 @@ pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink 
         if (is_sample) sample(&r, t), k_next++;
         if (is_row) {
             int end = t >= o->t_end - tol_end;
-            st = deliver(&r, end ? o->t_end : t, sink, sink_user, &rows, err);
+            st = row_at(&r, end ? o->t_end : t, err);
             kout++;
             if (end) break;
         }
     }
+    if (st) { /* the rows computed before a failure are still delivered */
+        pl_error e2 = {0};
+        pl_status s2 = flush(&r, &e2);
+        if (s2) st = pl_fail(err, s2, "%s", e2.message);
+    } else {
+        st = flush(&r, err);
+    }
 out:
+    pl_free(r.bat);
     stats->steps = r.steps;
     stats->wall_seconds = now_seconds() - wall0;
     pl_free(breaks);
