@@ -52,7 +52,10 @@ typedef struct ex_run {
     double *A;    /* nb blocks of bs x bs */
     double *Bs;   /* nb blocks of bs x nsrc (source columns) */
     double *Phi;  /* n x n modes (modal), column-major */
+    double *lam;  /* n: w^2 of the modes, rad^2/s^2 */
+    int fast_energy; /* modal, no voltage acts, no field: the energy from the modes */
     double *ctip; /* tip functional on the block state: bs * nb values for the positions */
+    double *mem, *pmem; /* the allocations */
     double *x, *xn, *xa, *xt, *g, *aug, *Ead, *Etmp;
     double *q, *qd, *y, *u, *uhold, *unext, *xc, *meas, *ud, *z, *zd, *work, *field;
     ex_cache cache[EX_CACHE];
@@ -170,6 +173,7 @@ static pl_status make_modal(ex_run *r, const double *M, double *D, double *K, co
         goto out;
     }
     lam[0] = 0.0;
+    memcpy(r->lam, lam, sizeof(double) * (size_t)n);
     double *Phi = r->Phi;
     memset(Phi, 0, nn * sizeof *Phi);
     Phi[0] = 1.0 / sqrt(J);
@@ -577,7 +581,7 @@ static void sample(ex_run *r, double t)
 /* The row at t of q, qd (held controller part uhold, tip and its rate) to the sink; a diverged
  * tip is reported after its row. */
 static pl_status deliver(ex_run *r, double t, const double *q, const double *qd, const double *uhold,
-                         double tip, double rate, pl_error *err)
+                         double tip, double rate, double emodal, pl_error *err)
 {
     const pl_system *s = r->s;
     int nu = r->nu;
@@ -594,7 +598,15 @@ static pl_status deliver(ex_run *r, double t, const double *q, const double *qd,
     double ek = 0.0, ep = 0.0;
     pl_sys_q_to_z(s, q, r->z);
     pl_sys_q_to_z(s, qd, r->zd);
-    pl_sys_energy(s, r->z, r->zd, r->u, &ek, &ep, r->work); /* condenses z with u */
+    if (isfinite(emodal)) {
+        /* 1/2 eta'^T eta' + 1/2 eta^T diag(w^2) eta = 1/2 q'^T M0 q' + 1/2 q^T K q, plus the
+         * hub term 1/2 phi theta'^2 of pl_sys_energy (G acts on the mechanical coordinates) */
+        double phi;
+        pl_sys_hub_terms(s, r->z, NULL, &phi, NULL, r->work);
+        ek = emodal + 0.5 * phi * qd[0] * qd[0];
+    } else {
+        pl_sys_energy(s, r->z, r->zd, r->u, &ek, &ep, r->work); /* condenses z with u */
+    }
     if (!isfinite(ek + ep) || !isfinite(tip) || !isfinite(rate))
         return pl_fail(err, PL_E_NUMERIC, "the state became NaN or Inf at t = %.9g s", t);
     int fp = r->o->field_points;
@@ -636,7 +648,8 @@ static pl_status flush(ex_run *r, pl_error *err)
                 r->bq + half, n);
     for (int i = 0; i < nb; i++) {
         pl_status st = deliver(r, r->bt[i], r->bq + (size_t)n * (size_t)i, r->bq + half + (size_t)n * (size_t)i,
-                               r->buh + (size_t)nu * (size_t)i, r->btip[2 * i], r->btip[2 * i + 1], err);
+                               r->buh + (size_t)nu * (size_t)i, r->btip[3 * i], r->btip[3 * i + 1],
+                               r->btip[3 * i + 2], err);
         if (st) return st;
     }
     return PL_OK;
@@ -649,7 +662,7 @@ static pl_status row_at(ex_run *r, double t, pl_error *err)
     tip_of(r, r->x, &tip, &rate);
     if (!r->modal) {
         state_q(r);
-        return deliver(r, t, r->q, r->qd, r->uhold, tip, rate, err);
+        return deliver(r, t, r->q, r->qd, r->uhold, tip, rate, NAN, err);
     }
     int n = r->n, i = r->nbat++;
     /* positions in columns 0..EX_BATCH-1, rates after them: moved together at the flush */
@@ -659,7 +672,13 @@ static pl_status row_at(ex_run *r, double t, pl_error *err)
     }
     r->bt[i] = t;
     memcpy(r->buh + (size_t)r->nu * (size_t)i, r->uhold, sizeof(double) * (size_t)r->nu);
-    r->btip[2 * i] = tip, r->btip[2 * i + 1] = rate;
+    double e = NAN;
+    if (r->fast_energy) {
+        e = 0.0;
+        for (int k = 0; k < n; k++) e += r->x[2 * k + 1] * r->x[2 * k + 1] + r->lam[k] * r->x[2 * k] * r->x[2 * k];
+        e *= 0.5;
+    }
+    r->btip[3 * i] = tip, r->btip[3 * i + 1] = rate, r->btip[3 * i + 2] = e;
     return r->nbat == EX_BATCH ? flush(r, err) : PL_OK;
 }
 
@@ -695,7 +714,25 @@ static void run_free(ex_run *r)
 {
     for (int i = 0; i < EX_CACHE; i++) pl_free(r->cache[i].E);
     pl_free(r->src);
-    pl_free(r->A);
+    pl_free(r->mem);
+    pl_free(r->pmem);
+}
+
+/* The arrays of the chosen path: nb blocks of bs states (modal: nb = n, bs = 2). */
+static pl_status path_alloc(ex_run *r, int nb, int bs, pl_error *err)
+{
+    size_t N = (size_t)(bs + r->ng), B = (size_t)bs;
+    pl_free(r->pmem);
+    double *m = r->pmem = pl_dalloc((size_t)nb * (B * B + B * (size_t)r->nsrc + B * N) + 2 * N * N, err);
+    if (!m) return PL_E_NOMEM;
+    r->modal = bs == 2 && nb == r->n && !r->ctrl_cont;
+    r->nb = nb, r->bs = bs;
+    r->A = m, m += (size_t)nb * B * B;
+    r->Bs = m, m += (size_t)nb * B * (size_t)r->nsrc;
+    r->Etmp = m, m += (size_t)nb * B * N;
+    r->aug = m, m += N * N;
+    r->Ead = m;
+    return PL_OK;
 }
 
 static pl_status setup(ex_run *r, pl_error *err)
@@ -707,27 +744,21 @@ static pl_status setup(ex_run *r, pl_error *err)
     if (st) return st;
     int nc = r->k ? r->k->nc : 0, nm = r->k ? r->k->nm : 0, nd = r->k ? r->k->nd : 0;
     int fo = r->ctrl_cont; /* the first-order path, or modal if the damping allows */
-    int bs_max = 2 * n + (r->ctrl_cont ? nc : 0), ns = r->nsrc, ng = r->ng, N = bs_max + ng;
+    int bs_max = 2 * n + (r->ctrl_cont ? nc : 0), ng = r->ng;
     size_t nz = (size_t)s->nz;
     /* one block for everything: blocks (A, Bs) sized for either path, dense M D K B C */
-    size_t need = (size_t)bs_max * (size_t)bs_max + (size_t)bs_max * (size_t)ns + nn + (size_t)n +
-                  4 * (size_t)bs_max + (size_t)ng + 2 * (size_t)N * (size_t)N +
-                  (size_t)bs_max * (size_t)N + 2 * (size_t)n + (size_t)ny + 3 * (size_t)nu +
+    size_t need = nn + 2 * (size_t)n + 4 * (size_t)bs_max + (size_t)ng + 2 * (size_t)n + (size_t)ny + 3 * (size_t)nu +
                   (size_t)nc + (size_t)nm + (size_t)nd + 5 * nz + (size_t)r->o->field_points + (size_t)nc;
-    double *m = r->A = pl_dalloc(need, err);
+    double *m = r->mem = pl_dalloc(need, err);
     if (!m) return PL_E_NOMEM;
-    r->A = m, m += (size_t)bs_max * (size_t)bs_max;
-    r->Bs = m, m += (size_t)bs_max * (size_t)ns;
     r->Phi = m, m += nn;
+    r->lam = m, m += (size_t)n;
     r->ctip = m, m += (size_t)n;
     r->x = m, m += (size_t)bs_max;
     r->xn = m, m += (size_t)bs_max;
     r->xa = m, m += (size_t)bs_max;
     r->xt = m, m += (size_t)bs_max;
     r->g = m, m += (size_t)ng;
-    r->aug = m, m += (size_t)N * (size_t)N;
-    r->Ead = m, m += (size_t)N * (size_t)N;
-    r->Etmp = m, m += (size_t)bs_max * (size_t)N;
     r->q = m, m += (size_t)n;
     r->qd = m, m += (size_t)n;
     r->y = m, m += (size_t)ny;
@@ -762,13 +793,13 @@ static pl_status setup(ex_run *r, pl_error *err)
     for (int i = 0; i < n; i++) r->ctip[i] = C[PL_OUT_TIP + (size_t)ny * i];
     if (!fo) {
         int classical = 1;
-        r->modal = 1, r->nb = n, r->bs = 2;
-        st = make_modal(r, M, D, K, B, &classical, err);
+        st = path_alloc(r, n, 2, err);
+        if (!st) st = make_modal(r, M, D, K, B, &classical, err);
         if (!st && !classical) fo = 1;
     }
     if (!st && fo) {
-        r->modal = 0, r->nb = 1, r->bs = bs_max;
-        st = make_first_order(r, err);
+        st = path_alloc(r, 1, bs_max, err);
+        if (!st) st = make_first_order(r, err);
     }
     if (!st && r->modal) { /* the tip on the modal positions: ctip Phi */
         double *ct = M; /* free now */
@@ -813,9 +844,12 @@ pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink 
     double *breaks = NULL;
     int nbreaks = 0, ib = 0;
     st = setup(&r, err);
-    size_t nbat = (size_t)EX_BATCH * (4 * (size_t)r.n + (size_t)r.nu + 3);
+    size_t nbat = (size_t)EX_BATCH * (4 * (size_t)r.n + (size_t)r.nu + 4);
     if (!st && r.modal && !(r.bat = pl_dalloc(nbat, err))) st = PL_E_NOMEM;
     if (!st && r.modal) {
+        r.fast_energy = o->field_points == 0;
+        for (int c = 0; c < r.nsrc; c++) /* a voltage enters the condensed energy */
+            if (r.src[c].input > PL_IN_TORQUE && r.src[c].input < pl_system_input_tipforce(s)) r.fast_energy = 0;
         r.beta = r.bat;
         r.bq = r.beta + 2 * (size_t)EX_BATCH * (size_t)r.n;
         r.bt = r.bq + 2 * (size_t)EX_BATCH * (size_t)r.n;
