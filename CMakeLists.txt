@@ -73,8 +73,10 @@ find_library(SLICOT_LIB slicot)
 if(NOT SLICOT_LIB)
   message(FATAL_ERROR "piezolink needs SLICOT (Debian libslicot-dev: scripts/install-deps)")
 endif()
+# POSIX threads for the frequency responses spread over threads (pl_freqresp_threads).
+find_package(Threads REQUIRED)
 set(PL_DEPENDENCIES SUNDIALS::cvode SUNDIALS::arkode SUNDIALS::nvecserial
-  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO ${SLICOT_LIB} m)
+  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO ${SLICOT_LIB} m Threads::Threads)
 
 # The version macros of the header (piezolink.h includes piezolink_version.h).
 configure_file(cmake/piezolink_version.h.in ${PROJECT_BINARY_DIR}/include/piezolink_version.h @ONLY)

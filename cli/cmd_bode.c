@@ -7,7 +7,7 @@
 
 #define PL_PI_CLI 3.14159265358979323846
 
-enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_SUMMARY, OPT_WITH_MU };
+enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_SUMMARY, OPT_WITH_MU, OPT_JOBS };
 
 static const cli_option options[] = {
     {.shared = CLI_OPT_CONFIG},
@@ -24,6 +24,8 @@ static const cli_option options[] = {
     {.name = "fmin", .id = OPT_FMIN, .metavar = "F", .deflt = "0.1", .unit = "Hz", .help = "lowest frequency"},
     {.name = "fmax", .id = OPT_FMAX, .metavar = "F", .deflt = "1e13", .unit = "Hz", .help = "highest frequency"},
     {.name = "points", .id = OPT_POINTS, .metavar = "N", .deflt = "400", .help = "log-spaced frequencies"},
+    {.name = "jobs", .short_name = 'j', .id = OPT_JOBS, .metavar = "N", .deflt = "1",
+     .help = "threads the frequencies are spread over (the same values for any N; not with --with-mu)"},
     {.shared = CLI_OPT_DBETA},
     {.shared = CLI_OPT_DZETA},
     {.shared = CLI_OPT_DMODES},
@@ -70,6 +72,7 @@ typedef struct bode_args {
     const char *in_s, *out_s;
     double fmin, fmax;
     int points, summary, with_mu;
+    int jobs; /* --jobs: threads over the frequencies */
 } bode_args;
 
 static int bode_option(void *user, int id, const char *arg)
@@ -81,6 +84,7 @@ static int bode_option(void *user, int id, const char *arg)
     case OPT_FMIN: return cli_parse_double("--fmin", arg, 1e-12, 1e18, &a->fmin);
     case OPT_FMAX: return cli_parse_double("--fmax", arg, 1e-12, 1e18, &a->fmax);
     case OPT_POINTS: return cli_parse_int("--points", arg, 1, 10000000, &a->points);
+    case OPT_JOBS: return cli_parse_int("--jobs", arg, 1, 256, &a->jobs);
     case OPT_SUMMARY: a->summary = 1; return 0;
     case OPT_WITH_MU: a->with_mu = 1; return 0;
     default: return cli_fail(CLI_RUNTIME, "internal error: bode option %d", id);
@@ -218,7 +222,7 @@ static int extrema(const double *f, const double *db, const int *sing, int n, in
 
 int cmd_bode(int argc, char **argv)
 {
-    bode_args a = {NULL, NULL, 0.1, 1e13, 400, 0, 0};
+    bode_args a = {NULL, NULL, 0.1, 1e13, 400, 0, 0, 1};
     cli_setup c;
     int rc = cli_parse(&spec, &c, argc, argv, bode_option, &a);
     if (rc) return rc;
@@ -265,7 +269,7 @@ int cmd_bode(int argc, char **argv)
         f[i] = points == 1 ? fmin : pow(10.0, log10(fmin) + (log10(fmax) - log10(fmin)) * i / (points - 1));
     if (points > 1) f[points - 1] = fmax;
     pl_status st = pde ? pl_pde_freqresp(&p, input, output, with_mu, f, points, re, im, sing, &e)
-                       : pl_freqresp_output(s, input, yo, f, points, re, im, sing, &e);
+                       : pl_freqresp_output_threads(s, input, yo, f, points, a.jobs, re, im, sing, &e);
     if (st) {
         rc = cli_report(&e);
         goto done;

@@ -638,6 +638,17 @@ PL_API pl_status pl_freqresp_output(const pl_system *s, int input, const pl_outp
                                     const double *f_hz, int n, double *re, double *im,
                                     int *singular, pl_error *err);
 
+/* pl_freqresp and pl_freqresp_output with the frequencies spread over `threads` POSIX threads
+ * (contiguous blocks; threads <= 1: the calling thread only). Every frequency is solved on its
+ * own, so the values are the same, bit for bit, for any thread count, and so is the error: that
+ * of the first failing frequency. */
+PL_API pl_status pl_freqresp_threads(const pl_system *s, int input, int output, const double *f_hz,
+                                     int n, int threads, double *re, double *im, int *singular,
+                                     pl_error *err);
+PL_API pl_status pl_freqresp_output_threads(const pl_system *s, int input, const pl_output *o,
+                                            const double *f_hz, int n, int threads, double *re,
+                                            double *im, int *singular, pl_error *err);
+
 /* ------------------------------------------------------------------------------------------ */
 /* Poles, zeros and grids (freq.c, poles.c, zeros.c, grid.c)                                   */
 /* ------------------------------------------------------------------------------------------ */

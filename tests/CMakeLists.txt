@@ -29,6 +29,7 @@ set(PL_TEST_LABELS
   test_export:unit,cli
   test_fem:unit,cli
   test_freq:unit,cli,slow
+  test_freq_threads:unit,threads
   test_fuzz_corpus:unit
   test_grid:unit
   test_limits:unit,cli

@@ -290,7 +290,7 @@ def _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, l
     if rate_scale is not None:
         o.rate_scale = float(rate_scale)
     if method not in _lib.METHODS:
-        raise InvalidInput("method = %s: unknown (allowed: esdirk, bdf, adams)" % (method,))
+        raise InvalidInput("method = %s: unknown (allowed: esdirk, bdf, adams, exact)" % (method,))
     o.method = _lib.METHODS[method]
     o.max_order = int(max_order)
     o.linear = 1 if linear else 0
@@ -441,7 +441,7 @@ def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, 
       sample_time (s), delay (0 or 1 sample), u_min, u_max (limits of the controllers' part
       of each input: ninputs values or {input name: value}) as pl_sim_options.
     linear: integrate the equations linearized at rest. rtol, atol (m, rad; None: the library's
-      default), rate_scale (1/s), method "esdirk" | "bdf" | "adams", max_order: as
+      default), rate_scale (1/s), method "esdirk" | "bdf" | "adams" | "exact" (linear only), max_order: as
       `piezolink simulate`. q0, qdot0: the initial state (ndof values or {coordinate: value};
       default rest). field_points: also w(x) at that many points of [0, L]. max_tip (m),
       max_steps: the divergence and work limits. stop: a StopFlag.
