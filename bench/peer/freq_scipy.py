@@ -8,6 +8,10 @@ first (default): G(jw) = C (jw I - A)^-1 B with the exported first-order A, B, C
 Mq, Dq, Kq, Bq when the export left the dense A out), one numpy.linalg.solve per frequency:
 what python-control's StateSpace frequency response does without slycot.
 second: (Kq + jw Dq - w^2 Mq) X = Bq, G = Cq X, dense, half the order.
+splu: the sparse second-order system factored by scipy.sparse.linalg.splu (SuperLU) at every
+frequency: Kq + jw Dq - w^2 Mq for the full FEM and the AMM, and for the reduced FEM the
+augmented [[KM + jw Dq - w^2 Mq, KC'], [KC, KE]] as exported (never the dense Schur complement):
+the strongest peer a user writes in ten lines.
 Frequencies (Hz, one per line) are taken in a spread order (every k-th first) until the wall
 time passes --budget; the time per frequency then extrapolates to the whole list (reported as
 est_total_s). Prints one JSON line; --out writes f_Hz,re,im of the frequencies computed.
@@ -47,7 +51,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("mat")
     ap.add_argument("freqs")
-    ap.add_argument("--form", default="first", choices=["first", "second"])
+    ap.add_argument("--form", default="first", choices=["first", "second", "splu"])
     ap.add_argument("--input", default="tau")
     ap.add_argument("--output", default="tip")
     ap.add_argument("--budget", type=float, default=float("inf"))
@@ -77,6 +81,26 @@ def main():
         I = np.eye(A.shape[0])
         def solve(w):
             return c @ np.linalg.solve(1j * w * I - A, b)
+    elif a.form == "splu":
+        import scipy.sparse as sp
+        import scipy.sparse.linalg as spla
+        Ms = sp.csc_matrix(m.M)
+        Ds = None if m.D is None else sp.csc_matrix(m.D)
+        b, c = m.B[:, j], m.C[k, :]
+        if m.reduced:
+            ne = m.KE.shape[0]
+            Z = sp.csc_matrix((ne, ne))
+            def op(w):
+                top = m.KM - w * w * Ms + (1j * w * Ds if Ds is not None else 0)
+                return sp.bmat([[top, m.KC.T], [m.KC, m.KE + 0j * Z]], format="csc")
+            rhs = np.concatenate((b, np.zeros(ne))).astype(complex)
+        else:
+            def op(w):
+                return sp.csc_matrix(m.K - w * w * Ms + (1j * w * Ds if Ds is not None else 0))
+            rhs = b.astype(complex)
+        def solve(w):
+            x = spla.splu(sp.csc_matrix(op(w), dtype=complex)).solve(rhs)
+            return c @ x[:n]
     else:
         Md, Kd, Dd = m.mass_dense(), m.stiffness_dense(), m.damping_dense()
         b, c = m.B[:, j], m.C[k, :]
@@ -100,8 +124,8 @@ def main():
             for fi, gi in zip(f, g):
                 if not np.isnan(gi.real):
                     fo.write("%.17g,%.17g,%.17g\n" % (fi, gi.real, gi.imag))
-    print(json.dumps({"kind": "freq", "peer": "numpy-dense-" + a.form, "n": n,
-                      "states": 2 * n if a.form == "first" else n, "points": len(f),
+    print(json.dumps({"kind": "freq", "peer": ("scipy-splu" if a.form == "splu" else "numpy-dense-" + a.form), "n": n,
+                      "peer_form": a.form, "states": 2 * n if a.form == "first" else n, "points": len(f),
                       "computed": done, "setup_s": t_setup, "wall_s": t_setup + t_loop,
                       "per_freq_s": per, "est_total_s": t_setup + per * len(f),
                       "finished": int(done == len(f)), "ok": 1}))
