@@ -8,9 +8,10 @@
  *       pl_simulate (model build excluded, timed separately), steps, time per step, peak |tip|;
  *       --tip-out writes "t_s,tip_m" rows at dt_out for the comparison with the peers.
  *   pl_bench freq --model M --size N [--points P] [--fmin F0] [--fmax F1] [--input J]
- *                 [--output K] [--freq-in FILE] [--out FILE]
+ *                 [--output K] [--freq-in FILE] [--out FILE] [--jobs T]
  *       pl_freqresp at P log-spaced frequencies (or those of FILE, one per line): wall time,
- *       time per frequency; --out writes "f_Hz,re,im".
+ *       time per frequency (wall and CPU seconds: on a busy machine the CPU time is the
+ *       comparable one); --jobs spreads them over T threads; --out writes "f_Hz,re,im".
  * Both print the build time and the peak resident memory of the process (getrusage), so that
  * one process per case gives the memory of that case alone.
  */
@@ -32,6 +33,14 @@ static void on_alarm(int sig)
 {
     (void)sig;
     g_stop = 1;
+}
+
+/* CPU seconds of the process: on a shared machine the wall time also counts the waits */
+static double cpu_now(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+    return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
 static double now(void)
@@ -72,7 +81,7 @@ int main(int argc, char **argv)
     }
     int is_sim = !strcmp(argv[1], "sim");
     const char *model = "fem", *tip_out = NULL, *out = NULL, *freq_in = NULL;
-    int size = 10, linear = 0, points = 1000, input = PL_IN_TORQUE, output = PL_OUT_TIP;
+    int size = 10, linear = 0, points = 1000, input = PL_IN_TORQUE, output = PL_OUT_TIP, jobs = 1;
     pl_sim_options so;
     pl_sim_options_default(&so);
     double fmin = 0.1, fmax = 1e4;
@@ -101,6 +110,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--fmax")) fmax = atof(v);
         else if (!strcmp(a, "--input")) input = atoi(v);
         else if (!strcmp(a, "--output")) output = atoi(v);
+        else if (!strcmp(a, "--jobs")) jobs = atoi(v);
         else if (!strcmp(a, "--freq-in")) freq_in = v;
         else if (!strcmp(a, "--out")) out = v;
         else return die(a, NULL);
@@ -138,16 +148,17 @@ int main(int argc, char **argv)
             alarm((unsigned)budget);
         }
         t0 = now();
+        double c0 = cpu_now();
         pl_status r = pl_simulate(s, &so, sink_tip, &ts, &st, &e);
-        double wall = now() - t0;
+        double wall = now() - t0, cpu = cpu_now() - c0;
         if (ts.f) fclose(ts.f);
         int stopped = r == PL_E_INTERRUPTED && g_stop;
         if (r && !stopped) rc = die("simulate", &e);
         printf("{\"kind\":\"sim\",\"model\":\"%s\",\"size\":%d,\"ndof\":%d,\"linear\":%d,"
-               "\"rtol\":%.3g,\"atol\":%.3g,\"build_s\":%.9g,\"wall_s\":%.9g,\"steps\":%ld,"
+               "\"rtol\":%.3g,\"atol\":%.3g,\"build_s\":%.9g,\"wall_s\":%.9g,\"cpu_s\":%.9g,\"steps\":%ld,"
                "\"rhs\":%ld,\"factorizations\":%ld,\"lin_solves\":%ld,\"per_step_s\":%.9g,"
                "\"peak_tip\":%.17g,\"t_reached\":%.17g,\"maxrss_kb\":%ld,\"finished\":%d,\"ok\":%d}\n",
-               model, size, pl_system_ndof(s), linear, so.rtol, so.atol, build_s, wall, st.steps,
+               model, size, pl_system_ndof(s), linear, so.rtol, so.atol, build_s, wall, cpu, st.steps,
                st.rhs_evals, st.jac_evals, st.lin_solves, st.steps > 0 ? wall / (double)st.steps : 0.0,
                st.peak_tip, st.t_reached, maxrss_kb(), r == PL_OK, r == PL_OK || stopped);
         free(inputs);
@@ -185,8 +196,9 @@ int main(int argc, char **argv)
         int *sing = calloc((size_t)(n > 0 ? n : 1), sizeof(int));
         if (!f || !re || !im || !sing || n < 1) return die("frequencies", NULL);
         t0 = now();
-        pl_status r = pl_freqresp(s, input, output, f, n, re, im, sing, &e);
-        double wall = now() - t0;
+        double c0 = cpu_now();
+        pl_status r = pl_freqresp_threads(s, input, output, f, n, jobs, re, im, sing, &e);
+        double wall = now() - t0, cpu = cpu_now() - c0;
         if (r) rc = die("freqresp", &e);
         int ns = 0;
         for (int i = 0; i < n; i++) ns += sing[i];
@@ -198,9 +210,9 @@ int main(int argc, char **argv)
             fclose(fo);
         }
         printf("{\"kind\":\"freq\",\"model\":\"%s\",\"size\":%d,\"ndof\":%d,\"points\":%d,"
-               "\"build_s\":%.9g,\"wall_s\":%.9g,\"per_freq_s\":%.9g,\"singular\":%d,"
+               "\"build_s\":%.9g,\"wall_s\":%.9g,\"cpu_s\":%.9g,\"per_freq_s\":%.9g,\"threads\":%d,\"singular\":%d,"
                "\"maxrss_kb\":%ld,\"ok\":%d}\n",
-               model, size, pl_system_ndof(s), n, build_s, wall, wall / n, ns, maxrss_kb(),
+               model, size, pl_system_ndof(s), n, build_s, wall, cpu, wall / n, jobs, ns, maxrss_kb(),
                r == PL_OK);
         free(f);
         free(re);

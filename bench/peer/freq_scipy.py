@@ -63,6 +63,7 @@ def main():
     n = m.n
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     if a.form == "first":
         if m.A is not None:
             import scipy.io
@@ -127,7 +128,7 @@ def main():
     print(json.dumps({"kind": "freq", "peer": ("scipy-splu" if a.form == "splu" else "numpy-dense-" + a.form), "n": n,
                       "peer_form": a.form, "states": 2 * n if a.form == "first" else n, "points": len(f),
                       "computed": done, "setup_s": t_setup, "wall_s": t_setup + t_loop,
-                      "per_freq_s": per, "est_total_s": t_setup + per * len(f),
+                      "per_freq_s": per, "cpu_s": time.process_time() - c0, "est_total_s": t_setup + per * len(f),
                       "finished": int(done == len(f)), "ok": 1}))
     return 0
 

@@ -63,6 +63,7 @@ def main():
     c_tip = m.C[m.outputs.index("tip"), :]
 
     t0 = time.perf_counter()
+    c0 = time.process_time()
     Mlu = spla.splu(m.M)
     has_D = m.D is not None
     Dd = m.damping_dense() if has_D else None
@@ -132,7 +133,7 @@ def main():
             f.write("t_s,tip_m\n")
             for t, w in zip(t_rows[done], tips[done]):
                 f.write("%.17g,%.17g\n" % (t, w))
-    print(json.dumps({"kind": "sim", "peer": "scipy-" + a.method, "n": n, "wall_s": wall,
+    print(json.dumps({"kind": "sim", "peer": "scipy-" + a.method, "n": n, "wall_s": wall, "cpu_s": time.process_time() - c0,
                       "steps": steps, "nfev": nfev, "njev": njev, "nlu": nlu,
                       "t_reached": t_reached, "finished": int(not over),
                       "peak_tip": float(np.max(np.abs(tips[done]))), "ok": 1}))
