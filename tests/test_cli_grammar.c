@@ -244,7 +244,7 @@ static void help_lists_every_option(void **state)
                       "--dry-run", "--help"}},
         {"modes", {SHARED_MODEL, "--count", "--json", "--plot", ROTATION, "--dry-run", "--help"}},
         {"eig", {"-c", "--set", "--elements", "--h12", "--json", "--plot", "--help"}},
-        {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", DAMPING, ROTATION, "--with-mu", "-o", "--json",
+        {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", "--jobs", DAMPING, ROTATION, "--with-mu", "-o", "--json",
                   "--summary", "--plot", "--dry-run", "--help"}},
         {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", "--output", DAMPING, ROTATION,
                     "--dry-run", "--help"}},
