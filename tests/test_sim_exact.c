@@ -182,7 +182,7 @@ static void test_modal_closed_form(void **state)
     }
 }
 
-/* The paper's pulse on the AMM and the reduced FEM, undamped and with beta K and modal damping */
+/* The paper's pulse on the AMM, the reduced FEM (undamped, beta K, modal damping) and the full FEM */
 static void test_pulse_against_esdirk(void **state)
 {
     (void)state;
@@ -195,6 +195,9 @@ static void test_pulse_against_esdirk(void **state)
     s = pl_test_damped(s, 1e-4, 0.0, 0);
     against_integrator(s, &sp, 1e-10);
     s = pl_test_damped(s, 0.0, 0.02, 3); /* modal damping on 3 modes: classical */
+    against_integrator(s, &sp, 1e-10);
+    pl_system_free(s);
+    s = pl_test_build(NULL, PL_MODEL_FEM_FULL, 6); /* electrical modes near 1e10 rad/s */
     against_integrator(s, &sp, 1e-10);
     pl_system_free(s);
 }

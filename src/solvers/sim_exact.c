@@ -152,44 +152,37 @@ static pl_status make_sources(ex_run *r, pl_error *err)
 
 /* Modal blocks: K phi = w^2 M phi with the rigid rotation e_theta (K e_theta = 0) deflated:
  * the elastic modes are v of K_vv v = w^2 (M_vv - m m^T / J) v, phi = [-m^T v / J; v]. */
-static pl_status make_modal(ex_run *r, const double *M, double *D, double *K, const double *B,
-                            int *classical, pl_error *err)
+static pl_status make_modal(ex_run *r, double *D, const double *B, int *classical, pl_error *err)
 {
-    int n = r->n, ne = n - 1, nu = r->nu, ns = r->nsrc;
+    int n = r->n, nu = r->nu, ns = r->nsrc;
     size_t nn = (size_t)n * (size_t)n;
     const pl_system *s = r->s;
-    double J = M[0];
-    double *Ms = pl_dalloc((size_t)ne * (size_t)ne + (size_t)n + nn, err);
+    size_t nf = (size_t)n * (size_t)(n > nu ? n : nu); /* F: n x nu, and n x n scratch before */
+    double *Ms = pl_dalloc(2 * (size_t)n + nf, err);
     if (!Ms) return PL_E_NOMEM;
-    double *lam = Ms + (size_t)ne * (size_t)ne, *F = lam + n;
-    double *V = K + 1 + (size_t)n; /* K_vv in place (leading dimension n) */
-    for (int j = 0; j < ne; j++)
-        for (int i = 0; i < ne; i++)
-            Ms[i + (size_t)ne * j] = M[1 + i + (size_t)n * (1 + j)] - M[1 + i] * M[1 + j] / J;
-    lapack_int info = ne > 0 ? LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'L', ne, V, n, Ms, ne, lam + 1) : 0;
-    pl_status st = PL_OK;
-    if (info != 0) {
-        st = pl_fail(err, PL_E_NUMERIC, "method exact: the modes could not be computed (LAPACK dsygvd %d)", (int)info);
-        goto out;
+    double *lam = Ms, *F = lam + n, *dm = F + nf;
+    /* every mode of K phi = w^2 M0 phi from pl_modes: the rigid one first with w = 0 exactly (a
+     * double integrator), each eigenpair refined with the structured band factor. A dense
+     * eigensolver on the dense M, K errs by eps |K| / |M| in w^2, which at N = 100 is already
+     * 6e-8 of the first mode's frequency (a phase error of 3e-6 over 2 s). */
+    pl_mode_result mr;
+    pl_status st = pl_modes(s, n, 1, &mr, err);
+    if (st) {
+        pl_free(Ms);
+        return st;
     }
-    lam[0] = 0.0;
-    memcpy(r->lam, lam, sizeof(double) * (size_t)n);
     double *Phi = r->Phi;
-    memset(Phi, 0, nn * sizeof *Phi);
-    Phi[0] = 1.0 / sqrt(J);
-    for (int j = 0; j < ne; j++) {
-        double *ph = Phi + (size_t)n * (1 + j), mv = 0.0;
-        for (int i = 0; i < ne; i++) {
-            ph[1 + i] = V[i + (size_t)n * j];
-            mv += M[1 + i] * ph[1 + i];
-        }
-        ph[0] = -mv / J;
+    memcpy(Phi, mr.shapes, nn * sizeof *Phi);
+    for (int i = 0; i < n; i++) {
+        double w = mr.omega_rad_s[i];
+        lam[i] = w < 0.0 ? -w * w : w * w; /* negative: a divergence rate (stability case 2) */
     }
+    pl_mode_result_free(&mr);
+    memcpy(r->lam, lam, sizeof(double) * (size_t)n);
     /* the modal damping: beta_K lambda, plus Phi^T D_m Phi, which must be diagonal */
-    double *dm = Ms; /* n values (Ms is free now) */
     for (int i = 0; i < n; i++) dm[i] = s->beta_K * lam[i];
     if (s->nr > 0) {
-        double *T = F; /* n x n scratch: D Phi, then Phi^T D Phi into T2 = V area is not free */
+        double *T = F; /* n x n scratch: D Phi (F is formed after) */
         double *P2 = pl_dalloc(nn, err);
         if (!P2) {
             st = PL_E_NOMEM;
@@ -794,7 +787,7 @@ static pl_status setup(ex_run *r, pl_error *err)
     if (!fo) {
         int classical = 1;
         st = path_alloc(r, n, 2, err);
-        if (!st) st = make_modal(r, M, D, K, B, &classical, err);
+        if (!st) st = make_modal(r, D, B, &classical, err);
         if (!st && !classical) fo = 1;
     }
     if (!st && fo) {
