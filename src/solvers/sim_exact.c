@@ -7,8 +7,9 @@
  * gives x(t + h) = E11 x(t) + E12 g(t) exactly (pl_c2d: scaling and squaring, Pade 13).
  *
  * Classical damping (none, beta K, modal damping diagonal in the undamped modes) and no
- * continuous controller: modal superposition, one 2 x 2 block per mode of K phi = w^2 M phi,
- * the rigid rotation deflated first so that its w = 0 is exact (a double integrator). Otherwise
+ * continuous controller: modal superposition, one 2 x 2 block per mode of K phi = w^2 M0 phi
+ * (pl_modes: refined on the band; the rigid rotation first with w = 0 exactly, a double
+ * integrator). Otherwise
  * (non-classical damping, a continuous linear controller): one block, the first-order state
  * space of pl_system_state_space closed with the controller (its states appended). Sampled-data
  * control is exact on the modal blocks: between samples the plant sees held inputs.
@@ -19,13 +20,12 @@
 #include "sim.h"
 
 #include <cblas.h>
-#include <lapacke.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
 
-#define EX_MAX_NDOF 4000    /* the dense eigenproblem / state space beyond is refused */
+#define EX_MAX_NDOF 4000    /* dense modes / state space: refused beyond */
 #define EX_CACHE 6          /* exponentials kept, by step size */
 #define EX_H_MATCH 1e-11    /* step sizes this close (relative) share one exponential */
 #define EX_CHIRP_TOL 1e-10  /* chirp: Hermite interpolation error relative to |AMP| */
