@@ -46,9 +46,9 @@ static const cli_option options[] = {
      .deflt = "automatic: omega_1 (AMM), 1e3 (FEM)", .unit = "1/s",
      .help = "scale from the coordinates' absolute tolerance to the rates'; automatic: the AMM's "
              "first elastic frequency (rad/s), 1e3 on the FEM"},
-    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams", .deflt = "esdirk",
+    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams|exact", .deflt = "esdirk",
      .help = "integrator: L-stable 4th-order ESDIRK (ARKODE) with the structured Newton matrix, CVODE "
-             "BDF, or Adams (non-stiff: the AMM only)"},
+             "BDF, Adams (non-stiff: the AMM only), or exact (the linearized model in closed form: needs --linear)"},
     {.name = "max-order", .id = OPT_MAXORD, .metavar = "Q", .deflt = "2 (bdf, FEM), 5 (bdf, AMM), 12 (adams)",
      .help = "largest order of bdf (the FEM's undamped high modes make orders 3-5 unstable) or adams; "
              "not for esdirk"},
@@ -298,7 +298,8 @@ static int sim_option(void *user, int id, const char *arg)
         if (!strcmp(arg, "bdf")) o->method = PL_SIM_BDF;
         else if (!strcmp(arg, "adams")) o->method = PL_SIM_ADAMS;
         else if (!strcmp(arg, "esdirk")) o->method = PL_SIM_ESDIRK;
-        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams)", arg);
+        else if (!strcmp(arg, "exact")) o->method = PL_SIM_EXACT;
+        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams, exact)", arg);
         return 0;
     case OPT_LINEAR: o->linear = 1; return 0;
     case OPT_THETA0: return cli_parse_double("--theta0", arg, -1e6, 1e6, &a->theta0);
@@ -384,6 +385,8 @@ int cmd_simulate(int argc, char **argv)
                 return cli_usage(&c, "--hub-motion and %s: the prescribed theta(t) replaces the torque input and "
                                  "the hub's state (allowed: one of them)", clash[i].name);
     }
+    if (a.o.method == PL_SIM_EXACT && !a.o.linear)
+        return cli_fail(CLI_USAGE, "--method exact: integrates the linearized model only (allowed with --linear)");
     pl_sim_options o = a.o;
     const char *torque = a.torque, *tipforce = a.tipforce, *out_path = c.out;
     int summary = a.summary, mode_k = a.mode_k;

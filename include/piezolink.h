@@ -491,8 +491,11 @@ typedef struct pl_controller pl_controller;
 typedef enum pl_sim_method {
     PL_SIM_BDF = 0,  /* BDF with Newton iterations on the structured Newton matrix (stiff) */
     PL_SIM_ADAMS = 1, /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
-    PL_SIM_ESDIRK = 2 /* ARKODE's ESDIRK436L2SA: L-stable, stiffly accurate, 4th order, 6 stages;
+    PL_SIM_ESDIRK = 2, /* ARKODE's ESDIRK436L2SA: L-stable, stiffly accurate, 4th order, 6 stages;
                          same Newton matrix */
+    PL_SIM_EXACT = 3  /* the linearized model integrated exactly between input breaks (modal
+                         superposition or the matrix exponential; docs/simulation.md): needs
+                         linear = 1 or a model linearized about a spin; pl_simulate only */
 } pl_sim_method;
 
 /* The automatic absolute tolerance (atol = 0): rtol * s * L (L the beam length, m; the same
@@ -668,6 +671,17 @@ PL_API pl_status pl_freqresp(const pl_system *s, int input, int output, const do
 PL_API pl_status pl_freqresp_output(const pl_system *s, int input, const pl_output *o,
                                     const double *f_hz, int n, double *re, double *im,
                                     int *singular, pl_error *err);
+
+/* pl_freqresp and pl_freqresp_output with the frequencies spread over `threads` POSIX threads
+ * (contiguous blocks; threads <= 1: the calling thread only). Every frequency is solved on its
+ * own, so the values are the same, bit for bit, for any thread count, and so is the error: that
+ * of the first failing frequency. */
+PL_API pl_status pl_freqresp_threads(const pl_system *s, int input, int output, const double *f_hz,
+                                     int n, int threads, double *re, double *im, int *singular,
+                                     pl_error *err);
+PL_API pl_status pl_freqresp_output_threads(const pl_system *s, int input, const pl_output *o,
+                                            const double *f_hz, int n, int threads, double *re,
+                                            double *im, int *singular, pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Poles, zeros and grids (freq.c, poles.c, zeros.c, grid.c)                                   */

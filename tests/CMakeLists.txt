@@ -31,6 +31,7 @@ set(PL_TEST_LABELS
   test_export:unit,cli
   test_fem:unit,cli
   test_freq:unit,cli,slow
+  test_freq_threads:unit,threads
   test_fuzz_corpus:unit
   test_grid:unit
   test_hub_motion:unit,cli
@@ -44,6 +45,7 @@ set(PL_TEST_LABELS
   test_report_study:cli,slow
   test_reproduce:cli,slow
   test_signal:unit
+  test_sim_exact:unit,slow
   test_sim:unit,cli,slow
   test_threads:unit,threads
   test_sensors:unit,cli
