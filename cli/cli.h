@@ -190,5 +190,7 @@ int cmd_export(int argc, char **argv);
 int cmd_design(int argc, char **argv);
 int cmd_reduce(int argc, char **argv);
 int cmd_reproduce(int argc, char **argv);
+int cmd_poles(int argc, char **argv);
+int cmd_zeros(int argc, char **argv);
 
 #endif

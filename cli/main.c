@@ -9,6 +9,8 @@ static const cli_command commands[] = {
     {"modes", "natural frequencies of the linearized model (AMM, FEM, exact PDE)", cmd_modes},
     {"eig", "eigenvalues of the FEM stiffness K and K_red (Tables 2 and 3)", cmd_eig},
     {"bode", "frequency response of the linearized model (CSV, JSON)", cmd_bode},
+    {"poles", "poles of the linearized model: natural frequencies, damped poles (table, CSV, JSON)", cmd_poles},
+    {"zeros", "transmission zeros of one input/output channel (table, CSV, JSON)", cmd_zeros},
     {"export", "write M, D, K, B, C and the state space A, B, C, D (.mat, JSON, CSV)", cmd_export},
     {"design", "LQR gain, Kalman filter or LQG controller for simulate --controller", cmd_design},
     {"reduce", "balanced truncation of the state space, the rigid mode kept exactly", cmd_reduce},

@@ -647,6 +647,13 @@ PL_API pl_status pl_freqresp_output(const pl_system *s, int input, const pl_outp
 PL_API pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs,
                                   int no, const double *f_hz, int n, double *re, double *im,
                                   int *singular, pl_error *err);
+/* The same for named outputs (pl_output_parse): one factorization per frequency for every row of
+ * every output; each value equals pl_freqresp_output of its pair bit for bit. Same layout;
+ * singular[p] = 1 where any pair is NaN (an undamped resonance). */
+PL_API pl_status pl_freqresp_mimo_output(const pl_system *s, const int *inputs, int ni,
+                                         const pl_output *const *outputs, int no,
+                                         const double *f_hz, int n, double *re, double *im,
+                                         int *singular, pl_error *err);
 
 /* Poles of the linearized system at rest, det(s^2 M + s D + K) = 0 (s in rad/s), mode by mode:
  * each pole belongs to a mode of pl_modes (its index `mode`, 0-based in pl_modes' order); a
@@ -710,6 +717,13 @@ typedef struct pl_zero_result {
 PL_API pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *out,
                           pl_error *err);
 PL_API void pl_zero_result_free(pl_zero_result *r);
+/* The transmission zeros of input `input` to a named output o (pl_output_parse) of s: pl_zeros
+ * of the output's row on q; for an output on q' or q'' (hub_rate, tip_acc) those of the matching
+ * position output and one or two more at 0 (y = s^k c q; relative_degree is then r - k).
+ * PL_E_INVALID for an output with a feedthrough from that input (charge:K or voltage:K of the
+ * driven patch K) or one that mixes rows. */
+PL_API pl_status pl_zeros_output(const pl_system *s, int input, const pl_output *o,
+                                 pl_zero_result *out, pl_error *err);
 
 /* Frequency grids (Hz) of n points with both ends exact and strictly increasing: linear from
  * f_min >= 0, or logarithmic from f_min > 0 (interior points 10^(log10 f_min + (log10 f_max -
@@ -730,6 +744,16 @@ PL_API pl_status pl_grid_log(double f_min_hz, double f_max_hz, int n, double *f_
  * electrical modes, the mechanical ones). */
 PL_API pl_status pl_grid_refined(const pl_system *s, double f_min_hz, double f_max_hz, int n_base,
                                  int input, int output, double **f_hz, int *n, pl_error *err);
+/* The same grid refined around given centre frequencies f_c (Hz, nc values; those outside
+ * [f_min, f_max] or not finite are ignored): for the poles and zeros of several channels or of
+ * named outputs (pl_zeros_output). *f_hz allocated by the library (pl_free). */
+PL_API pl_status pl_grid_refined_at(double f_min_hz, double f_max_hz, int n_base, const double *f_c_hz,
+                                    int nc, double **f_hz, int *n, pl_error *err);
+/* pl_poles (PL_POLES_AUTO) for as many modes as reach past f_max (Hz): every mode whose
+ * natural frequency is at most f_max_hz and at least one above it (all modes when fewer; the
+ * full FEM above the size at which pl_modes gives its electrical modes: the mechanical ones). */
+PL_API pl_status pl_poles_upto(const pl_system *s, double f_max_hz, pl_pole_result *out,
+                               pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Export (export.c)                                                                           */

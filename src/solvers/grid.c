@@ -89,11 +89,13 @@ static int add_cluster(double fc, double lo, double hi, double *f, int m)
     return m;
 }
 
-/* The poles of every mode whose natural frequency is below f_max (Hz), or of all modes. */
-static pl_status poles_to(const pl_system *s, double f_max, pl_pole_result *r, pl_error *err)
+pl_status pl_poles_upto(const pl_system *s, double f_max, pl_pole_result *r, pl_error *err)
 {
-    int nq = pl_system_ndof(s), count = nq < PL_GRID_FIRST_MODES ? nq : PL_GRID_FIRST_MODES;
+    if (!r) return pl_fail(err, PL_E_INVALID, "poles: no result to fill (out is NULL)");
     memset(r, 0, sizeof *r);
+    if (!s) return pl_fail(err, PL_E_INVALID, "poles: no system");
+    if (!(f_max >= 0.0)) return pl_fail(err, PL_E_INVALID, "poles: f_max = %.17g Hz: out of range (allowed: >= 0)", f_max);
+    int nq = pl_system_ndof(s), count = nq < PL_GRID_FIRST_MODES ? nq : PL_GRID_FIRST_MODES;
     for (;;) {
         pl_pole_result t;
         pl_error e2 = {0};
@@ -116,6 +118,37 @@ static pl_status poles_to(const pl_system *s, double f_max, pl_pole_result *r, p
     }
 }
 
+pl_status pl_grid_refined_at(double f_min_hz, double f_max_hz, int n_base, const double *f_c_hz, int nc,
+                             double **f_hz, int *n, pl_error *err)
+{
+    if (!f_hz || !n) return pl_fail(err, PL_E_INVALID, "refined grid: no output (f_hz or n is NULL)");
+    *f_hz = NULL;
+    *n = 0;
+    if (n_base < 2)
+        return pl_fail(err, PL_E_INVALID, "refined grid: points = %d: out of range (allowed: 2 or more)", n_base);
+    if (nc < 0 || (nc > 0 && !f_c_hz))
+        return pl_fail(err, PL_E_INVALID, "refined grid: %d centre frequencies and no array", nc);
+    pl_status st = check_range("refined", f_min_hz, f_max_hz, n_base, 1, err);
+    if (st) return st;
+    size_t cap = (size_t)n_base + (size_t)nc * 2 * (PL_GRID_KMAX - PL_GRID_KMIN + 1);
+    double *f = pl_dalloc(cap, err);
+    if (!f) return pl_fail(err, PL_E_NOMEM, "refined grid: out of memory for %zu points", cap);
+    if ((st = pl_grid_log(f_min_hz, f_max_hz, n_base, f, err)) != PL_OK) {
+        pl_free(f);
+        return st;
+    }
+    int m = n_base;
+    for (int i = 0; i < nc; i++)
+        if (isfinite(f_c_hz[i])) m = add_cluster(f_c_hz[i], f_min_hz, f_max_hz, f, m);
+    qsort(f, (size_t)m, sizeof(double), cmp_double);
+    int u = 0;
+    for (int i = 0; i < m; i++)
+        if (u == 0 || f[i] != f[u - 1]) f[u++] = f[i];
+    *f_hz = f;
+    *n = u;
+    return PL_OK;
+}
+
 pl_status pl_grid_refined(const pl_system *s, double f_min_hz, double f_max_hz, int n_base,
                           int input, int output, double **f_hz, int *n, pl_error *err)
 {
@@ -135,38 +168,25 @@ pl_status pl_grid_refined(const pl_system *s, double f_min_hz, double f_max_hz, 
         return pl_fail(err, PL_E_INVALID, "refined grid: output = %d: out of range (allowed: 0 to %d, or -1 with input -1)",
                        output, pl_system_noutputs(s) - 1);
     pl_pole_result pr;
-    if ((st = poles_to(s, f_max_hz, &pr, err)) != PL_OK) return st;
+    if ((st = pl_poles_upto(s, f_max_hz, &pr, err)) != PL_OK) return st;
     pl_zero_result zr = {0};
     if (with_zeros && (st = pl_zeros(s, input, output, &zr, err)) != PL_OK) {
         pl_pole_result_free(&pr);
         return st;
     }
-    size_t cap = (size_t)n_base + (size_t)(pr.count + zr.count) * 2 * (PL_GRID_KMAX - PL_GRID_KMIN + 1);
-    double *f = pl_dalloc(cap, err);
-    if (!f) {
-        pl_pole_result_free(&pr);
-        pl_zero_result_free(&zr);
-        return pl_fail(err, PL_E_NOMEM, "refined grid: out of memory for %zu points", cap);
+    double *fc = pl_dalloc((size_t)(pr.count + zr.count) + 1, err);
+    int nc = 0;
+    if (fc) {
+        for (int i = 0; i < pr.count; i++)
+            if (pr.im[i] > 0.0) fc[nc++] = pr.im[i] / (2.0 * PL_PI);
+        for (int i = 0; i < zr.count; i++) /* notches: zeros nearer the axis than 45 degrees */
+            if (zr.im[i] > 0.0 && fabs(zr.re[i]) < zr.im[i]) fc[nc++] = zr.im[i] / (2.0 * PL_PI);
+        st = pl_grid_refined_at(f_min_hz, f_max_hz, n_base, fc, nc, f_hz, n, err);
+    } else {
+        st = pl_fail(err, PL_E_NOMEM, "refined grid: out of memory for %d centres", pr.count + zr.count);
     }
-    if ((st = pl_grid_log(f_min_hz, f_max_hz, n_base, f, err)) != PL_OK) {
-        pl_free(f);
-        pl_pole_result_free(&pr);
-        pl_zero_result_free(&zr);
-        return st;
-    }
-    int m = n_base;
-    for (int i = 0; i < pr.count; i++)
-        if (pr.im[i] > 0.0) m = add_cluster(pr.im[i] / (2.0 * PL_PI), f_min_hz, f_max_hz, f, m);
-    for (int i = 0; i < zr.count; i++) /* notches: zeros nearer the axis than 45 degrees */
-        if (zr.im[i] > 0.0 && fabs(zr.re[i]) < zr.im[i])
-            m = add_cluster(zr.im[i] / (2.0 * PL_PI), f_min_hz, f_max_hz, f, m);
+    pl_free(fc);
     pl_pole_result_free(&pr);
     pl_zero_result_free(&zr);
-    qsort(f, (size_t)m, sizeof(double), cmp_double);
-    int u = 0;
-    for (int i = 0; i < m; i++)
-        if (u == 0 || f[i] != f[u - 1]) f[u++] = f[i];
-    *f_hz = f;
-    *n = u;
-    return PL_OK;
+    return st;
 }
