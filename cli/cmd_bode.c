@@ -113,7 +113,7 @@ static int bode_option(void *user, int id, const char *arg)
         (id == OPT_INPUT ? a->in_s : a->out_s)[(*n)++] = arg;
         return 0;
     }
-    case OPT_FMIN: return cli_parse_double("--fmin", arg, 1e-12, 1e18, &a->fmin);
+    case OPT_FMIN: return cli_parse_double("--fmin", arg, 0.0, 1e18, &a->fmin);
     case OPT_FMAX: return cli_parse_double("--fmax", arg, 1e-12, 1e18, &a->fmax);
     case OPT_POINTS: return cli_parse_int("--points", arg, 1, 10000000, &a->points);
     case OPT_SUMMARY: a->summary = 1; return 0;
@@ -502,6 +502,9 @@ int cmd_bode(int argc, char **argv)
     double fmin = a.fmin, fmax = a.fmax;
     if (fmax_given && (fmax < fmin || (points > 1 && fmax == fmin)))
         return cli_fail(CLI_USAGE, "--fmax = %g: must exceed --fmin = %g", fmax, fmin);
+    if (fmin < 1e-12 && a.grid != GRID_LINEAR)
+        return cli_fail(CLI_USAGE, "--fmin = %g: out of range for the %s grid (allowed: 1e-12 to 1e+18, or 0 with --grid "
+                        "linear)", fmin, a.grid == GRID_LOG ? "log" : "refined");
     if (a.grid == GRID_REFINED && points < 2)
         return cli_fail(CLI_USAGE, "--points = %d: the refined grid needs 2 or more", points);
     if (path && cli_check_extension(&c, path, c.json ? "json" : "csv", c.json ? "the JSON output of --json" : "the CSV output",

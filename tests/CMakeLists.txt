@@ -20,6 +20,7 @@ set(PL_TEST_LABELS
   test_cli:cli
   test_cli_design:cli,slow
   test_cli_grammar:cli,slow
+  test_cli_freq:cli
   test_cli_plot:cli,slow
   test_closed_loop:unit,slow
   test_config:unit

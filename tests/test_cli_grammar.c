@@ -222,6 +222,60 @@ static const char *row_text(const help_rows *h, const char *name)
     return NULL;
 }
 
+/* poles, zeros and bode's grid, range and repeated signals: bad input is one line naming the
+ * option, the value and what is allowed, exit 2, nothing written. */
+static void frequency_commands_refuse(void **state)
+{
+    (void)state;
+    assert_refused("poles --model pde", "--model = pde: no poles of the PDE here (its natural frequencies: piezolink "
+                                        "modes --model pde) (allowed: amm, fem, fem-full)");
+    assert_refused("poles --count 0", "--count = 0: out of range (allowed: 1 to 1000000)");
+    assert_refused("poles --count 3 --fmax 10",
+                   "poles: --count and --fmax: give one of them (a number of modes, or a frequency)");
+    assert_refused("poles --fmax -1", "--fmax = -1: out of range (allowed: 0 to 1e+18)");
+    assert_refused("poles -o p.mat", "poles: -o p.mat: a .mat name for the CSV output (allowed: FILE.csv or FILE.json)");
+    assert_refused("poles --json -o p.csv",
+                   "poles: -o p.csv: a .csv name for the JSON output (allowed: FILE.json, or no --json for CSV)");
+    assert_refused("poles --damping-zeta 0.1", "poles: option '--damping-zeta' needs --damping-modes N");
+    assert_refused("poles --modes 2 --magnetic root", "poles: option '--magnetic' is not for --model amm (only fem-full)");
+    assert_refused("poles --cuont 2", "poles: unknown option '--cuont' (did you mean --count?)");
+    assert_refused("zeros --output theta", "zeros: --input is required (allowed: torque, patch:K, tipforce)");
+    assert_refused("zeros --input torque", "zeros: --output is required (allowed: theta, tip, strain, strain@X, "
+                                           "hub_rate, tip_abs, tip_acc, charge:K, voltage:K)");
+    assert_refused("zeros --modes 2 --input torque --output nope",
+                   "--output 'nope': unknown (allowed: theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, "
+                   "charge:K, voltage:K)");
+    assert_refused("zeros --modes 2 --input patch:9 --output theta", "--input patch = 9: out of range (allowed: 1 to 4)");
+    assert_refused("zeros --modes 2 --input force --output theta",
+                   "--input = force: unknown (allowed: torque, patch:K with K = 1..4, tipforce)");
+    assert_refused("zeros --model fem --elements 4 --input patch:1 --output charge:1",
+                   "zeros: output 'charge:1' has a feedthrough from input V1 (not supported: the zeros of a channel "
+                   "without one)");
+    assert_refused("zeros --model pde --input torque --output theta",
+                   "--model = pde: the zeros come from the model's matrices (the PDE's antiresonances: bode --model pde "
+                   "--summary) (allowed: amm, fem, fem-full)");
+    assert_refused("zeros --modes 2 --input torque --output theta -o z.mat",
+                   "zeros: -o z.mat: a .mat name for the CSV output (allowed: FILE.csv or FILE.json)");
+    assert_refused("zeros --modes 2 --set patch.1.role=sensor --input patch:1 --output tip",
+                   "--input = patch:1: patch 1 is an open-circuit sensor (role = sensor), not an input (allowed: "
+                   "torque, tipforce, patch:K of an actuator or both patch)");
+    assert_refused("bode --input torque --output tip --grid cubic", "--grid = cubic: unknown (allowed: log, linear, refined)");
+    assert_refused("bode --input torque --output tip --grid refined --points 1",
+                   "--points = 1: the refined grid needs 2 or more");
+    assert_refused("bode --input torque --output tip --fmin 10 --fmax 1", "--fmax = 1: must exceed --fmin = 10");
+    assert_refused("bode --input torque --output tip --fmin 0",
+                   "--fmin = 0: out of range for the log grid (allowed: 1e-12 to 1e+18, or 0 with --grid linear)");
+    assert_refused("bode --modes 2 --input torque --output tip --output nope",
+                   "--output 'nope': unknown (allowed: theta, tip, strain, strain@X, hub_rate, tip_abs, tip_acc, "
+                   "charge:K, voltage:K)");
+    char args[1024] = "bode --input torque --output tip";
+    for (int i = 0; i < 17; i++) strcat(args, " --output tip");
+    assert_refused(args, "--output = tip: given more than 16 times");
+    /* a model too large for the dense zeros: the dimension and the limit */
+    assert_refused("zeros --model fem --elements 2000 --input torque --output theta",
+                   "zeros: 4001 coordinates refused for the dense eigenproblem (limit 1000): use a smaller model");
+}
+
 /* Every option of each command's table is listed (the tables as this test states them), with
  * its default (or "required"), and nothing else; each listed value option asks for its
  * metavariable when the value is missing, each flag is accepted. The shared rows read the same
@@ -244,8 +298,10 @@ static void help_lists_every_option(void **state)
                       "--dry-run", "--help"}},
         {"modes", {SHARED_MODEL, "--count", "--json", "--plot", ROTATION, "--dry-run", "--help"}},
         {"eig", {"-c", "--set", "--elements", "--h12", "--json", "--plot", "--help"}},
-        {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", DAMPING, ROTATION, "--with-mu", "-o", "--json",
-                  "--summary", "--plot", "--dry-run", "--help"}},
+        {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", "--grid", DAMPING, ROTATION, "--with-mu", "-o",
+                  "--json", "--summary", "--plot", "--dry-run", "--help"}},
+        {"poles", {SHARED_MODEL, "--count", "--fmax", "--dense", DAMPING, ROTATION, "-o", "--json", "--dry-run", "--help"}},
+        {"zeros", {SHARED_MODEL, "--input", "--output", "--fmax", DAMPING, ROTATION, "-o", "--json", "--dry-run", "--help"}},
         {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", "--output", DAMPING, ROTATION,
                     "--dry-run", "--help"}},
         {"reproduce", {"-c", "--set", "-o", "--quick", "--help"}},
@@ -449,7 +505,8 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(mistyped_options),         cmocka_unit_test(missing_values),
         cmocka_unit_test(model_refusals),           cmocka_unit_test(extension_against_format),
-        cmocka_unit_test(help_lists_every_option),  cmocka_unit_test(default_sizes),
+        cmocka_unit_test(help_lists_every_option),
+        cmocka_unit_test(frequency_commands_refuse),  cmocka_unit_test(default_sizes),
         cmocka_unit_test(dev_full),                 cmocka_unit_test(unwritable_folders),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
