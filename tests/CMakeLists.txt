@@ -51,6 +51,7 @@ set(PL_TEST_LABELS
   interop:interop,cli,slow
   interop_design:interop,cli,slow
   interop_design_cli:interop,cli,slow
+  interop_freq_cli:interop,cli
   examples:examples
   python:python,slow)
 set(PL_LABELED_TESTS "")
@@ -100,6 +101,12 @@ add_test(NAME interop_design_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/
   $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
 set_tests_properties(interop_design_cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
 
+# The commands poles and zeros against Octave (+ control: eig, zero) on the exported models;
+# skipped (77) without Octave.
+add_test(NAME interop_freq_cli COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/interop/run_freq_cli.sh
+  $<TARGET_FILE:piezolink> ${PROJECT_SOURCE_DIR})
+set_tests_properties(interop_freq_cli PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONMENT "OPENBLAS_NUM_THREADS=1")
+
 # The C examples, built against the INSTALLED library (pkg-config and find_package) and run.
 add_test(NAME examples COMMAND sh ${CMAKE_CURRENT_SOURCE_DIR}/examples.sh ${PROJECT_BINARY_DIR} ${PROJECT_SOURCE_DIR})
 if(PL_SANITIZE)
@@ -117,6 +124,7 @@ set_tests_properties(python PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 900 ENVIRONME
 pl_label_test(interop)
 pl_label_test(interop_design)
 pl_label_test(interop_design_cli)
+pl_label_test(interop_freq_cli)
 pl_label_test(python)
 pl_label_test(examples)
 foreach(name ${PL_LABELED_TESTS})
