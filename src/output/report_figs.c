@@ -1,6 +1,6 @@
 /* `reproduce`: Figs. 4-5 (tip deflection after the paper's torque pulse, pl_simulate), Figs. 6-9
- * (frequency responses, pl_freqresp and the exact pl_pde_freqresp), the stability map and the
- * mode shapes. */
+ * (frequency responses, pl_freqresp and the exact pl_pde_freqresp, over the paper's range and in
+ * the control range on a pole-refined grid), the stability map and the mode shapes. */
 #define _POSIX_C_SOURCE 200809L
 #include "report.h"
 
@@ -206,6 +206,71 @@ pl_status pl_report_fig45(pl_report *r, pl_error *err)
 
 #define BODE_MODES 8
 #define BODE_ELEMENTS 8
+#define CONTROL_FMIN 0.1   /* Hz: the control-range views of the same responses */
+#define CONTROL_FMAX 200.0 /* Hz: past the fifth elastic mode (about 150 Hz) */
+
+typedef struct bode_fig {
+    const char *name, *title, *ylabel, *what;
+    int input, output;
+} bode_fig;
+
+/* The control-range view of one figure (FIG_control.png): CONTROL_FMIN to CONTROL_FMAX on a log
+ * grid refined around each model's exact poles and zeros of the channel (pl_grid_refined; the
+ * PDE's around its natural frequencies), so that the undamped peaks are drawn where they are,
+ * with the phase unwrapped (pl_bode_mag_phase). */
+static pl_status control_view(pl_report *r, pl_system *const sys[3], const bode_fig *fg, char label[4][48],
+                              char *name, size_t name_len, pl_error *err)
+{
+    const pl_params *p = r->p;
+    int nbase = r->quick ? 60 : 200;
+    double *f[4] = {NULL, NULL, NULL, NULL}, *mag[4] = {NULL, NULL, NULL, NULL};
+    int n[4] = {0, 0, 0, 0};
+    pl_status st = PL_OK;
+    double om[32], hz[32];
+    int nh = 0;
+    if ((st = pl_pde_frequencies(p, 32, om, err)) != PL_OK) return st;
+    for (int k = 1; k < 32; k++)
+        if (om[k] > 0.0) hz[nh++] = om[k] / (2 * PL_PI);
+    st = pl_grid_refined_at(CONTROL_FMIN, CONTROL_FMAX, nbase, hz, nh, &f[0], &n[0], err);
+    for (int c = 1; c < 4 && !st; c++)
+        st = pl_grid_refined(sys[c - 1], CONTROL_FMIN, CONTROL_FMAX, nbase, fg->input, fg->output, &f[c], &n[c], err);
+    for (int c = 0; c < 4 && !st; c++) {
+        size_t m = (size_t)n[c];
+        mag[c] = pl_dalloc(4 * m, err);
+        if (!mag[c]) {
+            st = PL_E_NOMEM;
+            break;
+        }
+        double *ph = mag[c] + m, *re = ph + m, *im = re + m;
+        st = c == 0 ? pl_pde_freqresp(p, fg->input, fg->output, 0, f[0], n[0], re, im, NULL, err)
+                    : pl_freqresp(sys[c - 1], fg->input, fg->output, f[c], n[c], re, im, NULL, err);
+        if (!st) pl_bode_mag_phase(re, im, n[c], mag[c], ph);
+    }
+    if (!st) {
+        pl_plot_series ser[4];
+        for (int c = 0; c < 4; c++)
+            ser[c] = (pl_plot_series){c == 0 ? "exact PDE" : label[c], f[c], mag[c], mag[c] + n[c], n[c], 0};
+        char title[160];
+        snprintf(title, sizeof title, "%s, control range %g-%g Hz", fg->title, CONTROL_FMIN, CONTROL_FMAX);
+        pl_plot_options po;
+        pl_report_options_plot(r, &po);
+        po.title = title;
+        po.ylabel = fg->ylabel;
+        po.xlabel = "frequency f (Hz)";
+        po.height = 800;
+        po.key = "bottom left";
+        snprintf(name, name_len, "%.*s_control.png", (int)(strlen(fg->name) - 4), fg->name);
+        char path[4400];
+        pl_report_path(r, name, path, sizeof path);
+        pl_error perr = {0};
+        st = pl_report_figure_status(r, name, pl_plot_bode(ser, 4, &po, path, &perr), &perr, err);
+    }
+    for (int c = 0; c < 4; c++) {
+        pl_free(f[c]);
+        pl_free(mag[c]);
+    }
+    return st;
+}
 
 pl_status pl_report_bode(pl_report *r, pl_error *err)
 {
@@ -241,7 +306,7 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
     }
     int npde = 0;
     while (npde < nf && f[npde] <= pde_fmax) npde++;
-    static const struct { const char *name, *title, *ylabel, *what; int input, output; } figs[4] = {
+    static const bode_fig figs[4] = {
         {"fig6.png", "Fig. 6: torque to joint angle", "|theta/tau| (dB re 1 rad/(N m))", "torque to joint angle", PL_IN_TORQUE,
          PL_OUT_THETA},
         {"fig7.png", "Fig. 7: torque to tip deflection", "|w(L)/tau| (dB re 1 m/(N m))", "torque to tip deflection",
@@ -307,11 +372,23 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
         char what[120];
         snprintf(what, sizeof what, "%s (%s: PDE, AMM, FEM full, FEM reduced)", figs[k].name, figs[k].what);
         pl_report_done(r, what, t0);
+        /* the same response in the control range */
+        t0 = pl_report_clock();
+        char cname[64];
+        st = control_view(r, sys, &figs[k], label, cname, sizeof cname, err);
+        if (st) break;
+        snprintf(caption, sizeof caption, "%s in the control range %g-%g Hz, on a log grid refined at each model's exact "
+                 "poles and zeros (the peaks drawn where they are), phase unwrapped.", figs[k].title, CONTROL_FMIN,
+                 CONTROL_FMAX);
+        pl_report_html_figure(r, cname, caption, 1000, 800);
+        snprintf(what, sizeof what, "%s (%s, %g-%g Hz)", cname, figs[k].what, CONTROL_FMIN, CONTROL_FMAX);
+        pl_report_done(r, what, t0);
     }
     if (!st) {
         pl_sb_printf(&r->json, ",\n  \"bode\": {\"points\": %d, \"fmin_hz\": %.17g, \"fmax_hz\": %.17g, \"pde_fmax_hz\": "
-                               "%.17g, \"amm_modes\": %d, \"fem_elements\": %d}",
-                     nf, fmin, fmax, pde_fmax, BODE_MODES, BODE_ELEMENTS);
+                               "%.17g, \"amm_modes\": %d, \"fem_elements\": %d, \"control_fmin_hz\": %.17g, "
+                               "\"control_fmax_hz\": %.17g, \"control_grid\": \"refined\"}",
+                     nf, fmin, fmax, pde_fmax, BODE_MODES, BODE_ELEMENTS, CONTROL_FMIN, CONTROL_FMAX);
     }
     for (int m = 0; m < 3; m++) pl_system_free(sys[m]);
     pl_free(buf);
