@@ -48,9 +48,9 @@ static const cli_spec spec = {
              "on the real axis: non-minimum phase), re_rad_s, im_rad_s; sorted by |im|, then re\n"
              "descending. The same columns in CSV (-o FILE.csv) and JSON (--json or -o FILE.json, with\n"
              "relative_degree).\n"
+             "A feedthrough (charge:K, voltage:K of the driven patch K) gives relative degree 0.\n"
              "Exit status: 0 ok, 1 a numerical failure, 2 bad input (a channel that is identically\n"
-             "zero, or an output with a feedthrough from the input: charge:K, voltage:K of the driven\n"
-             "patch K) or an output that cannot be written (no partial file).\n",
+             "zero) or an output that cannot be written (no partial file).\n",
     .models = CLI_FINITE,
     .models_why = "the zeros come from the model's matrices (the PDE's antiresonances: bode --model pde "
                   "--summary)",

@@ -719,9 +719,10 @@ PL_API pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_res
 PL_API void pl_zero_result_free(pl_zero_result *r);
 /* The transmission zeros of input `input` to a named output o (pl_output_parse) of s: pl_zeros
  * of the output's row on q; for an output on q' or q'' (hub_rate, tip_acc) those of the matching
- * position output and one or two more at 0 (y = s^k c q; relative_degree is then r - k).
- * PL_E_INVALID for an output with a feedthrough from that input (charge:K or voltage:K of the
- * driven patch K) or one that mixes rows. */
+ * position output and one or two more at 0 (y = s^k c q; relative_degree is then r - k). A
+ * feedthrough d from that input (charge:K or voltage:K of the driven patch K: y = c q + d u)
+ * gives the 2 ndof zeros of c G + d (relative degree 0). PL_E_INVALID for an output that mixes
+ * rows (or has a rate row and a feedthrough). */
 PL_API pl_status pl_zeros_output(const pl_system *s, int input, const pl_output *o,
                                  pl_zero_result *out, pl_error *err);
 

@@ -183,6 +183,21 @@ static void zeros_against_pde(void **state)
     assert_int_equal((int)num(hr, "relative_degree"), 1);
     cJSON_Delete(th);
     cJSON_Delete(hr);
+    /* the collocated patch pair: the reduced FEM's charge:1 has the feedthrough C_1 V_1 (relative
+     * degree 0), the full FEM's is a row of its electrical coordinates (no feedthrough): the same
+     * zeros */
+    cJSON *zr = run_json("zeros --model fem --elements 12 --input patch:1 --output charge:1 --fmax 300 --json");
+    cJSON *zf = run_json("zeros --model fem-full --elements 12 --input patch:1 --output charge:1 --fmax 300 --json");
+    cJSON *ar = cJSON_GetObjectItem(zr, "zeros"), *af = cJSON_GetObjectItem(zf, "zeros");
+    assert_int_equal((int)num(zr, "relative_degree"), 0);
+    assert_int_equal(cJSON_GetArraySize(ar), cJSON_GetArraySize(af));
+    assert_true(cJSON_GetArraySize(ar) >= 8);
+    for (int i = 0; i < cJSON_GetArraySize(ar); i++) {
+        assert_rel_floor(num(cJSON_GetArrayItem(ar, i), "im_rad_s"), num(cJSON_GetArrayItem(af, i), "im_rad_s"), 1e-8, 1e-300);
+        assert_true(num(cJSON_GetArrayItem(ar, i), "re_rad_s") == 0.0);
+    }
+    cJSON_Delete(zr);
+    cJSON_Delete(zf);
     /* a patch does not turn the free hub: the rigid pair is matched by a double zero at 0 */
     cJSON *pt = run_json("zeros --model amm --modes 6 --input patch:1 --output tip --json");
     zt = cJSON_GetObjectItem(pt, "zeros");

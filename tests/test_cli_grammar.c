@@ -248,9 +248,6 @@ static void frequency_commands_refuse(void **state)
     assert_refused("zeros --modes 2 --input patch:9 --output theta", "--input patch = 9: out of range (allowed: 1 to 4)");
     assert_refused("zeros --modes 2 --input force --output theta",
                    "--input = force: unknown (allowed: torque, patch:K with K = 1..4, tipforce)");
-    assert_refused("zeros --model fem --elements 4 --input patch:1 --output charge:1",
-                   "zeros: output 'charge:1' has a feedthrough from input V1 (not supported: the zeros of a channel "
-                   "without one)");
     assert_refused("zeros --model pde --input torque --output theta",
                    "--model = pde: the zeros come from the model's matrices (the PDE's antiresonances: bode --model pde "
                    "--summary) (allowed: amm, fem, fem-full)");

@@ -51,7 +51,8 @@ static int teardown(void **state)
 }
 
 static const char *const figures[] = {"fig4", "fig4_zoom", "fig5", "fig5_zoom", "fig6", "fig7", "fig8",
-                                      "fig9", "convergence", "stability", "modeshapes"};
+                                      "fig9", "fig6_control", "fig7_control", "fig8_control", "fig9_control",
+                                      "convergence", "stability", "modeshapes"};
 enum { NFIG = sizeof figures / sizeof figures[0] };
 
 static void every_file_written(void **state)

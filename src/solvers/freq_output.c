@@ -215,10 +215,7 @@ pl_status pl_zeros_output(const pl_system *s, int input, const pl_output *o, pl_
     int sys = pl_output_sys_index(o);
     if (sys >= 0) return pl_zeros(s, input, sys, out, err);
     const double *du = pl_output_row(o, PL_OUTPUT_U);
-    if (du && du[input] != 0.0)
-        return pl_fail(err, PL_E_INVALID,
-                       "zeros: output '%s' has a feedthrough from input %s (not supported: the zeros of a channel "
-                       "without one)", pl_output_name(o), pl_system_input_name(s, input));
+    double d = du ? du[input] : 0.0;
     int which = -1;
     for (int r = 0; r < 3; r++)
         if (pl_output_row(o, r)) {
@@ -230,11 +227,15 @@ pl_status pl_zeros_output(const pl_system *s, int input, const pl_output *o, pl_
         }
     if (which < 0)
         return pl_fail(err, PL_E_INVALID, "zeros: output '%s' is identically zero (no zeros defined)", pl_output_name(o));
+    if (d != 0.0 && which > 0)
+        return pl_fail(err, PL_E_INVALID,
+                       "zeros: output '%s' has a rate or acceleration row and a feedthrough from input %s (not "
+                       "supported)", pl_output_name(o), pl_system_input_name(s, input));
     out_view w;
     if ((st = view_open(s, 1, &w, err)) != PL_OK) return st;
     int k = view_add(&w, s, pl_output_row(o, which), o, err);
     pl_zero_result z = {0};
-    st = k < 0 ? PL_E_NOMEM : pl_zeros(&w.v, input, k, &z, err);
+    st = k < 0 ? PL_E_NOMEM : pl_zeros_feedthrough(&w.v, input, k, d, &z, err);
     view_free_rows(&w, s);
     view_close(&w);
     if (st) return st;

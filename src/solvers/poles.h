@@ -39,4 +39,9 @@ int pl_lin_damped(const pl_system *s);
 pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double sigma, double *g,
                             pl_error *err);
 
+/* pl_zeros of the channel y = c q + d u (output row c of s): d = 0 is pl_zeros; d != 0 a
+ * feedthrough (relative degree 0, 2 ndof finite zeros). */
+pl_status pl_zeros_feedthrough(const pl_system *s, int input, int output, double d, pl_zero_result *out,
+                               pl_error *err);
+
 #endif

@@ -18,6 +18,10 @@
  * positive definite when stable, no pole lies there) on pl_freq_real_axis, and its mirror set
  * to -sigma. Accurate to the model at any size; a root is kept only if |G| there is below |G|
  * at the bracket's ends (a sign change across a pole is rejected), the QZ value otherwise.
+ *
+ * A feedthrough d (y = c q + d u, the charge of a driven patch: d its capacitance) puts d in the
+ * pencil's corner: then every one of the 2n eigenvalues but the one at infinity is finite (r = 0),
+ * and the refinement uses G + d.
  */
 #include "poles.h"
 
@@ -75,27 +79,32 @@ static int relative_degree(int n, const double *D, const double *K, const double
 
 /* G at s = j w (axis 0) or s = w (axis 1) for an undamped system, real in both cases;
  * 0: ok, 1: singular point, -1: failed. */
-static int eval_G(const pl_system *s, int input, int output, int axis, double w, double *g)
+static int eval_G(const pl_system *s, int input, int output, double d, int axis, double w, double *g)
 {
-    if (axis) return pl_freq_real_axis(s, input, output, w, g, NULL) == PL_OK ? 0 : -1;
+    if (axis) {
+        if (pl_freq_real_axis(s, input, output, w, g, NULL) != PL_OK) return -1;
+        *g += d;
+        return 0;
+    }
     double f = w / (2.0 * PL_PI), re = 0.0, im = 0.0;
     int sing = 0;
     if (pl_freqresp(s, input, output, &f, 1, &re, &im, &sing, NULL) != PL_OK) return -1;
     if (sing) return 1;
-    *g = re;
+    *g = re + d;
     return 0;
 }
 
 /* Refines a zero near j w0 (axis 0) or w0 (axis 1), w0 > 0, as a sign change of G on that
  * axis within a relative bracket up to wmax; returns 1 and *w when accepted. */
-static int refine_axis(const pl_system *s, int input, int output, int axis, double w0, double wmax, double *w)
+static int refine_axis(const pl_system *s, int input, int output, double d, int axis, double w0, double wmax,
+                       double *w)
 {
     double a = 0.0, b = 0.0, ga = 0.0, gb = 0.0;
     int found = 0;
     for (double delta = 1e-10; delta <= wmax * 1.0000001 && !found; delta *= 10.0) {
         a = w0 * (1.0 - delta);
         b = w0 * (1.0 + delta);
-        if (eval_G(s, input, output, axis, a, &ga) || eval_G(s, input, output, axis, b, &gb)) return 0;
+        if (eval_G(s, input, output, d, axis, a, &ga) || eval_G(s, input, output, d, axis, b, &gb)) return 0;
         if (ga == 0.0 || gb == 0.0) {
             *w = ga == 0.0 ? a : b;
             return 1;
@@ -108,7 +117,7 @@ static int refine_axis(const pl_system *s, int input, int output, int axis, doub
     for (int it = 0; it < 200 && b - a > 4.0 * DBL_EPSILON * b; it++) {
         x = (a * gb - b * ga) / (gb - ga); /* regula falsi with the Illinois modification */
         if (!(x > a && x < b)) x = 0.5 * (a + b);
-        if (eval_G(s, input, output, axis, x, &gx)) return 0;
+        if (eval_G(s, input, output, d, axis, x, &gx)) return 0;
         if (gx == 0.0) break;
         if ((gx < 0.0) == (ga < 0.0)) {
             a = x;
@@ -139,6 +148,12 @@ static int zero_before(const zero_entry *a, const zero_entry *b)
 }
 
 pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *out, pl_error *err)
+{
+    return pl_zeros_feedthrough(s, input, output, 0.0, out, err);
+}
+
+pl_status pl_zeros_feedthrough(const pl_system *s, int input, int output, double d, pl_zero_result *out,
+                               pl_error *err)
 {
     if (!out) return pl_fail(err, PL_E_INVALID, "zeros: no result to fill (out is NULL)");
     memset(out, 0, sizeof *out);
@@ -197,8 +212,9 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
         st = pl_fail(err, PL_E_NUMERIC, "zeros: the mass matrix is not positive definite");
         goto done;
     }
-    int r = relative_degree(n, Dw, Kw, Lc, b, c, x, x + 2 * n);
-    if (r == 0) {
+    /* a feedthrough: G(inf) = d, every one of the 2n zeros finite (r = 0) */
+    int r = d != 0.0 ? 0 : relative_degree(n, Dw, Kw, Lc, b, c, x, x + 2 * n);
+    if (r == 0 && d == 0.0) {
         st = pl_fail(err, PL_E_INVALID, "zeros: input %s to output %s is identically zero (no zeros defined)",
                      pl_system_input_name(s, input), pl_system_output_name(s, output));
         goto done;
@@ -208,6 +224,7 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
         E[(size_t)i + (size_t)N * i] = 1.0;
         A[(size_t)(n + i) + (size_t)N * (2 * n)] = b[i];
         A[(size_t)(2 * n) + (size_t)N * i] = c[i];
+        A[(size_t)(2 * n) + (size_t)N * (2 * n)] = d;
         for (int j = 0; j < n; j++) {
             size_t at = (size_t)i + (size_t)n * j;
             A[(size_t)(n + i) + (size_t)N * j] = -Kw[at];
@@ -232,6 +249,9 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
             ord[j - 1] = t;
         }
     int F = 2 * n - r, refined = 0;
+    /* a Markov parameter below the threshold yet not zero (the full FEM's electrical rows) leaves
+     * r too small: eigenvalues at infinity (beta = 0) are never zeros */
+    while (F > 0 && !isfinite(mod[ord[F - 1]])) F--;
     for (int k = 0; k < F; k++) {
         int i = ord[k];
         ze[k].re = ar[i] / be[i];
@@ -241,7 +261,7 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
         for (int k = 0; k < F; k++) {
             double zr = ze[k].re, zi = ze[k].im, w;
             if (!(ai[ord[k]] > 0.0) || !(fabs(zr) <= ZR_AXIS_TOL * hypot(zr, zi))) continue;
-            if (!refine_axis(s, input, output, 0, hypot(zr, zi), ZR_BRACKET_MAX, &w)) continue;
+            if (!refine_axis(s, input, output, d, 0, hypot(zr, zi), ZR_BRACKET_MAX, &w)) continue;
             for (int j = 0; j < F; j++)
                 if (ord[j] == ord[k] + 1) {
                     ze[j].re = 0.0;
@@ -256,7 +276,7 @@ pl_status pl_zeros(const pl_system *s, int input, int output, pl_zero_result *ou
         for (int k = 0; k < F; k++) {
             double w;
             if (!(ai[ord[k]] == 0.0 && ze[k].re > 0.0)) continue;
-            if (!refine_axis(s, input, output, 1, ze[k].re, ZR_BRACKET_REAL, &w)) continue;
+            if (!refine_axis(s, input, output, d, 1, ze[k].re, ZR_BRACKET_REAL, &w)) continue;
             int mirror = -1;
             for (int j = 0; j < F; j++) /* the nearest real zero to -sigma */
                 if (ai[ord[j]] == 0.0 && ze[j].re < 0.0 &&

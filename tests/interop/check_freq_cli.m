@@ -19,7 +19,11 @@ function check_freq_cli(dir)
     out = name_index(d.output_names, ch{2});
     z = dlmread(fullfile(dir, sprintf('zeros_%d.csv', k)), ',', 1, 0); % index,kind(0),freq,omega,zeta,re,im
     z_pl = z(:, 6) + 1i * z(:, 7);
-    z_oc = zero(ss(d.A, d.B(:, in), d.C(out, :), d.D(out, in)));
+    % the channel scaled to unit size (a charge's feedthrough C_K is 1e-14 F: unscaled, AB08ND
+    % returns wrong zeros); scaling the input and the output leaves the zeros unchanged
+    b = d.B(:, in); c = d.C(out, :); dd = d.D(out, in);
+    sb = 1 / max(abs(b)); sc = 1 / max(abs([c dd]));
+    z_oc = zero(ss(d.A, b * sb, c * sc, dd * sc * sb));
     % the low zeros (|s| up to the 8th smallest): QZ on the first-order form loses the high ones
     lim = sort(abs(z_pl))(min(8, numel(z_pl))) * 1.0001;
     low_pl = z_pl(abs(z_pl) <= lim);

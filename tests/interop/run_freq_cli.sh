@@ -22,11 +22,11 @@ for spec in "amm --modes 5" "fem --elements 6" "fem --elements 6 --damping-beta 
   dir=$work/$(echo "$spec" | tr ' ' '_')
   mkdir -p "$dir"
   # shellcheck disable=SC2086
-  run export --model $spec --output tip_abs --output strain@0.3 --format mat -o "$dir/model.mat"
+  run export --model $spec --output tip_abs --output strain@0.3 --output charge:1 --format mat -o "$dir/model.mat"
   # shellcheck disable=SC2086
   run poles --model $spec --count 100 -o "$dir/poles.csv"
   k=0
-  for ch in "torque theta" "torque tip" "torque tip_abs" "tipforce tip" "patch:1 strain@0.3"; do
+  for ch in "torque theta" "torque tip" "torque tip_abs" "tipforce tip" "patch:1 strain@0.3" "patch:1 charge:1"; do
     k=$((k + 1))
     set -- $ch
     # shellcheck disable=SC2086
