@@ -122,11 +122,7 @@ int cmd_poles(int argc, char **argv)
     snprintf(out.title, sizeof out.title, "poles (rad/s), %s%s", cli_model_line(&c, s, line, sizeof line),
              r.method == PL_POLES_DENSE ? ", dense QZ" : "");
     if (fmt == CLI_ROOTS_JSON) {
-        out.meta = cJSON_CreateObject();
-        cJSON_AddStringToObject(out.meta, "model", cli_model_name(c.model.kind));
-        cJSON_AddNumberToObject(out.meta, c.model.kind == PL_MODEL_AMM ? "modes" : "elements", pl_system_size(s));
-        cJSON_AddNumberToObject(out.meta, "ndof", ndof);
-        cli_json_add_build(out.meta, s);
+        out.meta = cli_roots_meta(&c, s);
         cJSON_AddStringToObject(out.meta, "method", r.method == PL_POLES_DENSE ? "dense" : "modal");
     }
     rc = cli_roots_emit(&c, fmt, &out);

@@ -122,11 +122,7 @@ int cmd_zeros(int argc, char **argv)
     snprintf(out.title, sizeof out.title, "transmission zeros (rad/s) %s -> %s, %s, relative degree %d", a.in_s,
              a.out_s, cli_model_line(&c, s, line, sizeof line), z.relative_degree);
     if (fmt == CLI_ROOTS_JSON) {
-        out.meta = cJSON_CreateObject();
-        cJSON_AddStringToObject(out.meta, "model", cli_model_name(c.model.kind));
-        cJSON_AddNumberToObject(out.meta, c.model.kind == PL_MODEL_AMM ? "modes" : "elements", pl_system_size(s));
-        cJSON_AddNumberToObject(out.meta, "ndof", pl_system_ndof(s));
-        cli_json_add_build(out.meta, s);
+        out.meta = cli_roots_meta(&c, s);
         cJSON_AddStringToObject(out.meta, "input", a.in_s);
         cJSON_AddStringToObject(out.meta, "output", a.out_s);
         cJSON_AddNumberToObject(out.meta, "relative_degree", z.relative_degree);

@@ -48,6 +48,16 @@ const char *cli_model_line(const cli_setup *c, const pl_system *s, char *buf, si
     return buf;
 }
 
+cJSON *cli_roots_meta(const cli_setup *c, const pl_system *s)
+{
+    cJSON *doc = cJSON_CreateObject();
+    cJSON_AddStringToObject(doc, "model", cli_model_name(c->model.kind));
+    cJSON_AddNumberToObject(doc, c->model.kind == PL_MODEL_AMM ? "modes" : "elements", pl_system_size(s));
+    cJSON_AddNumberToObject(doc, "ndof", pl_system_ndof(s));
+    cli_json_add_build(doc, s);
+    return doc;
+}
+
 int cli_roots_format_of(const cli_setup *c, cli_roots_format *f)
 {
     const char *path = c->out, *dot = path ? strrchr(path, '.') : NULL;

@@ -34,6 +34,9 @@ int cli_roots_emit(const cli_setup *c, cli_roots_format f, cli_roots *r);
 const char *cli_pole_kind(int kind);
 const char *cli_zero_kind(double re, double im);
 
+/* A JSON document {"model", "modes"|"elements", "ndof", and the build (cli_json_add_build)}. */
+cJSON *cli_roots_meta(const cli_setup *c, const pl_system *s);
+
 /* "model M (N modes|elements, X coordinates), LINEARIZATION" into buf; returns buf. */
 const char *cli_model_line(const cli_setup *c, const pl_system *s, char *buf, size_t len);
 
