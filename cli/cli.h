@@ -196,5 +196,7 @@ int cmd_design(int argc, char **argv);
 int cmd_reduce(int argc, char **argv);
 int cmd_reproduce(int argc, char **argv);
 int cmd_sweep(int argc, char **argv);
+int cmd_poles(int argc, char **argv);
+int cmd_zeros(int argc, char **argv);
 
 #endif
