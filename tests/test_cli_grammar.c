@@ -241,7 +241,7 @@ static void frequency_commands_refuse(void **state)
     assert_refused("poles -o p.mat", "poles: -o p.mat: a .mat name for the CSV output (allowed: FILE.csv or FILE.json)");
     assert_refused("poles --json -o p.csv",
                    "poles: -o p.csv: a .csv name for the JSON output (allowed: FILE.json, or no --json for CSV)");
-    assert_refused("poles --damping-zeta 0.1", "poles: option '--damping-zeta' needs --damping-modes N");
+    assert_refused("poles --damping-zeta 0.1", "poles: option '--damping-zeta' needs --damping-modes N (or a list of ratios Z1,Z2,...)");
     assert_refused("poles --modes 2 --magnetic root", "poles: option '--magnetic' is not for --model amm (only fem-full)");
     assert_refused("poles --cuont 2", "poles: unknown option '--cuont' (did you mean --count?)");
     assert_refused("zeros --output theta", "zeros: --input is required (allowed: torque, patch:K, tipforce)");
