@@ -240,6 +240,7 @@ static void html_head(pl_report *r)
                     "<a href=\"#fig4\">Fig. 4</a>, <a href=\"#fig5\">Fig. 5</a>, <a href=\"#fig6\">Figs. 6-9</a>, "
                     "<a href=\"#freq\">natural frequencies</a>, <a href=\"#conv\">convergence</a>, "
                     "<a href=\"#stab\">stability map</a>, <a href=\"#shapes\">mode shapes</a>, "
+                    "<a href=\"#control\">closed loop</a>, "
                     "<a href=\"#errata\">errata</a>, <a href=\"#files\">files</a>.</p>\n");
 }
 
@@ -316,7 +317,8 @@ pl_status pl_reproduce(const pl_params *p, const pl_report_options *opt, pl_erro
 
     typedef pl_status (*artefact_fn)(pl_report *, pl_error *);
     static const artefact_fn steps[] = {pl_report_table1, pl_report_tables23, pl_report_fig45, pl_report_bode,
-                                        pl_report_frequencies, pl_report_stability, pl_report_shapes};
+                                        pl_report_frequencies, pl_report_stability, pl_report_shapes,
+                                        pl_report_closed_loop};
     for (size_t i = 0; i < sizeof steps / sizeof steps[0] && !st; i++) st = steps[i](&r, err);
 
     if (!st) {

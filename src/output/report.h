@@ -1,5 +1,6 @@
 /* Private pieces of `reproduce` (report.c: driver, page, files; report_tables.c: Tables 1-3 and
- * natural frequencies; report_figs.c: Figs. 4-9, stability map, mode shapes). */
+ * natural frequencies; report_figs.c: Figs. 4-9, stability map, mode shapes;
+ * report_control.c: the closed-loop chapter). */
 #ifndef PL_REPORT_H
 #define PL_REPORT_H
 
@@ -51,5 +52,6 @@ pl_status pl_report_bode(pl_report *r, pl_error *err);
 pl_status pl_report_frequencies(pl_report *r, pl_error *err);
 pl_status pl_report_stability(pl_report *r, pl_error *err);
 pl_status pl_report_shapes(pl_report *r, pl_error *err);
+pl_status pl_report_closed_loop(pl_report *r, pl_error *err); /* report_control.c */
 
 #endif
