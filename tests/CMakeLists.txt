@@ -39,6 +39,7 @@ set(PL_TEST_LABELS
   test_plot:unit,cli
   test_poles:unit
   test_reproduce:cli,slow
+  test_report_control:cli,slow
   test_signal:unit
   test_sim:unit,cli,slow
   test_sensors:unit,cli

@@ -389,8 +389,7 @@ static void page(pl_report *r, const cl_plant *pl, const cl_design *d, const cl_
                     "The robot above turns its hub from 0 to %g rad along the cycloid &theta;<sub>ref</sub>(t) = "
                     "%g (t/T - sin(2&pi;t/T)/(2&pi;)), T = %g s, and holds it to t = %g s, under four controllers. "
                     "Plant: the nonlinear equations of motion (eq. 76, centripetal terms included) of the AMM with %d "
-                    "modes, with modal damping &zeta; = %g on every elastic mode (structural damping; the Kalman "
-                    "filter and the LQR would also work undamped), integrated by ARKODE (ESDIRK, rtol %g, atol %g), "
+                    "modes, with modal damping &zeta; = %g on every elastic mode (a small structural damping), integrated by ARKODE (ESDIRK, rtol %g, atol %g), "
                     "rows every %g s. The %d patches are driven and read at once (role <i>both</i>: input V<sub>k</sub>, "
                     "output voltage:k, the strain voltage); the controllers are continuous (analog), not sampled.</p>\n",
                  CL_ANGLE, CL_ANGLE, CL_SLEW, CL_T_END, CL_MODES, CL_ZETA, r->quick ? 1e-6 : 1e-8, r->quick ? 1e-8 : 1e-10,
@@ -417,7 +416,7 @@ static void page(pl_report *r, const cl_plant *pl, const cl_design *d, const cl_
                     "noise-free). Closed loop of plant and controller: largest real part %.6g 1/s. The controller "
                     "(<a href=\"closed_loop_lqg.json\">closed_loop_lqg.json</a>, an <code>lti:</code> file) takes the "
                     "coordinates q with B<sub>c</sub> = L C<sub>m</sub>, which is L y exactly: the measured voltages "
-                    "are functions of q alone.</li>\n</ul>\n",
+                    "are functions of q alone. The filter knows the model, not the reference maneuver.</li>\n</ul>\n",
                  pl->np, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V, c[CL_LQG].max_pole_re);
     (void)d;
     pl_report_html_figure(r, "closed_loop_tip.png", "Closed loop: tip deflection w(L, t) during and after the slew.",
@@ -493,7 +492,7 @@ static pl_status table_csv(pl_report *r, const cl_case *c, pl_error *err)
     pl_sb_printf(&csv, "case,controller,settling_time_s,residual_tip_m,peak_voltage_V,peak_torque_Nm,final_theta_rad,"
                        "max_pole_re\n");
     for (int i = 0; i < CL_NCASE; i++)
-        pl_sb_printf(&csv, "%s,%s,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", case_key[i], c[i].spec, c[i].settle,
+        pl_sb_printf(&csv, "%s,\"%s\",%.17g,%.17g,%.17g,%.17g,%.17g,%.17g\n", case_key[i], c[i].spec, c[i].settle,
                      c[i].residual, c[i].peak_v, c[i].peak_tau, c[i].final_theta, c[i].max_pole_re);
     pl_status st = pl_report_write_text(r, "closed_loop.csv", &csv, err);
     pl_sb_free(&csv);
