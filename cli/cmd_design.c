@@ -4,6 +4,8 @@
  * `simulate --controller state-feedback:FILE` and `lti:FILE` read. */
 #include "design_io.h"
 
+#include <math.h>
+#include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -336,6 +338,27 @@ static cJSON *json_terms(const term_list *l, const char *key)
     return arr;
 }
 
+/* The weights (regulator) and noise intensities (filter) of the command, as JSON members of doc
+ * or, doc NULL, as "# ..." lines. */
+static void report_terms(const design_args *a, unsigned use, cJSON *doc)
+{
+    const struct {
+        unsigned use;
+        const term_list *l;
+        const char *key, *value, *label;
+    } rows[] = {
+        {USE_LQR, &a->w, "weights", "weight", "state weights Q"},
+        {USE_LQR, &a->r, "input_weights", "weight", "input weights R"},
+        {USE_KALMAN, &a->qn, "process_noise", "intensity", "process noise"},
+        {USE_KALMAN, &a->rn, "measurement_noise", "intensity", "measurement noise"},
+    };
+    for (size_t i = 0; i < sizeof rows / sizeof rows[0]; i++) {
+        if (!(use & rows[i].use)) continue;
+        if (doc) cJSON_AddItemToObject(doc, rows[i].key, json_terms(rows[i].l, rows[i].value));
+        else print_terms(rows[i].label, rows[i].l);
+    }
+}
+
 static cJSON *json_head(const cli_setup *c, const cli_plant *pl, const design_args *a, const char *path)
 {
     cJSON *doc = cJSON_CreateObject();
@@ -452,6 +475,37 @@ static void run_free(run *r)
     pl_system_free(r->s);
 }
 
+/* The full FEM keeps its electrical coordinates, whose modes lie above 1e9 Hz: ||A||_1 reaches
+ * 1e21, so eps ||A|| is far above the mechanical poles and the dense rank tests of
+ * stabilizability and detectability cannot tell the rigid mode from any other. */
+static int refuse_full_fem(const cli_setup *c, const cli_plant *pl)
+{
+    if (c->model.kind != PL_MODEL_FEM_FULL) return CLI_OK;
+    double norm = 0.0;
+    for (int j = 0; j < pl->n; j++) {
+        double col = 0.0;
+        for (int i = 0; i < pl->n; i++) col += fabs(pl->A[(size_t)i + (size_t)pl->n * (size_t)j]);
+        norm = col > norm ? col : norm;
+    }
+    return cli_usage(c, "--model fem-full: refused: its electrical modes (above 1e9 Hz, ||A||_1 = %.3g) leave the "
+                        "rank tests of the design no precision (allowed: --model fem, the same mechanics with the "
+                        "electrical coordinates condensed, or --model amm)",
+                     norm);
+}
+
+/* A failed solve; on an undamped model a numerical failure says to add damping: its flexible
+ * modes sit on the imaginary axis, where the Riccati solution loses its precision. */
+static int solve_failed(const cli_setup *c, const cli_plant *pl, pl_error *e)
+{
+    const pl_damping *d = &c->model.damping;
+    if (e->status == PL_E_NUMERIC && d->beta == 0.0 && d->zeta == 0.0) {
+        size_t len = strlen(e->message);
+        snprintf(e->message + len, sizeof e->message - len, "; the model is undamped: give it damping "
+                                                            "(--damping-beta 1e-5, or --damping-zeta with --damping-modes)");
+    }
+    return cli_report_design(c, pl, e);
+}
+
 /* Arguments, model, plant, problem and the opened output: everything before the solve. */
 static int prepare(run *r, const cli_spec *spec, unsigned use, unsigned formats, const char *what, int argc,
                    char **argv)
@@ -478,6 +532,7 @@ static int prepare(run *r, const cli_spec *spec, unsigned use, unsigned formats,
     if ((rc = cli_setup_params(c, &p))) return rc;
     if ((rc = cli_setup_system(c, &p, &r->s))) return rc;
     if ((rc = cli_plant_load(r->s, &r->pl))) return rc;
+    if ((rc = refuse_full_fem(c, &r->pl))) return rc;
     if ((rc = names_make(&r->pl, &r->nl))) return rc;
     if ((rc = build_problem(c, &r->pl, a, use, &r->pb))) return rc;
     return cli_outfile_open(c->out, &r->f); /* an unwritable path fails before the solve */
@@ -508,7 +563,7 @@ static int design_lqr(int argc, char **argv)
     }
     pl_error e = {0};
     if (!rc && pl_lqr(n, mw, pb->A, pb->Bw, pb->Q, pb->R, NULL, r.a.Ts, Kw, NULL, pr, pi, &e))
-        rc = cli_report_design(&r.c, pl, &e);
+        rc = solve_failed(&r.c, pl, &e);
     if (!rc) {
         /* the rows of the weighted inputs; the others stay zero */
         for (int i = 0; i < mw; i++)
@@ -531,15 +586,13 @@ static int design_lqr(int argc, char **argv)
                 r.nl.input[0], r.nl.input[m - 1], pl->state[0], pl->state[n - 1]);
         if (r.c.json) {
             cJSON *doc = json_head(&r.c, pl, &r.a, r.c.out);
-            cJSON_AddItemToObject(doc, "weights", json_terms(&r.a.w, "weight"));
-            cJSON_AddItemToObject(doc, "input_weights", json_terms(&r.a.r, "weight"));
+            report_terms(&r.a, USE_LQR, doc);
             unused_inputs(pl, pb, doc);
             cJSON_AddItemToObject(doc, "poles", cli_json_poles(n, pr, pi, r.a.Ts));
             rc = cli_json_emit(doc);
         } else {
             text_head(&r.c, pl, &r.a);
-            print_terms("state weights Q", &r.a.w);
-            print_terms("input weights R", &r.a.r);
+            report_terms(&r.a, USE_LQR, NULL);
             unused_inputs(pl, pb, NULL);
             printf("# closed-loop poles %s\n",
                    r.a.Ts > 0.0 ? "eig(Ad - Bd K), z by |z|, with s = ln(z)/T" : "eig(A - B K), by |s|");
@@ -572,7 +625,7 @@ static int design_kalman(int argc, char **argv)
     }
     pl_error e = {0};
     if (!rc && pl_kalman(n, pb->mg, p, pb->A, pb->G, pb->Cm, pb->Qn, pb->Rn, NULL, r.a.Ts, L, NULL, pr, pi, &e))
-        rc = cli_report_design(&r.c, pl, &e);
+        rc = solve_failed(&r.c, pl, &e);
     if (!rc) {
         const cli_var vars[] = {
             {.name = "L", .kind = CLI_VAR_MATRIX, .rows = n, .cols = p, .v = L},
@@ -589,14 +642,12 @@ static int design_kalman(int argc, char **argv)
                 pl->state[n - 1], join(cols, sizeof cols, pb->meas, p));
         if (r.c.json) {
             cJSON *doc = json_head(&r.c, pl, &r.a, r.c.out);
-            cJSON_AddItemToObject(doc, "process_noise", json_terms(&r.a.qn, "intensity"));
-            cJSON_AddItemToObject(doc, "measurement_noise", json_terms(&r.a.rn, "intensity"));
+            report_terms(&r.a, USE_KALMAN, doc);
             cJSON_AddItemToObject(doc, "estimator_poles", cli_json_poles(n, pr, pi, r.a.Ts));
             rc = cli_json_emit(doc);
         } else {
             text_head(&r.c, pl, &r.a);
-            print_terms("process noise", &r.a.qn);
-            print_terms("measurement noise", &r.a.rn);
+            report_terms(&r.a, USE_KALMAN, NULL);
             printf("# estimator poles %s\n",
                    r.a.Ts > 0.0 ? "eig(Ad - L C), z by |z|, with s = ln(z)/T" : "eig(A - L C), by |s|");
             cli_print_poles(stdout, n, pr, pi, r.a.Ts);
@@ -632,9 +683,9 @@ static int design_lqg(int argc, char **argv)
     }
     pl_error e = {0};
     if (!rc && pl_lqr(n, mw, pb->A, pb->Bw, pb->Q, pb->R, NULL, r.a.Ts, K, NULL, kr, ki, &e))
-        rc = cli_report_design(&r.c, pl, &e);
+        rc = solve_failed(&r.c, pl, &e);
     if (!rc && pl_kalman(n, pb->mg, p, pb->A, pb->G, pb->Cm, pb->Qn, pb->Rn, NULL, r.a.Ts, L, NULL, lr, li, &e))
-        rc = cli_report_design(&r.c, pl, &e);
+        rc = solve_failed(&r.c, pl, &e);
     if (!rc && pl_lqg(n, mw, p, pb->A, pb->Bw, pb->Cm, NULL, K, L, r.a.Ts, Ac, Bc, Cc, Dc, NULL, NULL, &e))
         rc = cli_report_design(&r.c, pl, &e);
     if (!rc) {
@@ -657,19 +708,13 @@ static int design_lqg(int argc, char **argv)
                 join(from, sizeof from, pb->meas, p), join(to, sizeof to, pb->drive, mw));
         if (r.c.json) {
             cJSON *doc = json_head(&r.c, pl, &r.a, r.c.out);
-            cJSON_AddItemToObject(doc, "weights", json_terms(&r.a.w, "weight"));
-            cJSON_AddItemToObject(doc, "input_weights", json_terms(&r.a.r, "weight"));
-            cJSON_AddItemToObject(doc, "process_noise", json_terms(&r.a.qn, "intensity"));
-            cJSON_AddItemToObject(doc, "measurement_noise", json_terms(&r.a.rn, "intensity"));
+            report_terms(&r.a, USE_LQR | USE_KALMAN, doc);
             cJSON_AddItemToObject(doc, "regulator_poles", cli_json_poles(n, kr, ki, r.a.Ts));
             cJSON_AddItemToObject(doc, "estimator_poles", cli_json_poles(n, lr, li, r.a.Ts));
             rc = cli_json_emit(doc);
         } else {
             text_head(&r.c, pl, &r.a);
-            print_terms("state weights Q", &r.a.w);
-            print_terms("input weights R", &r.a.r);
-            print_terms("process noise", &r.a.qn);
-            print_terms("measurement noise", &r.a.rn);
+            report_terms(&r.a, USE_LQR | USE_KALMAN, NULL);
             int d = r.a.Ts > 0.0;
             printf("# regulator poles %s\n", d ? "eig(Ad - Bd K), z by |z|, with s = ln(z)/T" : "eig(A - B K), by |s|");
             cli_print_poles(stdout, n, kr, ki, r.a.Ts);

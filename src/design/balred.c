@@ -103,7 +103,10 @@ pl_status pl_balred(int n, int m, int p, const double *A, const double *B, const
         goto done;
     }
     int nu = n - s;
-    if (iwarn == 2) {
+    /* AB09MD warns (iwarn 2) of an order below the unstable part, except when there is no
+     * stable part at all (every pole marginal, an undamped model): then it returns the full
+     * order silently. Both are the same refusal. */
+    if (iwarn == 2 || (order >= 0 && order < nu)) {
         st = pl_fail(err, PL_E_INVALID,
                      "balred: order = %d is below the %d states of the unstable and marginal part "
                      "(%s >= %g), which are kept exactly (allowed: order >= %d)",
