@@ -40,6 +40,8 @@ set(PL_TEST_LABELS
   test_poles:unit
   test_reproduce:cli,slow
   test_report_control:cli,slow
+  test_control_walkthrough:cli,examples
+  test_design_limits:unit,cli
   test_signal:unit
   test_sim:unit,cli,slow
   test_sensors:unit,cli
