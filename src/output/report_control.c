@@ -380,8 +380,7 @@ static void num_or_dash(pl_sbuf *h, const char *fmt, double v)
     else pl_sb_printf(h, "<td>-</td>");
 }
 
-static void page(pl_report *r, const cl_plant *pl, const cl_design *d, const cl_case *c, double kp, double kd,
-                 double J)
+static void page(pl_report *r, const cl_plant *pl, const cl_case *c, double kp, double kd, double J)
 {
     pl_sbuf *h = &r->html;
     pl_sb_printf(h, "<h2 id=\"control\">Closed loop: a rest-to-rest slew (piezolink's own results)</h2>\n");
@@ -418,7 +417,6 @@ static void page(pl_report *r, const cl_plant *pl, const cl_design *d, const cl_
                     "coordinates q with B<sub>c</sub> = L C<sub>m</sub>, which is L y exactly: the measured voltages "
                     "are functions of q alone. The filter knows the model, not the reference maneuver.</li>\n</ul>\n",
                  pl->np, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V, c[CL_LQG].max_pole_re);
-    (void)d;
     pl_report_html_figure(r, "closed_loop_tip.png", "Closed loop: tip deflection w(L, t) during and after the slew.",
                           1000, 700);
     pl_report_html_figure(r, "closed_loop_theta.png", "Closed loop: hub angle against the cycloid reference.", 1000, 700);
@@ -444,12 +442,18 @@ static void page(pl_report *r, const cl_plant *pl, const cl_design *d, const cl_
                     "<code>--controller state-feedback:closed_loop_lqr.json</code> and <code>lti:closed_loop_lqg.json</code>.</p>\n",
                  CL_ANGLE, CL_SETTLE_THETA, CL_SETTLE_TIP, CL_T_END, CL_MODES, CL_ZETA, CL_MODES, CL_ANGLE, CL_SLEW,
                  CL_T_END);
-    pl_sb_printf(h, "<p class=\"note\">Reading: the patches of these parameters have little authority over the beam (a "
-                    "patch voltage bends it by h<sub>L</sub> b/&beta;<sub>L</sub> = %.3g N m per volt, against the hub "
-                    "torque's direct 1 N m per N m), so strain-rate feedback changes the residual vibration by a small "
-                    "fraction only, at voltages no real amplifier gives, and the LQR, charged for voltage, hardly uses "
-                    "them. The torque does the work in every case.</p>\n",
-                 r->d.beta_L > 0.0 ? r->d.h_L * r->p->b / r->d.beta_L : 0.0);
+    double ra = c[CL_PD].residual, rb = c[CL_PDSR].residual, bv = 0.0, bt = 0.0;
+    for (int i = pl->nq + 1; i < pl->n; i++) { /* the elastic accelerations per volt and per N m */
+        double v = pl->B[(size_t)i + (size_t)pl->n * (PL_IN_TORQUE + 1)], t = pl->B[(size_t)i + (size_t)pl->n * PL_IN_TORQUE];
+        bv += v * v, bt += t * t;
+    }
+    pl_sb_printf(h, "<p class=\"note\">Reading: per volt, patch 1 accelerates the elastic coordinates %.3g times as much "
+                    "as the hub torque does per N m (the 2-norms of their columns of B). Strain-rate feedback changes the peak "
+                    "residual vibration from %.4g m to %.4g m (%+.2f%%) at a peak voltage of %.4g V, and the LQR, "
+                    "charged for a volt %g times less than for a newton metre, uses at most %.4g V: with these patches "
+                    "the torque does most of the work.</p>\n",
+                 bt > 0.0 ? sqrt(bv / bt) : 0.0, ra, rb, ra > 0.0 ? 100.0 * (rb - ra) / ra : 0.0,
+                 c[CL_PDSR].peak_v, CL_R_TAU / CL_R_V, c[CL_LQR].peak_v);
 }
 
 static void json_case(pl_sbuf *j, const cl_case *c, int i)
@@ -534,7 +538,7 @@ pl_status pl_report_closed_loop(pl_report *r, pl_error *err)
     if (!st) st = figure(r, c, "closed_loop_voltage.png", "Closed loop: voltage of patch 1", "V_1 (V)", 3, err);
     if (!st) st = table_csv(r, c, err);
     if (!st) {
-        page(r, &pl, &d, c, kp, kd, J);
+        page(r, &pl, c, kp, kd, J);
         summary(r, c, kp, kd);
         pl_report_done(r, "closed_loop_*.png (slew under PD, PD + strain rate, LQR, LQG)", t0);
     }
