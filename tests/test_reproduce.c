@@ -51,7 +51,8 @@ static int teardown(void **state)
 }
 
 static const char *const figures[] = {"fig4", "fig4_zoom", "fig5", "fig5_zoom", "fig6", "fig7", "fig8",
-                                      "fig9", "convergence", "stability", "modeshapes"};
+                                      "fig9", "convergence", "stability", "modeshapes", "closed_loop_tip",
+                                      "closed_loop_theta", "closed_loop_torque", "closed_loop_voltage"};
 enum { NFIG = sizeof figures / sizeof figures[0] };
 
 static void every_file_written(void **state)
