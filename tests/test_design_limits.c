@@ -65,8 +65,8 @@ static void design_refuses_the_full_fem(void **state)
     static const char *const cmds[] = {
         "design lqr --model fem-full --elements 4 --weight theta=1 --weight tip=1e4 --input-weight tau=1 -o K.mat",
         "design kalman --model fem-full --elements 2 --process-noise tau=1e-2 --measurement-noise theta=1e-6 -o L.mat",
-        "design lqg --model fem-full --elements 2 --weight theta=1 --input-weight tau=1 --process-noise tau=1 "
-        "--measurement-noise theta=1 -o C.json",
+        ("design lqg --model fem-full --elements 2 --weight theta=1 --input-weight tau=1 --process-noise tau=1 "
+         "--measurement-noise theta=1 -o C.json"),
     };
     for (int i = 0; i < 3; i++) {
         snprintf(args, sizeof args, "%s", cmds[i]);

@@ -374,12 +374,6 @@ static pl_status figure(pl_report *r, cl_case *c, const char *name, const char *
     return st;
 }
 
-static void num_or_dash(pl_sbuf *h, const char *fmt, double v)
-{
-    if (isfinite(v)) pl_sb_printf(h, fmt, v);
-    else pl_sb_printf(h, "<td>-</td>");
-}
-
 static void page(pl_report *r, const cl_plant *pl, const cl_case *c, double kp, double kd, double J)
 {
     pl_sbuf *h = &r->html;
@@ -430,7 +424,8 @@ static void page(pl_report *r, const cl_plant *pl, const cl_case *c, double kp, 
         if (isfinite(c[i].settle)) pl_sb_printf(h, "<td>%.4f</td>", c[i].settle);
         else pl_sb_printf(h, "<td>&gt; %g</td>", CL_T_END);
         pl_sb_printf(h, "<td>%.6g</td><td>%.6g</td><td>%.6g</td>", c[i].residual, c[i].peak_v, c[i].peak_tau);
-        num_or_dash(h, "<td>%.8f</td>", c[i].final_theta);
+        if (isfinite(c[i].final_theta)) pl_sb_printf(h, "<td>%.8f</td>", c[i].final_theta);
+        else pl_sb_printf(h, "<td>-</td>");
         pl_sb_printf(h, "</tr>\n");
     }
     pl_sb_printf(h, "</table>\n<p class=\"note\">Settling time: the first output row from which on |&theta; - %g rad| "
