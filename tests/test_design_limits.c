@@ -28,11 +28,12 @@ static void balred_below_the_marginal_part(void **state)
         int nu = damped ? 2 : 4; /* marginal states: the double integrator, and undamped the oscillator */
         for (int order = 0; order < nu; order++) {
             int nr = -7, ns = -7;
-            pl_status st = pl_balred(4, 1, 1, A, B, C, NULL, 0.0, 0.0, order, 0.0, &nr, &ns, Ar, Br, Cr, NULL, hsv,
-                                     &bound, &e);
+            pl_status st =
+                pl_balred(4, 1, 1, A, B, C, NULL, 0.0, 0.0, order, 0.0, &nr, &ns, Ar, Br, Cr, NULL, hsv, &bound, &e);
             assert_int_equal(st, PL_E_INVALID);
             char want[120];
-            snprintf(want, sizeof want, "order = %d is below the %d states of the unstable and marginal part", order, nu);
+            snprintf(want, sizeof want, "order = %d is below the %d states of the unstable and marginal part", order,
+                     nu);
             if (!strstr(e.message, want)) fail_msg("got '%s', want '%s'", e.message, want);
             snprintf(want, sizeof want, "(allowed: order >= %d)", nu);
             assert_non_null(strstr(e.message, want));

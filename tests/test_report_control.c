@@ -118,8 +118,8 @@ static void table_equals_summary(void **state)
     char *save = NULL, *line = strtok_r(csv, "\n", &save);
     assert_string_equal(line, "case,controller,settling_time_s,residual_tip_m,peak_voltage_V,peak_torque_Nm,"
                               "final_theta_rad,max_pole_re");
-    static const char *const cols[] = {"settling_time_s", "residual_tip_m", "peak_voltage_V", "peak_torque_Nm",
-                                       "final_theta_rad", "max_pole_re"};
+    static const char *const cols[] = {"settling_time_s", "residual_tip_m",  "peak_voltage_V",
+                                       "peak_torque_Nm",  "final_theta_rad", "max_pole_re"};
     int rows = 0;
     for (line = strtok_r(NULL, "\n", &save); line; line = strtok_r(NULL, "\n", &save), rows++) {
         const cJSON *c = case_obj(rows);
@@ -227,8 +227,9 @@ static void cases_rerun_by_simulate(void **state)
         if (i >= 2) snprintf(ctl, sizeof ctl, "%.*s%s/%s", (int)(colon - spec + 1), spec, g_dir, colon + 1);
         else snprintf(ctl, sizeof ctl, "%s", spec);
         snprintf(rows, sizeof rows, "%s/rows_%d.csv", g_tmp, i);
-        snprintf(args, sizeof args, "simulate %s --torque 0 --controller '%s' --reference %s --t-end %.17g "
-                                    "--dt-out %.17g --rtol %.17g --atol %.17g -o '%s'",
+        snprintf(args, sizeof args,
+                 "simulate %s --torque 0 --controller '%s' --reference %s --t-end %.17g "
+                 "--dt-out %.17g --rtol %.17g --atol %.17g -o '%s'",
                  model, ctl, cJSON_GetObjectItemCaseSensitive(g_cl, "reference")->valuestring, num(g_cl, "t_end"),
                  num(g_cl, "dt_out"), num(g_cl, "rtol"), num(g_cl, "atol"), rows);
         int rc = pl_test_cli(args, NULL, 0, g_err, sizeof g_err);
@@ -290,8 +291,10 @@ static void designs_stable_and_equal_to_design_lqr(void **state)
     cJSON *plant = read_json(path);
     const cJSON *mats = cJSON_GetObjectItemCaseSensitive(plant, "matrices");
     int n, n2, m;
-    double *A = json_matrix(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mats, "A"), "data"), &n, &n2);
-    double *B = json_matrix(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mats, "B"), "data"), &n2, &m);
+    double *A =
+        json_matrix(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mats, "A"), "data"), &n, &n2);
+    double *B =
+        json_matrix(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mats, "B"), "data"), &n2, &m);
     assert_int_equal(n, 10);
     assert_int_equal(m, 6);
     /* LQR: A - B K */

@@ -13,38 +13,38 @@
 #include <string.h>
 
 /* The scenario. */
-#define CL_MODES 4          /* AMM modes */
-#define CL_ZETA 0.005       /* modal damping ratio of every elastic mode (structural damping) */
-#define CL_ANGLE 1.0        /* rad */
-#define CL_SLEW 1.0         /* s */
-#define CL_T_END 4.0        /* s */
-#define CL_SETTLE_THETA 0.01 /* rad: |theta - angle| within this ... */
-#define CL_SETTLE_TIP 1e-3   /* m: ... and |w(L)| within this, from the settling time on */
+#define CL_MODES        4     /* AMM modes */
+#define CL_ZETA         0.005 /* modal damping ratio of every elastic mode (structural damping) */
+#define CL_ANGLE        1.0   /* rad */
+#define CL_SLEW         1.0   /* s */
+#define CL_T_END        4.0   /* s */
+#define CL_SETTLE_THETA 0.01  /* rad: |theta - angle| within this ... */
+#define CL_SETTLE_TIP   1e-3  /* m: ... and |w(L)| within this, from the settling time on */
 /* The joint PD: closed-loop hub pole pair of the rigid body J theta'' = tau at CL_PD_OMEGA with
  * damping ratio CL_PD_ZETA, KP = J omega^2, KD = 2 zeta omega J (J = J_total). */
-#define CL_PD_OMEGA 10.0    /* rad/s */
-#define CL_PD_ZETA 0.7
-#define CL_SR_GAIN 1e6      /* V s: strain-rate gain of every patch, V_k = -G ds_k/dt */
+#define CL_PD_OMEGA 10.0 /* rad/s */
+#define CL_PD_ZETA  0.7
+#define CL_SR_GAIN  1e6 /* V s: strain-rate gain of every patch, V_k = -G ds_k/dt */
 /* LQR weights (Bryson-like: 0.1 rad of hub error and 0.1 m of tip deflection cost as 1 N m of
  * torque, 1e5 V of a patch voltage as 1 N m) */
-#define CL_W_THETA 100.0    /* 1/rad^2 */
-#define CL_W_TIP 100.0      /* 1/m^2 */
-#define CL_R_TAU 1.0        /* 1/(N m)^2 */
-#define CL_R_V 1e-10        /* 1/V^2 */
+#define CL_W_THETA 100.0 /* 1/rad^2 */
+#define CL_W_TIP   100.0 /* 1/m^2 */
+#define CL_R_TAU   1.0   /* 1/(N m)^2 */
+#define CL_R_V     1e-10 /* 1/V^2 */
 /* Kalman filter: process noise entering like the torque and a tip force, white measurement
  * noise on theta and on every patch voltage (intensities, unit^2 s) */
-#define CL_QN_TAU 1e-2
-#define CL_QN_FTIP 1e-2
+#define CL_QN_TAU   1e-2
+#define CL_QN_FTIP  1e-2
 #define CL_RN_THETA 1e-8
-#define CL_RN_V 1.0
+#define CL_RN_V     1.0
 
 enum { CL_PD, CL_PDSR, CL_LQR, CL_LQG, CL_NCASE };
 static const char *const case_key[CL_NCASE] = {"pd", "pd_strain_rate", "lqr", "lqg"};
-static const char *const case_label[CL_NCASE] = {"(a) joint PD", "(b) PD + strain-rate feedback",
-                                                 "(c) LQR, full state", "(d) LQG from theta and the voltages"};
+static const char *const case_label[CL_NCASE] = {"(a) joint PD", "(b) PD + strain-rate feedback", "(c) LQR, full state",
+                                                 "(d) LQG from theta and the voltages"};
 
 typedef struct cl_case {
-    char spec[160];        /* the controller as simulate --controller reads it */
+    char spec[160]; /* the controller as simulate --controller reads it */
     double *t, *theta, *tip, *tau, *v1;
     int n, cap, np;
     double peak_v, peak_tau, settle, residual, final_theta, max_pole_re;
@@ -171,8 +171,9 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
         for (int i = 0; i < n; i++) {
             const double *C = pl->C;
             int p = pl->p;
-            Q[i + N * (size_t)j] = CL_W_THETA * C[PL_OUT_THETA + (size_t)p * (size_t)i] * C[PL_OUT_THETA + (size_t)p * (size_t)j] +
-                                   CL_W_TIP * C[PL_OUT_TIP + (size_t)p * (size_t)i] * C[PL_OUT_TIP + (size_t)p * (size_t)j];
+            Q[i + N * (size_t)j] =
+                CL_W_THETA * C[PL_OUT_THETA + (size_t)p * (size_t)i] * C[PL_OUT_THETA + (size_t)p * (size_t)j] +
+                CL_W_TIP * C[PL_OUT_TIP + (size_t)p * (size_t)i] * C[PL_OUT_TIP + (size_t)p * (size_t)j];
         }
     for (int k = 0; k < mw; k++) { /* the inputs tau, V1 .. Vp: the first mw of the model */
         memcpy(Bw + N * (size_t)k, pl->B + N * (size_t)(PL_IN_TORQUE + k), sizeof(double) * N);
@@ -181,7 +182,8 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
     pl_status st = pl_lqr(n, mw, pl->A, Bw, Q, R, NULL, 0.0, d->Kw, NULL, d->kr, d->ki, err);
     if (st) return st;
     for (int i = 0; i < mw; i++)
-        for (int j = 0; j < n; j++) d->K[(size_t)(PL_IN_TORQUE + i) + (size_t)m * (size_t)j] = d->Kw[(size_t)i + (size_t)mw * (size_t)j];
+        for (int j = 0; j < n; j++)
+            d->K[(size_t)(PL_IN_TORQUE + i) + (size_t)m * (size_t)j] = d->Kw[(size_t)i + (size_t)mw * (size_t)j];
     /* the filter: noise like the torque and the tip force; theta and the voltages measured */
     memcpy(G, pl->B + N * PL_IN_TORQUE, sizeof(double) * N);
     memcpy(G + N, pl->B + N * (size_t)(m - 1), sizeof(double) * N);
@@ -193,8 +195,8 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
         pl_output *o = NULL;
         if ((st = pl_output_parse(pl->s, name, &o, err))) return st;
         const double *rq = pl_output_row(o, PL_OUTPUT_Q);
-        int other = pl_output_row(o, PL_OUTPUT_QDOT) || pl_output_row(o, PL_OUTPUT_QDDOT) ||
-                    pl_output_row(o, PL_OUTPUT_U);
+        int other =
+            pl_output_row(o, PL_OUTPUT_QDOT) || pl_output_row(o, PL_OUTPUT_QDDOT) || pl_output_row(o, PL_OUTPUT_U);
         for (int j = 0; rq && j < nq; j++) d->Cm[k + (size_t)pm * (size_t)j] = rq[j];
         pl_output_free(o);
         if (!rq || other)
@@ -210,7 +212,8 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
     for (int j = 0; j < nq; j++)
         for (int i = 0; i < n; i++) {
             double s = 0.0;
-            for (int k = 0; k < pm; k++) s += d->Bc[(size_t)i + N * (size_t)k] * d->Cm[(size_t)k + (size_t)pm * (size_t)j];
+            for (int k = 0; k < pm; k++)
+                s += d->Bc[(size_t)i + N * (size_t)k] * d->Cm[(size_t)k + (size_t)pm * (size_t)j];
             d->Bcq[(size_t)i + N * (size_t)j] = s;
         }
     return PL_OK;
@@ -242,7 +245,7 @@ static void json_names(pl_sbuf *b, const char *name, const char *const *names, i
 static pl_status write_designs(pl_report *r, const cl_plant *pl, const cl_design *d, pl_error *err)
 {
     int n = pl->n, nq = pl->nq;
-    char (*buf)[PL_NAME_LEN] = pl_malloc(sizeof *buf * (size_t)(n + n));
+    char(*buf)[PL_NAME_LEN] = pl_malloc(sizeof *buf * (size_t)(n + n));
     const char **names = pl_malloc(sizeof *names * (size_t)(n + n + pl->m));
     if (!buf || !names) {
         pl_free(buf);
@@ -378,47 +381,59 @@ static void page(pl_report *r, const cl_plant *pl, const cl_case *c, double kp, 
 {
     pl_sbuf *h = &r->html;
     pl_sb_printf(h, "<h2 id=\"control\">Closed loop: a rest-to-rest slew (piezolink's own results)</h2>\n");
-    pl_sb_printf(h, "<p><b>These are the project's own results, not the paper's</b>: the paper stops at the open loop. "
-                    "The robot above turns its hub from 0 to %g rad along the cycloid &theta;<sub>ref</sub>(t) = "
-                    "%g (t/T - sin(2&pi;t/T)/(2&pi;)), T = %g s, and holds it to t = %g s, under four controllers. "
-                    "Plant: the nonlinear equations of motion (eq. 76, centripetal terms included) of the AMM with %d "
-                    "modes, with modal damping &zeta; = %g on every elastic mode (a small structural damping), integrated by ARKODE (ESDIRK, rtol %g, atol %g), "
-                    "rows every %g s. The %d patches are driven and read at once (role <i>both</i>: input V<sub>k</sub>, "
-                    "output voltage:k, the strain voltage); the controllers are continuous (analog), not sampled.</p>\n",
-                 CL_ANGLE, CL_ANGLE, CL_SLEW, CL_T_END, CL_MODES, CL_ZETA, r->quick ? 1e-6 : 1e-8, r->quick ? 1e-8 : 1e-10,
-                 r->quick ? 2e-3 : 1e-3, pl->np);
-    pl_sb_printf(h, "<ul>\n<li>(a) joint PD <code>%s</code>: &tau; = -K<sub>P</sub> (&theta; - &theta;<sub>ref</sub>) - "
-                    "K<sub>D</sub> (&theta;' - &theta;'<sub>ref</sub>), K<sub>P</sub> = J&omega;<sup>2</sup> = %.6g N m/rad, "
-                    "K<sub>D</sub> = 2&zeta;&omega;J = %.6g N m s/rad with &omega; = %g rad/s, &zeta; = %g and the rigid-body "
-                    "inertia J = %.6g kg m<sup>2</sup>.</li>\n", c[CL_PD].spec, kp, kd, CL_PD_OMEGA, CL_PD_ZETA, J);
-    pl_sb_printf(h, "<li>(b) the same PD plus strain-rate feedback on every patch <code>%s</code>: V<sub>k</sub> = -G "
-                    "ds<sub>k</sub>/dt, G = %g V s, s<sub>k</sub> the patch's strain (slope difference across it).</li>\n",
+    pl_sb_printf(
+        h,
+        "<p><b>These are the project's own results, not the paper's</b>: the paper stops at the open loop. "
+        "The robot above turns its hub from 0 to %g rad along the cycloid &theta;<sub>ref</sub>(t) = "
+        "%g (t/T - sin(2&pi;t/T)/(2&pi;)), T = %g s, and holds it to t = %g s, under four controllers. "
+        "Plant: the nonlinear equations of motion (eq. 76, centripetal terms included) of the AMM with %d "
+        "modes, with modal damping &zeta; = %g on every elastic mode (a small structural damping), integrated by ARKODE (ESDIRK, rtol %g, atol %g), "
+        "rows every %g s. The %d patches are driven and read at once (role <i>both</i>: input V<sub>k</sub>, "
+        "output voltage:k, the strain voltage); the controllers are continuous (analog), not sampled.</p>\n",
+        CL_ANGLE, CL_ANGLE, CL_SLEW, CL_T_END, CL_MODES, CL_ZETA, r->quick ? 1e-6 : 1e-8, r->quick ? 1e-8 : 1e-10,
+        r->quick ? 2e-3 : 1e-3, pl->np);
+    pl_sb_printf(
+        h,
+        "<ul>\n<li>(a) joint PD <code>%s</code>: &tau; = -K<sub>P</sub> (&theta; - &theta;<sub>ref</sub>) - "
+        "K<sub>D</sub> (&theta;' - &theta;'<sub>ref</sub>), K<sub>P</sub> = J&omega;<sup>2</sup> = %.6g N m/rad, "
+        "K<sub>D</sub> = 2&zeta;&omega;J = %.6g N m s/rad with &omega; = %g rad/s, &zeta; = %g and the rigid-body "
+        "inertia J = %.6g kg m<sup>2</sup>.</li>\n",
+        c[CL_PD].spec, kp, kd, CL_PD_OMEGA, CL_PD_ZETA, J);
+    pl_sb_printf(h,
+                 "<li>(b) the same PD plus strain-rate feedback on every patch <code>%s</code>: V<sub>k</sub> = -G "
+                 "ds<sub>k</sub>/dt, G = %g V s, s<sub>k</sub> the patch's strain (slope difference across it).</li>\n",
                  c[CL_PDSR].spec, CL_SR_GAIN);
-    pl_sb_printf(h, "<li>(c) LQR on the full state x = [q; q'] (<code>pl_lqr</code>, SLICOT SB02OD): u = -K (x - "
-                    "x<sub>ref</sub>) on &tau; and V<sub>1</sub>..V<sub>%d</sub>, Q = %g c<sub>&theta;</sub>'c<sub>&theta;</sub> "
-                    "+ %g c<sub>tip</sub>'c<sub>tip</sub> (1/rad<sup>2</sup>, 1/m<sup>2</sup>), R = diag(%g, %g, ..) "
-                    "(1/(N m)<sup>2</sup>, 1/V<sup>2</sup>); largest real part of eig(A - BK): %.6g 1/s. Gain: "
-                    "<a href=\"closed_loop_lqr.json\">closed_loop_lqr.json</a> (<code>--controller "
-                    "state-feedback:closed_loop_lqr.json</code>).</li>\n",
-                 pl->np, CL_W_THETA, CL_W_TIP, CL_R_TAU, CL_R_V, c[CL_LQR].max_pole_re);
-    pl_sb_printf(h, "<li>(d) LQG (<code>pl_kalman</code>, <code>pl_lqg</code>): the regulator of (c) on the estimate of a "
-                    "Kalman filter that measures &theta; (the hub encoder: LQG needs &theta; measured, since the patch "
-                    "voltages do not see the rigid rotation) and the %d patch voltages; process noise entering like the "
-                    "torque (%g N<sup>2</sup> m<sup>2</sup> s) and a tip force (%g N<sup>2</sup> s), measurement noise %g "
-                    "rad<sup>2</sup> s on &theta; and %g V<sup>2</sup> s on each voltage (the simulation itself is "
-                    "noise-free). Closed loop of plant and controller: largest real part %.6g 1/s. The controller "
-                    "(<a href=\"closed_loop_lqg.json\">closed_loop_lqg.json</a>, an <code>lti:</code> file) takes the "
-                    "coordinates q with B<sub>c</sub> = L C<sub>m</sub>, which is L y exactly: the measured voltages "
-                    "are functions of q alone. The filter knows the model, not the reference maneuver.</li>\n</ul>\n",
+    pl_sb_printf(
+        h,
+        "<li>(c) LQR on the full state x = [q; q'] (<code>pl_lqr</code>, SLICOT SB02OD): u = -K (x - "
+        "x<sub>ref</sub>) on &tau; and V<sub>1</sub>..V<sub>%d</sub>, Q = %g c<sub>&theta;</sub>'c<sub>&theta;</sub> "
+        "+ %g c<sub>tip</sub>'c<sub>tip</sub> (1/rad<sup>2</sup>, 1/m<sup>2</sup>), R = diag(%g, %g, ..) "
+        "(1/(N m)<sup>2</sup>, 1/V<sup>2</sup>); largest real part of eig(A - BK): %.6g 1/s. Gain: "
+        "<a href=\"closed_loop_lqr.json\">closed_loop_lqr.json</a> (<code>--controller "
+        "state-feedback:closed_loop_lqr.json</code>).</li>\n",
+        pl->np, CL_W_THETA, CL_W_TIP, CL_R_TAU, CL_R_V, c[CL_LQR].max_pole_re);
+    pl_sb_printf(h,
+                 "<li>(d) LQG (<code>pl_kalman</code>, <code>pl_lqg</code>): the regulator of (c) on the estimate of a "
+                 "Kalman filter that measures &theta; (the hub encoder: LQG needs &theta; measured, since the patch "
+                 "voltages do not see the rigid rotation) and the %d patch voltages; process noise entering like the "
+                 "torque (%g N<sup>2</sup> m<sup>2</sup> s) and a tip force (%g N<sup>2</sup> s), measurement noise %g "
+                 "rad<sup>2</sup> s on &theta; and %g V<sup>2</sup> s on each voltage (the simulation itself is "
+                 "noise-free). Closed loop of plant and controller: largest real part %.6g 1/s. The controller "
+                 "(<a href=\"closed_loop_lqg.json\">closed_loop_lqg.json</a>, an <code>lti:</code> file) takes the "
+                 "coordinates q with B<sub>c</sub> = L C<sub>m</sub>, which is L y exactly: the measured voltages "
+                 "are functions of q alone. The filter knows the model, not the reference maneuver.</li>\n</ul>\n",
                  pl->np, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V, c[CL_LQG].max_pole_re);
     pl_report_html_figure(r, "closed_loop_tip.png", "Closed loop: tip deflection w(L, t) during and after the slew.",
                           1000, 700);
-    pl_report_html_figure(r, "closed_loop_theta.png", "Closed loop: hub angle against the cycloid reference.", 1000, 700);
+    pl_report_html_figure(r, "closed_loop_theta.png", "Closed loop: hub angle against the cycloid reference.", 1000,
+                          700);
     pl_report_html_figure(r, "closed_loop_torque.png", "Closed loop: hub torque.", 1000, 700);
     pl_report_html_figure(r, "closed_loop_voltage.png", "Closed loop: voltage of patch 1 (at the root).", 1000, 700);
-    pl_sb_printf(h, "<table>\n<tr><th class=\"l\">controller</th><th>settling time (s)</th><th>peak residual |w(L)| for "
-                    "t &ge; %g s (m)</th><th>peak |V| (V)</th><th>peak |&tau;| (N m)</th><th>final &theta; (rad)</th></tr>\n",
-                 CL_SLEW);
+    pl_sb_printf(
+        h,
+        "<table>\n<tr><th class=\"l\">controller</th><th>settling time (s)</th><th>peak residual |w(L)| for "
+        "t &ge; %g s (m)</th><th>peak |V| (V)</th><th>peak |&tau;| (N m)</th><th>final &theta; (rad)</th></tr>\n",
+        CL_SLEW);
     for (int i = 0; i < CL_NCASE; i++) {
         pl_sb_printf(h, "<tr><td class=\"l\">%s</td>", case_label[i]);
         if (isfinite(c[i].settle)) pl_sb_printf(h, "<td>%.4f</td>", c[i].settle);
@@ -428,27 +443,31 @@ static void page(pl_report *r, const cl_plant *pl, const cl_case *c, double kp, 
         else pl_sb_printf(h, "<td>-</td>");
         pl_sb_printf(h, "</tr>\n");
     }
-    pl_sb_printf(h, "</table>\n<p class=\"note\">Settling time: the first output row from which on |&theta; - %g rad| "
-                    "&le; %g rad and |w(L)| &le; %g m at every row up to t = %g s. Peaks are taken over the output rows "
-                    "(voltage: over all patches). Table: <a href=\"closed_loop.csv\">closed_loop.csv</a>; the same "
-                    "numbers in summary.json (<code>closed_loop</code>). Cases (a) and (b) rerun with <code>piezolink "
-                    "simulate --model amm --modes %d --damping-zeta %g --damping-modes %d --set patch.K.role=both "
-                    "--torque 0 --controller SPEC --reference cycloid:%g,%g --t-end %g</code>, (c) and (d) with "
-                    "<code>--controller state-feedback:closed_loop_lqr.json</code> and <code>lti:closed_loop_lqg.json</code>.</p>\n",
-                 CL_ANGLE, CL_SETTLE_THETA, CL_SETTLE_TIP, CL_T_END, CL_MODES, CL_ZETA, CL_MODES, CL_ANGLE, CL_SLEW,
-                 CL_T_END);
+    pl_sb_printf(
+        h,
+        "</table>\n<p class=\"note\">Settling time: the first output row from which on |&theta; - %g rad| "
+        "&le; %g rad and |w(L)| &le; %g m at every row up to t = %g s. Peaks are taken over the output rows "
+        "(voltage: over all patches). Table: <a href=\"closed_loop.csv\">closed_loop.csv</a>; the same "
+        "numbers in summary.json (<code>closed_loop</code>). Cases (a) and (b) rerun with <code>piezolink "
+        "simulate --model amm --modes %d --damping-zeta %g --damping-modes %d --set patch.K.role=both "
+        "--torque 0 --controller SPEC --reference cycloid:%g,%g --t-end %g</code>, (c) and (d) with "
+        "<code>--controller state-feedback:closed_loop_lqr.json</code> and <code>lti:closed_loop_lqg.json</code>.</p>\n",
+        CL_ANGLE, CL_SETTLE_THETA, CL_SETTLE_TIP, CL_T_END, CL_MODES, CL_ZETA, CL_MODES, CL_ANGLE, CL_SLEW, CL_T_END);
     double ra = c[CL_PD].residual, rb = c[CL_PDSR].residual, bv = 0.0, bt = 0.0;
     for (int i = pl->nq + 1; i < pl->n; i++) { /* the elastic accelerations per volt and per N m */
-        double v = pl->B[(size_t)i + (size_t)pl->n * (PL_IN_TORQUE + 1)], t = pl->B[(size_t)i + (size_t)pl->n * PL_IN_TORQUE];
+        double v = pl->B[(size_t)i + (size_t)pl->n * (PL_IN_TORQUE + 1)],
+               t = pl->B[(size_t)i + (size_t)pl->n * PL_IN_TORQUE];
         bv += v * v, bt += t * t;
     }
-    pl_sb_printf(h, "<p class=\"note\">Reading: per volt, patch 1 accelerates the elastic coordinates %.3g times as much "
-                    "as the hub torque does per N m (the 2-norms of their columns of B). Strain-rate feedback changes the peak "
-                    "residual vibration from %.4g m to %.4g m (%+.2f%%) at a peak voltage of %.4g V, and the LQR, "
-                    "charged for a volt %g times less than for a newton metre, uses at most %.4g V: with these patches "
-                    "the torque does most of the work.</p>\n",
-                 bt > 0.0 ? sqrt(bv / bt) : 0.0, ra, rb, ra > 0.0 ? 100.0 * (rb - ra) / ra : 0.0,
-                 c[CL_PDSR].peak_v, CL_R_TAU / CL_R_V, c[CL_LQR].peak_v);
+    pl_sb_printf(
+        h,
+        "<p class=\"note\">Reading: per volt, patch 1 accelerates the elastic coordinates %.3g times as much "
+        "as the hub torque does per N m (the 2-norms of their columns of B). Strain-rate feedback changes the peak "
+        "residual vibration from %.4g m to %.4g m (%+.2f%%) at a peak voltage of %.4g V, and the LQR, "
+        "charged for a volt %g times less than for a newton metre, uses at most %.4g V: with these patches "
+        "the torque does most of the work.</p>\n",
+        bt > 0.0 ? sqrt(bv / bt) : 0.0, ra, rb, ra > 0.0 ? 100.0 * (rb - ra) / ra : 0.0, c[CL_PDSR].peak_v,
+        CL_R_TAU / CL_R_V, c[CL_LQR].peak_v);
 }
 
 static void json_case(pl_sbuf *j, const cl_case *c, int i)
@@ -472,15 +491,17 @@ static void json_case(pl_sbuf *j, const cl_case *c, int i)
 static void summary(pl_report *r, const cl_case *c, double kp, double kd)
 {
     pl_sbuf *j = &r->json;
-    pl_sb_printf(j, ",\n  \"closed_loop\": {\"model\": \"amm\", \"modes\": %d, \"damping_zeta\": %.17g, "
-                    "\"reference\": \"cycloid:%.17g,%.17g\", \"t_end\": %.17g, \"dt_out\": %.17g, \"rtol\": %.17g, "
-                    "\"atol\": %.17g, \"settle_theta_rad\": %.17g, \"settle_tip_m\": %.17g,\n    \"kp\": %.17g, \"kd\": %.17g, "
-                    "\"strain_rate_gain_Vs\": %.17g, \"weights\": {\"theta\": %.17g, \"tip\": %.17g}, "
-                    "\"input_weights\": {\"tau\": %.17g, \"V\": %.17g},\n    \"process_noise\": {\"tau\": %.17g, "
-                    "\"F_tip\": %.17g}, \"measurement_noise\": {\"theta\": %.17g, \"voltage\": %.17g},\n    \"cases\": [",
-                 CL_MODES, CL_ZETA, CL_ANGLE, CL_SLEW, CL_T_END, r->quick ? 2e-3 : 1e-3, r->quick ? 1e-6 : 1e-8,
-                 r->quick ? 1e-8 : 1e-10, CL_SETTLE_THETA, CL_SETTLE_TIP, kp, kd, CL_SR_GAIN, CL_W_THETA, CL_W_TIP,
-                 CL_R_TAU, CL_R_V, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V);
+    pl_sb_printf(
+        j,
+        ",\n  \"closed_loop\": {\"model\": \"amm\", \"modes\": %d, \"damping_zeta\": %.17g, "
+        "\"reference\": \"cycloid:%.17g,%.17g\", \"t_end\": %.17g, \"dt_out\": %.17g, \"rtol\": %.17g, "
+        "\"atol\": %.17g, \"settle_theta_rad\": %.17g, \"settle_tip_m\": %.17g,\n    \"kp\": %.17g, \"kd\": %.17g, "
+        "\"strain_rate_gain_Vs\": %.17g, \"weights\": {\"theta\": %.17g, \"tip\": %.17g}, "
+        "\"input_weights\": {\"tau\": %.17g, \"V\": %.17g},\n    \"process_noise\": {\"tau\": %.17g, "
+        "\"F_tip\": %.17g}, \"measurement_noise\": {\"theta\": %.17g, \"voltage\": %.17g},\n    \"cases\": [",
+        CL_MODES, CL_ZETA, CL_ANGLE, CL_SLEW, CL_T_END, r->quick ? 2e-3 : 1e-3, r->quick ? 1e-6 : 1e-8,
+        r->quick ? 1e-8 : 1e-10, CL_SETTLE_THETA, CL_SETTLE_TIP, kp, kd, CL_SR_GAIN, CL_W_THETA, CL_W_TIP, CL_R_TAU,
+        CL_R_V, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V);
     for (int i = 0; i < CL_NCASE; i++) json_case(j, &c[i], i);
     pl_sb_printf(j, "\n    ]}");
 }
@@ -526,9 +547,11 @@ pl_status pl_report_closed_loop(pl_report *r, pl_error *err)
         pl_error e = *err;
         pl_fail(err, st, "closed loop: %s", e.message);
     }
-    if (!st) st = figure(r, c, "closed_loop_tip.png", "Closed loop: tip deflection, slew 0 to 1 rad in 1 s",
-                         "tip deflection w(L, t) (m)", 0, err);
-    if (!st) st = figure(r, c, "closed_loop_theta.png", "Closed loop: hub angle", "hub angle {/Symbol q} (rad)", 1, err);
+    if (!st)
+        st = figure(r, c, "closed_loop_tip.png", "Closed loop: tip deflection, slew 0 to 1 rad in 1 s",
+                    "tip deflection w(L, t) (m)", 0, err);
+    if (!st)
+        st = figure(r, c, "closed_loop_theta.png", "Closed loop: hub angle", "hub angle {/Symbol q} (rad)", 1, err);
     if (!st) st = figure(r, c, "closed_loop_torque.png", "Closed loop: hub torque", "torque {/Symbol t} (N m)", 2, err);
     if (!st) st = figure(r, c, "closed_loop_voltage.png", "Closed loop: voltage of patch 1", "V_1 (V)", 3, err);
     if (!st) st = table_csv(r, c, err);
