@@ -254,8 +254,10 @@ static pl_status write_designs(pl_report *r, const cl_plant *pl, const cl_design
     }
     const char **xhat = names + n, **inputs = xhat + n;
     for (int j = 0; j < nq; j++) {
-        pl_system_dof_name(pl->s, j, buf[j]);
-        snprintf(buf[nq + j], PL_NAME_LEN, "%.10s_dot", buf[j]);
+        char q[PL_NAME_LEN];
+        const char *name = pl_system_dof_name(pl->s, j, q);
+        snprintf(buf[j], PL_NAME_LEN, "%s", name);
+        snprintf(buf[nq + j], PL_NAME_LEN, "%.10s_dot", name);
     }
     for (int j = 0; j < n; j++) {
         names[j] = buf[j];
