@@ -45,6 +45,9 @@ set(PL_TEST_LABELS
   test_poles:unit
   test_report_study:cli,slow
   test_reproduce:cli,slow
+  test_report_control:cli,slow
+  test_control_walkthrough:cli,examples
+  test_design_limits:unit,cli
   test_signal:unit
   test_sim_exact:unit,slow
   test_sim:unit,cli,slow

@@ -1,6 +1,7 @@
 /* Private pieces of `reproduce` (report.c: driver, page, files; report_tables.c: Tables 1-3 and
  * natural frequencies; report_figs.c: Figs. 4-9, stability map, mode shapes; report_study.c: the
- * patch study; report_motion.c: prescribed fast hub motion). */
+ * patch study; report_motion.c: prescribed fast hub motion;
+ * report_control.c: the closed-loop chapter). */
 #ifndef PL_REPORT_H
 #define PL_REPORT_H
 
@@ -55,5 +56,6 @@ pl_status pl_report_shapes(pl_report *r, pl_error *err);
 pl_status pl_report_patch_study(pl_report *r, pl_error *err); /* report_study.c */
 /* Fast prescribed hub motion, stiffening on and off (report_motion.c). */
 pl_status pl_report_motion(pl_report *r, pl_error *err);
+pl_status pl_report_closed_loop(pl_report *r, pl_error *err); /* report_control.c */
 
 #endif
