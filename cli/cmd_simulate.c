@@ -387,6 +387,12 @@ int cmd_simulate(int argc, char **argv)
     }
     if (a.o.method == PL_SIM_EXACT && !a.o.linear)
         return cli_fail(CLI_USAGE, "--method exact: integrates the linearized model only (allowed with --linear)");
+    if (a.o.method == PL_SIM_EXACT && a.hub_spec)
+        return cli_fail(CLI_USAGE, "--method exact and --hub-motion: the prescribed motion makes the stiffness "
+                                   "time-varying (allowed: --method esdirk, bdf or adams)");
+    if (a.o.method == PL_SIM_EXACT && a.ctrl_spec && a.sample_time == 0.0 && c.model.kind == PL_MODEL_FEM_FULL)
+        return cli_fail(CLI_USAGE, "--method exact: a continuous controller on the full FEM is not exact (its electrical "
+                                   "modes spoil the exponential; allowed: --sample-time, or --model fem)");
     pl_sim_options o = a.o;
     const char *torque = a.torque, *tipforce = a.tipforce, *out_path = c.out;
     int summary = a.summary, mode_k = a.mode_k;

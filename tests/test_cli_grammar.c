@@ -117,6 +117,12 @@ static void model_refusals(void **state)
     assert_refused("simulate --damping-zeta 0.01,x", "--damping-zeta = x: not a number (allowed: 0 to 1e+06)");
     assert_refused("simulate --delay", "simulate: option '--delay' needs --sample-time SECONDS");
     assert_refused("simulate --sample-time 0.001", "simulate: option '--sample-time' needs --controller SPEC");
+    assert_refused("simulate --method exact --linear --hub-motion cycloid:1,1",
+                   "--method exact and --hub-motion: the prescribed motion makes the stiffness time-varying "
+                   "(allowed: --method esdirk, bdf or adams)");
+    assert_refused("simulate --method exact --linear --model fem-full --torque 0 --controller pd:2,0.5,0.5",
+                   "--method exact: a continuous controller on the full FEM is not exact (its electrical modes "
+                   "spoil the exponential; allowed: --sample-time, or --model fem)");
     assert_refused("simulate --damping-zeta 0.02",
                    "simulate: option '--damping-zeta' needs --damping-modes N (or a list of ratios Z1,Z2,...)");
     assert_refused("bode --input torque --output tip --damping-modes 2",

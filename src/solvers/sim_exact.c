@@ -88,6 +88,10 @@ static pl_status check(const pl_system *s, const pl_sim_options *o, pl_error *er
         return pl_fail(err, PL_E_INVALID,
                        "method = exact: integrates the linearized model only (allowed: linear = 1, "
                        "or a model linearized about a spin)");
+    if (o->hub_motion)
+        return pl_fail(err, PL_E_INVALID,
+                       "method = exact: a prescribed hub motion makes the stiffness time-varying (allowed: "
+                       "bdf, adams, esdirk)");
     if (o->controller)
         return pl_fail(err, PL_E_INVALID,
                        "method = exact: a controller callback is not linear (allowed: a linear "
@@ -790,6 +794,13 @@ static pl_status setup(ex_run *r, pl_error *err)
         if (!st) st = make_modal(r, D, B, &classical, err);
         if (!st && !classical) fo = 1;
     }
+    /* The full FEM's electrical modes (near 1e10 rad/s beside a rigid mode at 0) leave the
+     * first-order exponential about 1e-6 off (against the modal path and a rtol 1e-10 run). */
+    if (!st && fo && s->opt.kind == PL_MODEL_FEM_FULL)
+        st = pl_fail(err, PL_E_INVALID,
+                     "method = exact: the full FEM with %s needs the first-order exponential, which its "
+                     "electrical modes make inexact (allowed: a sampled controller, classical damping, "
+                     "or the reduced fem)", r->ctrl_cont ? "a continuous controller" : "non-classical damping");
     if (!st && fo) {
         st = path_alloc(r, 1, bs_max, err);
         if (!st) st = make_first_order(r, err);
