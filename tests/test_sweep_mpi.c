@@ -12,7 +12,10 @@
 
 #define GRID "sweep --model fem --elements 16 --vary piezo.h12=1e7:1e9:log:10 --vary payload.mass=0:0.1:10 " \
              "--frequencies 5"
-#define MPIRUN "mpirun --allow-run-as-root --oversubscribe -np 3 "
+/* Open MPI keeps allocations of MPI_Init to the end of the process (its components are
+ * dlopen'ed, so LeakSanitizer cannot be told which): the ranks run without leak detection, while
+ * the serial sweep beside them keeps it. */
+#define MPIRUN "mpirun --allow-run-as-root --oversubscribe -x ASAN_OPTIONS=detect_leaks=0 -np 3 "
 
 static int have_mpirun(void) { return system("command -v mpirun >/dev/null 2>&1") == 0; }
 /* Whether the piezolink under test links MPI (CMake found it). */
