@@ -15,6 +15,7 @@ static const cli_option options[] = {
      .help = "the folder of the report (created if missing; its parent must exist)"},
     {.name = "quick", .id = OPT_QUICK, .deflt = "off",
      .help = "coarser grids and looser tolerances (a few seconds)"},
+    CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_HELP},
     {.shared = CLI_OPT_MODEL, .refuse = ALL_MODELS},
     {.shared = CLI_OPT_MODES, .refuse = ALL_MODELS},
@@ -31,7 +32,9 @@ static const cli_spec spec = {
              "DIR: Tables 1-3 beside the paper's values with the errata, Figs. 4-9, the exact natural\n"
              "frequencies with the convergence of the AMM and FEM, a stability map and the mode shapes,\n"
              "as index.html (open it in a browser), PNG figures with their CSV data and gnuplot\n"
-             "scripts, the tables as CSV and summary.json.\n",
+             "scripts, the tables as CSV and summary.json. The damping options (or [damping] of -c)\n"
+             "damp the AMM and FEM of the control-range views of Figs. 6-9; the paper's figures stay\n"
+             "undamped.\n",
     .notes = "Exit status: 0 ok, 1 gnuplot missing or failing (the data and scripts are written) or a\n"
              "solver failure, 2 bad input or a folder that cannot be written.\n",
     .options = options,
@@ -69,6 +72,10 @@ int cmd_reproduce(int argc, char **argv)
     if (c.config) snprintf(label, sizeof label, "%s%s", c.config, c.n_sets ? " with --set overrides" : "");
     else snprintf(label, sizeof label, "the built-in Table 1 robot%s", c.n_sets ? " with --set overrides" : "");
     ro.config_label = label;
+    pl_model_options mo;
+    rc = cli_model_build_options(&c, &mo);
+    if (rc) return rc;
+    ro.damping = mo.damping;
     ro.progress = progress;
     pl_error e = {0};
     pl_status st = pl_reproduce(&p, &ro, &e);

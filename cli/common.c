@@ -127,6 +127,13 @@ int cli_setup_params(const cli_setup *c, pl_params *p)
 
 /* ---- The library calls whose form follows the build options and the output files ---------- */
 
+int cli_given(const cli_setup *c, int id)
+{
+    for (int i = 0; i < c->n_opt; i++)
+        if (c->opt[i].id == id) return c->given[i];
+    return 0;
+}
+
 void cli_model_options(pl_model_options *o, pl_model_kind kind, int size)
 {
     pl_model_options_default(o);
@@ -142,6 +149,17 @@ int cli_model_build_options(const cli_setup *c, pl_model_options *o)
     *o = c->model;
     if (c->config && pl_config_load_model(c->config, o, &e)) return cli_report(&e);
     if (c->model.stiffening) o->stiffening = 1;
+    /* the damping options given on the command line replace the file's [damping] keys */
+    const pl_damping *d = &c->model.damping;
+    if (cli_given(c, CLI_OPT_DALPHA)) o->damping.alpha = d->alpha;
+    if (cli_given(c, CLI_OPT_DBETA)) o->damping.beta = d->beta;
+    if (cli_given(c, CLI_OPT_DMODES)) o->damping.n_modes = d->n_modes;
+    if (cli_given(c, CLI_OPT_DLOSS)) o->damping.loss_factor = d->loss_factor;
+    if (cli_given(c, CLI_OPT_DZETA)) {
+        o->damping.zeta = d->zeta;
+        o->damping.n_zeta_list = d->n_zeta_list;
+        memcpy(o->damping.zeta_list, d->zeta_list, sizeof d->zeta_list);
+    }
     return CLI_OK;
 }
 

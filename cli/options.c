@@ -123,12 +123,6 @@ static const cli_option *by_id(const cli_setup *c, int id, int *index)
     return NULL;
 }
 
-int cli_given(const cli_setup *c, int id)
-{
-    int i;
-    return by_id(c, id, &i) ? c->given[i] : 0;
-}
-
 /* "--name" or "-o" as the user would type it. */
 static const char *spelled(const cli_option *o, char *buf, size_t len)
 {

@@ -173,10 +173,12 @@ PL_API pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *e
 PL_API pl_status pl_config_write(const char *path, const pl_params *p, pl_error *err);
 struct pl_model_options; /* defined with the models below */
 /* The build options a parameter file sets in its [model] section, over *o: `stiffening = on|off`
- * (o->stiffening 1 or 0); options the file does not give keep their values. The whole file is
+ * (o->stiffening 1 or 0), and in its [damping] section: alpha (1/s), beta (s), zeta (a ratio or a
+ * list of at most PL_DAMPING_MAX_LIST ratios), modes, loss_factor (o->damping; a zeta list replaces
+ * a single zeta and the other way round); options the file does not give keep their values. The whole file is
  * read as pl_config_load reads it (the same one-line errors for a bad line, key or value) but
  * the parameters are not checked against each other: that is pl_config_load's job. In --set,
- * "model.KEY" is refused: build options are the commands' options (--stiffening). *o is left
+ * "model.KEY" and "damping.KEY" are refused: build options are the commands' options. *o is left
  * unchanged on failure. */
 PL_API pl_status pl_config_load_model(const char *path, struct pl_model_options *o, pl_error *err);
 
@@ -929,6 +931,8 @@ typedef struct pl_report_options {
     const char *gnuplot;       /* NULL: "gnuplot" on PATH */
     pl_progress_fn progress;   /* called once per artefact written, with its wall time (s) */
     void *progress_user;
+    pl_damping damping;        /* of the finite models in the control-range views of Figs. 6-9
+                                * (the paper's figures stay undamped); all zero: undamped */
 } pl_report_options;
 
 PL_API void pl_report_options_default(pl_report_options *o);

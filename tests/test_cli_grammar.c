@@ -313,7 +313,7 @@ static void help_lists_every_option(void **state)
         {"export", {SHARED_MODEL, "--format", "-o", "--max-dense", "--second-order", "--output", "--modal", "--sample-time",
                     DAMPING, ROTATION,
                     "--dry-run", "--help"}},
-        {"reproduce", {"-c", "--set", "-o", "--quick", "--help"}},
+        {"reproduce", {"-c", "--set", "-o", "--quick", DAMPING, "--help"}},
     };
     static help_rows h, first;
     char args[300];

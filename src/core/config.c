@@ -22,9 +22,9 @@
 #include <stdlib.h>
 #include <string.h>
 
-enum section { SEC_HUB, SEC_BEAM, SEC_PIEZO, SEC_PAYLOAD, SEC_PATCHES, SEC_MODEL, SEC_PATCH, SEC_COUNT };
-static const char *const section_names[] = {"hub", "beam", "piezo", "payload", "patches", "model", "patch"};
-#define SECTIONS_ALLOWED "[hub], [beam], [piezo], [payload], [patches], [model], [patch.1] to [patch.32]"
+enum section { SEC_HUB, SEC_BEAM, SEC_PIEZO, SEC_PAYLOAD, SEC_PATCHES, SEC_MODEL, SEC_DAMPING, SEC_PATCH, SEC_COUNT };
+static const char *const section_names[] = {"hub", "beam", "piezo", "payload", "patches", "model", "damping", "patch"};
+#define SECTIONS_ALLOWED "[hub], [beam], [piezo], [payload], [patches], [model], [damping], [patch.1] to [patch.32]"
 
 /* Lower bound of a scalar key: >= 0, > 0, or any finite number. */
 enum bound { GE0, GT0, ANY };
@@ -62,7 +62,11 @@ static const key_def keys[] = {
 static const char *const keys_allowed[SEC_COUNT] = {
     "inertia, radius", "length, thickness, width, density, c11",
     "upper_thickness, lower_thickness, density, c11, mu33, beta22, h12", "mass", "count",
-    "stiffening", "start, end, role"};
+    "stiffening", "alpha, beta, zeta, modes, loss_factor", "start, end, role"};
+
+/* [damping]: the build's damping (pl_damping), keys in the order of damping_keys. */
+enum { DK_ALPHA, DK_BETA, DK_ZETA, DK_MODES, DK_LOSS, DK_COUNT };
+static const char *const damping_keys[DK_COUNT] = {"alpha", "beta", "zeta", "modes", "loss_factor"};
 
 /* Relative slack on patch end <= L, as pl_params_validate allows. */
 #define END_SLACK (1 + 1e-12)
@@ -250,6 +254,8 @@ typedef struct load_ctx {
     int count_line, count;
     char count_text[VALUE_MAX];
     int stiffening_line, stiffening; /* [model] stiffening: line (0 if absent), 1 on, 0 off */
+    int damping_line[DK_COUNT];      /* [damping] keys: line (0 if absent) */
+    pl_damping damping;              /* their values */
 } load_ctx;
 
 static int is_blank(int c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == '\f' || c == '\v'; }
@@ -318,6 +324,52 @@ static pl_status check_line(load_ctx *c, const char *s)
         return failw(c->err, &w, shown, "not a key = value line (allowed: [section], key = value, "
                                         "or a comment line starting with ; or #)");
     return PL_OK;
+}
+
+/* One [damping] value into *d: alpha (1/s), beta (s), loss_factor (1) and zeta (a ratio, or a
+ * comma-separated list of ratios, one per elastic mode) as numbers >= 0, modes a whole number
+ * >= 0. On failure writes the reason and returns 1. */
+static int parse_damping(pl_damping *d, int k, const char *value, char *why, size_t len)
+{
+    static const char *const units[DK_COUNT] = {"1/s", "s", "a ratio", "", "a ratio"};
+    if (k == DK_MODES) {
+        double v = 0.0;
+        if (parse_value(value, GE0, "modes", &v, why, len)) return 1;
+        if (v != floor(v) || v > 1e6) {
+            snprintf(why, len, "not a whole number of modes (allowed: 0 to 1000000)");
+            return 1;
+        }
+        d->n_modes = (int)v;
+        return 0;
+    }
+    if (k != DK_ZETA || !strchr(value, ','))
+        return parse_value(value, GE0, units[k], k == DK_ALPHA ? &d->alpha : k == DK_BETA ? &d->beta
+                                                 : k == DK_ZETA  ? &d->zeta
+                                                                 : &d->loss_factor,
+                           why, len);
+    int n = 0;
+    char item[VALUE_MAX];
+    for (const char *p = value;; n++) {
+        const char *comma = strchr(p, ',');
+        size_t l = comma ? (size_t)(comma - p) : strlen(p);
+        if (n == PL_DAMPING_MAX_LIST) {
+            snprintf(why, len, "more than %d ratios (allowed: at most %d, one per elastic mode)",
+                     PL_DAMPING_MAX_LIST, PL_DAMPING_MAX_LIST);
+            return 1;
+        }
+        while (l && is_blank((unsigned char)*p)) p++, l--;
+        while (l && is_blank((unsigned char)p[l - 1])) l--;
+        snprintf(item, sizeof item, "%.*s", (int)(l < sizeof item - 1 ? l : sizeof item - 1), p);
+        char sub[PL_ERROR_LEN];
+        if (parse_value(item, GE0, "a ratio", &d->zeta_list[n], sub, sizeof sub)) {
+            snprintf(why, len, "ratio %d of the list: %.400s", n + 1, sub);
+            return 1;
+        }
+        if (!comma) break;
+        p = comma + 1;
+    }
+    d->n_zeta_list = n + 1;
+    return 0;
 }
 
 /* inih's line reader: one line per call, counted; stops parsing (NULL) after an error. */
@@ -424,6 +476,21 @@ static int on_value(void *user, const char *section, const char *name, const cha
         } else {
             c->stiffening_line = c->line;
             c->stiffening = !strcmp(value, "on");
+        }
+    } else if (sec == SEC_DAMPING) {
+        int k = 0;
+        while (k < DK_COUNT && strcmp(name, damping_keys[k])) k++;
+        if (k == DK_COUNT) {
+            bad = 1;
+            failw(c->err, &w, what, "unknown key (allowed: %s)", keys_allowed[sec]);
+        } else if (c->damping_line[k]) {
+            bad = 1;
+            failw(c->err, &w, what, "duplicate key, first at line %d (allowed: each key once)", c->damping_line[k]);
+        } else if (parse_damping(&c->damping, k, value, why, sizeof why)) {
+            bad = 1;
+            failw(c->err, &w, what, "%s", why);
+        } else {
+            c->damping_line[k] = c->line;
         }
     } else if (sec == SEC_PATCHES) {
         if (strcmp(name, "count")) {
@@ -569,6 +636,21 @@ pl_status pl_config_load(const char *path, pl_params *p, pl_error *err)
     return st;
 }
 
+/* The [damping] keys the file gave (line[k] != 0) over *o; a zeta list replaces a single zeta
+ * and the other way round. */
+static void apply_damping(const pl_damping *f, const int line[DK_COUNT], pl_damping *o)
+{
+    if (line[DK_ALPHA]) o->alpha = f->alpha;
+    if (line[DK_BETA]) o->beta = f->beta;
+    if (line[DK_MODES]) o->n_modes = f->n_modes;
+    if (line[DK_LOSS]) o->loss_factor = f->loss_factor;
+    if (line[DK_ZETA]) {
+        o->zeta = f->n_zeta_list ? 0.0 : f->zeta;
+        o->n_zeta_list = f->n_zeta_list;
+        memcpy(o->zeta_list, f->zeta_list, sizeof o->zeta_list);
+    }
+}
+
 pl_status pl_config_load_model(const char *path, pl_model_options *o, pl_error *err)
 {
     if (!path || !o) return pl_fail(err, PL_E_INVALID, "pl_config_load_model: no file or no options");
@@ -577,6 +659,7 @@ pl_status pl_config_load_model(const char *path, pl_model_options *o, pl_error *
     pl_params_default(&c->q);
     pl_status st = load_file(c, path, 0, err);
     if (st == PL_OK && c->stiffening_line) o->stiffening = c->stiffening;
+    if (st == PL_OK) apply_damping(&c->damping, c->damping_line, &o->damping);
     pl_free(c);
     return st;
 }
@@ -619,9 +702,10 @@ pl_status pl_config_set(pl_params *p, const char *assignment, pl_error *err)
     int bad = parse_section(lhs, sec_len, &sec, &n);
     if (bad) return failw(err, &w, NULL, "unknown section '%.*s' (allowed: hub, beam, piezo, payload, "
                           "patches, patch.1 to patch.%d)", (int)(sec_len < 60 ? sec_len : 60), lhs, PL_MAX_PATCHES);
-    if (sec == SEC_MODEL)
+    if (sec == SEC_MODEL || sec == SEC_DAMPING)
         return failw(err, &w, NULL, "a build option, not a parameter (allowed: the command's "
-                     "option, e.g. --stiffening, or [model] in a parameter file)");
+                     "option, e.g. --stiffening or --damping-beta, or [%s] in a parameter file)",
+                     section_names[sec]);
     pl_params q = *p;
     if (sec == SEC_PATCHES) {
         int count;

@@ -304,6 +304,19 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
                                .magnetic = PL_MAGNETIC_ELEMENT};
         st = pl_system_build(p, &mo, &sys[m], err);
     }
+    /* the control-range views with the report's damping (the same systems when undamped) */
+    const pl_damping *dmp = &r->o->damping;
+    int damped = dmp->alpha != 0.0 || dmp->beta != 0.0 || dmp->zeta != 0.0 || dmp->n_modes != 0 ||
+                 dmp->loss_factor != 0.0 || dmp->n_zeta_list != 0;
+    pl_system *csys[3] = {sys[0], sys[1], sys[2]}, *dsys[3] = {NULL, NULL, NULL};
+    for (int m = 0; m < 3 && !st && damped; m++) {
+        pl_model_options mo = {.kind = kinds[m], .size = kinds[m] == PL_MODEL_AMM ? BODE_MODES : BODE_ELEMENTS,
+                               .magnetic = PL_MAGNETIC_ELEMENT, .damping = *dmp};
+        pl_error be = {0};
+        st = pl_system_build(p, &mo, &dsys[m], &be);
+        if (st) pl_fail(err, st, "control-range views with the report's damping: %.400s", be.message);
+        csys[m] = dsys[m];
+    }
     int npde = 0;
     while (npde < nf && f[npde] <= pde_fmax) npde++;
     static const bode_fig figs[4] = {
@@ -364,7 +377,7 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
         pl_error perr = {0};
         st = pl_report_figure_status(r, figs[k].name, pl_plot_bode(ser, 4, &po, path, &perr), &perr, err);
         if (st) break;
-        char caption[400];
+        char caption[800];
         snprintf(caption, sizeof caption, "%s: magnitude and phase of the response from %s.%s", figs[k].title, figs[k].what,
                  k >= 2 ? " The full FEM alone shows the electrical resonances at about 1e10 Hz; the AMM and the reduced "
                           "FEM have none." : "");
@@ -375,11 +388,16 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
         /* the same response in the control range */
         t0 = pl_report_clock();
         char cname[64];
-        st = control_view(r, sys, &figs[k], label, cname, sizeof cname, err);
+        st = control_view(r, csys, &figs[k], label, cname, sizeof cname, err);
         if (st) break;
+        char dtext[320] = "";
+        if (damped)
+            snprintf(dtext, sizeof dtext, " The AMM and the FEM with the report's damping (alpha %g 1/s, beta %g s, "
+                     "zeta %g on %d modes or a list of %d ratios, loss factor %g); the exact PDE undamped.",
+                     dmp->alpha, dmp->beta, dmp->zeta, dmp->n_modes, dmp->n_zeta_list, dmp->loss_factor);
         snprintf(caption, sizeof caption, "%s in the control range %g-%g Hz, on a log grid refined at each model's exact "
-                 "poles and zeros (the peaks drawn where they are), phase unwrapped.", figs[k].title, CONTROL_FMIN,
-                 CONTROL_FMAX);
+                 "poles and zeros (the peaks drawn where they are), phase unwrapped.%s", figs[k].title, CONTROL_FMIN,
+                 CONTROL_FMAX, dtext);
         pl_report_html_figure(r, cname, caption, 1000, 800);
         snprintf(what, sizeof what, "%s (%s, %g-%g Hz)", cname, figs[k].what, CONTROL_FMIN, CONTROL_FMAX);
         pl_report_done(r, what, t0);
@@ -389,8 +407,14 @@ pl_status pl_report_bode(pl_report *r, pl_error *err)
                                "%.17g, \"amm_modes\": %d, \"fem_elements\": %d, \"control_fmin_hz\": %.17g, "
                                "\"control_fmax_hz\": %.17g, \"control_grid\": \"refined\"}",
                      nf, fmin, fmax, pde_fmax, BODE_MODES, BODE_ELEMENTS, CONTROL_FMIN, CONTROL_FMAX);
+        pl_sb_printf(&r->json, ",\n  \"control_damping\": {\"alpha\": %.17g, \"beta\": %.17g, \"zeta\": %.17g, "
+                               "\"modes\": %d, \"zeta_list\": [",
+                     dmp->alpha, dmp->beta, dmp->zeta, dmp->n_modes);
+        for (int i = 0; i < dmp->n_zeta_list; i++) pl_sb_printf(&r->json, "%s%.17g", i ? ", " : "", dmp->zeta_list[i]);
+        pl_sb_printf(&r->json, "], \"loss_factor\": %.17g}", dmp->loss_factor);
     }
     for (int m = 0; m < 3; m++) pl_system_free(sys[m]);
+    for (int m = 0; m < 3; m++) pl_system_free(dsys[m]);
     pl_free(buf);
     return st;
 }
