@@ -477,4 +477,6 @@ def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, 
         if pending is None and hit:
             pending = KeyboardInterrupt()
         _raise_failure(status, e, pending, result)
+    if hit:  # a Ctrl-C the run finished before it could see: still the caller's KeyboardInterrupt
+        raise KeyboardInterrupt
     return result
