@@ -24,6 +24,9 @@ add_link_options(${PL_FUZZ_SAN})
 
 find_package(PkgConfig REQUIRED)
 find_package(SUNDIALS REQUIRED COMPONENTS cvode nvecserial)
+find_package(Threads REQUIRED)
+# SLICOT (Debian libslicot-dev) for src/design, which the CLI helpers' library calls reach
+find_library(SLICOT_LIB slicot REQUIRED)
 pkg_check_modules(LAPACKE REQUIRED IMPORTED_TARGET lapacke lapack blas)
 pkg_check_modules(CJSON REQUIRED IMPORTED_TARGET libcjson)
 pkg_check_modules(INIH REQUIRED IMPORTED_TARGET inih)
@@ -44,7 +47,7 @@ target_include_directories(pl_fuzz_lib PUBLIC ${PL_ROOT}/include ${CMAKE_CURRENT
   ${PL_ROOT}/src/models ${PL_ROOT}/src/control ${PL_ROOT}/src/solvers ${PL_ROOT}/src/output ${PL_ROOT}/cli)
 target_compile_definitions(pl_fuzz_lib PRIVATE PL_VERSION_STRING="fuzz")
 target_link_libraries(pl_fuzz_lib PUBLIC SUNDIALS::cvode SUNDIALS::nvecserial
-  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO m)
+  PkgConfig::LAPACKE PkgConfig::CJSON PkgConfig::INIH PkgConfig::MATIO ${SLICOT_LIB} m Threads::Threads)
 
 file(GLOB PL_HARNESSES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_*.c)
 foreach(src ${PL_HARNESSES})
