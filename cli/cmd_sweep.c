@@ -11,7 +11,8 @@
 enum {
     OPT_VARY = CLI_OPT_FIRST_FREE, OPT_CSV, OPT_JOBS, OPT_FORMAT, OPT_FREQ, OPT_BODE, OPT_COUNT, OPT_FMIN, OPT_FMAX,
     OPT_SIM, OPT_TORQUE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_METHOD, OPT_LINEAR,
-    OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_SETTLE, OPT_PLOT_METRIC, OPT_PLOT_X, OPT_PLOT_BY
+    OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_SETTLE, OPT_PLOT_METRIC, OPT_PLOT_X, OPT_PLOT_BY,
+    OPT_PLOT_Y
 };
 
 static const cli_option options[] = {
@@ -83,6 +84,8 @@ static const cli_option options[] = {
      .help = "the key of the x axis"},
     {.name = "plot-by", .id = OPT_PLOT_BY, .metavar = "KEY", .deflt = "the next key", .needs = "plot",
      .help = "a curve per value of KEY (at most 16)"},
+    {.name = "plot-y", .id = OPT_PLOT_Y, .metavar = "KEY", .deflt = "none (curves)", .needs = "plot",
+     .help = "a heat map instead: the metric's colour over --plot-x and KEY (the full grid of the two keys)"},
     {.shared = CLI_OPT_HELP},
     {0},
 };
@@ -117,7 +120,8 @@ static const cli_spec spec = {
 typedef struct sweep_args {
     const char *vary[MAX_VARY];
     int n_vary;
-    const char *csv, *format, *bode, *torque, *tipforce, *ctrl, *ref, *method, *plot_metric, *plot_x, *plot_by;
+    const char *csv, *format, *bode, *torque, *tipforce, *ctrl, *ref, *method, *plot_metric, *plot_x, *plot_by,
+        *plot_y;
     const char *volt_spec[SWEEP_MAX_INPUTS];
     int volt_k[SWEEP_MAX_INPUTS], n_volt;
     int jobs, frequencies, count, simulate, linear;
@@ -174,6 +178,7 @@ static int sweep_option(void *user, int id, const char *arg)
     case OPT_PLOT_METRIC: a->plot_metric = arg; return 0;
     case OPT_PLOT_X: a->plot_x = arg; return 0;
     case OPT_PLOT_BY: a->plot_by = arg; return 0;
+    case OPT_PLOT_Y: a->plot_y = arg; return 0;
     case OPT_SETTLE: return cli_parse_double("--settle-band", arg, 1e-12, 1.0, &a->settle);
     default: return cli_fail(CLI_RUNTIME, "internal error: sweep option %d", id);
     }
@@ -338,7 +343,7 @@ int cmd_sweep(int argc, char **argv)
     if (an.ctrl_spec && (rc = check_controller(&an, &base))) goto out;
     sweep_metric_names(&an);
     if (c.plot) {
-        if ((rc = sweep_plot_check(&sets, &an, a.plot_metric, a.plot_x, a.plot_by, &plot))) goto out;
+        if ((rc = sweep_plot_check(&sets, &an, a.plot_metric, a.plot_x, a.plot_by, a.plot_y, &plot))) goto out;
         keep = malloc((size_t)sets.nsets * (size_t)an.nmetrics * sizeof(double));
         keep_ok = calloc((size_t)sets.nsets, 1);
         if (!keep || !keep_ok) {

@@ -131,15 +131,17 @@ int sweep_rows(const sweep_sets *s, const pl_params *base, const sweep_analysis 
 /* ---- --plot (sweep_plot.c) ------------------------------------------------------------------ */
 
 /* The figure: metric index, the key of the x axis, the key whose values make the curves (-1:
- * one curve). */
+ * one curve), the key of the y axis of a heat map (-1: curves). */
 typedef struct sweep_plot {
-    int metric, x, by;
+    int metric, x, by, y;
 } sweep_plot;
 /* Resolves --plot-metric (NULL: the first metric), --plot-x (NULL: the first key) and --plot-by
- * (NULL: the next key, if any) before the sweep; every other key must be constant, and the
- * curves at most 16. Prints and returns 2 when not. */
+ * (NULL: the next key, if any) or --plot-y (a heat map; NULL: curves) before the sweep; every
+ * other key must be constant, the curves at most 16, and a heat map's sets the full grid of
+ * its two keys (each pair of values once, 2 values or more of each). Prints and returns 2 when
+ * not. */
 int sweep_plot_check(const sweep_sets *s, const sweep_analysis *a, const char *metric, const char *x,
-                     const char *by, sweep_plot *p);
+                     const char *by, const char *y, sweep_plot *p);
 /* Draws the metric of the first n sets (those with status ok) with gnuplot: returns an exit status. */
 int sweep_plot_draw(const cli_setup *c, const sweep_sets *s, const sweep_analysis *a, const sweep_plot *p,
                     const double *keep, const unsigned char *ok, long n);

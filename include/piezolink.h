@@ -907,6 +907,14 @@ PL_API pl_status pl_plot_xy(const pl_plot_series *series, int n_series, const pl
 /* Bode diagram: two aligned panels, magnitude (o->ylabel, dB) over phase (deg), log frequency. */
 PL_API pl_status pl_plot_bode(const pl_plot_series *series, int n_series, const pl_plot_options *o,
                               const char *path, pl_error *err);
+/* Heat map: cell (i, j) coloured by z[j * nx + i] over the points x[i] (nx) and y[j] (ny), both
+ * strictly increasing, 2 to 100000 of each; a NaN z leaves its cell blank and hatched (a value
+ * that is missing). Cell edges lie halfway between the points (geometric means on a log axis:
+ * o->logx, o->logy); zlabel names the colour scale. FILE.csv holds a row per cell, x,y,z and
+ * the cell's edges (z empty when NaN, %.17g otherwise). */
+PL_API pl_status pl_plot_heatmap(const double *x, int nx, const double *y, int ny, const double *z,
+                                 const char *zlabel, const pl_plot_options *o, const char *path,
+                                 pl_error *err);
 /* Magnitude (dB) and unwrapped phase (deg) of n complex values; NaN where re or im is NaN. */
 PL_API void pl_bode_mag_phase(const double *re, const double *im, int n, double *mag_db,
                               double *phase_deg);

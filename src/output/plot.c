@@ -445,6 +445,9 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
     fputs("unset multiplot\nunset output\n", f);
 }
 
+static pl_status run_script(const pl_plot_options *o, const char *path, const char *dir, const char *csv,
+                            const char *gp, pl_error *err);
+
 static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *opt, int kind,
                         const char *path, pl_error *err)
 {
@@ -468,7 +471,6 @@ static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *
         split_path(path, dir, sizeof dir, &name))
         return pl_fail(err, PL_E_INVALID, "plot file %s: path too long", path);
     const char *csv_name = strrchr(csv, '/') ? strrchr(csv, '/') + 1 : csv;
-    const char *gp_name = strrchr(gp, '/') ? strrchr(gp, '/') + 1 : gp;
 
     int *cols = pl_calloc((size_t)ns * 3, sizeof *cols);
     if (!cols) return pl_fail(err, PL_E_NOMEM, "plot %s: out of memory", path);
@@ -486,8 +488,16 @@ static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *
     }
     pl_free(cols);
     if (st) return st;
+    return run_script(o, path, dir, csv, gp, err);
+}
 
-    /* gnuplot writes a temporary beside the figure; renamed into place once it succeeded. */
+/* Runs the script gp (written beside path, in dir) with gnuplot: the figure is written to a
+ * temporary beside path and renamed into place once gnuplot succeeded. */
+static pl_status run_script(const pl_plot_options *o, const char *path, const char *dir, const char *csv,
+                            const char *gp, pl_error *err)
+{
+    const char *gp_name = strrchr(gp, '/') ? strrchr(gp, '/') + 1 : gp;
+    pl_status st;
     char tmp[4160];
     snprintf(tmp, sizeof tmp, "%s.tmpXXXXXX", path);
     int fd = pl_temp_file(tmp);
@@ -526,6 +536,168 @@ pl_status pl_plot_bode(const pl_plot_series *series, int n_series, const pl_plot
                        const char *path, pl_error *err)
 {
     return render(series, n_series, o, PLOT_BODE, path, err);
+}
+
+/* ------------------------------------------------------------------------------------------ */
+/* Heat maps                                                                                   */
+/* ------------------------------------------------------------------------------------------ */
+
+/* The edges of the cells around the n points v (increasing): halfway between neighbours (the
+ * geometric mean on a log axis), the outer edges half a step beyond the ends. */
+static void cell_edges(const double *v, int n, int logv, double *lo, double *hi)
+{
+    for (int i = 0; i < n; i++) {
+        double prev = i > 0 ? v[i - 1] : (logv ? v[i] * v[i] / v[i + 1] : 2.0 * v[i] - v[i + 1]);
+        double next = i + 1 < n ? v[i + 1] : (logv ? v[i] * v[i] / v[i - 1] : 2.0 * v[i] - v[i - 1]);
+        lo[i] = logv ? sqrt(prev * v[i]) : 0.5 * (prev + v[i]);
+        hi[i] = logv ? sqrt(v[i] * next) : 0.5 * (v[i] + next);
+    }
+}
+
+/* A label of gnuplot enhanced text as a CSV header field: the escapes of literal characters
+ * ("f1\\_hz") dropped. */
+static void put_plain(FILE *f, const char *s, const char *suffix)
+{
+    char buf[256];
+    size_t n = 0;
+    for (const char *c = s; *c && n + 1 < sizeof buf; c++)
+        if (!(*c == '\\' && c[1] && strchr("_^{}@&~", c[1]))) buf[n++] = *c;
+    buf[n] = '\0';
+    put_field(f, buf, suffix);
+}
+
+/* v with the fewest of 15, 16 or 17 significant digits that read back to it exactly. */
+static void put_exact(FILE *f, double v, const char *suffix)
+{
+    char buf[40];
+    for (int digits = 15; digits <= 17; digits++) {
+        snprintf(buf, sizeof buf, "%.*g", digits, v);
+        if (strtod(buf, NULL) == v) break;
+    }
+    fputs(buf, f);
+    fputs(suffix, f);
+}
+
+static pl_status check_axis(const char *path, const char *name, const double *v, int n, int logv, pl_error *err)
+{
+    if (!v || n < 2 || n > 100000)
+        return pl_fail(err, PL_E_INVALID, "heat map %s: %d %s values (allowed: 2 to 100000)", path, v ? n : 0, name);
+    for (int i = 0; i < n; i++) {
+        if (!isfinite(v[i]) || (i > 0 && !(v[i] > v[i - 1])))
+            return pl_fail(err, PL_E_INVALID, "heat map %s: %s[%d] = %g (allowed: finite, strictly increasing)",
+                           path, name, i, v[i]);
+        if (logv && !(v[i] > 0.0))
+            return pl_fail(err, PL_E_INVALID, "heat map %s: %s[%d] = %g on a log axis (allowed: > 0)", path, name,
+                           i, v[i]);
+    }
+    return PL_OK;
+}
+
+static void write_heatmap_script(FILE *f, const pl_plot_options *o, pl_plot_format fmt, const char *name,
+                                 const char *csv, const char *zlabel, int blanks)
+{
+    int w = o->width > 0 ? o->width : 1000, h = o->height > 0 ? o->height : 700;
+    fprintf(f, "# piezolink heat map%s", o->title ? ": " : "");
+    put_field(f, o->title, "\n");
+    fprintf(f, "# Redraw after editing: run `gnuplot %.*s.gp` in this folder (writes %s).\n",
+            (int)(strrchr(name, '.') ? (size_t)(strrchr(name, '.') - name) : strlen(name)), name, name);
+    fprintf(f, "# Data: %s, a row per cell: x,y,z and the cell's edges (z empty: no value, a blank cell).\n", csv);
+    fputs("if (!exists(\"outfile\")) outfile = ", f);
+    put_gp_string(f, name);
+    fputc('\n', f);
+    write_terminal(f, fmt, w, h);
+    fputs("set output outfile\nset datafile separator comma\nset datafile columnheaders\n", f);
+    fputs("# viridis: perceptually uniform, readable in grey and by colour-blind readers\n"
+          "set palette defined (0 \"#440154\", 1 \"#3b528b\", 2 \"#21918c\", 3 \"#5ec962\", 4 \"#fde725\")\n", f);
+    fputs("set border lw 1.2\nset tics out nomirror\nset colorbox\nset cbtics out\n", f);
+    if (o->title) {
+        fputs("set title ", f);
+        put_gp_string(f, o->title);
+        fputc('\n', f);
+    }
+    fputs("set xlabel ", f);
+    put_gp_string(f, o->xlabel ? o->xlabel : "x");
+    fputs("\nset ylabel ", f);
+    put_gp_string(f, o->ylabel ? o->ylabel : "y");
+    fputs("\nset cblabel ", f);
+    put_gp_string(f, zlabel ? zlabel : "z");
+    fputc('\n', f);
+    fputs(o->logx ? "set logscale x 10\nset format x \"10^{%L}\"\n" : "set format x \"%g\"\n", f);
+    fputs(o->logy ? "set logscale y 10\nset format y \"10^{%L}\"\n" : "set format y \"%g\"\n", f);
+    fputs("set autoscale xfix\nset autoscale yfix\n", f);
+    /* the key under the x label, with the bottom margin made for it */
+    fputs(blanks ? "set bmargin 5.5\nset key at screen 0.5, screen 0.015 center bottom box opaque samplen 2\n"
+                 : "unset key\n", f);
+    fputs("plot ", f);
+    put_gp_string(f, csv);
+    fputs(" using 1:2:4:5:6:7:3 with boxxyerror fillstyle solid 1.0 noborder lc palette notitle", f);
+    if (blanks) {
+        /* the cells without a value, hatched in grey so that they are told from low values */
+        fputs(", \\\n     ", f);
+        put_gp_string(f, csv);
+        fputs(" using (valid(3) ? NaN : $1):2:4:5:6:7 with boxxyerror lc rgb \"#888888\" fillstyle pattern 4 "
+              "noborder title \"no value (a set that failed or did not run)\"", f);
+    }
+    fputs("\nunset output\n", f);
+}
+
+pl_status pl_plot_heatmap(const double *x, int nx, const double *y, int ny, const double *z, const char *zlabel,
+                          const pl_plot_options *opt, const char *path, pl_error *err)
+{
+    pl_plot_options defaults;
+    pl_plot_options_default(&defaults);
+    const pl_plot_options *o = opt ? opt : &defaults;
+    pl_plot_format fmt;
+    pl_status st = pl_plot_format_of(path, &fmt, err);
+    if (st) return st;
+    if ((st = check_axis(path, "x", x, nx, o->logx, err)) || (st = check_axis(path, "y", y, ny, o->logy, err)))
+        return st;
+    if (!z) return pl_fail(err, PL_E_INVALID, "heat map %s: no z values", path);
+    if ((double)nx * ny > 1e7)
+        return pl_fail(err, PL_E_INVALID, "heat map %s: %d x %d cells (allowed: at most 10^7)", path, nx, ny);
+    long cells = (long)nx * ny, blanks = 0;
+    for (long k = 0; k < cells; k++) blanks += !isfinite(z[k]);
+    if (blanks == cells) return pl_fail(err, PL_E_INVALID, "heat map %s: no cell has a value", path);
+    if (o->width < 0 || o->height < 0 || o->width > 20000 || o->height > 20000)
+        return pl_fail(err, PL_E_INVALID, "plot %s: size %d x %d (allowed: 1 to 20000 pixels)", path, o->width, o->height);
+    char csv[4096], gp[4096], dir[4096];
+    const char *name;
+    if (pl_plot_sibling(path, ".csv", csv, sizeof csv) || pl_plot_sibling(path, ".gp", gp, sizeof gp) ||
+        split_path(path, dir, sizeof dir, &name))
+        return pl_fail(err, PL_E_INVALID, "plot file %s: path too long", path);
+    double *e = pl_dalloc(2 * ((size_t)nx + (size_t)ny), err);
+    if (!e) return PL_E_NOMEM;
+    double *xlo = e, *xhi = e + nx, *ylo = e + 2 * nx, *yhi = e + 2 * nx + ny;
+    cell_edges(x, nx, o->logx, xlo, xhi);
+    cell_edges(y, ny, o->logy, ylo, yhi);
+    pl_atomic_file f;
+    st = pl_atomic_open(&f, csv, err);
+    if (!st) {
+        put_plain(f.fp, o->xlabel ? o->xlabel : "x", ",");
+        put_plain(f.fp, o->ylabel ? o->ylabel : "y", ",");
+        put_plain(f.fp, zlabel ? zlabel : "z", ",x_lo,x_hi,y_lo,y_hi\n");
+        for (int j = 0; j < ny; j++)
+            for (int i = 0; i < nx; i++) {
+                double v = z[(size_t)j * (size_t)nx + (size_t)i];
+                put_exact(f.fp, x[i], ",");
+                put_exact(f.fp, y[j], ",");
+                if (isfinite(v)) put_exact(f.fp, v, "");
+                fputc(',', f.fp);
+                put_exact(f.fp, xlo[i], ",");
+                put_exact(f.fp, xhi[i], ",");
+                put_exact(f.fp, ylo[j], ",");
+                put_exact(f.fp, yhi[j], "\n");
+            }
+        st = pl_atomic_commit(&f, err);
+    }
+    pl_free(e);
+    if (!st) st = pl_atomic_open(&f, gp, err);
+    if (!st) {
+        write_heatmap_script(f.fp, o, fmt, name, strrchr(csv, '/') ? strrchr(csv, '/') + 1 : csv, zlabel, blanks > 0);
+        st = pl_atomic_commit(&f, err);
+    }
+    if (st) return st;
+    return run_script(o, path, dir, csv, gp, err);
 }
 
 void pl_bode_mag_phase(const double *re, const double *im, int n, double *mag_db, double *phase_deg)
