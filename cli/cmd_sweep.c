@@ -106,8 +106,10 @@ static const cli_spec spec = {
              "when the sweep ends; Ctrl-C stops it and keeps the rows of the sets finished in order.\n"
              "Plot: --plot FILE.png|.svg|.pdf draws the metric of the sets with status ok against the key\n"
              "of --plot-x (a log axis when its range spans two decades), a curve per value of --plot-by,\n"
-             "with gnuplot, with FILE.csv and FILE.gp beside it; the other keys must be fixed. Not under\n"
-             "mpirun (draw the output there).\n"
+             "with gnuplot, with FILE.csv and FILE.gp beside it; the other keys must be fixed. With\n"
+             "--plot-y KEY it is a heat map over the keys of --plot-x and --plot-y instead (the sets must\n"
+             "hold every pair of their values once; a set without a value is a blank, hatched cell). Not\n"
+             "under mpirun (draw the output there).\n"
              "Exit status: 0 every set ran (whatever their status), 1 a runtime failure, 2 bad input or\n"
              "an output that cannot be written, 130 interrupted (SIGINT).\n",
     .models = CLI_ALL_MODELS,

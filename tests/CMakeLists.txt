@@ -56,6 +56,7 @@ set(PL_TEST_LABELS
   test_sparse:unit
   test_sweep:cli
   test_sweep_mpi:cli
+  test_sweep_plot:cli
   test_sweep_threads:cli,threads
   test_state_space:unit
   test_stiffening:unit,cli
