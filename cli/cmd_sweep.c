@@ -35,7 +35,7 @@ static const cli_option options[] = {
     {.name = "frequencies", .id = OPT_FREQ, .metavar = "K", .deflt = "off",
      .help = "metrics f1_hz..fK_hz: the first K elastic natural frequencies"},
     {.name = "bode", .id = OPT_BODE, .metavar = "IN:OUT", .deflt = "off", .models = CLI_FINITE,
-     .help = "metrics of the channel IN (torque, patch.K, tipforce) to OUT (theta, tip, strain): "
+     .help = "metrics of the channel IN (torque, patch:K, tipforce) to OUT (theta, tip, strain): "
              "poles, zeros and the peak of |G|"},
     {.name = "count", .id = OPT_COUNT, .metavar = "K", .deflt = "3", .needs = "bode",
      .help = "poles and zeros listed by --bode"},
@@ -186,22 +186,33 @@ static int sweep_option(void *user, int id, const char *arg)
     }
 }
 
-/* --bode IN:OUT: IN torque, patch.K or tipforce; OUT theta, tip or strain. */
+/* --bode IN:OUT: IN torque, patch:K (the spelling of bode --input; patch.K, the spelling of the
+ * sweep keys, is read too) or tipforce; OUT theta, tip or strain. The input is read from the
+ * left, so that the ':' of patch:K is not taken for the separator. */
 static int parse_bode(const char *arg, const pl_params *p, sweep_analysis *an)
 {
-    const char *colon = strchr(arg, ':');
-    if (!colon) return cli_fail(CLI_USAGE, "--bode = %s: no ':' (allowed: IN:OUT, e.g. torque:tip)", arg);
-    size_t n = (size_t)(colon - arg);
-    const char *out = colon + 1;
-    int k = 0;
-    if (n == 6 && !strncmp(arg, "torque", 6)) an->bode_input = PL_IN_TORQUE;
-    else if (n == 8 && !strncmp(arg, "tipforce", 8)) an->bode_input = p->n_patches + 1;
-    else if (n > 6 && n < 10 && !strncmp(arg, "patch.", 6) && sscanf(arg + 6, "%d", &k) == 1 && k >= 1 &&
-             k <= p->n_patches && (size_t)snprintf(NULL, 0, "patch.%d", k) == n)
+    const char *out = NULL;
+    int k = 0, used = 0;
+    if (!strncmp(arg, "torque:", 7)) an->bode_input = PL_IN_TORQUE, out = arg + 7;
+    else if (!strncmp(arg, "tipforce:", 9)) an->bode_input = p->n_patches + 1, out = arg + 9;
+    else if ((!strncmp(arg, "patch:", 6) || !strncmp(arg, "patch.", 6)) && sscanf(arg + 6, "%3d%n", &k, &used) == 1 &&
+             arg[6] >= '1' && arg[6] <= '9' && arg[6 + used] == ':' && k >= 1 && k <= p->n_patches) {
+        if (p->patch[k - 1].role == PL_PATCH_SENSOR)
+            return cli_fail(CLI_USAGE, "--bode = %s: patch %d is an open-circuit sensor (role = sensor), not an input "
+                            "(allowed: torque, tipforce, patch:K of an actuator or both patch)", arg, k);
         an->bode_input = k;
-    else
-        return cli_fail(CLI_USAGE, "--bode = %s: input '%.*s' (allowed: torque, patch.1 to patch.%d, tipforce)", arg,
+        out = arg + 6 + used + 1;
+    } else {
+        const char *colon = strchr(arg, ':');
+        if (!strncmp(arg, "patch", 5) && (arg[5] == ':' || arg[5] == '.') && !strchr(arg + 6, ':'))
+            return cli_fail(CLI_USAGE, "--bode = %s: no output after the input (allowed: IN:OUT, e.g. patch:1:tip)", arg);
+        if (!colon) return cli_fail(CLI_USAGE, "--bode = %s: no ':' (allowed: IN:OUT, e.g. torque:tip)", arg);
+        size_t n = (size_t)(colon - arg);
+        if ((n == 5 && !strncmp(arg, "patch", 5)) && strchr(colon + 1, ':')) /* patch:K:OUT with a bad K */
+            n = (size_t)(strchr(colon + 1, ':') - arg);
+        return cli_fail(CLI_USAGE, "--bode = %s: input '%.*s' (allowed: torque, patch:1 to patch:%d, tipforce)", arg,
                         (int)(n > 40 ? 40 : n), arg, p->n_patches);
+    }
     if (!strcmp(out, "theta")) an->bode_output = PL_OUT_THETA;
     else if (!strcmp(out, "tip")) an->bode_output = PL_OUT_TIP;
     else if (!strcmp(out, "strain")) an->bode_output = PL_OUT_STRAIN;

@@ -137,7 +137,7 @@ static void patches_and_bode(void **state)
 {
     (void)state;
     int rc = run("sweep --set patches.count=1 --vary patch.1.start=0:0.6:3 --vary patch.1.length=0.1:0.3:2 "
-                 "--bode patch.1:tip --count 2 --frequencies 2 --model fem --elements 10");
+                 "--bode patch:1:tip --count 2 --frequencies 2 --model fem --elements 10");
     if (rc) print_error("%s", err);
     assert_int_equal(rc, 0);
     assert_int_equal(lines(out), 7);
@@ -161,6 +161,25 @@ static void patches_and_bode(void **state)
     assert_int_equal(rc, 0);
     for (int c = 3; c <= 14; c++) assert_true(num(sw, 6, c) == num(out, 1, c - 1));
     free(sw);
+}
+
+/* --bode's input is spelled as bode --input spells it (patch:K, canonical), or patch.K as the
+ * sweep keys spell patches: the same rows, byte for byte; another patch gives other rows. */
+static void bode_input_spellings(void **state)
+{
+    (void)state;
+    const char *base = "sweep --vary payload.mass=0:0.1:2 --model fem --elements 6 --count 2 -j 1 --bode ";
+    char args[400];
+    snprintf(args, sizeof args, "%spatch:2:strain", base);
+    assert_int_equal(run(args), 0);
+    char *canonical = strdup(out);
+    snprintf(args, sizeof args, "%spatch.2:strain", base);
+    assert_int_equal(run(args), 0);
+    assert_string_equal(out, canonical);
+    snprintf(args, sizeof args, "%spatch:3:strain", base);
+    assert_int_equal(run(args), 0);
+    assert_string_not_equal(out, canonical);
+    free(canonical);
 }
 
 /* A failing set gives its row (status and message) and the sweep goes on; JSON Lines. */
@@ -231,7 +250,14 @@ static void bad_input(void **state)
         {"", "payload.mass,payload.mass\n1,2\n", "key 'payload.mass' in columns 1 and 2 (allowed: each key once)"},
         {"", "payload.mass,,beam.length\n1,2,3\n", "column 2: unknown key ''"},
         {"--vary payload.mass=0:1:2 --bode torque:voltage", NULL, "output 'voltage' (allowed: theta, tip, strain)"},
-        {"--vary payload.mass=0:1:2 --bode patch.7:tip", NULL, "input 'patch.7' (allowed: torque, patch.1 to patch.4"},
+        {"--vary payload.mass=0:1:2 --bode patch.7:tip", NULL, "input 'patch.7' (allowed: torque, patch:1 to patch:4"},
+        {"--vary payload.mass=0:1:2 --bode patch:7:tip", NULL, "input 'patch:7' (allowed: torque, patch:1 to patch:4"},
+        {"--vary payload.mass=0:1:2 --bode patch:0:tip", NULL, "input 'patch:0' (allowed: torque, patch:1 to patch:4"},
+        {"--vary payload.mass=0:1:2 --bode patch:1", NULL,
+         "--bode = patch:1: no output after the input (allowed: IN:OUT, e.g. patch:1:tip)"},
+        {"--vary payload.mass=0:1:2 --bode patch:1:charge:1", NULL, "output 'charge:1' (allowed: theta, tip, strain)"},
+        {"--vary payload.mass=0:1:2 --set patch.1.role=sensor --bode patch:1:tip", NULL,
+         "patch 1 is an open-circuit sensor (role = sensor), not an input"},
         {"--vary payload.mass=0:1:2 --format xml", NULL, "--format = xml: unknown (allowed: csv, jsonl)"},
         {"--vary payload.mass=0:1:2", NULL, "no analysis (allowed: --frequencies K, --bode IN:OUT, --simulate)"},
         {"--frequencies 2", NULL, "no parameter sets (allowed: --vary KEY=RANGE or --from-csv FILE)"},
@@ -339,6 +365,7 @@ int main(void)
         cmocka_unit_test(frequencies_against_pde),
         cmocka_unit_test(metrics_equal_commands),
         cmocka_unit_test(patches_and_bode),
+        cmocka_unit_test(bode_input_spellings),
         cmocka_unit_test(failing_set_and_jsonl),
         cmocka_unit_test(bad_input),
         cmocka_unit_test(plot_curves),
