@@ -46,6 +46,15 @@ enum {
     CLI_OPT_PLOT, CLI_OPT_DRY_RUN, CLI_OPT_STIFFENING, CLI_OPT_SPIN_RATE, CLI_OPT_DALPHA,
     CLI_OPT_DLOSS, CLI_OPT_FIRST_FREE = 1100
 };
+/* The rows of the parameters and the model, first in a command's table: -c, --set, --model,
+ * --modes, --elements, --magnetic. */
+#define CLI_MODEL_ROWS                                                                             \
+    {.shared = CLI_OPT_CONFIG}, {.shared = CLI_OPT_SET}, {.shared = CLI_OPT_MODEL},                \
+        {.shared = CLI_OPT_MODES}, {.shared = CLI_OPT_ELEMENTS}, {.shared = CLI_OPT_MAGNETIC}
+/* -o and --json of a command that prints a table, or writes it as CSV or JSON (poles, zeros). */
+#define CLI_TABLE_OUTPUT_ROWS                                                                      \
+    {.shared = CLI_OPT_OUTPUT, .help = "write CSV to FILE (JSON when FILE ends in .json; - for stdout)"}, \
+        {.shared = CLI_OPT_JSON, .help = "JSON instead of the table (on stdout, or to -o FILE.json)"}
 /* The damping rows of a command's table (one meaning in every command, docs/models.md). */
 #define CLI_DAMPING_ROWS                                                                           \
     {.shared = CLI_OPT_DALPHA}, {.shared = CLI_OPT_DBETA}, {.shared = CLI_OPT_DZETA},              \

@@ -14,12 +14,7 @@ enum { OPT_FORMAT = CLI_OPT_FIRST_FREE, OPT_MAXDENSE, OPT_SECOND, OPT_OUTPUTS, O
 #define MAX_OUTPUTS 32
 
 static const cli_option options[] = {
-    {.shared = CLI_OPT_CONFIG},
-    {.shared = CLI_OPT_SET},
-    {.shared = CLI_OPT_MODEL},
-    {.shared = CLI_OPT_MODES},
-    {.shared = CLI_OPT_ELEMENTS},
-    {.shared = CLI_OPT_MAGNETIC},
+    CLI_MODEL_ROWS,
     {.name = "format", .id = OPT_FORMAT, .metavar = "mat|json|csv", .deflt = "required",
      .help = "MAT5 (MATLAB, Octave, scipy.io.loadmat), one JSON file, or a folder of CSV files"},
     {.shared = CLI_OPT_OUTPUT, .deflt = "required",

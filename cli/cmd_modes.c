@@ -8,12 +8,7 @@ enum { OPT_COUNT = CLI_OPT_FIRST_FREE };
 #define PLOT_MAX_SHAPES 8 /* distinct line styles of plot.c (they repeat after 8) */
 
 static const cli_option options[] = {
-    {.shared = CLI_OPT_CONFIG},
-    {.shared = CLI_OPT_SET},
-    {.shared = CLI_OPT_MODEL},
-    {.shared = CLI_OPT_MODES},
-    {.shared = CLI_OPT_ELEMENTS},
-    {.shared = CLI_OPT_MAGNETIC},
+    CLI_MODEL_ROWS,
     {.name = "count", .id = OPT_COUNT, .metavar = "K", .deflt = "5",
      .help = "frequencies to print, capped to the number of coordinates"},
     {.shared = CLI_OPT_JSON},

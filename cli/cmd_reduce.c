@@ -12,12 +12,7 @@
 enum { OPT_ORDER = CLI_OPT_FIRST_FREE, OPT_TOL, OPT_INPUT, OPT_OUTPUT, OPT_ALPHA };
 
 static const cli_option options[] = {
-    {.shared = CLI_OPT_CONFIG},
-    {.shared = CLI_OPT_SET},
-    {.shared = CLI_OPT_MODEL},
-    {.shared = CLI_OPT_MODES},
-    {.shared = CLI_OPT_ELEMENTS},
-    {.shared = CLI_OPT_MAGNETIC},
+    CLI_MODEL_ROWS,
     {.name = "order", .id = OPT_ORDER, .metavar = "R", .deflt = "required (or --tol)",
      .help = "states of the reduced model, counting those kept exactly (at least their number; above "
              "a minimal realization it is lowered to one)"},

@@ -8,12 +8,7 @@
 enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMAX };
 
 static const cli_option options[] = {
-    {.shared = CLI_OPT_CONFIG},
-    {.shared = CLI_OPT_SET},
-    {.shared = CLI_OPT_MODEL},
-    {.shared = CLI_OPT_MODES},
-    {.shared = CLI_OPT_ELEMENTS},
-    {.shared = CLI_OPT_MAGNETIC},
+    CLI_MODEL_ROWS,
     {.name = "input", .id = OPT_INPUT, .metavar = "torque|patch:K|tipforce", .deflt = "required",
      .help = "the input u: hub torque, voltage on patch K or tip force"},
     {.name = "output", .id = OPT_OUTPUT, .metavar = "NAME", .deflt = "required",
@@ -23,8 +18,7 @@ static const cli_option options[] = {
     CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_STIFFENING},
     {.shared = CLI_OPT_SPIN_RATE},
-    {.shared = CLI_OPT_OUTPUT, .help = "write CSV to FILE (JSON when FILE ends in .json; - for stdout)"},
-    {.shared = CLI_OPT_JSON, .help = "JSON instead of the table (on stdout, or to -o FILE.json)"},
+    CLI_TABLE_OUTPUT_ROWS,
     {.shared = CLI_OPT_DRY_RUN},
     {.shared = CLI_OPT_HELP},
     {0},
