@@ -338,3 +338,24 @@ pl_status pl_reproduce(const pl_params *p, const pl_report_options *opt, pl_erro
     if (!st && r.plot_failed) return pl_fail(err, PL_E_EXTERNAL, "%s", r.plot_err.message);
     return st;
 }
+
+pl_status pl_tip_rows_alloc(pl_tip_rows *r, const pl_sim_options *so, pl_error *err)
+{
+    r->n = 0;
+    r->cap = (int)(so->t_end / so->dt_out + 0.5) + 2;
+    r->t = pl_dalloc((size_t)r->cap * 2, err);
+    if (!r->t) return PL_E_NOMEM;
+    r->tip = r->t + r->cap;
+    return PL_OK;
+}
+
+int pl_report_keep_tip(const pl_sim_row *row, void *user)
+{
+    pl_tip_rows *r = user;
+    if (r->n < r->cap) {
+        r->t[r->n] = row->t;
+        r->tip[r->n] = row->y[PL_OUT_TIP];
+        r->n++;
+    }
+    return 0;
+}

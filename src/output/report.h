@@ -45,6 +45,17 @@ pl_status pl_report_figure_status(pl_report *r, const char *name, pl_status st, 
                                   pl_error *err);
 void pl_report_html_figure(pl_report *r, const char *name, const char *caption, int width, int height);
 
+/* The rows (t in s, w(L) in m) of a simulation, at most cap of them; t and tip are one
+ * allocation (t, then tip at t + cap). */
+typedef struct pl_tip_rows {
+    double *t, *tip;
+    int n, cap;
+} pl_tip_rows;
+/* Room for every output row of a run of so (t_end / dt_out + 2); PL_E_NOMEM. Freed by pl_free(t). */
+pl_status pl_tip_rows_alloc(pl_tip_rows *r, const pl_sim_options *so, pl_error *err);
+/* A pl_simulate row callback (user: a pl_tip_rows): keeps (t, w(L)) while there is room. */
+int pl_report_keep_tip(const pl_sim_row *row, void *user);
+
 /* The artefacts, in page order. Each appends its HTML and its summary.json members. */
 pl_status pl_report_table1(pl_report *r, pl_error *err);
 pl_status pl_report_tables23(pl_report *r, pl_error *err);

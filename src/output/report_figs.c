@@ -17,22 +17,10 @@
 typedef struct sim_curve {
     pl_model_kind kind;
     int size;
-    double *t, *tip; /* rows */
-    int n, cap;
+    pl_tip_rows rows; /* (t, w(L)) */
     pl_sim_stats stats;
     char label[48];
 } sim_curve;
-
-static int collect(const pl_sim_row *row, void *user)
-{
-    sim_curve *c = user;
-    if (c->n < c->cap) {
-        c->t[c->n] = row->t;
-        c->tip[c->n] = row->y[PL_OUT_TIP];
-        c->n++;
-    }
-    return 0;
-}
 
 static pl_status run_curve(const pl_report *r, const pl_sim_options *so, const pl_signal *torque, sim_curve *c,
                            pl_error *err)
@@ -44,15 +32,11 @@ static pl_status run_curve(const pl_report *r, const pl_sim_options *so, const p
     const pl_signal *in[PL_MAX_PATCHES + 2] = {torque};
     pl_sim_options o = *so;
     o.inputs = in;
-    c->cap = (int)(so->t_end / so->dt_out + 0.5) + 2;
-    c->t = pl_dalloc((size_t)c->cap * 2, err);
-    if (!c->t) {
+    if ((st = pl_tip_rows_alloc(&c->rows, so, err))) {
         pl_system_free(s);
-        return PL_E_NOMEM;
+        return st;
     }
-    c->tip = c->t + c->cap;
-    c->n = 0;
-    st = pl_simulate(s, &o, collect, c, &c->stats, err);
+    st = pl_simulate(s, &o, pl_report_keep_tip, &c->rows, &c->stats, err);
     pl_system_free(s);
     if (st) return st;
     const char *what = c->kind == PL_MODEL_AMM ? "AMM" : c->kind == PL_MODEL_FEM ? "FEM reduced" : "FEM full";
@@ -97,7 +81,8 @@ static void peaks_html(pl_sbuf *h, sim_curve *const *c, int n)
 static pl_status sim_figure(pl_report *r, const char *name, const char *title, sim_curve *const *c, int n, pl_error *err)
 {
     pl_plot_series ser[8];
-    for (int i = 0; i < n; i++) ser[i] = (pl_plot_series){c[i]->label, c[i]->t, c[i]->tip, NULL, c[i]->n, 0};
+    for (int i = 0; i < n; i++)
+        ser[i] = (pl_plot_series){c[i]->label, c[i]->rows.t, c[i]->rows.tip, NULL, c[i]->rows.n, 0};
     pl_plot_options po;
     pl_report_options_plot(r, &po);
     po.title = title;
@@ -195,7 +180,7 @@ pl_status pl_report_fig45(pl_report *r, pl_error *err)
         peaks_json(j, "fig4", fig4, 4);
         peaks_json(j, "fig5", fig5, 6);
     }
-    for (int i = 0; i < NC; i++) pl_free(cur[i].t);
+    for (int i = 0; i < NC; i++) pl_free(cur[i].rows.t);
     pl_signal_free(torque);
     return st;
 }

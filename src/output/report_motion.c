@@ -13,23 +13,11 @@ typedef struct motion_curve {
     pl_model_kind kind;
     int size, stiffening;
     const char *spec, *what; /* the hub motion; what: its legend text (NULL: none) */
-    double *t, *tip;
-    int n, cap;
+    pl_tip_rows rows; /* (t, w(L)) */
     pl_status st; /* PL_OK, or PL_E_NUMERIC: diverged (the rows up to there kept) */
     pl_sim_stats stats;
     char label[96];
 } motion_curve;
-
-static int keep_row(const pl_sim_row *row, void *user)
-{
-    motion_curve *c = user;
-    if (c->n < c->cap) {
-        c->t[c->n] = row->t;
-        c->tip[c->n] = row->y[PL_OUT_TIP];
-        c->n++;
-    }
-    return 0;
-}
 
 /* Kane's beam (L = 10 m, E = 7e10 Pa, A = 4e-4 m^2, I = 2e-7 m^4, rho = 3000 kg/m^3) as a
  * rectangle b a with b a = A, b a^3/12 = I, no piezo layers, clamped on the axis of a base of
@@ -60,16 +48,14 @@ static pl_status run_motion(const pl_params *p, const pl_sim_options *so, motion
     pl_status st = pl_system_build(p, &mo, &s, err);
     pl_hub_motion *m = NULL;
     if (!st) st = pl_hub_motion_parse(c->spec, &m, err);
-    c->cap = (int)(so->t_end / so->dt_out + 0.5) + 2;
-    if (!st && !(c->t = pl_dalloc((size_t)c->cap * 2, err))) st = PL_E_NOMEM;
+    if (!st) st = pl_tip_rows_alloc(&c->rows, so, err);
     if (!st) {
-        c->tip = c->t + c->cap;
         pl_sim_options o = *so;
         o.hub_motion = m;
         pl_error e = {0};
-        c->st = pl_simulate(s, &o, keep_row, c, &c->stats, &e);
+        c->st = pl_simulate(s, &o, pl_report_keep_tip, &c->rows, &c->stats, &e);
         /* the conventional model's divergence is a result here, every other failure an error */
-        if (c->st != PL_OK && !(c->st == PL_E_NUMERIC && !c->stiffening && c->n > 1))
+        if (c->st != PL_OK && !(c->st == PL_E_NUMERIC && !c->stiffening && c->rows.n > 1))
             st = pl_fail(err, c->st, "%s", e.message);
     }
     pl_hub_motion_free(m);
@@ -86,8 +72,8 @@ static double peak_of(const motion_curve *c, double t_from, double *at)
 {
     double pk = 0.0;
     *at = NAN;
-    for (int i = 0; i < c->n; i++)
-        if (c->t[i] >= t_from && fabs(c->tip[i]) > fabs(pk)) pk = c->tip[i], *at = c->t[i];
+    for (int i = 0; i < c->rows.n; i++)
+        if (c->rows.t[i] >= t_from && fabs(c->rows.tip[i]) > fabs(pk)) pk = c->rows.tip[i], *at = c->rows.t[i];
     return pk;
 }
 
@@ -95,7 +81,8 @@ static pl_status motion_figure(pl_report *r, const char *name, const char *title
                                double ymin, double ymax, const char *key, pl_error *err)
 {
     pl_plot_series ser[4];
-    for (int i = 0; i < n; i++) ser[i] = (pl_plot_series){c[i].label, c[i].t, c[i].tip, NULL, c[i].n, 0};
+    for (int i = 0; i < n; i++)
+        ser[i] = (pl_plot_series){c[i].label, c[i].rows.t, c[i].rows.tip, NULL, c[i].rows.n, 0};
     pl_plot_options po;
     pl_report_options_plot(r, &po);
     po.title = title;
@@ -118,7 +105,7 @@ static void curves_csv(pl_sbuf *b, const char *figure, const motion_curve *c, in
         double at, after_at, pk = peak_of(&c[i], 0.0, &at), after = peak_of(&c[i], t_after, &after_at);
         pl_sb_printf(b, "%s,\"%s\",%s,%d,%s,%s,%.17g,%.17g,%.17g,%.17g\n", figure, c[i].spec,
                      c[i].kind == PL_MODEL_AMM ? "amm" : "fem", c[i].size, c[i].stiffening ? "on" : "off",
-                     c[i].st ? "diverged" : "ok", c[i].t[c[i].n - 1], pk, at, c[i].st ? NAN : after);
+                     c[i].st ? "diverged" : "ok", c[i].rows.t[c[i].rows.n - 1], pk, at, c[i].st ? NAN : after);
     }
 }
 
@@ -131,7 +118,7 @@ static void curves_html(pl_sbuf *h, const motion_curve *c, int n, double t_after
         pl_sb_printf(h, "<tr><td class=\"l\">%s</td><td>%s</td><td>%.5g</td><td>%.3f</td>", c[i].label, c[i].spec, pk, at);
         if (c[i].st) pl_sb_printf(h, "<td>diverged</td>");
         else pl_sb_printf(h, "<td>%.3g</td>", after);
-        pl_sb_printf(h, "<td>%.3f</td></tr>\n", c[i].t[c[i].n - 1]);
+        pl_sb_printf(h, "<td>%.3f</td></tr>\n", c[i].rows.t[c[i].rows.n - 1]);
     }
     pl_sb_printf(h, "</table>\n");
 }
@@ -209,12 +196,12 @@ pl_status pl_report_motion(pl_report *r, pl_error *err)
         pl_sb_printf(&r->json, ", \"rtol\": ");
         pl_sb_json_number(&r->json, r->quick ? 1e-7 : 1e-9);
         pl_sb_printf(&r->json, ", \"fem_conventional_diverged_at_s\": ");
-        pl_sb_json_number(&r->json, k[2].st ? k[2].t[k[2].n - 1] : NAN);
+        pl_sb_json_number(&r->json, k[2].st ? k[2].rows.t[k[2].rows.n - 1] : NAN);
         pl_sb_printf(&r->json, "}");
     }
     for (int i = 0; i < 4; i++) {
-        pl_free(k[i].t);
-        pl_free(w[i].t);
+        pl_free(k[i].rows.t);
+        pl_free(w[i].rows.t);
     }
     return st;
 }
