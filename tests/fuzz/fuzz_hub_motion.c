@@ -24,13 +24,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     pl_status st = pl_hub_motion_parse(spec, &m, &e);
     fuzz_check_error(H, st, &e);
     if (st != PL_OK) {
-        if (m != NULL) fuzz_fail(H, "failure left *out set", e.message);
-        if (st != PL_E_INVALID && st != PL_E_NOMEM) fuzz_fail(H, "unexpected status", e.message);
-        const char *prefix = table ? hm_file.spec + 6 : spec;
-        size_t cmp = strlen(prefix) < 150 ? strlen(prefix) : 150;
-        if (table && !strstr(e.message, prefix)) fuzz_fail(H, "message does not name the file", e.message);
-        if (!table && *prefix && strncmp(e.message, prefix, cmp) != 0)
-            fuzz_fail(H, "message does not start with the spec", e.message);
+        fuzz_spec_failure(H, &hm_file, spec, table, m != NULL, st, &e, 150, 1);
     } else {
         if (!m) fuzz_fail(H, "success without a motion", spec);
         static const double ts[] = {-1.0, 0.0, 1e-9, 0.25, 1.0, 2.0, 1e6};

@@ -52,13 +52,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     pl_status st = pl_signal_parse(spec, &sig, &e);
     fuzz_check_error(H, st, &e);
     if (st != PL_OK) {
-        if (sig != NULL) fuzz_fail(H, "failure left *out set", e.message);
-        if (st != PL_E_INVALID && st != PL_E_NOMEM) fuzz_fail(H, "unexpected status", e.message);
-        const char *prefix = table ? signal_file.spec + 6 : spec;
-        /* messages quote the spec in full only while it fits the message */
-        size_t cmp = strlen(prefix) < 200 ? strlen(prefix) : 200;
-        if (*prefix && strncmp(e.message, prefix, cmp) != 0)
-            fuzz_fail(H, "message does not start with the spec", e.message);
+        fuzz_spec_failure(H, &signal_file, spec, table, sig != NULL, st, &e, 200, 0);
     } else {
         if (!sig) fuzz_fail(H, "success without a signal", spec);
         signal_check(H, spec, sig);

@@ -37,4 +37,22 @@ static inline const char *fuzz_table_spec(fuzz_table_file *f, const char *name, 
     return f->spec;
 }
 
+/* The failure contract of the spec parsers: *out (out_set: whether it is non-NULL) cleared, the
+ * status PL_E_INVALID or PL_E_NOMEM, and the message starting with the spec (its first `quoted`
+ * characters: longer specs are cut in messages) or, for a table, with the table's file name
+ * (or naming it anywhere when table_anywhere). */
+static inline void fuzz_spec_failure(const char *H, const fuzz_table_file *f, const char *spec, int table,
+                                     int out_set, pl_status st, const pl_error *e, size_t quoted, int table_anywhere)
+{
+    if (out_set) fuzz_fail(H, "failure left *out set", e->message);
+    if (st != PL_E_INVALID && st != PL_E_NOMEM) fuzz_fail(H, "unexpected status", e->message);
+    const char *prefix = table ? f->spec + 6 : spec;
+    size_t cmp = strlen(prefix) < quoted ? strlen(prefix) : quoted;
+    if (table && table_anywhere) {
+        if (!strstr(e->message, prefix)) fuzz_fail(H, "message does not name the file", e->message);
+    } else if (*prefix && strncmp(e->message, prefix, cmp) != 0) {
+        fuzz_fail(H, "message does not start with the spec", e->message);
+    }
+}
+
 #endif
