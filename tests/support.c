@@ -146,6 +146,23 @@ int pl_test_count_entries(const char *dir)
 
 /* The cmocka checks report the caller's file and line. The width and height are the IHDR's
  * big-endian bytes 16-23. */
+void pl_test_assert_cli_refused(const char *args, const char *want, const char *const *files, const char *file,
+                                int line)
+{
+    char err[8192];
+    int rc = pl_test_cli(args, NULL, 0, err, sizeof err), lines = 0;
+    for (const char *c = err; *c; c++) lines += *c == '\n';
+    if (rc != 2 || !strstr(err, want) || lines != 1)
+        print_error("piezolink %s\n  exit %d, stderr: %s  want: %s\n", args, rc, err, want);
+    _assert_int_equal(rc, 2, file, line);
+    _assert_true(strstr(err, want) != NULL, "stderr holds the message", file, line);
+    _assert_int_equal(lines, 1, file, line);
+    for (int i = 0; files && files[i]; i++) {
+        if (pl_test_file_exists(files[i])) print_error("left behind: %s\n", files[i]);
+        _assert_true(!pl_test_file_exists(files[i]), "no file left", file, line);
+    }
+}
+
 void pl_test_assert_png_size(const char *path, unsigned w, unsigned h, const char *file, int line)
 {
     size_t n = 0;

@@ -47,6 +47,13 @@ char *pl_test_read_file(const char *path, size_t *len);
 /* Entries in a folder other than . and ..; -1 when it cannot be opened. */
 int pl_test_count_entries(const char *dir);
 
+/* Bad input refused: runs piezolink `args` and fails the test unless it exits with 2, writes one
+ * line on stderr holding `want`, and leaves none of the files (a NULL-terminated list, or NULL)
+ * behind; the command and its stderr are printed when not. */
+#define assert_cli_refused(args, want, files) pl_test_assert_cli_refused((args), (want), (files), __FILE__, __LINE__)
+void pl_test_assert_cli_refused(const char *args, const char *want, const char *const *files, const char *file,
+                                int line);
+
 /* Fails the test unless path is a PNG (signature, IHDR) of width w and height h pixels. */
 #define assert_png_size(path, w, h) pl_test_assert_png_size((path), (w), (h), __FILE__, __LINE__)
 void pl_test_assert_png_size(const char *path, unsigned w, unsigned h, const char *file, int line);

@@ -274,13 +274,8 @@ static void bad_input(void **state)
                        strstr(cases[i].want, "no analysis");
             snprintf(args, sizeof args, "sweep %s %s -o %s", cases[i].args, bare ? "" : "--frequencies 1", o);
         }
-        int rc = run(args);
-        if (rc != 2 || !strstr(err, cases[i].want) || lines(err) != 1)
-            print_error("case %zu: piezolink %s\n  exit %d, stderr: %s  want: %s\n", i, args, rc, err, cases[i].want);
-        assert_int_equal(rc, 2);
-        assert_non_null(strstr(err, cases[i].want));
-        assert_int_equal(lines(err), 1);
-        assert_false(pl_test_file_exists(o));
+        const char *files[] = {o, NULL};
+        assert_cli_refused(args, cases[i].want, files);
     }
     pl_test_rmdir(dir);
 }

@@ -44,6 +44,16 @@ static const char *line_of(const char *text, int line, char *buf, size_t len)
     return buf;
 }
 
+/* The file dir/name (malloc'd), failing the test when it cannot be read. */
+static char *read_in(const char *dir, const char *name)
+{
+    char path[400];
+    snprintf(path, sizeof path, "%s/%s", dir, name);
+    char *t = pl_test_read_file(path, NULL);
+    assert_non_null(t);
+    return t;
+}
+
 /* The fields of a CSV line without quotes, split in place: returns their number. */
 static int split(char *line, char **f, int max)
 {
@@ -73,12 +83,7 @@ static void heatmap_png_data_equal_rows(void **state)
     assert_int_equal(rc, 0);
     snprintf(path, sizeof path, "%s/hm.png", dir);
     assert_png_size(path, 1000, 700);
-    snprintf(path, sizeof path, "%s/hm.csv", dir);
-    char *data = pl_test_read_file(path, NULL);
-    snprintf(path, sizeof path, "%s/rows.csv", dir);
-    char *rows = pl_test_read_file(path, NULL);
-    assert_non_null(data);
-    assert_non_null(rows);
+    char *data = read_in(dir, "hm.csv"), *rows = read_in(dir, "rows.csv");
     assert_int_equal(lines(data), 17);
     assert_int_equal(lines(rows), 17);
     char b[512], *f[16];
@@ -109,9 +114,7 @@ static void heatmap_png_data_equal_rows(void **state)
         assert_rel(atof(f[6]), y * sqrt(10.0), 1e-12);
     }
     assert_int_equal(blank, 4); /* mass -0.05 at each h12 */
-    snprintf(path, sizeof path, "%s/hm.gp", dir);
-    char *gp = pl_test_read_file(path, NULL);
-    assert_non_null(gp);
+    char *gp = read_in(dir, "hm.gp");
     assert_non_null(strstr(gp, "set logscale y 10"));
     assert_null(strstr(gp, "set logscale x"));
     assert_non_null(strstr(gp, "4 of 16 cells blank"));
@@ -136,18 +139,11 @@ static void heatmap_svg_from_csv(void **state)
     int rc = run(args);
     if (rc) print_error("%s", err);
     assert_int_equal(rc, 0);
-    snprintf(path, sizeof path, "%s/hm.svg", dir);
-    char *svg = pl_test_read_file(path, NULL);
-    assert_non_null(svg);
+    char *svg = read_in(dir, "hm.svg");
     assert_true(!strncmp(svg, "<?xml", 5) || !strncmp(svg, "<svg", 4));
     assert_non_null(strstr(svg, "<svg"));
     free(svg);
-    snprintf(path, sizeof path, "%s/hm.csv", dir);
-    char *data = pl_test_read_file(path, NULL);
-    snprintf(path, sizeof path, "%s/rows.csv", dir);
-    char *rows = pl_test_read_file(path, NULL);
-    assert_non_null(data);
-    assert_non_null(rows);
+    char *data = read_in(dir, "hm.csv"), *rows = read_in(dir, "rows.csv");
     assert_int_equal(lines(data), 7);
     /* cell k: y = mass (0, 0.1) outer, x = length (1, 1.1, 1.2) inner; set s of the CSV */
     static const int set_of_cell[6] = {2, 3, 5, 4, 1, 6};
@@ -208,14 +204,8 @@ static void heatmap_bad_input(void **state)
         } else {
             snprintf(args, sizeof args, "sweep --model pde %s --frequencies 1 --plot %s -o %s", cases[i].args, png, o);
         }
-        int rc = run(args);
-        if (rc != 2 || !strstr(err, cases[i].want) || lines(err) != 1)
-            print_error("case %zu: piezolink %s\n  exit %d, stderr: %s  want: %s\n", i, args, rc, err, cases[i].want);
-        assert_int_equal(rc, 2);
-        assert_non_null(strstr(err, cases[i].want));
-        assert_int_equal(lines(err), 1);
-        assert_false(pl_test_file_exists(o));
-        assert_false(pl_test_file_exists(png));
+        const char *files[] = {o, png, NULL};
+        assert_cli_refused(args, cases[i].want, files);
     }
     pl_test_rmdir(dir);
 }

@@ -356,21 +356,45 @@ static void write_plot_command(FILE *f, const char *csv, const pl_plot_series *s
     fputc('\n', f);
 }
 
-static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot_options *o, int kind,
-                         pl_plot_format fmt, const char *name, const char *csv, const int *xcol,
-                         const int *ycol, const int *y2col)
+/* The script's first lines: what it draws, how to redraw it, its data (csv, then about), the
+ * terminal, the output and the CSV reading. */
+static void write_head(FILE *f, const pl_plot_options *o, pl_plot_format fmt, const char *what, const char *name,
+                       const char *csv, const char *about)
 {
     int w = o->width > 0 ? o->width : 1000, h = o->height > 0 ? o->height : 700;
-    fprintf(f, "# piezolink figure%s", o->title ? ": " : "");
+    fprintf(f, "# piezolink %s%s", what, o->title ? ": " : "");
     put_field(f, o->title, "\n");
     fprintf(f, "# Redraw after editing: run `gnuplot %.*s.gp` in this folder (writes %s).\n",
             (int)(strrchr(name, '.') ? (size_t)(strrchr(name, '.') - name) : strlen(name)), name, name);
-    fprintf(f, "# Data: %s (first row names the columns). Change the terminal line for another format.\n", csv);
+    fprintf(f, "# Data: %s%s\n", csv, about);
     fputs("if (!exists(\"outfile\")) outfile = ", f);
     put_gp_string(f, name);
     fputc('\n', f);
     write_terminal(f, fmt, w, h);
     fputs("set output outfile\nset datafile separator comma\nset datafile columnheaders\n", f);
+}
+
+/* The title (if any) and the axis labels. */
+static void write_labels(FILE *f, const pl_plot_options *o)
+{
+    if (o->title) {
+        fputs("set title ", f);
+        put_gp_string(f, o->title);
+        fputc('\n', f);
+    }
+    fputs("set xlabel ", f);
+    put_gp_string(f, o->xlabel ? o->xlabel : "x");
+    fputs("\nset ylabel ", f);
+    put_gp_string(f, o->ylabel ? o->ylabel : "y");
+    fputc('\n', f);
+}
+
+static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot_options *o, int kind,
+                         pl_plot_format fmt, const char *name, const char *csv, const int *xcol,
+                         const int *ycol, const int *y2col)
+{
+    write_head(f, o, fmt, "figure", name, csv, " (first row names the columns). Change the terminal line for "
+               "another format.");
     /* Curves that coincide must stay visible: earlier curves are drawn wider, later ones thinner
      * and dashed on top of them. */
     static const double widths[8] = {4.0, 3.0, 2.3, 1.6, 3.4, 2.6, 2.0, 1.4};
@@ -403,16 +427,7 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
         fprintf(f, "set arrow 2 from graph 0, first %.12g to graph 1, first %.12g nohead lc rgb \"#000000\" lw 1.2 front\n",
                 o->hline, o->hline);
     if (kind == PLOT_XY) {
-        if (o->title) {
-            fputs("set title ", f);
-            put_gp_string(f, o->title);
-            fputc('\n', f);
-        }
-        fputs("set xlabel ", f);
-        put_gp_string(f, o->xlabel ? o->xlabel : "x");
-        fputs("\nset ylabel ", f);
-        put_gp_string(f, o->ylabel ? o->ylabel : "y");
-        fputc('\n', f);
+        write_labels(f, o);
         int points = 0;
         for (int i = 0; i < ns; i++) points |= s[i].points;
         write_axis_setup(f, o, o->logx, o->logy, points);
@@ -445,6 +460,19 @@ static void write_script(FILE *f, const pl_plot_series *s, int ns, const pl_plot
     fputs("unset multiplot\nunset output\n", f);
 }
 
+/* The figure's size checked, and its files: the data csv and the script gp beside path, the
+ * folder dir and the figure's name in it (4096 bytes each). */
+static pl_status figure_files(const char *path, const pl_plot_options *o, char *csv, char *gp, char *dir,
+                              const char **name, pl_error *err)
+{
+    if (o->width < 0 || o->height < 0 || o->width > 20000 || o->height > 20000)
+        return pl_fail(err, PL_E_INVALID, "plot %s: size %d x %d (allowed: 1 to 20000 pixels)", path, o->width, o->height);
+    if (pl_plot_sibling(path, ".csv", csv, 4096) || pl_plot_sibling(path, ".gp", gp, 4096) ||
+        split_path(path, dir, 4096, name))
+        return pl_fail(err, PL_E_INVALID, "plot file %s: path too long", path);
+    return PL_OK;
+}
+
 static pl_status run_script(const pl_plot_options *o, const char *path, const char *dir, const char *csv,
                             const char *gp, pl_error *err);
 
@@ -463,13 +491,9 @@ static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *
             return pl_fail(err, PL_E_INVALID, "plot %s: curve %d (%s) has no data", path, i + 1,
                            s[i].label ? s[i].label : "unnamed");
     }
-    if (o->width < 0 || o->height < 0 || o->width > 20000 || o->height > 20000)
-        return pl_fail(err, PL_E_INVALID, "plot %s: size %d x %d (allowed: 1 to 20000 pixels)", path, o->width, o->height);
     char csv[4096], gp[4096], dir[4096];
     const char *name;
-    if (pl_plot_sibling(path, ".csv", csv, sizeof csv) || pl_plot_sibling(path, ".gp", gp, sizeof gp) ||
-        split_path(path, dir, sizeof dir, &name))
-        return pl_fail(err, PL_E_INVALID, "plot file %s: path too long", path);
+    if ((st = figure_files(path, o, csv, gp, dir, &name, err))) return st;
     const char *csv_name = strrchr(csv, '/') ? strrchr(csv, '/') + 1 : csv;
 
     int *cols = pl_calloc((size_t)ns * 3, sizeof *cols);
@@ -596,30 +620,13 @@ static pl_status check_axis(const char *path, const char *name, const double *v,
 static void write_heatmap_script(FILE *f, const pl_plot_options *o, pl_plot_format fmt, const char *name,
                                  const char *csv, const char *zlabel, int blanks)
 {
-    int w = o->width > 0 ? o->width : 1000, h = o->height > 0 ? o->height : 700;
-    fprintf(f, "# piezolink heat map%s", o->title ? ": " : "");
-    put_field(f, o->title, "\n");
-    fprintf(f, "# Redraw after editing: run `gnuplot %.*s.gp` in this folder (writes %s).\n",
-            (int)(strrchr(name, '.') ? (size_t)(strrchr(name, '.') - name) : strlen(name)), name, name);
-    fprintf(f, "# Data: %s, a row per cell: x,y,z and the cell's edges (z empty: no value, a blank cell).\n", csv);
-    fputs("if (!exists(\"outfile\")) outfile = ", f);
-    put_gp_string(f, name);
-    fputc('\n', f);
-    write_terminal(f, fmt, w, h);
-    fputs("set output outfile\nset datafile separator comma\nset datafile columnheaders\n", f);
+    write_head(f, o, fmt, "heat map", name, csv, ", a row per cell: x,y,z and the cell's edges (z empty: no value, "
+               "a blank cell).");
     fputs("# viridis: perceptually uniform, readable in grey and by colour-blind readers\n"
           "set palette defined (0 \"#440154\", 1 \"#3b528b\", 2 \"#21918c\", 3 \"#5ec962\", 4 \"#fde725\")\n", f);
     fputs("set border lw 1.2\nset tics out nomirror\nset colorbox\nset cbtics out\n", f);
-    if (o->title) {
-        fputs("set title ", f);
-        put_gp_string(f, o->title);
-        fputc('\n', f);
-    }
-    fputs("set xlabel ", f);
-    put_gp_string(f, o->xlabel ? o->xlabel : "x");
-    fputs("\nset ylabel ", f);
-    put_gp_string(f, o->ylabel ? o->ylabel : "y");
-    fputs("\nset cblabel ", f);
+    write_labels(f, o);
+    fputs("set cblabel ", f);
     put_gp_string(f, zlabel ? zlabel : "z");
     fputc('\n', f);
     fputs(o->logx ? "set logscale x 10\nset format x \"10^{%L}\"\n" : "set format x \"%g\"\n", f);
@@ -658,13 +665,9 @@ pl_status pl_plot_heatmap(const double *x, int nx, const double *y, int ny, cons
     long cells = (long)nx * ny, blanks = 0;
     for (long k = 0; k < cells; k++) blanks += !isfinite(z[k]);
     if (blanks == cells) return pl_fail(err, PL_E_INVALID, "heat map %s: no cell has a value", path);
-    if (o->width < 0 || o->height < 0 || o->width > 20000 || o->height > 20000)
-        return pl_fail(err, PL_E_INVALID, "plot %s: size %d x %d (allowed: 1 to 20000 pixels)", path, o->width, o->height);
     char csv[4096], gp[4096], dir[4096];
     const char *name;
-    if (pl_plot_sibling(path, ".csv", csv, sizeof csv) || pl_plot_sibling(path, ".gp", gp, sizeof gp) ||
-        split_path(path, dir, sizeof dir, &name))
-        return pl_fail(err, PL_E_INVALID, "plot file %s: path too long", path);
+    if ((st = figure_files(path, o, csv, gp, dir, &name, err))) return st;
     double *e = pl_dalloc(2 * ((size_t)nx + (size_t)ny), err);
     if (!e) return PL_E_NOMEM;
     double *xlo = e, *xhi = e + nx, *ylo = e + 2 * nx, *yhi = e + 2 * nx + ny;
