@@ -92,13 +92,16 @@ int sweep_plot_check(const sweep_sets *s, const sweep_analysis *a, const char *m
         p->metric = -1;
         for (int k = 0; k < a->nmetrics; k++)
             if (!strcmp(a->metric[k], metric)) p->metric = k;
+        /* the allowed metrics: the first and the last (all of them when two or fewer) */
+        char allowed[3 * SWEEP_KEY_LEN + 8];
+        int last = a->nmetrics - 1;
+        snprintf(allowed, sizeof allowed, "%s%s%s", a->metric[0], last > 1 ? ", ..., " : last ? ", " : "",
+                 last ? a->metric[last] : "");
         if (p->metric < 0 && (!strcmp(metric, "status") || !strcmp(metric, "message") || !strcmp(metric, "set") ||
                               key_index(s, metric) >= 0))
-            return cli_fail(CLI_USAGE, "--plot-metric = %s: not a numeric metric (allowed: %s, ..., %s)", metric,
-                            a->metric[0], a->metric[a->nmetrics - 1]);
+            return cli_fail(CLI_USAGE, "--plot-metric = %s: not a numeric metric (allowed: %s)", metric, allowed);
         if (p->metric < 0)
-            return cli_fail(CLI_USAGE, "--plot-metric = %s: not a metric of this sweep (allowed: %s, ..., %s)", metric,
-                            a->metric[0], a->metric[a->nmetrics - 1]);
+            return cli_fail(CLI_USAGE, "--plot-metric = %s: not a metric of this sweep (allowed: %s)", metric, allowed);
     }
     p->x = x ? key_index(s, x) : 0;
     if (p->x < 0) return cli_fail(CLI_USAGE, "--plot-x = %s: not a key of this sweep (allowed: %s)", x, list);

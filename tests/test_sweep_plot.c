@@ -183,7 +183,7 @@ static void heatmap_bad_input(void **state)
         {"--vary payload.mass=0:0.1:2 --vary beam.length=0.5:0.7:2 --vary hub.radius=0.01:0.02:2 "
          "--plot-y beam.length", NULL, "--plot: key hub.radius varies too (allowed: the keys of --plot-x and --plot-y"},
         {"--vary payload.mass=0:0.1:3 --vary beam.length=0.5:0.7:3 --plot-y beam.length --plot-metric status", NULL,
-         "--plot-metric = status: not a numeric metric (allowed: f1_hz, ..., f1_hz)"},
+         "--plot-metric = status: not a numeric metric (allowed: f1_hz)"},
         {"--vary payload.mass=0:0.1:3 --plot-metric payload.mass", NULL,
          "--plot-metric = payload.mass: not a numeric metric"},
         {"--plot-y payload.mass", "beam.length,payload.mass\n0.5,0\n0.6,0\n0.5,0.1\n",
