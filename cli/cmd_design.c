@@ -192,16 +192,25 @@ static int design_option(void *user, int id, const char *arg)
 
 /* ---- the problem ------------------------------------------------------------------------- */
 
+/* The plant of the design: the model's, or for the full FEM its condensed model (design_io.h,
+ * cli_plant_condense), whose states keep[] are the mechanical states of x = T xr + S u. */
+typedef struct design_plant {
+    const cli_plant *full; /* the model's: names of the files, signal rows */
+    const cli_plant *dp;   /* what the Riccati equations see (full, or the condensed model) */
+    const int *keep;       /* dp->n: the index in x of each state of dp */
+    const double *T, *S;   /* NULL unless condensed */
+} design_plant;
+
 typedef struct problem {
     int n;
     double *A;              /* A, or Ad with a sample time */
     double *Bd;             /* the discrete B of every input (NULL in continuous time) */
     int mw, *win;           /* the weighted inputs (regulator) */
-    double *Bw, *Q, *R;
+    double *Bw, *Q, *R, *N; /* N: the cross weight of a signal with a feedthrough (or NULL) */
     int mg, *gin;           /* the process-noise inputs (filter) */
     double *G, *Qn;
     int pm;                 /* the measured signals */
-    double *Cm, *Rn;
+    double *Cm, *Rn, *Dm;   /* Dm (pm x mw): their feedthrough from the weighted inputs (or NULL) */
     const char **meas, **drive; /* their names; the weighted inputs' names */
 } problem;
 
@@ -213,11 +222,13 @@ static void problem_free(problem *pb)
     free(pb->Bw);
     free(pb->Q);
     free(pb->R);
+    free(pb->N);
     free(pb->gin);
     free(pb->G);
     free(pb->Qn);
     free(pb->Cm);
     free(pb->Rn);
+    free(pb->Dm);
     free(pb->meas);
     free(pb->drive);
     memset(pb, 0, sizeof *pb);
@@ -244,17 +255,48 @@ static int input_columns(const cli_setup *c, const cli_plant *pl, const term_lis
     return CLI_OK;
 }
 
-static int build_problem(const cli_setup *c, const cli_plant *pl, const design_args *a, unsigned use, problem *pb)
+/* The signal's row on the design's states (row, dp->n values) and its feedthrough from the
+ * inputs (du, m values): on the condensed model y = c x = (c T) xr + (c S) u. work: full n. */
+static int design_signal(const cli_setup *c, const design_plant *d, const char *option, const term *t, double *row,
+                         double *du, double *work)
 {
-    int n = pl->n, m = pl->m, rc;
+    const cli_plant *f = d->full;
+    int rc = cli_plant_signal(c, f, option, t->arg, t->name, d->T ? work : row);
+    memset(du, 0, sizeof(double) * (size_t)f->m);
+    if (rc || !d->T) return rc;
+    for (int r = 0; r < d->dp->n; r++) {
+        double v = 0.0;
+        for (int i = 0; i < f->n; i++) v += work[i] * d->T[(size_t)i + (size_t)f->n * (size_t)r];
+        row[r] = v;
+    }
+    for (int j = 0; j < f->m; j++) {
+        double v = 0.0;
+        for (int i = 0; i < f->n; i++) v += work[i] * d->S[(size_t)i + (size_t)f->n * (size_t)j];
+        du[j] = v;
+    }
+    return CLI_OK;
+}
+
+static int any_nonzero(const double *a, size_t count)
+{
+    for (size_t i = 0; i < count; i++)
+        if (a[i] != 0.0) return 1;
+    return 0;
+}
+
+static int build_problem(const cli_setup *c, const design_plant *d, const design_args *a, unsigned use, problem *pb)
+{
+    const cli_plant *pl = d->dp;
+    int n = pl->n, m = pl->m, nf = d->full->n, rc;
     memset(pb, 0, sizeof *pb);
     pb->n = n;
     pb->A = dalloc((size_t)n * (size_t)n);
-    double *row = dalloc((size_t)n);
+    double *row = dalloc((size_t)n + (size_t)m + (size_t)nf);
     if (!pb->A || !row) {
         free(row);
         return cli_fail(CLI_RUNTIME, "out of memory");
     }
+    double *du = row + n, *work = du + m;
     const double *B = pl->B;
     if (a->Ts > 0.0) { /* zero-order hold over the sample time */
         pb->Bd = dalloc((size_t)n * (size_t)m);
@@ -270,22 +312,34 @@ static int build_problem(const cli_setup *c, const cli_plant *pl, const design_a
         memcpy(pb->A, pl->A, sizeof(double) * (size_t)n * (size_t)n);
     }
     if (use & USE_LQR) {
-        pb->mw = a->r.n;
+        int mw = pb->mw = a->r.n;
         pb->Q = dalloc((size_t)n * (size_t)n);
-        pb->drive = calloc((size_t)pb->mw, sizeof *pb->drive);
-        if (!pb->Q || !pb->drive) rc = cli_fail(CLI_RUNTIME, "out of memory");
+        pb->N = dalloc((size_t)n * (size_t)mw);
+        pb->drive = calloc((size_t)mw, sizeof *pb->drive);
+        if (!pb->Q || !pb->N || !pb->drive) rc = cli_fail(CLI_RUNTIME, "out of memory");
         else rc = input_columns(c, pl, &a->r, B, &pb->win, &pb->Bw, &pb->R);
-        for (int i = 0; !rc && i < pb->mw; i++) {
+        for (int i = 0; !rc && i < mw; i++) {
             pb->drive[i] = pl_system_input_name(pl->s, pb->win[i]);
             for (int k = 0; k < i; k++)
                 if (pb->win[k] == pb->win[i])
                     rc = cli_usage(c, "--input-weight %s: the input is weighted twice", a->r.t[i].arg);
         }
-        /* Q = sum of W c'c: exactly symmetric (each entry a product of the same factors) */
+        /* Q = sum of W c'c (exactly symmetric: each entry a product of the same factors); a
+         * signal with a feedthrough d (the condensed full FEM) adds N += W c'd, R += W d'd */
         for (int t = 0; !rc && t < a->w.n; t++) {
-            rc = cli_plant_signal(c, pl, "--weight", a->w.t[t].arg, a->w.t[t].name, row);
+            double W = a->w.t[t].value;
+            rc = design_signal(c, d, "--weight", &a->w.t[t], row, du, work);
             for (int j = 0; !rc && j < n; j++)
-                for (int i = 0; i < n; i++) pb->Q[(size_t)i + (size_t)n * (size_t)j] += a->w.t[t].value * row[i] * row[j];
+                for (int i = 0; i < n; i++) pb->Q[(size_t)i + (size_t)n * (size_t)j] += W * row[i] * row[j];
+            for (int k = 0; !rc && k < mw; k++) {
+                double dk = du[pb->win[k]];
+                for (int i = 0; i < n; i++) pb->N[(size_t)i + (size_t)n * (size_t)k] += W * row[i] * dk;
+                for (int l = 0; l < mw; l++) pb->R[(size_t)l + (size_t)mw * (size_t)k] += W * du[pb->win[l]] * dk;
+            }
+        }
+        if (!rc && !any_nonzero(pb->N, (size_t)n * (size_t)mw)) {
+            free(pb->N);
+            pb->N = NULL;
         }
         if (rc) {
             free(row);
@@ -298,13 +352,19 @@ static int build_problem(const cli_setup *c, const cli_plant *pl, const design_a
         rc = input_columns(c, pl, &a->qn, B, &pb->gin, &pb->G, &pb->Qn);
         pb->Cm = dalloc((size_t)pb->pm * (size_t)n);
         pb->Rn = dalloc((size_t)pb->pm * (size_t)pb->pm);
+        pb->Dm = dalloc((size_t)pb->pm * (size_t)(pb->mw ? pb->mw : 1));
         pb->meas = calloc((size_t)pb->pm, sizeof *pb->meas);
-        if (!rc && (!pb->Cm || !pb->Rn || !pb->meas)) rc = cli_fail(CLI_RUNTIME, "out of memory");
+        if (!rc && (!pb->Cm || !pb->Rn || !pb->Dm || !pb->meas)) rc = cli_fail(CLI_RUNTIME, "out of memory");
         for (int k = 0; !rc && k < pb->pm; k++) {
-            rc = cli_plant_signal(c, pl, "--measurement-noise", a->rn.t[k].arg, a->rn.t[k].name, row);
+            rc = design_signal(c, d, "--measurement-noise", &a->rn.t[k], row, du, work);
             for (int j = 0; !rc && j < n; j++) pb->Cm[(size_t)k + (size_t)pb->pm * (size_t)j] = row[j];
+            for (int j = 0; !rc && j < pb->mw; j++) pb->Dm[(size_t)k + (size_t)pb->pm * (size_t)j] = du[pb->win[j]];
             pb->Rn[(size_t)k * (size_t)pb->pm + (size_t)k] = a->rn.t[k].value;
             pb->meas[k] = a->rn.t[k].name;
+        }
+        if (!rc && !any_nonzero(pb->Dm, (size_t)pb->pm * (size_t)pb->mw)) {
+            free(pb->Dm);
+            pb->Dm = NULL;
         }
         if (rc) {
             free(row);
@@ -359,24 +419,31 @@ static void report_terms(const design_args *a, unsigned use, cJSON *doc)
     }
 }
 
-static cJSON *json_head(const cli_setup *c, const cli_plant *pl, const design_args *a, const char *path)
+/* The head of the report: the model, its states and the time; the full FEM says that its
+ * design is on the condensed model. */
+static cJSON *json_head(const cli_setup *c, const design_plant *d, const design_args *a, const char *path)
 {
     cJSON *doc = cJSON_CreateObject();
     cJSON_AddStringToObject(doc, "command", c->spec->name);
     cJSON_AddStringToObject(doc, "model", cli_model_name(c->model.kind));
     cJSON_AddNumberToObject(doc, size_word(c), c->model.size);
-    cJSON_AddNumberToObject(doc, "states", pl->n);
+    cJSON_AddNumberToObject(doc, "states", d->full->n);
+    if (d->T) cJSON_AddNumberToObject(doc, "condensed_states", d->dp->n);
     cli_json_add_number(doc, "sample_time", a->Ts);
     cJSON_AddStringToObject(doc, "file", path);
     return doc;
 }
 
-static void text_head(const cli_setup *c, const cli_plant *pl, const design_args *a)
+static void text_head(const cli_setup *c, const design_plant *d, const design_args *a)
 {
     printf("# %s: model %s (%d %s), %d states x = [q; q'], ", c->spec->name, cli_model_name(c->model.kind),
-           c->model.size, size_word(c), pl->n);
+           c->model.size, size_word(c), d->full->n);
     if (a->Ts > 0.0) printf("discrete time, sample time %.12g s (zero-order hold)\n", a->Ts);
     else printf("continuous time\n");
+    if (d->T)
+        printf("# designed on the condensed model: %d mechanical states, the electrical coordinates static "
+               "(d'' = 0: the reduced FEM of the same mesh), mapped back to x\n",
+               d->dp->n);
 }
 
 /* The inputs without a weight (their rows of K zero), on one line. */
@@ -421,23 +488,25 @@ static void write_gain_csv(pl_outfile *f, const cli_plant *pl, const double *K)
     }
 }
 
-/* Name lists for the files: the plant's state and input names as pointers. */
+/* Name lists for the files: the model's state and input names as pointers, and the names of the
+ * estimates xhat_<state> of the design's states. */
 typedef struct name_lists {
     const char **state, **input, **xhat;
     char (*xbuf)[PL_NAME_LEN];
 } name_lists;
 
-static int names_make(const cli_plant *pl, name_lists *nl)
+static int names_make(const design_plant *d, name_lists *nl)
 {
+    const cli_plant *pl = d->full, *dp = d->dp;
     nl->state = calloc((size_t)pl->n, sizeof *nl->state);
-    nl->xhat = calloc((size_t)pl->n, sizeof *nl->xhat);
+    nl->xhat = calloc((size_t)dp->n, sizeof *nl->xhat);
     nl->input = calloc((size_t)pl->m, sizeof *nl->input);
-    nl->xbuf = calloc((size_t)pl->n, sizeof *nl->xbuf);
+    nl->xbuf = calloc((size_t)dp->n, sizeof *nl->xbuf);
     if (!nl->state || !nl->xhat || !nl->input || !nl->xbuf) return cli_fail(CLI_RUNTIME, "out of memory");
-    for (int j = 0; j < pl->n; j++) {
-        nl->state[j] = pl->state[j];
+    for (int j = 0; j < pl->n; j++) nl->state[j] = pl->state[j];
+    for (int j = 0; j < dp->n; j++) {
         /* the estimate of state j: xhat_<name> (a controller state name has at most 15 characters) */
-        if (strlen(pl->state[j]) + 5 < PL_NAME_LEN) snprintf(nl->xbuf[j], PL_NAME_LEN, "xhat_%s", pl->state[j]);
+        if (strlen(dp->state[j]) + 5 < PL_NAME_LEN) snprintf(nl->xbuf[j], PL_NAME_LEN, "xhat_%s", dp->state[j]);
         else snprintf(nl->xbuf[j], PL_NAME_LEN, "xhat%d", j + 1);
         nl->xhat[j] = nl->xbuf[j];
     }
@@ -458,7 +527,10 @@ static void names_free(name_lists *nl)
 typedef struct run {
     cli_setup c;
     design_args a;
-    cli_plant pl;
+    cli_plant pl, cond; /* the model's plant; the condensed one of the full FEM */
+    int *keep;          /* the states of the design in x (identity unless condensed) */
+    double *T, *S;      /* the map back x = T xr + S u (condensed only) */
+    design_plant d;
     problem pb;
     pl_system *s;
     pl_outfile *f;
@@ -471,26 +543,32 @@ static void run_free(run *r)
     pl_outfile_abort(r->f); /* NULL after a commit */
     problem_free(&r->pb);
     cli_plant_free(&r->pl);
+    cli_plant_free(&r->cond);
+    free(r->keep);
+    free(r->T);
+    free(r->S);
     names_free(&r->nl);
     pl_system_free(r->s);
 }
 
-/* The full FEM keeps its electrical coordinates, whose modes lie above 1e9 Hz: ||A||_1 reaches
- * 1e21, so eps ||A|| is far above the mechanical poles and the dense rank tests of
- * stabilizability and detectability cannot tell the rigid mode from any other. */
-static int refuse_full_fem(const cli_setup *c, const cli_plant *pl)
+/* The design plant: the model's, or for the full FEM (its electrical modes above 1e9 Hz give
+ * ||A||_1 near 1e21, so eps ||A|| is far above the mechanical poles and no dense rank test or
+ * Riccati solver keeps their precision) the condensed model, whose design is mapped back. */
+static int design_plant_make(run *r)
 {
-    if (c->model.kind != PL_MODEL_FEM_FULL) return CLI_OK;
-    double norm = 0.0;
-    for (int j = 0; j < pl->n; j++) {
-        double col = 0.0;
-        for (int i = 0; i < pl->n; i++) col += fabs(pl->A[(size_t)i + (size_t)pl->n * (size_t)j]);
-        norm = col > norm ? col : norm;
+    design_plant *d = &r->d;
+    d->full = d->dp = &r->pl;
+    if (r->c.model.kind == PL_MODEL_FEM_FULL) {
+        int rc = cli_plant_condense(&r->pl, &r->cond, &r->keep, &r->T, &r->S);
+        if (rc) return rc;
+        d->dp = &r->cond, d->T = r->T, d->S = r->S;
+    } else {
+        r->keep = calloc((size_t)r->pl.n, sizeof *r->keep);
+        if (!r->keep) return cli_fail(CLI_RUNTIME, "out of memory");
+        for (int j = 0; j < r->pl.n; j++) r->keep[j] = j;
     }
-    return cli_usage(c, "--model fem-full: refused: its electrical modes (above 1e9 Hz, ||A||_1 = %.3g) leave the "
-                        "rank tests of the design no precision (allowed: --model fem, the same mechanics with the "
-                        "electrical coordinates condensed, or --model amm)",
-                     norm);
+    d->keep = r->keep;
+    return CLI_OK;
 }
 
 /* A failed solve; on an undamped model a numerical failure says to add damping: its flexible
@@ -532,18 +610,52 @@ static int prepare(run *r, const cli_spec *spec, unsigned use, unsigned formats,
     if ((rc = cli_setup_params(c, &p))) return rc;
     if ((rc = cli_setup_system(c, &p, &r->s))) return rc;
     if ((rc = cli_plant_load(r->s, &r->pl))) return rc;
-    if ((rc = refuse_full_fem(c, &r->pl))) return rc;
-    if ((rc = names_make(&r->pl, &r->nl))) return rc;
-    if ((rc = build_problem(c, &r->pl, a, use, &r->pb))) return rc;
+    if ((rc = design_plant_make(r))) return rc;
+    if ((rc = names_make(&r->d, &r->nl))) return rc;
+    if ((rc = build_problem(c, &r->d, a, use, &r->pb))) return rc;
     return cli_outfile_open(c->out, &r->f); /* an unwritable path fails before the solve */
 }
 
-static int commit(run *r)
+/* The file's variables, then the report: the head, the terms, the unused inputs (lqr) and the
+ * pole sets, as JSON or text. */
+typedef struct pole_set {
+    const char *key, *label, *title, *title_discrete;
+    const double *re, *im;
+} pole_set;
+
+static int finish(run *r, unsigned use, const cli_var *vars, int nvars, const pole_set *sets, int nsets,
+                  const char *wrote)
 {
-    pl_outfile *f = r->f;
-    r->f = NULL;
-    return cli_outfile_commit(f);
+    int rc = CLI_OK;
+    if (vars) rc = cli_write_vars(r->f, r->c.out, r->fmt, 0, vars, nvars);
+    if (!rc) {
+        pl_outfile *f = r->f;
+        r->f = NULL;
+        rc = cli_outfile_commit(f);
+    }
+    if (rc) return rc;
+    fprintf(stderr, "piezolink: wrote %s: %s\n", r->c.out, wrote);
+    int n = r->pb.n, lqr_only = use == USE_LQR;
+    if (r->c.json) {
+        cJSON *doc = json_head(&r->c, &r->d, &r->a, r->c.out);
+        report_terms(&r->a, use, doc);
+        if (lqr_only) unused_inputs(r->d.dp, &r->pb, doc);
+        for (int k = 0; k < nsets; k++)
+            cJSON_AddItemToObject(doc, sets[k].key, cli_json_poles(n, sets[k].re, sets[k].im, r->a.Ts));
+        return cli_json_emit(doc);
+    }
+    text_head(&r->c, &r->d, &r->a);
+    report_terms(&r->a, use, NULL);
+    if (lqr_only) unused_inputs(r->d.dp, &r->pb, NULL);
+    for (int k = 0; k < nsets; k++) {
+        printf("# %s %s\n", sets[k].label, r->a.Ts > 0.0 ? sets[k].title_discrete : sets[k].title);
+        cli_print_poles(stdout, n, sets[k].re, sets[k].im, r->a.Ts);
+    }
+    return cli_stdout_done();
 }
+
+#define REGULATOR_TITLES "eig(A - B K), by |s|", "eig(Ad - Bd K), z by |z|, with s = ln(z)/T"
+#define ESTIMATOR_TITLES "eig(A - L C), by |s|", "eig(Ad - L C), z by |z|, with s = ln(z)/T"
 
 static int design_lqr(int argc, char **argv)
 {
@@ -552,53 +664,35 @@ static int design_lqr(int argc, char **argv)
     int rc = prepare(&r, &lqr_spec, USE_LQR, CLI_FILE_MAT | CLI_FILE_JSON | CLI_FILE_CSV, "the gain K", argc, argv);
     const cli_plant *pl = &r.pl;
     const problem *pb = &r.pb;
-    int n = pl->n, m = pl->m, mw = pb->mw;
+    int n = pl->n, m = pl->m, mw = pb->mw, nd = pb->n;
     double *Kw = NULL, *K = NULL, *pr = NULL, *pi = NULL;
     if (!rc) {
-        Kw = dalloc((size_t)mw * (size_t)n);
+        Kw = dalloc((size_t)mw * (size_t)nd);
         K = dalloc((size_t)m * (size_t)n);
-        pr = dalloc((size_t)n);
-        pi = dalloc((size_t)n);
+        pr = dalloc((size_t)nd);
+        pi = dalloc((size_t)nd);
         if (!Kw || !K || !pr || !pi) rc = cli_fail(CLI_RUNTIME, "out of memory");
     }
     pl_error e = {0};
-    if (!rc && pl_lqr(n, mw, pb->A, pb->Bw, pb->Q, pb->R, NULL, r.a.Ts, Kw, NULL, pr, pi, &e))
-        rc = solve_failed(&r.c, pl, &e);
+    if (!rc && pl_lqr(nd, mw, pb->A, pb->Bw, pb->Q, pb->R, pb->N, r.a.Ts, Kw, NULL, pr, pi, &e))
+        rc = solve_failed(&r.c, r.d.dp, &e);
     if (!rc) {
-        /* the rows of the weighted inputs; the others stay zero */
+        /* the rows of the weighted inputs on the design's states; the others stay zero (and the
+         * columns of the condensed electrical states: u = -K xr) */
         for (int i = 0; i < mw; i++)
-            for (int j = 0; j < n; j++)
-                K[(size_t)pb->win[i] + (size_t)m * (size_t)j] = Kw[(size_t)i + (size_t)mw * (size_t)j];
-        if (r.fmt == CLI_FILE_CSV) {
-            write_gain_csv(r.f, pl, K);
-        } else {
-            const cli_var vars[] = {
-                {.name = "K", .kind = CLI_VAR_MATRIX, .rows = m, .cols = n, .v = K},
-                {.name = "state_names", .kind = CLI_VAR_NAMES, .rows = n, .names = r.nl.state},
-                {.name = "input_names", .kind = CLI_VAR_NAMES, .rows = m, .names = r.nl.input},
-            };
-            rc = cli_write_vars(r.f, r.c.out, r.fmt, 0, vars, 3);
-        }
-        if (!rc) rc = commit(&r);
-    }
-    if (!rc) {
-        fprintf(stderr, "piezolink: wrote %s: K %d x %d (rows %s .. %s, columns %s .. %s)\n", r.c.out, m, n,
-                r.nl.input[0], r.nl.input[m - 1], pl->state[0], pl->state[n - 1]);
-        if (r.c.json) {
-            cJSON *doc = json_head(&r.c, pl, &r.a, r.c.out);
-            report_terms(&r.a, USE_LQR, doc);
-            unused_inputs(pl, pb, doc);
-            cJSON_AddItemToObject(doc, "poles", cli_json_poles(n, pr, pi, r.a.Ts));
-            rc = cli_json_emit(doc);
-        } else {
-            text_head(&r.c, pl, &r.a);
-            report_terms(&r.a, USE_LQR, NULL);
-            unused_inputs(pl, pb, NULL);
-            printf("# closed-loop poles %s\n",
-                   r.a.Ts > 0.0 ? "eig(Ad - Bd K), z by |z|, with s = ln(z)/T" : "eig(A - B K), by |s|");
-            cli_print_poles(stdout, n, pr, pi, r.a.Ts);
-            rc = cli_stdout_done();
-        }
+            for (int j = 0; j < nd; j++)
+                K[(size_t)pb->win[i] + (size_t)m * (size_t)r.keep[j]] = Kw[(size_t)i + (size_t)mw * (size_t)j];
+        const cli_var vars[] = {
+            {.name = "K", .kind = CLI_VAR_MATRIX, .rows = m, .cols = n, .v = K},
+            {.name = "state_names", .kind = CLI_VAR_NAMES, .rows = n, .names = r.nl.state},
+            {.name = "input_names", .kind = CLI_VAR_NAMES, .rows = m, .names = r.nl.input},
+        };
+        if (r.fmt == CLI_FILE_CSV) write_gain_csv(r.f, pl, K);
+        const pole_set sets[] = {{"poles", "closed-loop poles", REGULATOR_TITLES, pr, pi}};
+        char wrote[256];
+        snprintf(wrote, sizeof wrote, "K %d x %d (rows %s .. %s, columns %s .. %s)", m, n, r.nl.input[0],
+                 r.nl.input[m - 1], pl->state[0], pl->state[n - 1]);
+        rc = finish(&r, USE_LQR, r.fmt == CLI_FILE_CSV ? NULL : vars, 3, sets, 1, wrote);
     }
     free(Kw);
     free(K);
@@ -615,46 +709,42 @@ static int design_kalman(int argc, char **argv)
     int rc = prepare(&r, &kalman_spec, USE_KALMAN, CLI_FILE_MAT | CLI_FILE_JSON, "the Kalman gain L", argc, argv);
     const cli_plant *pl = &r.pl;
     const problem *pb = &r.pb;
-    int n = pl->n, p = pb->pm;
-    double *L = NULL, *pr = NULL, *pi = NULL;
+    int n = pl->n, p = pb->pm, nd = pb->n;
+    double *L = NULL, *Lf = NULL, *pr = NULL, *pi = NULL;
     if (!rc) {
-        L = dalloc((size_t)n * (size_t)p);
-        pr = dalloc((size_t)n);
-        pi = dalloc((size_t)n);
-        if (!L || !pr || !pi) rc = cli_fail(CLI_RUNTIME, "out of memory");
+        L = dalloc((size_t)nd * (size_t)p);
+        Lf = dalloc((size_t)n * (size_t)p);
+        pr = dalloc((size_t)nd);
+        pi = dalloc((size_t)nd);
+        if (!L || !Lf || !pr || !pi) rc = cli_fail(CLI_RUNTIME, "out of memory");
     }
     pl_error e = {0};
-    if (!rc && pl_kalman(n, pb->mg, p, pb->A, pb->G, pb->Cm, pb->Qn, pb->Rn, NULL, r.a.Ts, L, NULL, pr, pi, &e))
-        rc = solve_failed(&r.c, pl, &e);
+    if (!rc && pl_kalman(nd, pb->mg, p, pb->A, pb->G, pb->Cm, pb->Qn, pb->Rn, NULL, r.a.Ts, L, NULL, pr, pi, &e))
+        rc = solve_failed(&r.c, r.d.dp, &e);
     if (!rc) {
+        /* the correction of x: T L on the condensed model (the electrical states follow the
+         * static relation), L itself otherwise */
+        for (int k = 0; k < p; k++)
+            for (int j = 0; j < nd; j++) {
+                double l = L[(size_t)j + (size_t)nd * (size_t)k];
+                if (!r.T) Lf[(size_t)j + (size_t)n * (size_t)k] = l;
+                else
+                    for (int i = 0; i < n; i++) Lf[(size_t)i + (size_t)n * (size_t)k] += r.T[(size_t)i + (size_t)n * (size_t)j] * l;
+            }
         const cli_var vars[] = {
-            {.name = "L", .kind = CLI_VAR_MATRIX, .rows = n, .cols = p, .v = L},
+            {.name = "L", .kind = CLI_VAR_MATRIX, .rows = n, .cols = p, .v = Lf},
             {.name = "state_names", .kind = CLI_VAR_NAMES, .rows = n, .names = r.nl.state},
             {.name = "output_names", .kind = CLI_VAR_NAMES, .rows = p, .names = pb->meas},
             {.name = "Ts", .kind = CLI_VAR_SCALAR, .v = &r.a.Ts},
         };
-        rc = cli_write_vars(r.f, r.c.out, r.fmt, 0, vars, 4);
-        if (!rc) rc = commit(&r);
-    }
-    if (!rc) {
-        char cols[256];
-        fprintf(stderr, "piezolink: wrote %s: L %d x %d (rows %s .. %s, columns %s)\n", r.c.out, n, p, pl->state[0],
-                pl->state[n - 1], join(cols, sizeof cols, pb->meas, p));
-        if (r.c.json) {
-            cJSON *doc = json_head(&r.c, pl, &r.a, r.c.out);
-            report_terms(&r.a, USE_KALMAN, doc);
-            cJSON_AddItemToObject(doc, "estimator_poles", cli_json_poles(n, pr, pi, r.a.Ts));
-            rc = cli_json_emit(doc);
-        } else {
-            text_head(&r.c, pl, &r.a);
-            report_terms(&r.a, USE_KALMAN, NULL);
-            printf("# estimator poles %s\n",
-                   r.a.Ts > 0.0 ? "eig(Ad - L C), z by |z|, with s = ln(z)/T" : "eig(A - L C), by |s|");
-            cli_print_poles(stdout, n, pr, pi, r.a.Ts);
-            rc = cli_stdout_done();
-        }
+        const pole_set sets[] = {{"estimator_poles", "estimator poles", ESTIMATOR_TITLES, pr, pi}};
+        char cols[256], wrote[512];
+        snprintf(wrote, sizeof wrote, "L %d x %d (rows %s .. %s, columns %s)", n, p, pl->state[0], pl->state[n - 1],
+                 join(cols, sizeof cols, pb->meas, p));
+        rc = finish(&r, USE_KALMAN, vars, 4, sets, 1, wrote);
     }
     free(L);
+    free(Lf);
     free(pr);
     free(pi);
     run_free(&r);
@@ -667,9 +757,8 @@ static int design_lqg(int argc, char **argv)
     memset(&r, 0, sizeof r);
     int rc = prepare(&r, &lqg_spec, USE_LQR | USE_KALMAN, CLI_FILE_MAT | CLI_FILE_JSON, "the LQG controller",
                      argc, argv);
-    const cli_plant *pl = &r.pl;
     const problem *pb = &r.pb;
-    int n = pl->n, p = pb->pm, mw = pb->mw;
+    int n = pb->n, p = pb->pm, mw = pb->mw;
     double *w = NULL, *K = NULL, *L = NULL, *Ac = NULL, *Bc = NULL, *Cc = NULL, *Dc = NULL, *kr = NULL, *ki = NULL,
            *lr = NULL, *li = NULL;
     if (!rc) {
@@ -681,13 +770,16 @@ static int design_lqg(int argc, char **argv)
         Cc = Bc + (size_t)n * (size_t)p, Dc = Cc + (size_t)mw * (size_t)n, kr = Dc + (size_t)mw * (size_t)p;
         ki = kr + n, lr = ki + n, li = lr + n;
     }
+    /* on the design's states (the condensed model's of the full FEM: the controller's own
+     * states, its inputs the measured signals of the model) */
+    const cli_plant *dp = r.d.dp;
     pl_error e = {0};
-    if (!rc && pl_lqr(n, mw, pb->A, pb->Bw, pb->Q, pb->R, NULL, r.a.Ts, K, NULL, kr, ki, &e))
-        rc = solve_failed(&r.c, pl, &e);
+    if (!rc && pl_lqr(n, mw, pb->A, pb->Bw, pb->Q, pb->R, pb->N, r.a.Ts, K, NULL, kr, ki, &e))
+        rc = solve_failed(&r.c, dp, &e);
     if (!rc && pl_kalman(n, pb->mg, p, pb->A, pb->G, pb->Cm, pb->Qn, pb->Rn, NULL, r.a.Ts, L, NULL, lr, li, &e))
-        rc = solve_failed(&r.c, pl, &e);
-    if (!rc && pl_lqg(n, mw, p, pb->A, pb->Bw, pb->Cm, NULL, K, L, r.a.Ts, Ac, Bc, Cc, Dc, NULL, NULL, &e))
-        rc = cli_report_design(&r.c, pl, &e);
+        rc = solve_failed(&r.c, dp, &e);
+    if (!rc && pl_lqg(n, mw, p, pb->A, pb->Bw, pb->Cm, pb->Dm, K, L, r.a.Ts, Ac, Bc, Cc, Dc, NULL, NULL, &e))
+        rc = cli_report_design(&r.c, dp, &e);
     if (!rc) {
         const cli_var vars[] = {
             {.name = "Ac", .kind = CLI_VAR_MATRIX, .rows = n, .cols = n, .v = Ac},
@@ -699,29 +791,12 @@ static int design_lqg(int argc, char **argv)
             {.name = "outputs", .kind = CLI_VAR_NAMES, .rows = mw, .names = pb->drive},
             {.name = "state_names", .kind = CLI_VAR_NAMES, .rows = n, .names = r.nl.xhat},
         };
-        rc = cli_write_vars(r.f, r.c.out, r.fmt, 0, vars, 8);
-        if (!rc) rc = commit(&r);
-    }
-    if (!rc) {
-        char from[256], to[256];
-        fprintf(stderr, "piezolink: wrote %s: LQG controller of %d states from %s to %s\n", r.c.out, n,
-                join(from, sizeof from, pb->meas, p), join(to, sizeof to, pb->drive, mw));
-        if (r.c.json) {
-            cJSON *doc = json_head(&r.c, pl, &r.a, r.c.out);
-            report_terms(&r.a, USE_LQR | USE_KALMAN, doc);
-            cJSON_AddItemToObject(doc, "regulator_poles", cli_json_poles(n, kr, ki, r.a.Ts));
-            cJSON_AddItemToObject(doc, "estimator_poles", cli_json_poles(n, lr, li, r.a.Ts));
-            rc = cli_json_emit(doc);
-        } else {
-            text_head(&r.c, pl, &r.a);
-            report_terms(&r.a, USE_LQR | USE_KALMAN, NULL);
-            int d = r.a.Ts > 0.0;
-            printf("# regulator poles %s\n", d ? "eig(Ad - Bd K), z by |z|, with s = ln(z)/T" : "eig(A - B K), by |s|");
-            cli_print_poles(stdout, n, kr, ki, r.a.Ts);
-            printf("# estimator poles %s\n", d ? "eig(Ad - L C), z by |z|, with s = ln(z)/T" : "eig(A - L C), by |s|");
-            cli_print_poles(stdout, n, lr, li, r.a.Ts);
-            rc = cli_stdout_done();
-        }
+        const pole_set sets[] = {{"regulator_poles", "regulator poles", REGULATOR_TITLES, kr, ki},
+                                 {"estimator_poles", "estimator poles", ESTIMATOR_TITLES, lr, li}};
+        char from[256], to[256], wrote[640];
+        snprintf(wrote, sizeof wrote, "LQG controller of %d states from %s to %s", n,
+                 join(from, sizeof from, pb->meas, p), join(to, sizeof to, pb->drive, mw));
+        rc = finish(&r, USE_LQR | USE_KALMAN, vars, 8, sets, 2, wrote);
     }
     free(w);
     run_free(&r);

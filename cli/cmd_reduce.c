@@ -173,6 +173,8 @@ static void print_report(const cli_setup *c, const cli_plant *pl, const reductio
     printf("# reduce: model %s (%d %s), %d states x = [q; q'] -> %d (balanced truncation of the stable part)\n",
            cli_model_name(c->model.kind), c->model.size, c->model.kind == PL_MODEL_AMM ? "modes" : "elements", pl->n,
            r->nr);
+    if (c->model.kind == PL_MODEL_FEM_FULL)
+        printf("# the condensed model: %d mechanical states, the electrical coordinates static (d'' = 0)\n", pl->n);
     printf("# kept exactly: %d states (poles with Re s >= alpha = %.6g 1/s: the rigid rotation%s)\n", nexact, alpha,
            nexact > 2 ? " and modes damped less" : "");
     printf("# inputs:");
@@ -236,6 +238,19 @@ int cmd_reduce(int argc, char **argv)
     memset(&r, 0, sizeof r);
     pl_outfile *f = NULL;
     rc = cli_plant_load(s, &pl);
+    if (!rc && c.model.kind == PL_MODEL_FEM_FULL) {
+        /* the full FEM's electrical modes (above 1e9 Hz) leave the Gramians no precision: its
+         * condensed model (the electrical coordinates static, design_io.h) is reduced */
+        cli_plant cond;
+        int *keep = NULL;
+        double *T = NULL, *S = NULL;
+        rc = cli_plant_condense(&pl, &cond, &keep, &T, &S);
+        free(keep);
+        free(T);
+        free(S);
+        cli_plant_free(&pl);
+        pl = cond;
+    }
     int n = pl.n;
     if (!rc && a.order_given && a.order > n)
         rc = cli_usage(&c, "--order %d: the model has %d states (allowed: 1 to %d)", a.order, n, n);

@@ -60,6 +60,45 @@ void cli_plant_free(cli_plant *pl)
     pl->state = NULL;
 }
 
+int cli_plant_condense(const cli_plant *full, cli_plant *cond, int **keep, double **T, double **S)
+{
+    int nq = full->nq, n = full->n, m = full->m, p = full->p, nf = 0;
+    memset(cond, 0, sizeof *cond);
+    *keep = NULL, *T = NULL, *S = NULL;
+    int *fast = calloc((size_t)nq, sizeof *fast);
+    if (!fast) return cli_fail(CLI_RUNTIME, "out of memory");
+    for (int i = 0; i < nq; i++) nf += fast[i] = pl_system_dof_is_electrical(full->s, i) != 0;
+    int nr = n - 2 * nf;
+    size_t rr = (size_t)nr * (size_t)nr;
+    cond->A = calloc(rr + (size_t)nr * (size_t)m + (size_t)p * (size_t)nr + (size_t)p * (size_t)m, sizeof(double));
+    cond->state = calloc((size_t)nr, sizeof *cond->state);
+    *keep = calloc((size_t)nr, sizeof **keep);
+    *T = calloc((size_t)n * (size_t)nr, sizeof **T);
+    *S = calloc((size_t)n * (size_t)(m ? m : 1), sizeof **S);
+    if (!cond->A || !cond->state || !*keep || !*T || !*S) {
+        free(fast);
+        return cli_fail(CLI_RUNTIME, "out of memory for the condensed model of %d states", nr);
+    }
+    cond->s = full->s;
+    cond->nq = nr / 2, cond->n = nr, cond->m = m, cond->p = p;
+    cond->B = cond->A + rr;
+    cond->C = cond->B + (size_t)nr * (size_t)m;
+    cond->D = cond->C + (size_t)p * (size_t)nr;
+    for (int i = 0, r = 0; i < nq; i++)
+        if (!fast[i]) {
+            (*keep)[r] = i, (*keep)[r + nr / 2] = nq + i;
+            snprintf(cond->state[r], CLI_SIGNAL_LEN, "%s", full->state[i]);
+            snprintf(cond->state[r + nr / 2], CLI_SIGNAL_LEN, "%s", full->state[nq + i]);
+            r++;
+        }
+    pl_error e = {0};
+    int got = 0;
+    pl_status st = pl_condense(nq, m, p, full->A, full->B, full->C, full->D, fast, &got, cond->A, cond->B, cond->C,
+                               cond->D, *T, *S, &e);
+    free(fast);
+    return st ? cli_report(&e) : CLI_OK;
+}
+
 int cli_plant_signal(const cli_setup *c, const cli_plant *pl, const char *option, const char *arg,
                      const char *name, double *row)
 {

@@ -19,6 +19,17 @@ typedef struct cli_plant {
 /* Prints the error and returns an exit status on failure (the dense limit of export). */
 int cli_plant_load(const pl_system *s, cli_plant *pl);
 void cli_plant_free(cli_plant *pl);
+/* The full FEM with its electrical coordinates d condensed (the design plant of `design` and
+ * `reduce`): their modes lie above 1e9 Hz, where ||A||_1 reaches 1e21 and no dense rank test or
+ * Riccati solver keeps precision for the mechanical poles. Setting d'' = 0 in their rows of
+ * q'' = A21 q + A22 q' + B2 u gives d = -E^-1 (A21_dm q_m + B2_d u), E = A21_dd, and d' its rate
+ * -E^-1 A21_dm q_m' (u' dropped): x = T xr + S u over the mechanical states xr = [q_m; q_m'], with
+ * Ar = P A T, Br = P (A S + B), Cr = C T, Dr = D + C S (P picks xr from x). That is the reduced FEM
+ * of the same mesh (eq. 96), to rounding. cond gets the condensed plant (names: the kept states),
+ * keep[r] the index in x of its state r, T (n x nr) and S (n x m) the map back (the caller frees
+ * the three); a model without electrical coordinates gets T = I, S = 0. */
+int cli_plant_condense(const cli_plant *full, cli_plant *cond, int **keep, double **T, double **S);
+
 /* The row on x (n values) of the signal `name`: an output (its row of C), an output + "_dot" (its
  * rate: the row of C on the q' part), or a state name (a unit row). 0 when found; otherwise prints
  * "OPTION ARG: 'NAME' is not an output or a state of the model (allowed: ...)" and returns 2. */

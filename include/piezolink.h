@@ -1089,6 +1089,18 @@ PL_API pl_status pl_balred(int n, int m, int p, const double *A, const double *B
                            double tol, int *nr, int *ns, double *Ar, double *Br, double *Cr,
                            double *Dr, double *hsv, double *bound, pl_error *err);
 
+/* Static condensation of fast coordinates (fast[i] != 0 for coordinate i of q; the electrical
+ * coordinates of the full FEM, pl_system_dof_is_electrical) in the second-order state space
+ * x = [q; q'] (A 2nq x 2nq, B 2nq x m, C p x 2nq, D p x m or NULL): their acceleration rows with
+ * q_f'' = 0 give q_f = -E^-1 (A21_fs q_s + B2_f u), E = A21_ff, and q_f' = -E^-1 A21_fs q_s', so
+ * x = T xr + S u over xr = [q_s; q_s'] (the slow coordinates in order, then their rates). Out:
+ * nr = 2 (nq - number fast); Ar nr x nr = P A T, Br nr x m = P (A S + B), Cr p x nr = C T,
+ * Dr p x m = D + C S, T 2nq x nr, S 2nq x m (P: the rows of xr in x). Of the full FEM this is the
+ * reduced FEM of the same mesh (eq. 96). */
+PL_API pl_status pl_condense(int nq, int m, int p, const double *A, const double *B, const double *C,
+                             const double *D, const int *fast, int *nr, double *Ar, double *Br,
+                             double *Cr, double *Dr, double *T, double *S, pl_error *err);
+
 /* Zero-order-hold discretization of x' = A x + B u with sample time Ts > 0 (s): the input held
  * over each interval gives x[k+1] = Ad x[k] + Bd u[k], [Ad Bd; 0 I] = expm([A B; 0 0] Ts)
  * (scaling and squaring, degree-13 Pade, after a diagonal scaling by powers of 2). A n x n, B

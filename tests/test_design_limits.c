@@ -1,7 +1,6 @@
 /* The limits of the designs, refused with one line: pl_balred below the exactly kept (marginal)
- * part, with and without a stable part; `design` on the full FEM (exit 2, nothing written) and
- * on the undamped 16-element FEM (exit 1, the message says to add damping, and the damping it
- * names designs it). */
+ * part, with and without a stable part; `design` on the undamped 16-element FEM (exit 1, the
+ * message says to add damping, and the damping it names designs it). */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
@@ -58,29 +57,6 @@ static int one_line(const char *s)
     return nl && nl[1] == '\0';
 }
 
-static void design_refuses_the_full_fem(void **state)
-{
-    (void)state;
-    char dir[256], err[4096], args[800], path[400];
-    pl_test_tmpdir(dir, sizeof dir);
-    static const char *const cmds[] = {
-        "design lqr --model fem-full --elements 4 --weight theta=1 --weight tip=1e4 --input-weight tau=1 -o K.mat",
-        "design kalman --model fem-full --elements 2 --process-noise tau=1e-2 --measurement-noise theta=1e-6 -o L.mat",
-        ("design lqg --model fem-full --elements 2 --weight theta=1 --input-weight tau=1 --process-noise tau=1 "
-         "--measurement-noise theta=1 -o C.json"),
-    };
-    for (int i = 0; i < 3; i++) {
-        snprintf(args, sizeof args, "%s", cmds[i]);
-        assert_int_equal(pl_test_cli_env(dir, NULL, args, NULL, 0, err, sizeof err), 2);
-        assert_true(one_line(err));
-        assert_non_null(strstr(err, "--model fem-full: refused: its electrical modes (above 1e9 Hz, ||A||_1 = "));
-        assert_non_null(strstr(err, "(allowed: --model fem, the same mechanics"));
-    }
-    assert_int_equal(pl_test_count_entries(dir), 0); /* nothing written */
-    snprintf(path, sizeof path, "%s", dir);
-    pl_test_rmdir(path);
-}
-
 static void undamped_fem16_says_add_damping(void **state)
 {
     (void)state;
@@ -106,7 +82,6 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(balred_below_the_marginal_part),
-        cmocka_unit_test(design_refuses_the_full_fem),
         cmocka_unit_test(undamped_fem16_says_add_damping),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
