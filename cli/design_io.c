@@ -121,13 +121,34 @@ int cli_plant_signal(const cli_setup *c, const cli_plant *pl, const char *option
             row[j] = 1.0;
             return CLI_OK;
         }
-    char list[400] = "";
+    /* a named output of the state alone (a sensor: voltage:K, strain@X, hub_rate, ...), as the lti
+     * controller measures it */
+    pl_output *o = NULL;
+    pl_error e = {0};
+    if (pl_output_parse(pl->s, name, &o, &e) != PL_OK) {
+        if (strchr(name, ':') || strchr(name, '@')) return cli_usage(c, "%s %s: %s", option, arg, e.message);
+    } else {
+        const double *rq = pl_output_row(o, PL_OUTPUT_Q), *rv = pl_output_row(o, PL_OUTPUT_QDOT);
+        int accel = pl_output_row(o, PL_OUTPUT_QDDOT) != NULL, input = pl_output_row(o, PL_OUTPUT_U) != NULL;
+        for (int j = 0; j < nq; j++) {
+            row[j] = rq ? rq[j] : 0.0;
+            row[nq + j] = rv ? rv[j] : 0.0;
+        }
+        pl_output_free(o);
+        if (accel || input)
+            return cli_usage(c, "%s %s: '%s' depends on %s (allowed: a signal of the state x = [q; q'] alone)", option,
+                             arg, name, accel ? "the acceleration q''" : "the inputs u (a feedthrough)");
+        return CLI_OK;
+    }
+    char list[600] = "";
     size_t used = 0;
     for (int k = 0; k < pl->p && used < sizeof list; k++)
         used += (size_t)snprintf(list + used, sizeof list - used, "%s, ", pl_system_output_name(pl->s, k));
     if (used < sizeof list)
-        snprintf(list + used, sizeof list - used, "an output + _dot (its rate), or a state %s .. %s", pl->state[0],
-                 pl->state[n - 1]);
+        snprintf(list + used, sizeof list - used,
+                 "an output + _dot (its rate), a state %s .. %s, or a named output of the state: voltage:K of a "
+                 "sensor patch, strain@X, hub_rate, tip_abs, charge:K",
+                 pl->state[0], pl->state[n - 1]);
     return cli_usage(c, "%s %s: '%s' is not an output or a state of the model (allowed: %s)", option, arg, name,
                      list);
 }

@@ -743,6 +743,109 @@ static void lti_formats(void **state)
 
 /* ---- maneuvers on controllers --------------------------------------------------------------- */
 
+/* An lti controller measuring named sensors (theta and the patch voltages voltage:K of patches
+ * with role both) against the same controller written on the coordinates q (Bc C_m, the rows of
+ * the voltages from pl_output_parse): the two closed loops on the nonlinear model agree to
+ * rounding. The controller: the LQG of the regulator on tau, V1 and a Kalman filter of theta
+ * and the voltages (pl_lqr, pl_kalman, pl_lqg). */
+typedef struct lq_rows {
+    int n;
+    double t[800], theta[800], tip[800], tau[800];
+} lq_rows;
+
+static int lq_keep(const pl_sim_row *r, void *user)
+{
+    lq_rows *k = user;
+    if (k->n >= 800) return 1;
+    k->t[k->n] = r->t, k->theta[k->n] = r->q[0], k->tip[k->n] = r->y[PL_OUT_TIP], k->tau[k->n] = r->u[0];
+    k->n++;
+    return 0;
+}
+
+static void lti_named_sensors(void **state)
+{
+    (void)state;
+    pl_params p;
+    pl_params_default(&p);
+    for (int k = 0; k < p.n_patches; k++) p.patch[k].role = PL_PATCH_BOTH;
+    pl_system *s = pl_test_build(&p, PL_MODEL_AMM, 4);
+    int nq = pl_system_ndof(s), n = 2 * nq, m = pl_system_ninputs(s), np = p.n_patches, pm = 1 + np, mw = 2;
+    double *A = calloc((size_t)n * n, sizeof *A), *B = calloc((size_t)n * m, sizeof *B);
+    double *C = calloc((size_t)3 * n, sizeof *C), *D = calloc((size_t)3 * m, sizeof *D);
+    double Q[100 * 1] = {0}, R[4] = {1, 0, 0, 1e-8}, Bw[2 * 10], G[10], Qn[1] = {1e-2}, Cm[5 * 10] = {0},
+           Rn[25] = {0}, K[2 * 10], L[10 * 5], Ac[100], Bc[50], Cc[20], Dc[10], Bq[100];
+    assert_true(n == 10 && pm == 5);
+    pl_error e = {0};
+    assert_int_equal(pl_system_state_space(s, n, A, B, C, D, &e), PL_OK);
+    for (int i = 0; i < n; i++) Bw[i] = B[i], Bw[n + i] = B[(size_t)n + i], G[i] = B[i];
+    Q[0] = 1.0;
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) Q[i + n * j] += 1e4 * C[1 + 3 * i] * C[1 + 3 * j]; /* tip */
+    Cm[0] = 1.0;
+    const char *in_named[5] = {"theta", "voltage:1", "voltage:2", "voltage:3", "voltage:4"}, *in_q[5];
+    char qn[5][PL_NAME_LEN];
+    for (int k = 1; k <= np; k++) {
+        pl_output *o = NULL;
+        assert_int_equal(pl_output_parse(s, in_named[k], &o, &e), PL_OK);
+        const double *rq = pl_output_row(o, PL_OUTPUT_Q);
+        assert_non_null(rq);
+        assert_null(pl_output_row(o, PL_OUTPUT_U));
+        for (int j = 0; j < nq; j++) Cm[k + pm * j] = rq[j];
+        pl_output_free(o);
+    }
+    for (int k = 0; k < pm; k++) Rn[k + pm * k] = k ? 1e-4 : 1e-6;
+    assert_int_equal(pl_lqr(n, mw, A, Bw, Q, R, NULL, 0.0, K, NULL, NULL, NULL, &e), PL_OK);
+    assert_int_equal(pl_kalman(n, 1, pm, A, G, Cm, Qn, Rn, NULL, 0.0, L, NULL, NULL, NULL, &e), PL_OK);
+    assert_int_equal(pl_lqg(n, mw, pm, A, Bw, Cm, NULL, K, L, 0.0, Ac, Bc, Cc, Dc, NULL, NULL, &e), PL_OK);
+    for (int j = 0; j < nq; j++) { /* the coordinate form: Bq = Bc C_m on q */
+        in_q[j] = pl_system_dof_name(s, j, qn[j]);
+        for (int i = 0; i < n; i++) {
+            double v = 0.0;
+            for (int k = 0; k < pm; k++) v += Bc[i + n * k] * Cm[k + pm * j];
+            Bq[i + n * j] = v;
+        }
+    }
+    double Dq[10] = {0};
+    const char *out[2] = {"tau", "V1"};
+    pl_controller *cn = NULL, *cq = NULL;
+    assert_int_equal(pl_controller_lti(s, n, pm, mw, Ac, Bc, Cc, Dc, 0.0, in_named, out, NULL, &cn, &e), PL_OK);
+    assert_int_equal(pl_controller_lti(s, n, nq, mw, Ac, Bq, Cc, Dq, 0.0, in_q, out, NULL, &cq, &e), PL_OK);
+    pl_reference ref = {.kind = PL_REF_CYCLOID, .angle = 1.0, .t0 = 0.0, .duration = 1.0};
+    lq_rows *run[2];
+    for (int k = 0; k < 2; k++) {
+        pl_controller *c = k ? cq : cn;
+        assert_int_equal(pl_controller_set_reference(c, &ref, &e), PL_OK);
+        pl_sim_options o;
+        pl_sim_options_default(&o);
+        o.t_end = 1.5, o.dt_out = 2e-3, o.rtol = 1e-10, o.atol = 1e-12, o.ctrl = c;
+        run[k] = calloc(1, sizeof *run[k]);
+        if (pl_simulate(s, &o, lq_keep, run[k], NULL, &e)) fail_msg("simulate: %s", e.message);
+    }
+    assert_int_equal(run[0]->n, run[1]->n);
+    assert_true(run[0]->n == 751);
+    double dth = 0, dtip = 0, dtau = 0, tipmax = 0, taumax = 0;
+    for (int i = 0; i < run[0]->n; i++) {
+        dth = fmax(dth, fabs(run[0]->theta[i] - run[1]->theta[i]));
+        dtip = fmax(dtip, fabs(run[0]->tip[i] - run[1]->tip[i]));
+        dtau = fmax(dtau, fabs(run[0]->tau[i] - run[1]->tau[i]));
+        tipmax = fmax(tipmax, fabs(run[1]->tip[i]));
+        taumax = fmax(taumax, fabs(run[1]->tau[i]));
+    }
+    print_message("named sensors vs coordinates: theta %.3g rad, tip %.3g of %.3g m, tau %.3g of %.3g N m\n", dth, dtip,
+                  tipmax, dtau, taumax);
+    assert_true(run[1]->theta[run[1]->n - 1] > 0.3); /* the loop follows the slew (slowly: rigid poles at 0.25 Hz) */
+    assert_true(dth < 1e-12 && dtip < 1e-12 * fmax(1.0, tipmax) && dtau < 1e-12 * fmax(1.0, taumax));
+    free(run[0]);
+    free(run[1]);
+    pl_controller_free(cn);
+    pl_controller_free(cq);
+    free(A);
+    free(B);
+    free(C);
+    free(D);
+    pl_system_free(s);
+}
+
 static void set_reference(void **state)
 {
     (void)state;
@@ -1063,7 +1166,24 @@ static void bad_lti_files(void **state)
                 ": unknown variable 'ts' (allowed: Ac, Bc, Cc, Dc, Ts, inputs, outputs, state_names)");
     refuse_file(
         s, L, "badin.json", "{\"Dc\": [[1]], \"inputs\": [\"omega\"], \"outputs\": [\"tau\"]}", PL_E_INVALID,
-        ": inputs(1) = 'omega': not an output or a state of the model (allowed: theta, tip, strain, an output + _dot, or a state theta .. q2_dot)");
+        ": inputs(1) = 'omega': not a signal of the model (allowed: theta, tip, strain, an output + _dot, a state theta .. q2_dot, or a named output of the state: voltage:K of a sensor patch, strain@X, hub_rate, tip_abs, charge:K)");
+    /* named outputs: one of the acceleration or the inputs cannot be measured (an algebraic loop),
+     * a bad patch or position gets the output's own reason */
+    refuse_file(s, L, "acc.json", "{\"Dc\": [[1]], \"inputs\": [\"tip_acc\"], \"outputs\": [\"tau\"]}", PL_E_INVALID,
+                ": inputs(1) = 'tip_acc': depends on the acceleration q'' (allowed: a signal of the state x = [q; q'] "
+                "alone)");
+    refuse_file(s, L, "vact.json", "{\"Dc\": [[1]], \"inputs\": [\"voltage:1\"], \"outputs\": [\"tau\"]}",
+                PL_E_INVALID, ": inputs(1): output 'voltage:1': patch 1 is an actuator, its voltage is the input V1");
+    refuse_file(s, L, "v9.json", "{\"Dc\": [[1]], \"inputs\": [\"voltage:9\"], \"outputs\": [\"tau\"]}",
+                PL_E_INVALID, ": inputs(1): output 'voltage:9': no patch 9 (allowed: K = 1 to 4, the patches)");
+    refuse_file(s, L, "v0.json", "{\"Dc\": [[1]], \"inputs\": [\"voltage:01\"], \"outputs\": [\"tau\"]}",
+                PL_E_INVALID, ": inputs(1): output 'voltage:01': '01' is not a patch number");
+    refuse_file(s, L, "sx.json", "{\"Dc\": [[1]], \"inputs\": [\"strain@9\"], \"outputs\": [\"tau\"]}",
+                PL_E_INVALID, ": inputs(1): output 'strain@9': x = 9 m is beyond the tip");
+    refuse_file(s, L, "sn.json", "{\"Dc\": [[1]], \"inputs\": [\"strain@x\"], \"outputs\": [\"tau\"]}",
+                PL_E_INVALID, ": inputs(1): output 'strain@x': 'x' is not a number");
+    refuse_file(s, L, "ctl.json", "{\"Dc\": [[1]], \"inputs\": [\"volt\\u0001:1\"], \"outputs\": [\"tau\"]}",
+                PL_E_INVALID, ": inputs(1) = 'volt?:1': not a signal of the model");
     refuse_file(s, L, "badout.json", "{\"Dc\": [[1]], \"inputs\": [\"theta\"], \"outputs\": [\"V5\"]}",
                 PL_E_INVALID,
                 ": outputs(1) = 'V5': not an input of the model (allowed: tau, V1, V2, V3, V4, F_tip)");
@@ -1210,6 +1330,7 @@ int main(void)
         cmocka_unit_test(state_feedback_formats),
         cmocka_unit_test(export_round_trip),
         cmocka_unit_test(lti_formats),
+        cmocka_unit_test(lti_named_sensors),
         cmocka_unit_test(set_reference),
         cmocka_unit_test(bad_specs),
         cmocka_unit_test(bad_gain_files),

@@ -32,6 +32,12 @@ pl_status pl_ctl_patch_slope_row(const pl_system *s, int k, double *row, pl_erro
 /* The row on x = [q; q'] (2 nq values) of the plant signal `name`: an output, an output + "_dot"
  * (its rate), a coordinate or a coordinate + "_dot". Returns 1 when found, 0 otherwise. */
 int pl_ctl_signal_row(const pl_system *s, const char *name, double *row);
+/* The row on x of a measured signal: a name of pl_ctl_signal_row, or a named output of the
+ * state alone (pl_output_parse: voltage:K of a sensor patch, strain@X, hub_rate, tip_abs,
+ * charge:K, ...). PL_E_INVALID with pl_output_parse's message for an unknown name, and for an
+ * output that depends on q'' or on u (tip_acc, voltage:K of a both patch), which a measurement
+ * of the controller cannot take (an algebraic loop). */
+pl_status pl_ctl_measurement_row(const pl_system *s, const char *name, double *row, pl_error *err);
 /* Index of the plant input called `name`, -1 if none. */
 int pl_ctl_input_index(const pl_system *s, const char *name);
 /* The name of state j of x = [q; q'] (as piezolink export's state_names) in buf; returns buf. */

@@ -29,6 +29,14 @@ static void append(char *buf, size_t len, size_t *n, const char *a, const char *
     *n = w < 0 ? len : *n + (size_t)w;
 }
 
+/* 1 when every byte is printable ASCII (the name may enter a message as it is). */
+static int printable(const char *n)
+{
+    for (; *n; n++)
+        if (!isprint((unsigned char)*n) || (unsigned char)*n > 126) return 0;
+    return 1;
+}
+
 static int valid_state_name(const char *n)
 {
     size_t len = strlen(n);
@@ -98,15 +106,24 @@ pl_status pl_ctl_lti(const pl_system *s, const char *label, int nc, int nm, int 
         return PL_E_NOMEM;
     }
     for (int i = 0; i < nm; i++) {
-        if (!inputs[i] || !pl_ctl_signal_row(s, inputs[i], row)) {
+        pl_error why = {0};
+        if (!inputs[i] || pl_ctl_measurement_row(s, inputs[i], row, &why)) {
             char a[PL_CTL_NAME], b[PL_CTL_NAME];
             size_t n = 0;
             for (int k = 0; k < s->ny; k++) append(list, sizeof list, &n, s->out_name[k], ", ");
-            append(list, sizeof list, &n, "an output + _dot, or a state ", pl_ctl_state_name(s, 0, a));
+            append(list, sizeof list, &n, "an output + _dot, a state ", pl_ctl_state_name(s, 0, a));
             append(list, sizeof list, &n, " .. ", pl_ctl_state_name(s, (int)n2 - 1, b));
-            st = pl_fail(err, PL_E_INVALID,
-                         "%s: inputs(%d) = '%s': not an output or a state of the model (allowed: %s)", lq,
-                         i + 1, pl_ctl_quote(inputs[i], q2), list);
+            append(list, sizeof list, &n, ", or a named output of the state: ",
+                   "voltage:K of a sensor patch, strain@X, hub_rate, tip_abs, charge:K");
+            const char *m = why.message, *dep = inputs[i] ? strstr(m, "': depends on ") : NULL;
+            if (dep)
+                st = pl_fail(err, PL_E_INVALID, "%s: inputs(%d) = '%s'%s", lq, i + 1, pl_ctl_quote(inputs[i], q2),
+                             dep + 1);
+            else if (inputs[i] && printable(inputs[i]) && (strchr(inputs[i], ':') || strchr(inputs[i], '@')))
+                st = pl_fail(err, PL_E_INVALID, "%s: inputs(%d): %s", lq, i + 1, m); /* a named output's why */
+            else
+                st = pl_fail(err, PL_E_INVALID, "%s: inputs(%d) = '%s': not a signal of the model (allowed: %s)",
+                             lq, i + 1, pl_ctl_quote(inputs[i], q2), list);
             break;
         }
         for (size_t j = 0; j < n2; j++) c->Sx[(size_t)i + (size_t)nm * j] = row[j];

@@ -122,3 +122,24 @@ int pl_ctl_input_index(const pl_system *s, const char *name)
         if (!strcmp(s->in_name[j], name)) return j;
     return -1;
 }
+
+pl_status pl_ctl_measurement_row(const pl_system *s, const char *name, double *row, pl_error *err)
+{
+    if (pl_ctl_signal_row(s, name, row)) return PL_OK;
+    pl_output *o = NULL;
+    pl_status st = pl_output_parse(s, name, &o, err);
+    if (st) return st;
+    const double *rq = pl_output_row(o, PL_OUTPUT_Q), *rv = pl_output_row(o, PL_OUTPUT_QDOT);
+    int accel = pl_output_row(o, PL_OUTPUT_QDDOT) != NULL, input = pl_output_row(o, PL_OUTPUT_U) != NULL;
+    int nq = s->nq;
+    for (int i = 0; i < nq; i++) {
+        row[i] = rq ? rq[i] : 0.0;
+        row[nq + i] = rv ? rv[i] : 0.0;
+    }
+    pl_output_free(o);
+    if (accel || input)
+        return pl_fail(err, PL_E_INVALID,
+                       "output '%s': depends on %s (allowed: a signal of the state x = [q; q'] alone)", name,
+                       accel ? "the acceleration q''" : "the inputs u (a feedthrough)");
+    return PL_OK;
+}
