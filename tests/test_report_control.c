@@ -284,7 +284,10 @@ static void designs_stable_and_equal_to_design_lqr(void **state)
     char model[400], args[1600];
     model_args(model, sizeof model);
     /* the plant, as export writes it */
-    snprintf(args, sizeof args, "export %s --format json -o '%s/plant.json'", model, g_tmp);
+    snprintf(args, sizeof args,
+             "export %s --output voltage:1 --output voltage:2 --output voltage:3 --output voltage:4 --format json -o "
+             "'%s/plant.json'",
+             model, g_tmp);
     assert_int_equal(pl_test_cli(args, NULL, 0, g_err, sizeof g_err), 0);
     char path[600];
     snprintf(path, sizeof path, "%s/plant.json", g_tmp);
@@ -297,6 +300,10 @@ static void designs_stable_and_equal_to_design_lqr(void **state)
         json_matrix(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mats, "B"), "data"), &n2, &m);
     assert_int_equal(n, 10);
     assert_int_equal(m, 6);
+    int p, n3; /* the outputs theta, tip, strain, voltage:1 .. voltage:4 */
+    double *C =
+        json_matrix(cJSON_GetObjectItemCaseSensitive(cJSON_GetObjectItemCaseSensitive(mats, "C"), "data"), &p, &n3);
+    assert_int_equal(p, 7);
     /* LQR: A - B K */
     cJSON *kd = read_json(file_in("closed_loop_lqr.json"));
     int kr, kc;
@@ -332,15 +339,20 @@ static void designs_stable_and_equal_to_design_lqr(void **state)
     double d2 = 0.0, k2 = 0.0;
     for (int i = 0; i < m * n; i++) d2 += (K[i] - K2[i]) * (K[i] - K2[i]), k2 += K2[i] * K2[i];
     assert_true(sqrt(d2 / k2) < 1e-12);
-    /* LQG: plant and controller, xc' = Ac xc + Bc q, (tau, V1..V4) = Cc xc */
+    /* LQG: plant and controller, xc' = Ac xc + Bc y, (tau, V1..V4) = Cc xc, y = (theta, voltage:1..4)
+     * the export's rows of C */
     cJSON *gd = read_json(file_in("closed_loop_lqg.json"));
     int ar, ac, br, bc, cr, cc;
     double *Ac = json_matrix(cJSON_GetObjectItemCaseSensitive(gd, "Ac"), &ar, &ac);
     double *Bc = json_matrix(cJSON_GetObjectItemCaseSensitive(gd, "Bc"), &br, &bc);
     double *Cc = json_matrix(cJSON_GetObjectItemCaseSensitive(gd, "Cc"), &cr, &cc);
     assert_int_equal(ar, n);
-    assert_int_equal(bc, n / 2);
+    assert_int_equal(bc, 5);
     assert_int_equal(cr, 5);
+    const cJSON *ins = cJSON_GetObjectItemCaseSensitive(gd, "inputs");
+    static const char *const want[] = {"theta", "voltage:1", "voltage:2", "voltage:3", "voltage:4"};
+    assert_int_equal(cJSON_GetArraySize(ins), 5);
+    for (int k = 0; k < 5; k++) assert_string_equal(cJSON_GetArrayItem(ins, k)->valuestring, want[k]);
     int N = 2 * n;
     double *L = calloc((size_t)N * (size_t)N, sizeof *L);
     for (int j = 0; j < n; j++)
@@ -350,12 +362,14 @@ static void designs_stable_and_equal_to_design_lqr(void **state)
             double s = 0.0;
             for (int k = 0; k < cr; k++) s += B[i + (size_t)n * (size_t)k] * Cc[k + (size_t)cr * (size_t)j];
             L[i + (size_t)N * (size_t)(n + j)] = s;
-            if (j < bc) L[n + i + (size_t)N * (size_t)j] = Bc[i + (size_t)n * (size_t)j];
+            double y = 0.0; /* Bc C_m on x */
+            for (int k = 0; k < bc; k++) y += Bc[i + (size_t)n * (size_t)k] * C[(k ? 2 + k : 0) + (size_t)p * (size_t)j];
+            L[n + i + (size_t)N * (size_t)j] = y;
         }
     double lqg_re = max_re_eig(L, N);
     assert_true(lqg_re < 0.0);
     assert_rel(lqg_re, num(case_obj(3), "max_pole_re"), 1e-6);
-    free(L), free(Ac), free(Bc), free(Cc), free(K2), free(M), free(K), free(A), free(B);
+    free(L), free(Ac), free(Bc), free(Cc), free(K2), free(M), free(K), free(A), free(B), free(C);
     cJSON_Delete(gd), cJSON_Delete(cd), cJSON_Delete(kd), cJSON_Delete(plant);
 }
 

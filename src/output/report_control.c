@@ -133,7 +133,7 @@ static void plant_free(cl_plant *pl)
  * LQG controller as an lti block. */
 typedef struct cl_design {
     int mw, pm;
-    double *Kw, *K, *L, *Ac, *Bc, *Cc, *Dc, *Cm, *Bcq, *Dcq, *kr, *ki, *gr, *gi, *lr, *li;
+    double *Kw, *K, *L, *Ac, *Bc, *Cc, *Dc, *Cm, *kr, *ki, *gr, *gi, *lr, *li;
 } cl_design;
 
 static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
@@ -142,9 +142,9 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
     size_t N = (size_t)n;
     d->mw = mw;
     d->pm = pm;
-    size_t MW = (size_t)mw, PM = (size_t)pm, NQ = (size_t)nq;
-    /* Kw K L Ac Bc Cc Dc Cm Bcq Dcq, 4 n pole parts, 2 (2 n) of the loop; scratch Q Bw R G Qn Rn */
-    size_t need = MW * N + (size_t)m * N + N * PM + N * N + N * PM + MW * N + MW * PM + PM * N + N * NQ + MW * NQ +
+    size_t MW = (size_t)mw, PM = (size_t)pm;
+    /* Kw K L Ac Bc Cc Dc Cm, 4 n pole parts, 2 (2 n) of the loop; scratch Q Bw R G Qn Rn */
+    size_t need = MW * N + (size_t)m * N + N * PM + N * N + N * PM + MW * N + MW * PM + PM * N +
                   8 * N + N * N + N * MW + MW * MW + 2 * N + 4 + PM * PM;
     double *w = pl_dalloc(need, err);
     if (!w) return PL_E_NOMEM;
@@ -156,8 +156,6 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
     d->Cc = w, w += (size_t)mw * N;
     d->Dc = w, w += (size_t)mw * (size_t)pm;
     d->Cm = w, w += (size_t)pm * N;
-    d->Bcq = w, w += N * (size_t)nq;
-    d->Dcq = w, w += (size_t)mw * (size_t)nq;
     d->kr = w, w += N;
     d->ki = w, w += N;
     d->lr = w, w += N;
@@ -207,15 +205,6 @@ static pl_status design(const cl_plant *pl, cl_design *d, pl_error *err)
     if ((st = pl_lqg(n, mw, pm, pl->A, Bw, d->Cm, NULL, d->Kw, d->L, 0.0, d->Ac, d->Bc, d->Cc, d->Dc, d->gr, d->gi,
                      err)))
         return st;
-    /* The lti block reads outputs and coordinates, not the named voltages: it is given the
-     * coordinates q and Bc C_m (the measurements are functions of q alone), which is L y exactly. */
-    for (int j = 0; j < nq; j++)
-        for (int i = 0; i < n; i++) {
-            double s = 0.0;
-            for (int k = 0; k < pm; k++)
-                s += d->Bc[(size_t)i + N * (size_t)k] * d->Cm[(size_t)k + (size_t)pm * (size_t)j];
-            d->Bcq[(size_t)i + N * (size_t)j] = s;
-        }
     return PL_OK;
 }
 
@@ -242,6 +231,14 @@ static void json_names(pl_sbuf *b, const char *name, const char *const *names, i
     pl_sb_printf(b, "]");
 }
 
+/* The measured signals of the LQG, by name: theta, voltage:1 .. voltage:np. */
+static void measured_names(const cl_plant *pl, char (*buf)[PL_NAME_LEN], const char **names)
+{
+    snprintf(buf[0], PL_NAME_LEN, "theta");
+    for (int k = 1; k <= pl->np && k <= PL_MAX_PATCHES; k++) snprintf(buf[k], PL_NAME_LEN, "voltage:%d", k % 1000);
+    for (int k = 0; k <= pl->np; k++) names[k] = buf[k];
+}
+
 static pl_status write_designs(pl_report *r, const cl_plant *pl, const cl_design *d, pl_error *err)
 {
     int n = pl->n, nq = pl->nq;
@@ -252,7 +249,9 @@ static pl_status write_designs(pl_report *r, const cl_plant *pl, const cl_design
         pl_free(names);
         return pl_fail(err, PL_E_NOMEM, "report: out of memory");
     }
-    const char **xhat = names + n, **inputs = xhat + n;
+    const char **xhat = names + n, **inputs = xhat + n, *meas[PL_MAX_PATCHES + 1];
+    char mbuf[PL_MAX_PATCHES + 1][PL_NAME_LEN];
+    measured_names(pl, mbuf, meas);
     for (int j = 0; j < nq; j++) {
         char q[PL_NAME_LEN];
         const char *name = pl_system_dof_name(pl->s, j, q);
@@ -276,13 +275,13 @@ static pl_status write_designs(pl_report *r, const cl_plant *pl, const cl_design
     pl_sb_printf(&c, "{\n");
     json_rows(&c, "Ac", d->Ac, n, n);
     pl_sb_printf(&c, ",\n");
-    json_rows(&c, "Bc", d->Bcq, n, nq);
+    json_rows(&c, "Bc", d->Bc, n, d->pm);
     pl_sb_printf(&c, ",\n");
     json_rows(&c, "Cc", d->Cc, d->mw, n);
     pl_sb_printf(&c, ",\n");
-    json_rows(&c, "Dc", d->Dcq, d->mw, nq);
+    json_rows(&c, "Dc", d->Dc, d->mw, d->pm);
     pl_sb_printf(&c, ",\n  \"Ts\": 0,\n");
-    json_names(&c, "inputs", names, nq);
+    json_names(&c, "inputs", meas, d->pm);
     pl_sb_printf(&c, ",\n");
     json_names(&c, "outputs", inputs, d->mw);
     pl_sb_printf(&c, ",\n");
@@ -313,11 +312,11 @@ static pl_status run_case(const pl_report *r, const cl_plant *pl, const cl_desig
     if (which == CL_LQR) {
         st = pl_controller_state_feedback(pl->s, d->K, &ctrl, err);
     } else if (which == CL_LQG) {
-        char buf[CL_MODES + 1][PL_NAME_LEN];
-        const char *in[CL_MODES + 1], *out[PL_MAX_PATCHES + 1];
-        for (int j = 0; j < pl->nq && j < CL_MODES + 1; j++) in[j] = pl_system_dof_name(pl->s, j, buf[j]);
+        char buf[PL_MAX_PATCHES + 1][PL_NAME_LEN];
+        const char *in[PL_MAX_PATCHES + 1], *out[PL_MAX_PATCHES + 1];
+        measured_names(pl, buf, in);
         for (int k = 0; k < d->mw; k++) out[k] = pl_system_input_name(pl->s, PL_IN_TORQUE + k);
-        st = pl_controller_lti(pl->s, pl->n, pl->nq, d->mw, d->Ac, d->Bcq, d->Cc, d->Dcq, 0.0, in, out, NULL, &ctrl,
+        st = pl_controller_lti(pl->s, pl->n, d->pm, d->mw, d->Ac, d->Bc, d->Cc, d->Dc, 0.0, in, out, NULL, &ctrl,
                                err);
     } else {
         st = pl_controller_parse(pl->s, c->spec, &ctrl, err);
@@ -421,10 +420,9 @@ static void page(pl_report *r, const cl_plant *pl, const cl_case *c, double kp, 
                  "torque (%g N<sup>2</sup> m<sup>2</sup> s) and a tip force (%g N<sup>2</sup> s), measurement noise %g "
                  "rad<sup>2</sup> s on &theta; and %g V<sup>2</sup> s on each voltage (the simulation itself is "
                  "noise-free). Closed loop of plant and controller: largest real part %.6g 1/s. The controller "
-                 "(<a href=\"closed_loop_lqg.json\">closed_loop_lqg.json</a>, an <code>lti:</code> file) takes the "
-                 "coordinates q with B<sub>c</sub> = L C<sub>m</sub>, which is L y exactly: the measured voltages "
-                 "are functions of q alone. The filter knows the model, not the reference maneuver.</li>\n</ul>\n",
-                 pl->np, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V, c[CL_LQG].max_pole_re);
+                 "(<a href=\"closed_loop_lqg.json\">closed_loop_lqg.json</a>, an <code>lti:</code> file) measures "
+                 "&theta; and the sensors voltage:1 .. voltage:%d by name. The filter knows the model, not the reference maneuver.</li>\n</ul>\n",
+                 pl->np, CL_QN_TAU, CL_QN_FTIP, CL_RN_THETA, CL_RN_V, c[CL_LQG].max_pole_re, pl->np);
     pl_report_html_figure(r, "closed_loop_tip.png", "Closed loop: tip deflection w(L, t) during and after the slew.",
                           1000, 700);
     pl_report_html_figure(r, "closed_loop_theta.png", "Closed loop: hub angle against the cycloid reference.", 1000,
