@@ -477,6 +477,230 @@ static void lqr_fem(void **state)
     pl_test_rmdir(dir);
 }
 
+/* The full FEM is designed on its condensed model: against the reduced FEM of the same mesh
+ * (built by the library on its own, eq. 96), the mechanical columns of K are its K and the
+ * electrical ones zero; the eigenvalues of the full closed loop A - B K (the exported matrices,
+ * LAPACK's dgeevx after its balancing) are the reported poles plus the electrical ones, all
+ * stable; the nonlinear full FEM under K follows the reduced FEM under its K; the Kalman gain's
+ * electrical rows keep the static relation A21_dd L_d + A21_dm L_m = 0; the LQG controller is
+ * the reduced FEM's and runs on the full FEM; reduce gives the reduced FEM's Hankel values. */
+static double *csv_column(const char *path, const char *col, int *rows)
+{
+    char *text = pl_test_read_file(path, NULL);
+    assert_non_null(text);
+    char *line = strtok(text, "\n"), *tok;
+    int idx = -1, k = 0;
+    for (tok = line; tok; k++) {
+        char *comma = strchr(tok, ',');
+        if (comma) *comma = '\0';
+        if (!strcmp(tok, col)) idx = k;
+        tok = comma ? comma + 1 : NULL;
+    }
+    assert_true(idx >= 0);
+    double *v = dnew(20000);
+    *rows = 0;
+    while ((line = strtok(NULL, "\n")) && *rows < 20000) {
+        char *q = line;
+        for (int j = 0; j < idx; j++) q = strchr(q, ',') + 1;
+        v[(*rows)++] = strtod(q, NULL);
+    }
+    free(text);
+    return v;
+}
+
+static double max_abs_diff(const double *a, const double *b, int n, double *scale)
+{
+    double d = 0.0, m = 0.0;
+    for (int i = 0; i < n; i++) d = fmax(d, fabs(a[i] - b[i])), m = fmax(m, fabs(b[i]));
+    *scale = m;
+    return d;
+}
+
+static void full_fem_condensed(void **state)
+{
+    (void)state;
+    char dir[256], path[400], path2[400];
+    pl_test_tmpdir(dir, sizeof dir);
+    const char *W = "--weight theta=1 --weight tip=1e4 --input-weight tau=1";
+    /* undamped: the dense eigen-solve of the full closed loop keeps 1e-6 rad/s on the slow poles
+     * (with stiffness-proportional damping the electrical poles reach 1e16 1/s and it does not) */
+    const char *M = "--elements 4";
+    /* the regulator */
+    assert_int_equal(cli(dir, "design lqr --model fem-full %s %s -o Kf.mat --json", M, W), 0);
+    cJSON *doc = cJSON_Parse(g_out);
+    assert_non_null(doc);
+    assert_int_equal(cJSON_GetObjectItem(doc, "states")->valueint, 28);
+    assert_int_equal(cJSON_GetObjectItem(doc, "condensed_states")->valueint, 18);
+    assert_int_equal(cli(dir, "design lqr --model fem %s %s -o Kr.mat", M, W), 0);
+    assert_int_equal(cli(dir, "export --model fem-full %s --format mat -o full.mat", M), 0);
+    int r1, c1, r2, c2, n, n2, m;
+    snprintf(path, sizeof path, "%s/Kf.mat", dir);
+    double *Kf = mat_matrix(path, "K", &r1, &c1);
+    snprintf(path, sizeof path, "%s/Kr.mat", dir);
+    double *Kr = mat_matrix(path, "K", &r2, &c2);
+    snprintf(path, sizeof path, "%s/full.mat", dir);
+    double *A = mat_matrix(path, "A", &n, &n2), *B = mat_matrix(path, "B", &n2, &m);
+    assert_int_equal(r1, 6);
+    assert_int_equal(c1, 28);
+    assert_int_equal(c2, 18);
+    assert_int_equal(n, 28);
+    int nq = n / 2, mech[18], elec[10], nm = 0, ne = 0;
+    for (int i = 0; i < nq; i++) { /* q = theta, d0, v1, phi1, d1, ...: every third from 1 is electrical */
+        int e = i >= 1 && (i - 1) % 3 == 0;
+        if (e) elec[ne] = i, elec[ne + 5] = nq + i, ne++;
+        else mech[nm] = i, mech[nm + 9] = nq + i, nm++;
+    }
+    assert_int_equal(nm, 9);
+    assert_int_equal(ne, 5);
+    double *Km = dnew(6 * 18);
+    for (int j = 0; j < 18; j++)
+        for (int i = 0; i < 6; i++) Km[i + 6 * j] = Kf[i + 6 * mech[j]];
+    for (int j = 0; j < 10; j++)
+        for (int i = 0; i < 6; i++) assert_true(Kf[i + 6 * elec[j]] == 0.0);
+    double dk = rel_diff(Km, Kr, 6 * 18);
+    print_message("fem-full lqr: mechanical K vs the reduced FEM's %.3g\n", dk);
+    assert_true(dk < 1e-9);
+    /* the full closed loop, balanced (its electrical poles lie near 1e10 rad/s) */
+    double *F = dnew((size_t)n * n), *wr = dnew(n), *wi = dnew(n), *scl = dnew(n), *rc = dnew(n), *rv = dnew(n);
+    for (int j = 0; j < n; j++)
+        for (int i = 0; i < n; i++) {
+            double v = A[i + n * j];
+            for (int k = 0; k < m; k++) v -= B[i + n * k] * Kf[k + 6 * j];
+            F[i + n * j] = v;
+        }
+    lapack_int ilo, ihi;
+    double abnrm;
+    assert_int_equal(LAPACKE_dgeevx(LAPACK_COL_MAJOR, 'B', 'N', 'N', 'N', n, F, n, wr, wi, NULL, 1, NULL, 1, &ilo,
+                                    &ihi, scl, &abnrm, rc, rv),
+                     0);
+    const cJSON *poles = cJSON_GetObjectItem(doc, "poles");
+    assert_int_equal(cJSON_GetArraySize(poles), 18);
+    double worst = 0.0, maxre = -INFINITY;
+    for (int i = 0; i < n; i++) maxre = fmax(maxre, wr[i]);
+    for (int k = 0; k < 18; k++) { /* each reported pole: the nearest eigenvalue of the full loop */
+        const cJSON *pk = cJSON_GetArrayItem(poles, k);
+        double re = cJSON_GetObjectItem(pk, "re")->valuedouble, im = cJSON_GetObjectItem(pk, "im")->valuedouble;
+        double best = INFINITY;
+        for (int i = 0; i < n; i++) best = fmin(best, hypot(wr[i] - re, wi[i] - im));
+        worst = fmax(worst, best);
+    }
+    print_message("fem-full lqr: reported poles vs eig(A - B K) of the full FEM: %.3g rad/s; largest Re %.3g\n",
+                  worst, maxre);
+    assert_true(worst < 1e-4);
+    assert_true(maxre < 1e-5); /* the undamped electrical poles near 1e10 rad/s: Re within the solver's 2e-6 */
+    /* the nonlinear runs */
+    assert_int_equal(cli(dir, "simulate --model fem-full %s --torque 0 --controller state-feedback:Kf.mat "
+                              "--reference cycloid:1,1 --t-end 2 -o full.csv",
+                         M),
+                     0);
+    assert_int_equal(cli(dir, "simulate --model fem %s --torque 0 --controller state-feedback:Kr.mat "
+                              "--reference cycloid:1,1 --t-end 2 -o red.csv",
+                         M),
+                     0);
+    snprintf(path, sizeof path, "%s/full.csv", dir);
+    snprintf(path2, sizeof path2, "%s/red.csv", dir);
+    static const char *const cols[] = {"theta_rad", "tip_m", "tau_Nm"};
+    for (int c = 0; c < 3; c++) {
+        int na, nb;
+        double *a = csv_column(path, cols[c], &na), *b = csv_column(path2, cols[c], &nb), sc;
+        assert_int_equal(na, nb);
+        double d = max_abs_diff(a, b, na, &sc);
+        print_message("fem-full lqr: simulated %s vs the reduced FEM: %.3g of %.3g\n", cols[c], d, sc);
+        assert_true(d < 1e-4 * sc);
+        free(a);
+        free(b);
+    }
+    /* the filter: L of the full states, its electrical rows the static relation */
+    const char *NZ = "--process-noise tau=1e-2 --process-noise F_tip=1e-4 --measurement-noise theta=1e-6 "
+                     "--measurement-noise tip=1e-8";
+    assert_int_equal(cli(dir, "design kalman --model fem-full %s %s -o Lf.mat", M, NZ), 0);
+    assert_int_equal(cli(dir, "design kalman --model fem %s %s -o Lr.mat", M, NZ), 0);
+    snprintf(path, sizeof path, "%s/Lf.mat", dir);
+    double *Lf = mat_matrix(path, "L", &r1, &c1);
+    snprintf(path, sizeof path, "%s/Lr.mat", dir);
+    double *Lr = mat_matrix(path, "L", &r2, &c2);
+    assert_int_equal(r1, 28);
+    assert_int_equal(r2, 18);
+    double *Lm = dnew(18 * 2), res = 0.0, big = 0.0;
+    for (int k = 0; k < 2; k++) {
+        for (int j = 0; j < 18; j++) Lm[j + 18 * k] = Lf[mech[j] + 28 * k];
+        for (int h = 0; h < 2; h++) /* q and q' halves: rows nq + elec of A21 on the same half of L */
+            for (int a = 0; a < 5; a++) {
+                double v = 0.0, sz = 0.0;
+                for (int i = 0; i < nq; i++) {
+                    double t = A[(nq + elec[a]) + n * i] * Lf[(h ? nq : 0) + i + 28 * k];
+                    v += t, sz += fabs(t);
+                }
+                res = fmax(res, fabs(v)), big = fmax(big, sz);
+            }
+    }
+    double dl = rel_diff(Lm, Lr, 36);
+    print_message("fem-full kalman: mechanical L vs the reduced FEM's %.3g, static relation %.3g of %.3g\n", dl, res,
+                  big);
+    assert_true(dl < 1e-8);
+    assert_true(res < 1e-12 * big);
+    /* the LQG controller: the reduced FEM's, run on the full FEM */
+    assert_int_equal(cli(dir, "design lqg --model fem-full %s %s %s -o Cf.json", M, W, NZ), 0);
+    assert_int_equal(cli(dir, "design lqg --model fem %s %s %s -o Cr.json", M, W, NZ), 0);
+    snprintf(path, sizeof path, "%s/Cf.json", dir);
+    snprintf(path2, sizeof path2, "%s/Cr.json", dir);
+    cJSON *cf = json_file(path), *cr = json_file(path2);
+    static const char *const mats[] = {"Ac", "Bc", "Cc"};
+    const int rows[] = {18, 18, 1}, colsn[] = {18, 2, 18};
+    for (int k = 0; k < 3; k++) {
+        double *a = json_rows(cJSON_GetObjectItem(cf, mats[k]), rows[k], colsn[k]);
+        double *b = json_rows(cJSON_GetObjectItem(cr, mats[k]), rows[k], colsn[k]);
+        double d = rel_diff(a, b, (size_t)rows[k] * colsn[k]);
+        print_message("fem-full lqg: %s vs the reduced FEM's %.3g\n", mats[k], d);
+        assert_true(d < 1e-8);
+        free(a);
+        free(b);
+    }
+    cJSON_Delete(cf);
+    cJSON_Delete(cr);
+    assert_int_equal(cli(dir, "simulate --model fem-full %s --torque 0 --controller lti:Cf.json --reference "
+                              "cycloid:1,1 --t-end 1 -o lqg.csv",
+                         M),
+                     0);
+    /* reduce */
+    assert_int_equal(cli(dir, "reduce --model fem-full %s --damping-beta 1e-5 --order 8 -o rf.mat", M), 0);
+    assert_int_equal(cli(dir, "reduce --model fem %s --damping-beta 1e-5 --order 8 -o rr.mat", M), 0);
+    snprintf(path, sizeof path, "%s/rf.mat", dir);
+    snprintf(path2, sizeof path2, "%s/rr.mat", dir);
+    double *hf = mat_matrix(path, "hsv", &r1, &c1), *hr = mat_matrix(path2, "hsv", &r2, &c2);
+    assert_int_equal(r1, r2);
+    double dh = rel_diff(hf, hr, (size_t)r1);
+    print_message("fem-full reduce: Hankel values vs the reduced FEM's %.3g\n", dh);
+    assert_true(dh < 1e-8);
+    /* damped, the full FEM under its K follows the reduced FEM under its own */
+    assert_int_equal(cli(dir, "design lqr --model fem-full %s --damping-beta 1e-5 %s -o Kd.mat", M, W), 0);
+    assert_int_equal(cli(dir, "design lqr --model fem %s --damping-beta 1e-5 %s -o Krd.mat", M, W), 0);
+    assert_int_equal(cli(dir, "simulate --model fem-full %s --damping-beta 1e-5 --torque 0 --controller "
+                              "state-feedback:Kd.mat --reference cycloid:1,1 --t-end 2 -o fulld.csv",
+                         M),
+                     0);
+    assert_int_equal(cli(dir, "simulate --model fem %s --damping-beta 1e-5 --torque 0 --controller "
+                              "state-feedback:Krd.mat --reference cycloid:1,1 --t-end 2 -o redd.csv",
+                         M),
+                     0);
+    snprintf(path, sizeof path, "%s/fulld.csv", dir);
+    snprintf(path2, sizeof path2, "%s/redd.csv", dir);
+    for (int c = 0; c < 2; c++) {
+        int na, nb;
+        double *a = csv_column(path, cols[c], &na), *b = csv_column(path2, cols[c], &nb), sc;
+        assert_int_equal(na, nb);
+        double d = max_abs_diff(a, b, na, &sc);
+        print_message("fem-full lqr, damped: simulated %s vs the reduced FEM: %.3g of %.3g\n", cols[c], d, sc);
+        assert_true(d < 1e-4 * sc);
+        free(a);
+        free(b);
+    }
+    free(hf), free(hr), free(Lm), free(Lf), free(Lr), free(F), free(wr), free(wi), free(scl), free(rc), free(rv);
+    free(Km), free(Kf), free(Kr), free(A), free(B);
+    cJSON_Delete(doc);
+    pl_test_rmdir(dir);
+}
+
 /* ---- Kalman filter and LQG --------------------------------------------------------------------- */
 
 #define NOISE_ARGS "--process-noise tau=1e-2 --process-noise F_tip=1e-4 --measurement-noise theta=1e-6 " \
@@ -815,7 +1039,7 @@ static void refusals(void **state)
         const char *args, *want;
     } cases[] = {
         {" --weight tipp=1 -o K.mat", "--weight tipp=1: 'tipp' is not an output or a state of the model (allowed: theta, "
-                                      "tip, strain, an output + _dot (its rate), or a state theta .. q4_dot)"},
+                                      "tip, strain, an output + _dot (its rate), a state theta .. q4_dot, or a named output of the state"},
         {" --weight tip=-1 -o K.mat", "--weight tip=-1: W = -1: out of range (allowed: > 0)"},
         {" --weight tip=0 -o K.mat", "--weight tip=0: W = 0: out of range (allowed: > 0)"},
         {" --weight tip=1e400 -o K.mat", "--weight tip=1e400: W = '1e400' is not a finite number"},
@@ -962,6 +1186,7 @@ int main(void)
         cmocka_unit_test(lqr_files_round_trip),
         cmocka_unit_test(lqr_discrete_states_and_rates),
         cmocka_unit_test(lqr_fem),
+        cmocka_unit_test(full_fem_condensed),
         cmocka_unit_test(kalman_gain_and_poles),
         cmocka_unit_test(lqg_round_trip),
         cmocka_unit_test(reduce_bound_on_grid),
