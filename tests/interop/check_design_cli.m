@@ -38,6 +38,10 @@ function check_design_cli(dir)
            {'theta', 'tip'}, [1e-6 1e-8], 2e-3);
   % 9: balanced truncation of the damped model to order 6
   reduce_case(dir, 'reduced', g, 6);
+  % 10: the full FEM (4 elements): Octave condenses the exported model itself (the electrical
+  % rows of q'' with d'' = 0), solves lqr there and maps K back (Octave's lqr on the full matrices,
+  % ||A||_1 = 2e21, fails: printed beside)
+  full_fem_case(dir, 'lqr5', load(fullfile(dir, 'fem_full.mat')), 1e-8);
   printf('octave: design and reduce checks passed\n');
 end
 
@@ -172,4 +176,31 @@ function check(ok, fmt, varargin)
     printf('octave: FAILED: %s\n', msg);
     exit(1);
   end
+end
+
+function full_fem_case(dir, name, m, tol)
+  f = load(fullfile(dir, [name '.mat']));
+  nq = numel(m.dof_names); n = 2 * nq;
+  e = find(strncmp(m.dof_names, 'd', 1)); s = setdiff(1:nq, e);
+  A21 = m.A(nq + 1:end, 1:nq); B2 = m.B(nq + 1:end, :);
+  Fs = A21(e, e) \ A21(e, s); Fu = A21(e, e) \ B2(e, :);
+  ns = numel(s); T = zeros(n, 2 * ns); S = zeros(n, columns(m.B));
+  T(s, 1:ns) = eye(ns); T(nq + s, ns + 1:end) = eye(ns);
+  T(e, 1:ns) = -Fs; T(nq + e, ns + 1:end) = -Fs; S(e, :) = -Fu;
+  keep = [s, nq + s];
+  Ar = m.A(keep, :) * T; Br = m.A(keep, :) * S + m.B(keep, :);
+  Cr = m.C * T;
+  Q = Cr' * diag([1 1e4 zeros(1, rows(Cr) - 2)]) * Cr;
+  idx = input_index(m, {'tau'});
+  Kr = octave_lqr(Ar, Br(:, idx), Q, 1, 0);
+  K = zeros(1, n); K(keep) = Kr;
+  try
+    lqr(m.A, m.B(:, idx), m.C' * diag([1 1e4 zeros(1, rows(m.C) - 2)]) * m.C, 1); raw = 'solved';
+  catch err
+    raw = err.message;
+  end
+  err = rel(f.K(idx, :), K);
+  check(err <= tol && all(f.K(idx, e) == 0) && all(all(f.K(setdiff(1:rows(f.K), idx), :) == 0)), ...
+        '%s: full FEM of %d states, condensed to %d: K against Octave lqr (balanced) on its own condensation %.2g (to %.0e); electrical columns zero (Octave lqr on the full matrices: %s)', ...
+        name, n, 2 * ns, err, tol, raw);
 end

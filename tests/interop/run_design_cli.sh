@@ -38,5 +38,7 @@ LQG="--weight theta=1 --weight tip=1e4 --input-weight tau=1 $NOISE --measurement
 run design lqg $AMM $LQG -o "$work/lqg1.mat"
 run design lqg $AMM $LQG --sample-time 2e-3 -o "$work/lqg2.mat"
 run reduce $AMM --damping-beta 1e-4 --order 6 -o "$work/reduced.mat"
+run export --model fem-full --elements 4 --format mat -o "$work/fem_full.mat"
+run design lqr --model fem-full --elements 4 --weight theta=1 --weight tip=1e4 --input-weight tau=1 -o "$work/lqr5.mat"
 octave-cli --norc --no-history --quiet --eval "addpath('$HERE'); check_design_cli('$work')" || exit 1
 echo "interop_design_cli: all checks passed"
