@@ -25,8 +25,8 @@ enum { USE_LQR = 1, USE_KALMAN = 2 };
 #define OPTION_WEIGHT                                                                              \
     {.name = "weight", .id = OPT_WEIGHT, .metavar = "NAME=W", .deflt = "required",                  \
      .help = "adds W y^2 to the cost for the signal NAME: an output (theta, tip, strain, ...), its " \
-             "rate NAME_dot, or a state of export's state_names (q1, v3_dot, ...), which weights "  \
-             "that state; W > 0 in 1/(unit of NAME)^2; repeatable, each name once"}
+             "rate NAME_dot, a state of export's state_names (q1, v3_dot, ...), which weights "      \
+             "that state, or a named output of the state (voltage:K, strain@X, hub_rate, ...); W > 0 in 1/(unit of NAME)^2; repeatable, each name once"}
 #define OPTION_INPUT_WEIGHT                                                                        \
     {.name = "input-weight", .id = OPT_INPUT_WEIGHT, .metavar = "INPUT=R", .deflt = "required",     \
      .help = "adds R u^2 for the input INPUT (tau, V1 .. Vp, F_tip); R > 0 in 1/(unit of INPUT)^2; " \
@@ -90,6 +90,8 @@ static const cli_option lqg_options[] = {
     "without a stabilizing solution (an unstable or marginal mode, such as the rigid rotation, that\n" \
     "no weighted input reaches, or that no weight or measurement sees) is refused with the mode and\n" \
     "the state that moves most in it.\n"                                                            \
+    "The full FEM is designed on its condensed model (the electrical coordinates static, d'' = 0:\n" \
+    "the reduced FEM of the same mesh) and the result mapped back to its states.\n"                \
     "Exit status: 0 ok, 1 a numerical failure, 2 bad input, a refused problem or an output that\n"  \
     "cannot be written (one line; no partial file).\n"
 
