@@ -516,6 +516,25 @@ static double max_abs_diff(const double *a, const double *b, int n, double *scal
     return d;
 }
 
+/* The columns of two simulate CSVs in dir agree to 1e-4 of their largest value (printed). */
+static void same_runs(const char *dir, const char *a_csv, const char *b_csv, int ncols, const char *what)
+{
+    static const char *const cols[] = {"theta_rad", "tip_m", "tau_Nm"};
+    char pa[400], pb[400];
+    snprintf(pa, sizeof pa, "%s/%s", dir, a_csv);
+    snprintf(pb, sizeof pb, "%s/%s", dir, b_csv);
+    for (int c = 0; c < ncols; c++) {
+        int na, nb;
+        double *a = csv_column(pa, cols[c], &na), *b = csv_column(pb, cols[c], &nb), sc;
+        assert_int_equal(na, nb);
+        double d = max_abs_diff(a, b, na, &sc);
+        print_message("%s: simulated %s vs the reduced FEM: %.3g of %.3g\n", what, cols[c], d, sc);
+        assert_true(d < 1e-4 * sc);
+        free(a);
+        free(b);
+    }
+}
+
 static void full_fem_condensed(void **state)
 {
     (void)state;
@@ -597,19 +616,7 @@ static void full_fem_condensed(void **state)
                               "--reference cycloid:1,1 --t-end 2 -o red.csv",
                          M),
                      0);
-    snprintf(path, sizeof path, "%s/full.csv", dir);
-    snprintf(path2, sizeof path2, "%s/red.csv", dir);
-    static const char *const cols[] = {"theta_rad", "tip_m", "tau_Nm"};
-    for (int c = 0; c < 3; c++) {
-        int na, nb;
-        double *a = csv_column(path, cols[c], &na), *b = csv_column(path2, cols[c], &nb), sc;
-        assert_int_equal(na, nb);
-        double d = max_abs_diff(a, b, na, &sc);
-        print_message("fem-full lqr: simulated %s vs the reduced FEM: %.3g of %.3g\n", cols[c], d, sc);
-        assert_true(d < 1e-4 * sc);
-        free(a);
-        free(b);
-    }
+    same_runs(dir, "full.csv", "red.csv", 3, "fem-full lqr");
     /* the filter: L of the full states, its electrical rows the static relation */
     const char *NZ = "--process-noise tau=1e-2 --process-noise F_tip=1e-4 --measurement-noise theta=1e-6 "
                      "--measurement-noise tip=1e-8";
@@ -683,18 +690,7 @@ static void full_fem_condensed(void **state)
                               "state-feedback:Krd.mat --reference cycloid:1,1 --t-end 2 -o redd.csv",
                          M),
                      0);
-    snprintf(path, sizeof path, "%s/fulld.csv", dir);
-    snprintf(path2, sizeof path2, "%s/redd.csv", dir);
-    for (int c = 0; c < 2; c++) {
-        int na, nb;
-        double *a = csv_column(path, cols[c], &na), *b = csv_column(path2, cols[c], &nb), sc;
-        assert_int_equal(na, nb);
-        double d = max_abs_diff(a, b, na, &sc);
-        print_message("fem-full lqr, damped: simulated %s vs the reduced FEM: %.3g of %.3g\n", cols[c], d, sc);
-        assert_true(d < 1e-4 * sc);
-        free(a);
-        free(b);
-    }
+    same_runs(dir, "fulld.csv", "redd.csv", 2, "fem-full lqr, damped");
     free(hf), free(hr), free(Lm), free(Lf), free(Lr), free(F), free(wr), free(wi), free(scl), free(rc), free(rv);
     free(Km), free(Kf), free(Kr), free(A), free(B);
     cJSON_Delete(doc);

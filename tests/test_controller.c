@@ -1169,21 +1169,22 @@ static void bad_lti_files(void **state)
         ": inputs(1) = 'omega': not a signal of the model (allowed: theta, tip, strain, an output + _dot, a state theta .. q2_dot, or a named output of the state: voltage:K of a sensor patch, strain@X, hub_rate, tip_abs, charge:K)");
     /* named outputs: one of the acceleration or the inputs cannot be measured (an algebraic loop),
      * a bad patch or position gets the output's own reason */
-    refuse_file(s, L, "acc.json", "{\"Dc\": [[1]], \"inputs\": [\"tip_acc\"], \"outputs\": [\"tau\"]}", PL_E_INVALID,
-                ": inputs(1) = 'tip_acc': depends on the acceleration q'' (allowed: a signal of the state x = [q; q'] "
-                "alone)");
-    refuse_file(s, L, "vact.json", "{\"Dc\": [[1]], \"inputs\": [\"voltage:1\"], \"outputs\": [\"tau\"]}",
-                PL_E_INVALID, ": inputs(1): output 'voltage:1': patch 1 is an actuator, its voltage is the input V1");
-    refuse_file(s, L, "v9.json", "{\"Dc\": [[1]], \"inputs\": [\"voltage:9\"], \"outputs\": [\"tau\"]}",
-                PL_E_INVALID, ": inputs(1): output 'voltage:9': no patch 9 (allowed: K = 1 to 4, the patches)");
-    refuse_file(s, L, "v0.json", "{\"Dc\": [[1]], \"inputs\": [\"voltage:01\"], \"outputs\": [\"tau\"]}",
-                PL_E_INVALID, ": inputs(1): output 'voltage:01': '01' is not a patch number");
-    refuse_file(s, L, "sx.json", "{\"Dc\": [[1]], \"inputs\": [\"strain@9\"], \"outputs\": [\"tau\"]}",
-                PL_E_INVALID, ": inputs(1): output 'strain@9': x = 9 m is beyond the tip");
-    refuse_file(s, L, "sn.json", "{\"Dc\": [[1]], \"inputs\": [\"strain@x\"], \"outputs\": [\"tau\"]}",
-                PL_E_INVALID, ": inputs(1): output 'strain@x': 'x' is not a number");
-    refuse_file(s, L, "ctl.json", "{\"Dc\": [[1]], \"inputs\": [\"volt\\u0001:1\"], \"outputs\": [\"tau\"]}",
-                PL_E_INVALID, ": inputs(1) = 'volt?:1': not a signal of the model");
+    static const struct {
+        const char *file, *input, *why;
+    } named[] = {
+        {"acc.json", "tip_acc",
+         ": inputs(1) = 'tip_acc': depends on the acceleration q'' (allowed: a signal of the state x = [q; q'] alone)"},
+        {"vact.json", "voltage:1", ": inputs(1): output 'voltage:1': patch 1 is an actuator, its voltage is the input V1"},
+        {"v9.json", "voltage:9", ": inputs(1): output 'voltage:9': no patch 9 (allowed: K = 1 to 4, the patches)"},
+        {"v0.json", "voltage:01", ": inputs(1): output 'voltage:01': '01' is not a patch number"},
+        {"sx.json", "strain@9", ": inputs(1): output 'strain@9': x = 9 m is beyond the tip"},
+        {"sn.json", "strain@x", ": inputs(1): output 'strain@x': 'x' is not a number"},
+        {"ctl.json", "volt\\u0001:1", ": inputs(1) = 'volt?:1': not a signal of the model"},
+    };
+    for (size_t k = 0; k < sizeof named / sizeof named[0]; k++) {
+        snprintf(buf, sizeof buf, "{\"Dc\": [[1]], \"inputs\": [\"%s\"], \"outputs\": [\"tau\"]}", named[k].input);
+        refuse_file(s, L, named[k].file, buf, PL_E_INVALID, named[k].why);
+    }
     refuse_file(s, L, "badout.json", "{\"Dc\": [[1]], \"inputs\": [\"theta\"], \"outputs\": [\"V5\"]}",
                 PL_E_INVALID,
                 ": outputs(1) = 'V5': not an input of the model (allowed: tau, V1, V2, V3, V4, F_tip)");
