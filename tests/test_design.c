@@ -1010,6 +1010,51 @@ static void balred_refusals(void **state)
     assert_rel(bound, 1.0, 1e-12);
 }
 
+/* pl_condense on q = [x, d]: a mass m on a spring k1 to ground, tied by a spring k2 to a node d of
+ * mass eps (the fast coordinate), forced at x by u1 and at d by u2, measured y = d. With d'' = 0,
+ * d = x + u2 / k2, so m x'' = -k1 x + u1 + u2 and y = x + u2 / k2: the closed forms. */
+static int near(double a, double b) { return fabs(a - b) <= 1e-14; }
+
+static void condense_closed_form(void **state)
+{
+    (void)state;
+    const double m = 2.0, k1 = 3.0, k2 = 5.0, eps = 1e-9;
+    /* A = [0 I; -M^-1 K 0], B = [0; M^-1 Bq], x = [x, d, x', d'] */
+    double A[16] = {0}, B[8] = {0}, C[4] = {0, 1, 0, 0}, D[2] = {0, 0};
+    A[0 + 4 * 2] = 1, A[1 + 4 * 3] = 1;
+    A[2 + 4 * 0] = -(k1 + k2) / m, A[2 + 4 * 1] = k2 / m;
+    A[3 + 4 * 0] = k2 / eps, A[3 + 4 * 1] = -k2 / eps;
+    B[2 + 4 * 0] = 1 / m, B[3 + 4 * 1] = 1 / eps;
+    const int fast[2] = {0, 1};
+    double Ar[4], Br[4], Cr[2], Dr[2], T[8], S[8];
+    int nr = 0;
+    pl_error e = {0};
+    assert_int_equal(pl_condense(2, 2, 1, A, B, C, D, fast, &nr, Ar, Br, Cr, Dr, T, S, &e), PL_OK);
+    assert_int_equal(nr, 2);
+    const double Ar_want[4] = {0, -k1 / m, 1, 0}, Br_want[4] = {0, 1 / m, 0, 1 / m};
+    const double T_want[8] = {1, 1, 0, 0, 0, 0, 1, 1}, S_want[8] = {0, 0, 0, 0, 0, 1 / k2, 0, 0};
+    for (int i = 0; i < 4; i++) assert_true(near(Ar[i], Ar_want[i]));
+    for (int i = 0; i < 4; i++) assert_true(near(Br[i], Br_want[i]));
+    for (int i = 0; i < 8; i++) assert_true(near(T[i], T_want[i]));
+    for (int i = 0; i < 8; i++) assert_true(near(S[i], S_want[i]));
+    assert_true(near(Cr[0], 1.0));
+    assert_true(near(Cr[1], 0.0));
+    assert_true(near(Dr[0], 0.0));
+    assert_true(near(Dr[1], 1 / k2));
+    /* refusals: every coordinate fast, a fast block that has no static relation, NULL outputs */
+    const int all[2] = {1, 1};
+    assert_int_equal(pl_condense(2, 2, 1, A, B, C, D, all, &nr, Ar, Br, Cr, Dr, T, S, &e), PL_E_INVALID);
+    assert_non_null(strstr(e.message, "condense: all 2 coordinates are fast (allowed: at least one slow)"));
+    double A0[16];
+    memcpy(A0, A, sizeof A0);
+    A0[3 + 4 * 1] = 0.0, A0[3 + 4 * 0] = 0.0;
+    assert_int_equal(pl_condense(2, 2, 1, A0, B, C, D, fast, &nr, Ar, Br, Cr, Dr, T, S, &e), PL_E_NUMERIC);
+    assert_non_null(strstr(e.message, "condense: the stiffness of the fast coordinates is singular"));
+    assert_int_equal(pl_condense(2, 2, 1, A, B, C, D, fast, &nr, Ar, Br, Cr, Dr, NULL, S, &e), PL_E_INVALID);
+    A0[0] = NAN;
+    assert_int_equal(pl_condense(2, 2, 1, A0, B, C, D, fast, &nr, Ar, Br, Cr, Dr, T, S, &e), PL_E_INVALID);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1025,6 +1070,7 @@ int main(void)
         cmocka_unit_test(balred_hankel_values_and_bound),
         cmocka_unit_test(balred_plant),
         cmocka_unit_test(balred_refusals),
+        cmocka_unit_test(condense_closed_form),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
