@@ -5,7 +5,9 @@
  * closed loop, the files read back through pl_controller_parse (state-feedback: and lti:) to the
  * same numbers and names, the LQG controller is A - B K - L C of the lqr and kalman commands'
  * gains, and the reduced model stays within its error bound on a frequency grid with the rigid
- * mode kept; every refusal is one line, exit status 2 and no file. */
+ * mode kept; the full FEM's designs, made on its condensed model, against the reduced FEM's, the
+ * eigenvalues of its full closed loop and the nonlinear runs; every refusal is one line, exit
+ * status 2 and no file. */
 #include "support.h"
 
 #include "controller.h"
