@@ -60,6 +60,45 @@ void cli_plant_free(cli_plant *pl)
     pl->state = NULL;
 }
 
+int cli_plant_condense(const cli_plant *full, cli_plant *cond, int **keep, double **T, double **S)
+{
+    int nq = full->nq, n = full->n, m = full->m, p = full->p, nf = 0;
+    memset(cond, 0, sizeof *cond);
+    *keep = NULL, *T = NULL, *S = NULL;
+    int *fast = calloc((size_t)nq, sizeof *fast);
+    if (!fast) return cli_fail(CLI_RUNTIME, "out of memory");
+    for (int i = 0; i < nq; i++) nf += fast[i] = pl_system_dof_is_electrical(full->s, i) != 0;
+    int nr = n - 2 * nf;
+    size_t rr = (size_t)nr * (size_t)nr;
+    cond->A = calloc(rr + (size_t)nr * (size_t)m + (size_t)p * (size_t)nr + (size_t)p * (size_t)m, sizeof(double));
+    cond->state = calloc((size_t)nr, sizeof *cond->state);
+    *keep = calloc((size_t)nr, sizeof **keep);
+    *T = calloc((size_t)n * (size_t)nr, sizeof **T);
+    *S = calloc((size_t)n * (size_t)(m ? m : 1), sizeof **S);
+    if (!cond->A || !cond->state || !*keep || !*T || !*S) {
+        free(fast);
+        return cli_fail(CLI_RUNTIME, "out of memory for the condensed model of %d states", nr);
+    }
+    cond->s = full->s;
+    cond->nq = nr / 2, cond->n = nr, cond->m = m, cond->p = p;
+    cond->B = cond->A + rr;
+    cond->C = cond->B + (size_t)nr * (size_t)m;
+    cond->D = cond->C + (size_t)p * (size_t)nr;
+    for (int i = 0, r = 0; i < nq; i++)
+        if (!fast[i]) {
+            (*keep)[r] = i, (*keep)[r + nr / 2] = nq + i;
+            snprintf(cond->state[r], CLI_SIGNAL_LEN, "%s", full->state[i]);
+            snprintf(cond->state[r + nr / 2], CLI_SIGNAL_LEN, "%s", full->state[nq + i]);
+            r++;
+        }
+    pl_error e = {0};
+    int got = 0;
+    pl_status st = pl_condense(nq, m, p, full->A, full->B, full->C, full->D, fast, &got, cond->A, cond->B, cond->C,
+                               cond->D, *T, *S, &e);
+    free(fast);
+    return st ? cli_report(&e) : CLI_OK;
+}
+
 int cli_plant_signal(const cli_setup *c, const cli_plant *pl, const char *option, const char *arg,
                      const char *name, double *row)
 {
@@ -82,13 +121,34 @@ int cli_plant_signal(const cli_setup *c, const cli_plant *pl, const char *option
             row[j] = 1.0;
             return CLI_OK;
         }
-    char list[400] = "";
+    /* a named output of the state alone (a sensor: voltage:K, strain@X, hub_rate, ...), as the lti
+     * controller measures it */
+    pl_output *o = NULL;
+    pl_error e = {0};
+    if (pl_output_parse(pl->s, name, &o, &e) != PL_OK) {
+        if (strchr(name, ':') || strchr(name, '@')) return cli_usage(c, "%s %s: %s", option, arg, e.message);
+    } else {
+        const double *rq = pl_output_row(o, PL_OUTPUT_Q), *rv = pl_output_row(o, PL_OUTPUT_QDOT);
+        int accel = pl_output_row(o, PL_OUTPUT_QDDOT) != NULL, input = pl_output_row(o, PL_OUTPUT_U) != NULL;
+        for (int j = 0; j < nq; j++) {
+            row[j] = rq ? rq[j] : 0.0;
+            row[nq + j] = rv ? rv[j] : 0.0;
+        }
+        pl_output_free(o);
+        if (accel || input)
+            return cli_usage(c, "%s %s: '%s' depends on %s (allowed: a signal of the state x = [q; q'] alone)", option,
+                             arg, name, accel ? "the acceleration q''" : "the inputs u (a feedthrough)");
+        return CLI_OK;
+    }
+    char list[600] = "";
     size_t used = 0;
     for (int k = 0; k < pl->p && used < sizeof list; k++)
         used += (size_t)snprintf(list + used, sizeof list - used, "%s, ", pl_system_output_name(pl->s, k));
     if (used < sizeof list)
-        snprintf(list + used, sizeof list - used, "an output + _dot (its rate), or a state %s .. %s", pl->state[0],
-                 pl->state[n - 1]);
+        snprintf(list + used, sizeof list - used,
+                 "an output + _dot (its rate), a state %s .. %s, or a named output of the state: voltage:K of a "
+                 "sensor patch, strain@X, hub_rate, tip_abs, charge:K",
+                 pl->state[0], pl->state[n - 1]);
     return cli_usage(c, "%s %s: '%s' is not an output or a state of the model (allowed: %s)", option, arg, name,
                      list);
 }
