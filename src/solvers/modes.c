@@ -19,6 +19,7 @@
  */
 #include "system.h"
 
+#include <cblas.h>
 #include <lapacke.h>
 #include <math.h>
 #include <string.h>
@@ -340,10 +341,34 @@ static pl_status subspace(const modes_ctx *c, int want, double sigma, double sca
     return st;
 }
 
+/* M-orthonormalizes the m columns of W in order, as Gram-Schmidt would (Cholesky QR:
+ * G = W^T M0 W = R^T R, W R^-1): for columns already M-orthonormal to about 1e-10, G is the
+ * identity to that level and one pass leaves them orthonormal to rounding. */
+static pl_status cholesky_qr(const modes_ctx *c, double *W, int m, pl_error *err)
+{
+    size_t nz = (size_t)c->nz;
+    double *MW = pl_dalloc(nz * (size_t)m + (size_t)m * (size_t)m, err);
+    if (!MW) return PL_E_NOMEM;
+    double *G = MW + nz * (size_t)m;
+    for (int j = 0; j < m; j++) mass_z(c, &W[(size_t)j * nz], &MW[(size_t)j * nz]);
+    cblas_dgemm(CblasColMajor, CblasTrans, CblasNoTrans, m, m, (int)nz, 1.0, W, (int)nz, MW, (int)nz, 0.0, G, m);
+    lapack_int info = LAPACKE_dpotrf(LAPACK_COL_MAJOR, 'U', m, G, m);
+    if (info == 0)
+        cblas_dtrsm(CblasColMajor, CblasRight, CblasUpper, CblasNoTrans, CblasNonUnit, (int)nz, m, 1.0, G, m, W,
+                    (int)nz);
+    pl_free(MW);
+    return info == 0 ? PL_OK : pl_fail(err, PL_E_NUMERIC, "modes: the refined modes lost M-orthogonality");
+}
+
 /* Inverse iteration at the shift lam[j] for each pair, M-orthogonal to the locked modes and to
- * the pairs refined before it. V holds nlock locked columns followed by room for `want`. */
+ * the pairs refined before it. V holds nlock locked columns followed by room for `want`.
+ * dense: the starts come from the dense solve, accurate enough that inverse iteration at their
+ * Rayleigh quotient converges to their own pair without Gram-Schmidt against the others (which
+ * costs O(want^2 nz) in every step); the pairs are M-orthonormalized once at the end instead,
+ * in order (Cholesky QR), which moves each by about 1e-10 and its Rayleigh quotient by the
+ * square of that. */
 static pl_status refine(const modes_ctx *c, int want, double scale, double *V, int nlock,
-                        double *lam, const double *X, pl_error *err)
+                        double *lam, const double *X, int dense, pl_error *err)
 {
     const pl_system *s = c->s;
     size_t nz = (size_t)c->nz;
@@ -354,7 +379,8 @@ static pl_status refine(const modes_ctx *c, int want, double scale, double *V, i
     for (int j = 0; j < want; j++) {
         double *v = &V[(size_t)(nlock + j) * nz];
         memcpy(v, &X[(size_t)j * nz], sizeof(double) * nz);
-        m_orthonormalize(c, v, V, nlock + j);
+        int north = dense ? nlock : nlock + j; /* the columns of V to be M-orthogonal to */
+        m_orthonormalize(c, v, V, north);
         double l = rayleigh(c, v);
         pl_status st = factor_shift(s, &lu, l, scale, &shift, err);
         if (st) {
@@ -366,7 +392,7 @@ static pl_status refine(const modes_ctx *c, int want, double scale, double *V, i
             mass_z(c, v, b);
             solve_refined(s, &lu, shift, b, y, res);
             zero_alg(s, y);
-            if (m_orthonormalize(c, y, V, nlock + j) == 0.0) break;
+            if (m_orthonormalize(c, y, V, north) == 0.0) break;
             memcpy(v, y, sizeof(double) * nz);
             double ln = rayleigh(c, v);
             int done = fabs(ln - l) <= 1e-15 * (fabs(ln) + scale);
@@ -377,7 +403,9 @@ static pl_status refine(const modes_ctx *c, int want, double scale, double *V, i
     }
     pl_bandlu_free(&lu);
     pl_free(y);
-    return PL_OK;
+    if (!dense || want < 2) return PL_OK;
+    double *W = &V[(size_t)nlock * nz];
+    return cholesky_qr(c, W, want, err); /* stays M-orthogonal to the locked columns */
 }
 
 pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_result *out,
@@ -430,7 +458,8 @@ pl_status pl_modes(const pl_system *s, int count, int with_shapes, pl_mode_resul
                                  X + nz * (size_t)want_lo, err);
         }
     }
-    if (!st && want > 0) st = refine(&c, want, scale, V, deflate, lam, X, err);
+    if (!st && want > 0)
+        st = refine(&c, want, scale, V, deflate, lam, X, !has_elec && n <= PL_MODES_DENSE_MAX, err);
     if (st) {
         pl_free(V);
         return st;
