@@ -3,7 +3,7 @@
 
     sim_scipy.py MODEL.mat --method BDF|Radau [--rtol R] [--atol A] [--elec-atol S]
                  [--rate-atol S] [--elec-rate-atol S] [--t-end T] [--pulse AMP,DURATION] [--dt-out DT]
-                 [--budget SECONDS] [--jac sparse|dense] [--out CSV]
+                 [--budget SECONDS] [--jac sparse|dense] [--nonlinear] [--out CSV]
 
 The paper's scenario: torque pulse AMP for DURATION from rest. First-order form x = [q; q'],
     q' = v,   v' = Mq^-1 (Bq u - Kq q - Dq v),
@@ -11,7 +11,17 @@ with the right-hand side evaluated in O(n) (one sparse LU of Mq, the reduced FEM
 through the sparse KE factor) and the exact constant Jacobian
     J = [[0, I], [-Mq^-1 Kq, -Mq^-1 Dq]]
 supplied as a scipy.sparse matrix (its true structure; the lower blocks are dense because
-Mq^-1 is), so that the solver never differences. The integration is split at the pulse end,
+Mq^-1 is), so that the solver never differences.
+--nonlinear: the hub terms of the rotating link (eqs. 69, 77-78) added to the same matrices,
+    (Mq + phi e_0 e_0^T) q'' = Bq u - Kq q - Dq q' - g,  phi = r^T G r,
+    g_theta = 2 theta' r^T G r',  g_r = -theta'^2 G r  (r = q without the hub angle),
+where G = the elastic block of Mq: the export has no G, but for the FEM without geometric
+stiffening (piezolink's default, and pl_bench's) G is the beam's and the tip mass's mass matrix
+in the relative coordinates, which is that block of Mq (no electrical coordinates: the reduced
+FEM). The mass matrix is solved by Sherman-Morrison on the LU of Mq; the Jacobian passed is
+the linear one (a constant approximation the Newton iterations converge with: the hub terms are
+small against K). Checked against `pl_bench sim` without --linear (bench/run prints the
+difference next to the linear-vs-nonlinear one). The integration is split at the pulse end,
 exactly as pl_simulate does. atol per coordinate as pl_simulate: ATOL on mechanical
 coordinates, ATOL*rate-atol on their rates, ATOL*elec-atol on electrical coordinates (full FEM)
 and ATOL*elec-rate-atol on their rates. The solver stops when the wall time passes --budget (the result then covers
@@ -45,6 +55,7 @@ def main():
     ap.add_argument("--dt-out", type=float, default=1e-3)
     ap.add_argument("--budget", type=float, default=float("inf"))
     ap.add_argument("--jac", default="sparse", choices=["sparse", "dense"])
+    ap.add_argument("--nonlinear", action="store_true")
     ap.add_argument("--out")
     a = ap.parse_args()
     amp, dur = (float(x) for x in a.pulse.split(","))
@@ -68,15 +79,30 @@ def main():
     has_D = m.D is not None
     Dd = m.damping_dense() if has_D else None
 
+    if a.nonlinear:
+        if elec.any():
+            print(json.dumps({"ok": 0, "error": "--nonlinear: the reduced FEM or the AMM only (no electrical coordinates)"}))
+            return 2
+        G = sp.csc_matrix(m.M[1:, 1:])
+        m_hub = Mlu.solve(np.eye(n)[:, 0])  # Mq^-1 e_0, for Sherman-Morrison
+
     def make_fun(u):
-        f0 = Mlu.solve(b_tau * u)
+        f0 = b_tau * u
 
         def fun(t, x):
             q, v = x[:n], x[n:]
-            r = -m.stiffness_apply(q)
+            r = f0 - m.stiffness_apply(q)
             if has_D:
                 r -= Dd @ v
-            return np.concatenate((v, Mlu.solve(r) + f0))
+            if not a.nonlinear:
+                return np.concatenate((v, Mlu.solve(r)))
+            gr = G @ q[1:]
+            phi, psi, w = q[1:] @ gr, v[1:] @ gr, v[0]
+            r[0] -= 2.0 * w * psi
+            r[1:] += w * w * gr
+            acc = Mlu.solve(r)
+            acc -= (phi * acc[0] / (1.0 + phi * m_hub[0])) * m_hub
+            return np.concatenate((v, acc))
         return fun
 
     # Exact Jacobian: lower blocks -M^-1 K, -M^-1 D (dense), upper right identity.
@@ -133,7 +159,7 @@ def main():
             f.write("t_s,tip_m\n")
             for t, w in zip(t_rows[done], tips[done]):
                 f.write("%.17g,%.17g\n" % (t, w))
-    print(json.dumps({"kind": "sim", "peer": "scipy-" + a.method, "n": n, "wall_s": wall, "cpu_s": time.process_time() - c0,
+    print(json.dumps({"kind": "sim", "peer": "scipy-" + a.method, "n": n, "nonlinear": int(a.nonlinear), "wall_s": wall, "cpu_s": time.process_time() - c0,
                       "steps": steps, "nfev": nfev, "njev": njev, "nlu": nlu,
                       "t_reached": t_reached, "finished": int(not over),
                       "peak_tip": float(np.max(np.abs(tips[done]))), "ok": 1}))
