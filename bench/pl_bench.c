@@ -3,7 +3,7 @@
  *
  *   pl_bench sim  --model amm|fem|fem-full --size N [--linear] [--rtol R] [--atol A]
  *                 [--t-end T] [--dt-out DT] [--rate-scale S] [--max-order Q] [--budget S]
- *                 [--tip-out FILE]
+ *                 [--method bdf|adams|esdirk|exact] [--tip-out FILE]
  *       the paper's scenario (torque pulse 0.1 N m for 0.1 s, from rest): wall time of
  *       pl_simulate (model build excluded, timed separately), steps, time per step, peak |tip|;
  *       --tip-out writes "t_s,tip_m" rows at dt_out for the comparison with the peers.
@@ -26,6 +26,14 @@
 #include <sys/resource.h>
 #include <time.h>
 #include <unistd.h>
+
+/* --method NAME: every integrator of pl_sim_options.method, one row each */
+static const struct {
+    const char *name;
+    pl_sim_method method;
+} METHODS[] = {
+    {"bdf", PL_SIM_BDF}, {"adams", PL_SIM_ADAMS}, {"esdirk", PL_SIM_ESDIRK}, {"exact", PL_SIM_EXACT}, {NULL, PL_SIM_BDF},
+};
 
 /* --budget: the run is stopped through pl_sim_options.stop when the wall time is spent. */
 static volatile int g_stop = 0;
@@ -102,7 +110,12 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--rate-scale")) so.rate_scale = atof(v);
         else if (!strcmp(a, "--budget")) budget = atoi(v);
         else if (!strcmp(a, "--max-order")) so.max_order = atoi(v);
-        else if (!strcmp(a, "--method")) so.method = !strcmp(v, "esdirk") ? PL_SIM_ESDIRK : !strcmp(v, "adams") ? PL_SIM_ADAMS : !strcmp(v, "exact") ? PL_SIM_EXACT : PL_SIM_BDF;
+        else if (!strcmp(a, "--method")) {
+            int m = 0;
+            while (METHODS[m].name && strcmp(METHODS[m].name, v)) m++;
+            if (!METHODS[m].name) return die("--method (allowed: bdf, adams, esdirk, exact)", NULL);
+            so.method = METHODS[m].method;
+        }
         else if (!strcmp(a, "--dt-out")) so.dt_out = atof(v);
         else if (!strcmp(a, "--tip-out")) tip_out = v;
         else if (!strcmp(a, "--points")) points = atoi(v);

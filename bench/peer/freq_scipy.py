@@ -112,6 +112,7 @@ def main():
     g = np.full(len(f), np.nan + 0j)
     done = 0
     t1 = time.perf_counter()
+    c1 = time.process_time()
     for i in spread_order(len(f)):
         g[i] = solve(2 * np.pi * f[i])
         done += 1
@@ -119,6 +120,7 @@ def main():
             break
     t_loop = time.perf_counter() - t1
     per = t_loop / done
+    cpu_per = (time.process_time() - c1) / done
     if a.out:
         with open(a.out, "w") as fo:
             fo.write("f_Hz,re,im\n")
@@ -128,7 +130,7 @@ def main():
     print(json.dumps({"kind": "freq", "peer": ("scipy-splu" if a.form == "splu" else "numpy-dense-" + a.form), "n": n,
                       "peer_form": a.form, "states": 2 * n if a.form == "first" else n, "points": len(f),
                       "computed": done, "setup_s": t_setup, "wall_s": t_setup + t_loop,
-                      "per_freq_s": per, "cpu_s": time.process_time() - c0, "est_total_s": t_setup + per * len(f),
+                      "per_freq_s": per, "cpu_per_freq_s": cpu_per, "cpu_s": time.process_time() - c0, "est_total_s": t_setup + per * len(f),
                       "finished": int(done == len(f)), "ok": 1}))
     return 0
 
