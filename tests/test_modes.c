@@ -173,6 +173,54 @@ static void amm_shapes(void **state)
     }
 }
 
+/* All 201 modes of the reduced FEM N = 100 (the dense start, refined and M-orthonormalized at
+ * the end): a complete basis with Phi^T M Phi = I and Phi^T K Phi = diag(omega^2) of the dense
+ * linearized matrices, i.e. the eigenpairs of that pencil, in ascending order. */
+static void fem_all_modes(void **state)
+{
+    (void)state;
+    pl_params p;
+    pl_params_default(&p);
+    pl_system *s = pl_test_build(&p, PL_MODEL_FEM, 100);
+    int n = pl_system_ndof(s);
+    assert_int_equal(n, 201);
+    pl_mode_result r;
+    pl_error e = {0};
+    assert_int_equal(pl_modes(s, n, 1, &r, &e), PL_OK);
+    size_t nn = (size_t)n * (size_t)n;
+    double *M = calloc(4 * nn, sizeof(double)), *K = M + nn, *XM = K + nn, *XK = XM + nn;
+    assert_non_null(M);
+    assert_int_equal(pl_system_dense(s, n, M, NULL, K, NULL, NULL, &e), PL_OK);
+    for (int i = 0; i < n; i++) K[i] = K[(size_t)n * i] = 0.0; /* the rigid rotation's rounding */
+    for (int b = 0; b < n; b++) /* XM = M Phi, XK = K Phi */
+        for (int j = 0; j < n; j++) {
+            double x = r.shapes[(size_t)b * n + j];
+            for (int i = 0; i < n; i++) {
+                XM[(size_t)b * n + i] += M[(size_t)j * n + i] * x;
+                XK[(size_t)b * n + i] += K[(size_t)j * n + i] * x;
+            }
+        }
+    double kmax = r.omega_rad_s[n - 1] * r.omega_rad_s[n - 1], worst_m = 0.0, worst_k = 0.0;
+    for (int a = 0; a < n; a++)
+        for (int b = 0; b < n; b++) {
+            double xm = 0.0, xk = 0.0;
+            for (int i = 0; i < n; i++) {
+                xm += r.shapes[(size_t)a * n + i] * XM[(size_t)b * n + i];
+                xk += r.shapes[(size_t)a * n + i] * XK[(size_t)b * n + i];
+            }
+            double ref = a == b ? r.omega_rad_s[a] * r.omega_rad_s[a] : 0.0;
+            worst_m = fmax(worst_m, fabs(xm - (a == b ? 1.0 : 0.0)));
+            worst_k = fmax(worst_k, fabs(xk - ref) / kmax);
+        }
+    assert_true(worst_m < 1e-12);
+    assert_true(worst_k < 1e-12);
+    assert_true(r.omega_rad_s[0] == 0.0);
+    for (int j = 1; j < n; j++) assert_true(r.omega_rad_s[j] > r.omega_rad_s[j - 1]);
+    free(M);
+    pl_mode_result_free(&r);
+    pl_system_free(s);
+}
+
 /* Stability case 2: K scales with EI* < 0, M0 does not (to 1e-22): the elastic modes become
  * divergent with rate sqrt(|EI*_2| / EI*_1) omega_1, reported as negative omega. */
 static void amm_unstable(void **state)
@@ -401,7 +449,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(amm_table1),      cmocka_unit_test(amm_monotone),
-        cmocka_unit_test(amm_clamped_limit), cmocka_unit_test(amm_shapes),
+        cmocka_unit_test(amm_clamped_limit), cmocka_unit_test(amm_shapes), cmocka_unit_test(fem_all_modes),
         cmocka_unit_test(amm_unstable),    cmocka_unit_test(stiffness_eigs),
         cmocka_unit_test(fem_convergence), cmocka_unit_test(fem_full_electrical),
         cmocka_unit_test(cli_modes),

@@ -12,6 +12,8 @@
  * Every eigenpair is then refined by inverse iteration with the structured factor shifted to
  * the eigenvalue, and its Rayleigh quotient is summed in long double (docs/models.md: dense
  * eigenvalues carry a noise floor of about 1e-16 N^4 relative).
+ * Refined dense starts are M-orthonormalized once at the end (Cholesky QR), iterated ones by
+ * Gram-Schmidt in every step.
  *
  * Modes are ordered by |lambda|. In stability case 2 (EI* < 0) the elastic lambda are negative:
  * such a mode is reported with omega_rad_s = -sqrt(-lambda), its divergence rate (1/s), not a
@@ -26,6 +28,7 @@
 
 #define PL_MODES_DENSE_MAX 400
 #define PL_STIFFNESS_DENSE_MAX 2000
+#define PL_MODES_CLOSE 1e-6 /* relative eigenvalue gap of dense starts that need Gram-Schmidt */
 
 typedef struct modes_ctx {
     const pl_system *s;
@@ -372,6 +375,10 @@ static pl_status refine(const modes_ctx *c, int want, double scale, double *V, i
 {
     const pl_system *s = c->s;
     size_t nz = (size_t)c->nz;
+    /* a close pair (relative gap below PL_MODES_CLOSE) could converge to one vector: then every
+     * pair is M-orthogonalized against the earlier ones in every step, as for iterated starts */
+    for (int j = 1; dense && j < want; j++)
+        if (fabs(lam[j] - lam[j - 1]) <= PL_MODES_CLOSE * (fabs(lam[j]) + scale)) dense = 0;
     pl_bandlu lu = {0};
     double *y = pl_dalloc(nz * 3, err);
     if (!y) return PL_E_NOMEM;
