@@ -14,7 +14,7 @@
 enum {
     OPT_TORQUE = CLI_OPT_FIRST_FREE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_ATOL, OPT_MAXORD,
     OPT_RATESCALE, OPT_METHOD, OPT_LINEAR, OPT_THETA0, OPT_OMEGA0, OPT_MODEINIT, OPT_TIPSTATIC, OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_DELAY, OPT_SATURATE,
-    OPT_FIELD, OPT_SUMMARY, OPT_OUTPUTS, OPT_HUBMOTION
+    OPT_FIELD, OPT_SUMMARY, OPT_OUTPUTS, OPT_HUBMOTION, OPT_RHOINF
 };
 
 static const cli_option options[] = {
@@ -46,9 +46,13 @@ static const cli_option options[] = {
      .deflt = "automatic: omega_1 (AMM), 1e3 (FEM)", .unit = "1/s",
      .help = "scale from the coordinates' absolute tolerance to the rates'; automatic: the AMM's "
              "first elastic frequency (rad/s), 1e3 on the FEM"},
-    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams|exact", .deflt = "esdirk",
+    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams|exact|genalpha", .deflt = "esdirk",
      .help = "integrator: L-stable 4th-order ESDIRK (ARKODE) with the structured Newton matrix, CVODE "
-             "BDF, Adams (non-stiff: the AMM only), or exact (the linearized model in closed form: needs --linear)"},
+             "BDF, Adams (non-stiff: the AMM only), exact (the linearized model in closed form: needs --linear), "
+             "or genalpha (2nd-order generalized-alpha on the second-order system, same Newton matrix)"},
+    {.name = "rho-inf", .id = OPT_RHOINF, .metavar = "R", .deflt = "0.9",
+     .help = "genalpha: spectral radius of a step at infinite frequency, 0 (strongest damping of "
+             "unresolved modes) to 1 (none)"},
     {.name = "max-order", .id = OPT_MAXORD, .metavar = "Q", .deflt = "2 (bdf, FEM), 5 (bdf, AMM), 12 (adams)",
      .help = "largest order of bdf (the FEM's undamped high modes make orders 3-5 unstable) or adams; "
              "not for esdirk"},
@@ -290,6 +294,7 @@ static int sim_option(void *user, int id, const char *arg)
         return 0;
     case OPT_TEND: return cli_parse_double("--t-end", arg, 1e-12, 1e9, &o->t_end);
     case OPT_DTOUT: return cli_parse_double("--dt-out", arg, 1e-12, 1e9, &o->dt_out);
+    case OPT_RHOINF: return cli_parse_double("--rho-inf", arg, 0.0, 1.0, &o->rho_inf);
     case OPT_MAXORD: return cli_parse_int("--max-order", arg, 1, 12, &o->max_order);
     case OPT_RATESCALE: return cli_parse_double("--rate-scale", arg, 1e-12, 1e12, &o->rate_scale);
     case OPT_RTOL: return cli_parse_double("--rtol", arg, 1e-15, 0.1, &o->rtol);
@@ -299,7 +304,8 @@ static int sim_option(void *user, int id, const char *arg)
         else if (!strcmp(arg, "adams")) o->method = PL_SIM_ADAMS;
         else if (!strcmp(arg, "esdirk")) o->method = PL_SIM_ESDIRK;
         else if (!strcmp(arg, "exact")) o->method = PL_SIM_EXACT;
-        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams, exact)", arg);
+        else if (!strcmp(arg, "genalpha")) o->method = PL_SIM_GENALPHA;
+        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams, exact, genalpha)", arg);
         return 0;
     case OPT_LINEAR: o->linear = 1; return 0;
     case OPT_THETA0: return cli_parse_double("--theta0", arg, -1e6, 1e6, &a->theta0);
@@ -385,6 +391,8 @@ int cmd_simulate(int argc, char **argv)
                 return cli_usage(&c, "--hub-motion and %s: the prescribed theta(t) replaces the torque input and "
                                  "the hub's state (allowed: one of them)", clash[i].name);
     }
+    if (cli_given(&c, OPT_RHOINF) && a.o.method != PL_SIM_GENALPHA)
+        return cli_fail(CLI_USAGE, "--rho-inf: applies to --method genalpha only");
     if (a.o.method == PL_SIM_EXACT && !a.o.linear)
         return cli_fail(CLI_USAGE, "--method exact: integrates the linearized model only (allowed with --linear)");
     if (a.o.method == PL_SIM_EXACT && a.hub_spec)

@@ -495,9 +495,11 @@ typedef enum pl_sim_method {
     PL_SIM_ADAMS = 1, /* Adams-Moulton with fixed-point iterations (non-stiff models only) */
     PL_SIM_ESDIRK = 2, /* ARKODE's ESDIRK436L2SA: L-stable, stiffly accurate, 4th order, 6 stages;
                          same Newton matrix */
-    PL_SIM_EXACT = 3  /* the linearized model integrated exactly between input breaks (modal
+    PL_SIM_EXACT = 3, /* the linearized model integrated exactly between input breaks (modal
                          superposition or the matrix exponential; docs/simulation.md): needs
                          linear = 1 or a model linearized about a spin; pl_simulate only */
+    PL_SIM_GENALPHA = 4 /* generalized-alpha (Chung and Hulbert 1993) on the second-order system:
+                           2nd order, high-frequency spectral radius rho_inf, same Newton matrix */
 } pl_sim_method;
 
 /* The automatic absolute tolerance (atol = 0): rtol * s * L (L the beam length, m; the same
@@ -565,10 +567,14 @@ typedef struct pl_sim_options {
      * theta entries of q0, qdot0 are replaced). Without the stiffening a tip deflection beyond
      * L/2 stops the run as diverged (the conventional model's spurious loss of stiffness). */
     const pl_hub_motion *hub_motion;
+    /* PL_SIM_GENALPHA: the spectral radius of the step at infinite frequency, 0 (the strongest
+     * damping of unresolved modes) to 1 (none: the trapezoidal rule); 0.9 in
+     * pl_sim_options_default (0 is a valid value, so set the options with it). */
+    double rho_inf;
 } pl_sim_options;
 
 /* 2 s, 1 ms rows, rtol 1e-8, atol 0 (automatic: 1e-10 m and rad at L = 1 m), ESDIRK,
- * continuous, no controller */
+ * continuous, no controller, rho_inf 0.9 */
 PL_API void pl_sim_options_default(pl_sim_options *o);
 
 /* One output row, handed to the sink as soon as it is computed. The row and every array it

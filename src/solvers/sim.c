@@ -24,6 +24,7 @@ void pl_sim_options_default(pl_sim_options *o)
     o->atol = 0.0; /* automatic: rtol * PL_SIM_ATOL_SIZE * L */
     o->rate_scale = 0.0; /* automatic (sim_state.c) */
     o->method = PL_SIM_ESDIRK;
+    o->rho_inf = 0.9;
 }
 
 static double now_seconds(void)
@@ -134,17 +135,20 @@ pl_status pl_sim_check_options(const pl_system *s, const pl_sim_options *o, pl_e
     if (o->method == PL_SIM_EXACT)
         return pl_fail(err, PL_E_INVALID,
                        "method = exact: runs through pl_simulate only (allowed in the stepping API: "
-                       "bdf, adams, esdirk)");
-    if (o->method != PL_SIM_BDF && o->method != PL_SIM_ADAMS && o->method != PL_SIM_ESDIRK)
-        return pl_fail(err, PL_E_INVALID, "method = %d: unknown (allowed: bdf, adams, esdirk)",
+                       "bdf, adams, esdirk, genalpha)");
+    if (o->method != PL_SIM_BDF && o->method != PL_SIM_ADAMS && o->method != PL_SIM_ESDIRK &&
+        o->method != PL_SIM_GENALPHA)
+        return pl_fail(err, PL_E_INVALID, "method = %d: unknown (allowed: bdf, adams, esdirk, genalpha)",
                        (int)o->method);
+    if (o->method == PL_SIM_GENALPHA && !(o->rho_inf >= 0.0 && o->rho_inf <= 1.0))
+        return pl_fail(err, PL_E_INVALID, "rho_inf = %g: out of range (allowed: 0 to 1)", o->rho_inf);
     if (o->field_points < 0 || o->field_points > 100000)
         return pl_fail(err, PL_E_INVALID, "field_points = %d: out of range (allowed: 0 to 100000)",
                        o->field_points);
-    if (o->method == PL_SIM_ESDIRK && o->max_order != 0)
+    if ((o->method == PL_SIM_ESDIRK || o->method == PL_SIM_GENALPHA) && o->max_order != 0)
         return pl_fail(err, PL_E_INVALID,
-                       "max_order = %d: applies to the bdf and adams methods only (allowed with esdirk: 0)",
-                       o->max_order);
+                       "max_order = %d: applies to the bdf and adams methods only (allowed with %s: 0)",
+                       o->max_order, o->method == PL_SIM_ESDIRK ? "esdirk" : "genalpha");
     if (o->max_order < 0 || o->max_order > (o->method == PL_SIM_ADAMS ? 12 : 5))
         return pl_fail(err, PL_E_INVALID, "max_order = %d: out of range (allowed: 0 = automatic, 1 to %d)",
                        o->max_order, o->method == PL_SIM_ADAMS ? 12 : 5);

@@ -143,6 +143,36 @@ long pl_integ_conv_fails(const pl_sim_ctx *c);
 void pl_integ_counters(const pl_sim_ctx *c, long *steps, long *nonlin_iters, long *err_fails);
 void pl_integ_flag_name(const pl_sim_ctx *c, int flag, char *buf, size_t len);
 
+/* Generalized-alpha (sim_genalpha.c) behind the interface above; c->integ holds its state.
+ * Failure flags (< 0, named by pl_ga_flag_name): */
+#define PL_GA_TOO_MUCH_WORK (-1)
+#define PL_GA_STEP_TINY (-3)
+#define PL_GA_LSOLVE_FAIL (-6)
+#define PL_GA_RHS_FAIL (-8)
+int pl_ga_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, N_Vector atol, long max_steps);
+void pl_ga_free(pl_sim_ctx *c);
+int pl_ga_reinit(pl_sim_ctx *c, double t, int fresh);
+int pl_ga_set_stop(pl_sim_ctx *c, double t);
+int pl_ga_advance(pl_sim_ctx *c, double tout, double *tret);
+double pl_ga_time(const pl_sim_ctx *c);
+double pl_ga_gamma(const pl_sim_ctx *c);
+long pl_ga_conv_fails(const pl_sim_ctx *c);
+void pl_ga_counters(const pl_sim_ctx *c, long *steps, long *iters, long *fails);
+const char *pl_ga_flag_name(int flag);
+/* The method's coefficients of the spectral radius rho at infinite frequency. */
+void pl_ga_coefficients(double rho, double *am, double *af, double *beta, double *gam);
+/* One step of size h from the state x0 (nx values) at t with the pseudo-accelerations a0
+ * (nx - nd values, of the rates and controller states), without error control: the one-step
+ * map (x1, a1) whose amplification matrix the tests check. 0 or a failure flag. */
+int pl_ga_probe(pl_sim_ctx *c, double t, double h, const double *x0, const double *a0, double *x1,
+                double *a1);
+/* The same on a stepping state created with method PL_SIM_GENALPHA (sim_state.c). */
+pl_status pl_sim_ga_probe(pl_sim *sim, double h, const double *x0, const double *a0, double *x1,
+                          double *a1, pl_error *err);
+/* x = (I - gamma J)^-1 b of the structured Newton matrix (sim_linsol.c; x may be b), gamma from
+ * the integrator; returns a SUNLS_* code (> 0 recoverable). */
+int pl_sim_structured_solve(pl_sim_ctx *c, const double *b, double *x);
+
 /* pl_simulate with method PL_SIM_EXACT (sim_exact.c): checks its own options. */
 pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink sink, void *sink_user,
                        pl_sim_stats *stats, pl_error *err);

@@ -6,7 +6,8 @@
  *   N = 100 (steps for 2 s at rtol 1e-8): ESDIRK436L2SA 8400, ESDIRK43I6L2SA 12417,
  *   ARK436L2SA 15298, ARK548L2SAb 14955, ESDIRK547L2SA 71832, BDF2 35170; its error at N = 10
  *   is 2e-6 of the peak against a rtol 1e-12 run, BDF2's 9e-5 (global error of a 2nd order).
- * Both hand their Newton systems I - gamma J to the structured solver of sim_linsol.c. */
+ *   PL_SIM_GENALPHA: the generalized-alpha method of sim_genalpha.c.
+ * All hand their Newton systems I - gamma J to the structured solver of sim_linsol.c. */
 #include "sim.h"
 
 #include <arkode/arkode_arkstep.h>
@@ -21,12 +22,14 @@ _Static_assert(CV_TSTOP_RETURN == PL_INTEG_TSTOP && ARK_TSTOP_RETURN == PL_INTEG
                "CVODE and ARKODE return flags agree");
 
 static int is_ark(const pl_sim_ctx *c) { return c->o->method == PL_SIM_ESDIRK; }
+static int is_ga(const pl_sim_ctx *c) { return c->o->method == PL_SIM_GENALPHA; }
 
 int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh, N_Vector atol,
                     int max_order, long max_steps)
 {
     const pl_sim_options *o = c->o;
     int flag;
+    if (is_ga(c)) return pl_ga_create(c, rhs, root, atol, max_steps);
 #define PL_TRY(call)                     \
     do {                                 \
         if ((flag = (call)) < 0) return flag; \
@@ -85,7 +88,8 @@ int pl_integ_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, CVErrHandlerFn eh
 void pl_integ_free(pl_sim_ctx *c)
 {
     if (c->integ) {
-        if (is_ark(c)) ARKStepFree(&c->integ);
+        if (is_ga(c)) pl_ga_free(c);
+        else if (is_ark(c)) ARKStepFree(&c->integ);
         else CVodeFree(&c->integ);
     }
     c->integ = NULL;
@@ -99,6 +103,7 @@ int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs, int fresh)
      * pulse. A fresh start (a new run) estimates it as at the creation. */
     sunrealtype h = 0.0;
     int flag;
+    if (is_ga(c)) return pl_ga_reinit(c, t, fresh); /* keeps its step unless fresh */
     if (is_ark(c)) {
         if (!fresh) ARKStepGetLastStep(c->integ, &h);
         flag = ARKStepReInit(c->integ, NULL, rhs, t, c->x);
@@ -111,11 +116,13 @@ int pl_integ_reinit(pl_sim_ctx *c, double t, CVRhsFn rhs, int fresh)
 
 int pl_integ_set_stop(pl_sim_ctx *c, double t)
 {
+    if (is_ga(c)) return pl_ga_set_stop(c, t);
     return is_ark(c) ? ARKStepSetStopTime(c->integ, t) : CVodeSetStopTime(c->integ, t);
 }
 
 int pl_integ_advance(pl_sim_ctx *c, double tout, double *tret)
 {
+    if (is_ga(c)) return pl_ga_advance(c, tout, tret);
     sunrealtype tr = *tret;
     int flag = is_ark(c) ? ARKStepEvolve(c->integ, tout, c->x, &tr, ARK_NORMAL)
                          : CVode(c->integ, tout, c->x, &tr, CV_NORMAL);
@@ -127,7 +134,8 @@ double pl_integ_time(const pl_sim_ctx *c)
 {
     sunrealtype t = 0.0;
     if (c->integ) {
-        if (is_ark(c)) ARKStepGetCurrentTime(c->integ, &t);
+        if (is_ga(c)) t = pl_ga_time(c);
+        else if (is_ark(c)) ARKStepGetCurrentTime(c->integ, &t);
         else CVodeGetCurrentTime(c->integ, &t);
     }
     return t;
@@ -135,6 +143,10 @@ double pl_integ_time(const pl_sim_ctx *c)
 
 int pl_integ_gamma(const pl_sim_ctx *c, double *gamma)
 {
+    if (is_ga(c)) {
+        *gamma = pl_ga_gamma(c);
+        return 0;
+    }
     sunrealtype g = 0.0;
     int flag = is_ark(c) ? ARKStepGetCurrentGamma(c->integ, &g) : CVodeGetCurrentGamma(c->integ, &g);
     *gamma = g;
@@ -144,7 +156,8 @@ int pl_integ_gamma(const pl_sim_ctx *c, double *gamma)
 long pl_integ_conv_fails(const pl_sim_ctx *c)
 {
     long v = 0;
-    if (is_ark(c)) ARKStepGetNumNonlinSolvConvFails(c->integ, &v);
+    if (is_ga(c)) v = pl_ga_conv_fails(c);
+    else if (is_ark(c)) ARKStepGetNumNonlinSolvConvFails(c->integ, &v);
     else CVodeGetNumNonlinSolvConvFails(c->integ, &v);
     return v;
 }
@@ -152,7 +165,9 @@ long pl_integ_conv_fails(const pl_sim_ctx *c)
 void pl_integ_counters(const pl_sim_ctx *c, long *steps, long *nonlin_iters, long *err_fails)
 {
     long a = 0, b = 0, d = 0;
-    if (is_ark(c)) {
+    if (is_ga(c)) {
+        pl_ga_counters(c, &a, &b, &d);
+    } else if (is_ark(c)) {
         ARKStepGetNumSteps(c->integ, &a);
         ARKStepGetNumNonlinSolvIters(c->integ, &b);
         ARKStepGetNumErrTestFails(c->integ, &d);
@@ -169,6 +184,10 @@ void pl_integ_counters(const pl_sim_ctx *c, long *steps, long *nonlin_iters, lon
 /* The flag's name in a buffer of the caller (SUNDIALS allocates the string). */
 void pl_integ_flag_name(const pl_sim_ctx *c, int flag, char *buf, size_t len)
 {
+    if (is_ga(c)) {
+        snprintf(buf, len, "%s", pl_ga_flag_name(flag));
+        return;
+    }
     char *name = is_ark(c) ? ARKStepGetReturnFlagName(flag) : CVodeGetReturnFlagName(flag);
     snprintf(buf, len, "%s", name ? name : "integrator error");
     free(name);

@@ -266,7 +266,7 @@ static void feedback_rhs(pl_sim_ctx *c, const double *r1z, const double *r3, dou
 
 /* x = (I - gamma J)^-1 b (x may be b), refactoring when the factor is stale. Returns a
  * SUNLS_* code. */
-static int structured_solve(pl_sim_ctx *c, const double *b, double *x)
+int pl_sim_structured_solve(pl_sim_ctx *c, const double *b, double *x)
 {
     const pl_system *s = c->s;
     int nd = c->nd, nz = c->nz, nc = c->nc;
@@ -274,8 +274,9 @@ static int structured_solve(pl_sim_ctx *c, const double *b, double *x)
     if (pl_integ_gamma(c, &gamma) != 0 || !(gamma > 0.0)) return SUNLS_ILL_INPUT;
     long fails = pl_integ_conv_fails(c);
     double hub = PL_BAND_AT(&s->M0, s->hub, s->hub);
-    /* ESDIRK: exact factor (one per step, shared by the stages); BDF: CVODE's 30% rule */
-    double tol_g = c->o->method == PL_SIM_ESDIRK ? 1e-12 : 0.3;
+    /* ESDIRK: exact factor (one per step, shared by the stages); generalized-alpha: exact (it
+     * keeps its step while it can); BDF: CVODE's 30% rule */
+    double tol_g = c->o->method == PL_SIM_BDF ? 0.3 : 1e-12;
     int stale = !c->have_lu || fabs(gamma / c->gamma_f - 1.0) > tol_g || fails > c->conv_fails_seen ||
                 fabs(c->phi_last - c->phi_f) > 0.01 * hub ||
                 (c->newton_fb && memcmp(c->sat, c->sat_f, (size_t)s->nu) != 0);
@@ -357,7 +358,7 @@ static int ls_solve(SUNLinearSolver S, SUNMatrix A, N_Vector xv, N_Vector bv, su
 {
     (void)A;
     (void)tol; /* a direct solve */
-    return structured_solve(S->content, N_VGetArrayPointer(bv), N_VGetArrayPointer(xv));
+    return pl_sim_structured_solve(S->content, N_VGetArrayPointer(bv), N_VGetArrayPointer(xv));
 }
 
 SUNLinearSolver pl_sim_linsol_new(pl_sim_ctx *c)
@@ -432,7 +433,7 @@ static int nls_solve(SUNNonlinearSolver S, N_Vector y0, N_Vector ycor, N_Vector 
         n->iters++;
         N_VScale(-1.0, d, d);
         double *dv = N_VGetArrayPointer(d);
-        r = structured_solve(n->c, dv, dv);
+        r = pl_sim_structured_solve(n->c, dv, dv);
         if (r != SUNLS_SUCCESS) break; /* SUNLS codes: > 0 recoverable, < 0 not, like NLS */
         N_VLinearSum(1.0, ycor, 1.0, d, ycor);
         r = nls_converged(n, d, w, tol);

@@ -672,6 +672,15 @@ int pl_sim_row_of(pl_sim *sim, pl_sim_row *row, pl_error *div)
     return sim->diverged;
 }
 
+pl_status pl_sim_ga_probe(pl_sim *sim, double h, const double *x0, const double *a0, double *x1,
+                          double *a1, pl_error *err)
+{
+    if (sim->o.method != PL_SIM_GENALPHA)
+        return pl_fail(err, PL_E_INVALID, "the probe of one step needs method genalpha");
+    int flag = pl_ga_probe(&sim->c, sim->t, h, x0, a0, x1, a1);
+    return flag ? integ_fail(&sim->c, flag, "the step", err) : PL_OK;
+}
+
 double pl_sim_time(const pl_sim *sim) { return sim->t; }
 const double *pl_sim_q(const pl_sim *sim) { return sim->oq; }
 const double *pl_sim_qdot(const pl_sim *sim) { return sim->oqd; }
