@@ -159,6 +159,8 @@ double pl_ga_gamma(const pl_sim_ctx *c);
 long pl_ga_conv_fails(const pl_sim_ctx *c);
 void pl_ga_counters(const pl_sim_ctx *c, long *steps, long *iters, long *fails);
 const char *pl_ga_flag_name(int flag);
+/* Fixed steps of h (s; the stops still clip them), no error test; 0: step control. */
+void pl_ga_fix_step(pl_sim_ctx *c, double h);
 /* The method's coefficients of the spectral radius rho at infinite frequency. */
 void pl_ga_coefficients(double rho, double *am, double *af, double *beta, double *gam);
 /* One step of size h from the state x0 (nx values) at t with the pseudo-accelerations a0
@@ -166,7 +168,9 @@ void pl_ga_coefficients(double rho, double *am, double *af, double *beta, double
  * map (x1, a1) whose amplification matrix the tests check. 0 or a failure flag. */
 int pl_ga_probe(pl_sim_ctx *c, double t, double h, const double *x0, const double *a0, double *x1,
                 double *a1);
-/* The same on a stepping state created with method PL_SIM_GENALPHA (sim_state.c). */
+/* The same two on a stepping state created with method PL_SIM_GENALPHA (sim_state.c): the tests'
+ * access to the fixed-step method (its order and its amplification matrix). */
+pl_status pl_sim_ga_fix_step(pl_sim *sim, double h, pl_error *err);
 pl_status pl_sim_ga_probe(pl_sim *sim, double h, const double *x0, const double *a0, double *x1,
                           double *a1, pl_error *err);
 /* x = (I - gamma J)^-1 b of the structured Newton matrix (sim_linsol.c; x may be b), gamma from

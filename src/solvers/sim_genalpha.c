@@ -112,9 +112,7 @@ int pl_ga_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, N_Vector atol, long 
     ga->nf1 = N_VMake_Serial(ga->nx, ga->f1, c->sunctx);
     ga->nout = N_VMake_Serial(ga->nx, ga->dx, c->sunctx);
     if (!ga->nx1 || !ga->nf1 || !ga->nout) return PL_INTEG_NOMEM;
-    ga->h = PL_GA_H0;
-    ga->rate = 1.0;
-    return 0;
+    return pl_ga_reinit(c, 0.0, 1); /* from c->x at t = 0, as the SUNDIALS packages' creation */
 }
 
 /* The right-hand side at (t, x1) into f1: 0, > 0 recoverable (a NaN), < 0 not. */
@@ -166,7 +164,7 @@ int pl_ga_set_stop(pl_sim_ctx *c, double t)
     return 0;
 }
 
-void pl_ga_fix_step(pl_sim_ctx *c, double h) { ((pl_ga *)c->integ)->h_fixed = h; }
+void pl_ga_fix_step(pl_sim_ctx *c, double h) { ((pl_ga *)c->integ)->h_fixed = h > 0.0 ? h : 0.0; }
 
 double pl_ga_time(const pl_sim_ctx *c) { return c->integ ? ((const pl_ga *)c->integ)->t0 : 0.0; }
 double pl_ga_gamma(const pl_sim_ctx *c) { return ((const pl_ga *)c->integ)->g; }
@@ -258,6 +256,8 @@ static int try_step(pl_ga *ga, double h, double *err)
             ga->dx[nd + j] = ka * dA;
         }
         double del = wrms(ga, ga->dx, nx);
+        int noise = 1; /* the correction is at the rounding of x1: nothing left to converge */
+        for (int i = 0; i < nx && noise; i++) noise = fabs(ga->dx[i]) <= 1e-13 * fabs(ga->x1[i]);
         update(ga, h);
         r = eval(ga, t1);
         if (r) return r < 0 ? PL_GA_RHS_FAIL : 1;
@@ -266,7 +266,7 @@ static int try_step(pl_ga *ga, double h, double *err)
             ga->rate = 1.0;
         }
         if (k > 0) ga->rate = fmax(0.3 * ga->rate, del / del_prev);
-        if (fmin(ga->rate, 1.0) * del <= PL_GA_NEWTON_TOL || del == 0.0) break;
+        if (fmin(ga->rate, 1.0) * del <= PL_GA_NEWTON_TOL || noise) break;
         if ((k > 0 && del > 2.0 * del_prev) || k + 1 >= PL_GA_MAX_ITERS) return 1;
         del_prev = del;
     }
@@ -327,7 +327,7 @@ static int step(pl_ga *ga)
         int clipped = 0;
         if (ga->have_stop) {
             double rem = ga->tstop - ga->t0;
-            if (h >= rem) h = rem, clipped = 1;
+            if (h >= rem || rem - h < 1e-9 * h) h = rem, clipped = 1; /* no sliver left */
             else if (h > 0.75 * rem && ga->h_fixed == 0.0) h = 0.5 * rem;
         }
         if (!(h > 4.0 * 2.2e-16 * fmax(1.0, fabs(ga->t0)))) return PL_GA_STEP_TINY;

@@ -672,6 +672,14 @@ int pl_sim_row_of(pl_sim *sim, pl_sim_row *row, pl_error *div)
     return sim->diverged;
 }
 
+pl_status pl_sim_ga_fix_step(pl_sim *sim, double h, pl_error *err)
+{
+    if (sim->o.method != PL_SIM_GENALPHA)
+        return pl_fail(err, PL_E_INVALID, "fixed steps need method genalpha");
+    pl_ga_fix_step(&sim->c, h);
+    return PL_OK;
+}
+
 pl_status pl_sim_ga_probe(pl_sim *sim, double h, const double *x0, const double *a0, double *x1,
                           double *a1, pl_error *err)
 {
