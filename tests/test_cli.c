@@ -1,5 +1,6 @@
 /* The piezolink executable: exit statuses, one-line errors
- * on stderr with nothing on stdout, params --json against Table 1, -c and --set. */
+ * on stderr with nothing on stdout, params --json against Table 1, -c and --set, simulate's
+ * --method genalpha and --rho-inf. */
 #define _POSIX_C_SOURCE 200809L
 #include "support.h"
 
@@ -164,6 +165,39 @@ static void set_and_file(void **state)
     cJSON_Delete(doc);
 }
 
+/* simulate --method genalpha --rho-inf R: bad values are usage errors without an output file;
+ * a valid run against esdirk (the peak of the paper's pulse within 1e-3). */
+static void simulate_genalpha(void **state)
+{
+    (void)state;
+    char dir[256], args[600], path[300];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(path, sizeof path, "%s/ga.csv", dir);
+    const char *bad[4][2] = {{"--method genalpha --rho-inf 1.5", "--rho-inf = 1.5: out of range (allowed: 0 to 1)"},
+                             {"--method genalpha --rho-inf -0.1", "--rho-inf = -0.1: out of range"},
+                             {"--method genalpha --rho-inf x", "--rho-inf = x: not a number"},
+                             {"--method esdirk --rho-inf 0.5", "--rho-inf: applies to --method genalpha only"}};
+    for (int i = 0; i < 4; i++) {
+        snprintf(args, sizeof args, "simulate %s --t-end 0.01 -o %s", bad[i][0], path);
+        assert_usage_error(args, bad[i][1]);
+        assert_false(pl_test_file_exists(path));
+    }
+    assert_usage_error("simulate --method gen-alpha", "allowed: esdirk, bdf, adams, exact, genalpha");
+    double peak[2];
+    for (int m = 0; m < 2; m++) {
+        snprintf(args, sizeof args, "simulate --method %s --t-end 0.3 --json -o %s", m ? "esdirk" : "genalpha --rho-inf 0",
+                 path);
+        assert_int_equal(pl_test_cli(args, out, BUF, err, BUF), 0);
+        assert_true(pl_test_file_exists(path));
+        cJSON *doc = cJSON_Parse(out);
+        assert_non_null(doc);
+        peak[m] = json_num(doc, "peak_tip_m", NULL);
+        cJSON_Delete(doc);
+    }
+    assert_rel(peak[0], peak[1], 1e-3);
+    pl_test_rmdir(dir);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -171,6 +205,7 @@ int main(void)
         cmocka_unit_test(usage_errors),
         cmocka_unit_test(params_json),
         cmocka_unit_test(set_and_file),
+        cmocka_unit_test(simulate_genalpha),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -21,7 +21,7 @@ PL_OK, PL_E_INVALID, PL_E_NOMEM, PL_E_IO, PL_E_NUMERIC, PL_E_SOLVER, PL_E_INTERR
 # pl_model_kind, pl_magnetic_field, pl_sim_method, pl_export_format, pl_reference_kind
 MODEL_KINDS = {"amm": 0, "fem": 1, "fem-full": 2, "pde": 3}
 MAGNETIC = {"element": 0, "root": 1}
-METHODS = {"bdf": 0, "adams": 1, "esdirk": 2, "exact": 3}
+METHODS = {"bdf": 0, "adams": 1, "esdirk": 2, "exact": 3, "genalpha": 4}
 EXPORT_FORMATS = {"mat": 0, "json": 1, "csv": 2}
 
 
@@ -106,7 +106,8 @@ class SimOptionsCallback(ctypes.Structure):
 
 class SimOptionsStepping(ctypes.Structure):
     """pl_sim_options of a library with the stepping API (pl_sim_create)."""
-    _fields_ = _SIM_HEAD + _SIM_STEPPING + _SIM_TAIL + [("hub_motion", ctypes.c_void_p)]
+    _fields_ = _SIM_HEAD + _SIM_STEPPING + _SIM_TAIL + [("hub_motion", ctypes.c_void_p),
+                                                        ("rho_inf", ctypes.c_double)]
 
 
 STATS_FIELDS_LONG = ("steps", "rhs_evals", "jac_evals", "lin_solves", "nonlin_iters",

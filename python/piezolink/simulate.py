@@ -284,7 +284,7 @@ def _signals(system, inputs):
 
 
 def _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, linear,
-             field_points, max_tip, max_steps):
+             field_points, max_tip, max_steps, rho_inf=None):
     o = _lib.SimOptions()
     _lib.lib.pl_sim_options_default(ctypes.byref(o))
     o.t_end = float(t_end)
@@ -297,8 +297,12 @@ def _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, l
     if rate_scale is not None:
         o.rate_scale = float(rate_scale)
     if method not in _lib.METHODS:
-        raise InvalidInput("method = %s: unknown (allowed: esdirk, bdf, adams, exact)" % (method,))
+        raise InvalidInput("method = %s: unknown (allowed: esdirk, bdf, adams, exact, genalpha)" % (method,))
     o.method = _lib.METHODS[method]
+    if rho_inf is not None:
+        if method != "genalpha":
+            raise InvalidInput("rho_inf = %r: applies to method genalpha only" % (rho_inf,))
+        o.rho_inf = float(rho_inf)  # the library checks 0 <= rho_inf <= 1
     o.max_order = int(max_order)
     o.linear = 1 if linear else 0
     o.field_points = int(field_points)
@@ -427,7 +431,7 @@ def closed_loop(system, o, inputs, controller, sample_time, delay, u_min, u_max,
 def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, dt_out=None,
              linear=False, rtol=None, atol=None, rate_scale=None, method="esdirk", max_order=0,
              q0=None, qdot0=None, field_points=0, max_tip=0.0, max_steps=0, stop=None,
-             delay=0, u_min=None, u_max=None, reference=None):
+             delay=0, u_min=None, u_max=None, reference=None, rho_inf=None):
     """Integrates the equations of `system` from t = 0 to t_end (s); rows every dt_out
     (default 1 ms) and at t_end, returned as a Result.
 
@@ -448,15 +452,16 @@ def simulate(system, t_end=2.0, inputs=None, controller=None, sample_time=None, 
       sample_time (s), delay (0 or 1 sample), u_min, u_max (limits of the controllers' part
       of each input: ninputs values or {input name: value}) as pl_sim_options.
     linear: integrate the equations linearized at rest. rtol, atol (m, rad; None: the library's
-      default), rate_scale (1/s), method "esdirk" | "bdf" | "adams" | "exact" (linear only), max_order: as
-      `piezolink simulate`. q0, qdot0: the initial state (ndof values or {coordinate: value};
+      default), rate_scale (1/s), method "esdirk" | "bdf" | "adams" | "exact" (linear only) |
+      "genalpha" (rho_inf: its spectral radius at infinite frequency, 0 to 1, default 0.9),
+      max_order: as `piezolink simulate`. q0, qdot0: the initial state (ndof values or {coordinate: value};
       default rest). field_points: also w(x) at that many points of [0, L]. max_tip (m),
       max_steps: the divergence and work limits. stop: a StopFlag.
     Errors raise SolverError, NumericError, Interrupted (the rows so far in e.result),
     InvalidInput; an exception in a Python callable (KeyboardInterrupt included) stops the run
     and is raised again as it was, with its traceback (the rows in e.piezolink_result)."""
     o = _options(system, t_end, dt_out, rtol, atol, rate_scale, method, max_order, linear,
-                 field_points, max_tip, max_steps)
+                 field_points, max_tip, max_steps, rho_inf)
     flag = StopFlag() if stop is None else stop
     keep, ctl = closed_loop(system, o, inputs, controller, sample_time, delay, u_min, u_max,
                             reference, q0, qdot0, flag)

@@ -25,12 +25,12 @@ class Stepper:
     inputs, controller (a Python callable, run continuously or, with sample_time, once per
     sample inside advance(); a library Controller or spec), sample_time, delay, u_min, u_max,
     reference, linear, rtol, atol, rate_scale, method, max_order, q0, qdot0, max_tip,
-    max_steps, stop."""
+    max_steps, stop, rho_inf."""
 
     def __init__(self, system, inputs=None, controller=None, sample_time=None, delay=0,
                  u_min=None, u_max=None, reference=None, linear=False, rtol=None, atol=None,
                  rate_scale=None, method="esdirk", max_order=0, q0=None, qdot0=None, max_tip=0.0,
-                 max_steps=0, stop=None):
+                 max_steps=0, stop=None, rho_inf=None):
         if not _lib.HAVE_STEPPING:
             raise InvalidInput("piezolink.Stepper needs the library's stepping API (pl_sim_create), "
                                "which %s lacks" % _lib.path)
@@ -39,7 +39,7 @@ class Stepper:
         self._own_stop = stop is None
         self._stop = StopFlag() if stop is None else stop
         o = _options(system, 1.0, None, rtol, atol, rate_scale, method, max_order, linear, 0,
-                     max_tip, max_steps)
+                     max_tip, max_steps, rho_inf)
         # the signals, controllers, callback and stop flag must outlive the state
         self._keep, self._ctl = closed_loop(system, o, inputs, controller, sample_time, delay,
                                             u_min, u_max, reference, q0, qdot0, self._stop)

@@ -43,6 +43,19 @@ def test_fig5_pulse_on_the_amm(pl, cli, tmp_path):
     assert len(r) == 501 and r["t"][-1] == 0.5 and r["tau"][0] == 0.1
 
 
+def test_genalpha_and_rho_inf(pl, cli, tmp_path):
+    s = pl.build(model="amm", modes=6)
+    r = same_csv(pl, cli, tmp_path, ["--model", "amm", "--modes", "6", "--t-end", "0.3", "--method",
+                                     "genalpha", "--rho-inf", "0.5"], s, t_end=0.3, method="genalpha",
+                 rho_inf=0.5, inputs={"tau": "pulse:0.1,0.1"})
+    ref = s.simulate(t_end=0.3, inputs={"tau": "pulse:0.1,0.1"})
+    assert r.stats["peak_tip"] == pytest.approx(ref.stats["peak_tip"], rel=1e-3)
+    with pytest.raises(pl.InvalidInput, match="rho_inf = 1.5: out of range"):
+        s.simulate(t_end=0.1, method="genalpha", rho_inf=1.5)
+    with pytest.raises(pl.InvalidInput, match="applies to method genalpha only"):
+        s.simulate(t_end=0.1, rho_inf=0.5)
+
+
 def test_fem_damped_field_points_bdf(pl, cli, tmp_path):
     s = pl.build(model="fem", elements=6, damping=dict(beta=2e-4))
     same_csv(pl, cli, tmp_path, ["--model", "fem", "--elements", "6", "--damping-beta", "2e-4",
