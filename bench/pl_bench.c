@@ -102,7 +102,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--rate-scale")) so.rate_scale = atof(v);
         else if (!strcmp(a, "--budget")) budget = atoi(v);
         else if (!strcmp(a, "--max-order")) so.max_order = atoi(v);
-        else if (!strcmp(a, "--method")) so.method = !strcmp(v, "esdirk") ? PL_SIM_ESDIRK : !strcmp(v, "adams") ? PL_SIM_ADAMS : !strcmp(v, "exact") ? PL_SIM_EXACT : PL_SIM_BDF;
+        else if (!strcmp(a, "--method")) so.method = !strcmp(v, "esdirk") ? PL_SIM_ESDIRK : !strcmp(v, "adams") ? PL_SIM_ADAMS : !strcmp(v, "exact") ? PL_SIM_EXACT : !strcmp(v, "genalpha") ? PL_SIM_GENALPHA : PL_SIM_BDF;
         else if (!strcmp(a, "--dt-out")) so.dt_out = atof(v);
         else if (!strcmp(a, "--tip-out")) tip_out = v;
         else if (!strcmp(a, "--points")) points = atoi(v);
