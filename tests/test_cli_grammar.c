@@ -300,7 +300,7 @@ static void help_lists_every_option(void **state)
     } tables[] = {
         {"params", {"-c", "--set", "--json", "--help"}},
         {"simulate", {SHARED_MODEL, "--torque", "--hub-motion", "--voltage", "--tipforce", "--t-end", "--dt-out", "--rtol", "--atol",
-                      "--rate-scale", "--method", "--max-order", "--linear", "--theta0", "--omega0", "--mode-init",
+                      "--rate-scale", "--method", "--rho-inf", "--max-order", "--linear", "--theta0", "--omega0", "--mode-init",
                       "--tip-static", DAMPING, "--stiffening", "--controller", "--reference", "--sample-time", "--delay",
                       "--saturate", "--output", "--field-points", "--summary", "-o", "--json", "--plot",
                       "--dry-run", "--help"}},

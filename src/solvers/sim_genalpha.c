@@ -92,7 +92,7 @@ int pl_ga_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, N_Vector atol, long 
     pl_ga_coefficients(c->o->rho_inf, &ga->am, &ga->af, &ga->beta, &ga->gam);
     ga->cerr = fabs(ga->beta - 1.0 / 6.0 + 0.5 * (ga->am - ga->af));
     size_t nx = (size_t)ga->nx, na = (size_t)ga->na;
-    ga->mem = pl_dalloc(9 * nx + 4 * na, NULL);
+    ga->mem = pl_dalloc(8 * nx + 3 * na, NULL);
     if (!ga->mem) return PL_INTEG_NOMEM;
     double *m = ga->mem;
     ga->x0 = m, m += nx;
@@ -103,7 +103,6 @@ int pl_ga_create(pl_sim_ctx *c, CVRhsFn rhs, CVRootFn root, N_Vector atol, long 
     ga->f1 = m, m += nx;
     ga->dx = m, m += nx;
     ga->atol = m, m += nx;
-    m += nx; /* spare */
     ga->a0 = m, m += na;
     ga->a1 = m, m += na;
     ga->acc = m;
