@@ -23,7 +23,8 @@
  *
  * SUNDIALS never calls setup for a matrix-embedded solver and does not rescale the correction,
  * so the solve decides itself when to refactor: ESDIRK whenever gamma changed (once per step,
- * the stages share it: the factor is exact); BDF when gamma has moved by more than 30% from the
+ * the stages share it: the factor is exact), likewise generalized-alpha (sim_genalpha.c, which
+ * calls pl_sim_structured_solve itself with gamma = sqrt of its stiffness slope); BDF when gamma has moved by more than 30% from the
  * factored one (CVODE's lsetup rule), and then it scales the correction by 2/(1 + gamma/gamma_f),
  * CVODE's own correction for a stale gamma; both after a convergence failure, when the hub
  * term changed by more than 1% of the hub inertia, or when the saturated inputs changed. */
