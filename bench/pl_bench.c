@@ -32,7 +32,8 @@ static const struct {
     const char *name;
     pl_sim_method method;
 } METHODS[] = {
-    {"bdf", PL_SIM_BDF}, {"adams", PL_SIM_ADAMS}, {"esdirk", PL_SIM_ESDIRK}, {"exact", PL_SIM_EXACT}, {NULL, PL_SIM_BDF},
+    {"bdf", PL_SIM_BDF}, {"adams", PL_SIM_ADAMS}, {"esdirk", PL_SIM_ESDIRK}, {"exact", PL_SIM_EXACT},
+    {"genalpha", PL_SIM_GENALPHA}, {NULL, PL_SIM_BDF},
 };
 
 /* --budget: the run is stopped through pl_sim_options.stop when the wall time is spent. */
@@ -113,7 +114,7 @@ int main(int argc, char **argv)
         else if (!strcmp(a, "--method")) {
             int m = 0;
             while (METHODS[m].name && strcmp(METHODS[m].name, v)) m++;
-            if (!METHODS[m].name) return die("--method (allowed: bdf, adams, esdirk, exact)", NULL);
+            if (!METHODS[m].name) return die("--method (allowed: bdf, adams, esdirk, exact, genalpha)", NULL);
             so.method = METHODS[m].method;
         }
         else if (!strcmp(a, "--dt-out")) so.dt_out = atof(v);
