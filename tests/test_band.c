@@ -178,6 +178,72 @@ static void complex_solve_matches_dense(void **state)
     }
 }
 
+/* The narrow-band factors against LAPACK's dgbsv / zgbsv on the same random bands (fill-in rows
+ * of the factor's storage left as garbage: the factor must clear them), including a first
+ * column with a zero diagonal (pivoting required) and a band as wide as the matrix. */
+static void narrow_factors_match_lapack_band(void **state)
+{
+    (void)state;
+    unsigned seed = 13;
+    int sizes[][2] = {{1, 0}, {2, 1}, {9, 5}, {50, 5}, {300, 5}, {60, 3}, {20, 19}};
+    for (size_t c = 0; c < sizeof sizes / sizeof sizes[0]; c++) {
+        int n = sizes[c][0], k = sizes[c][1], ld = 3 * k + 1;
+        size_t nab = (size_t)ld * (size_t)n;
+        pl_bandlu lu;
+        pl_zbandlu zl;
+        assert_int_equal(pl_bandlu_init(&lu, n, k, NULL), PL_OK);
+        assert_int_equal(pl_zbandlu_init(&zl, n, k, NULL), PL_OK);
+        double *ab = calloc(nab, sizeof(double)), *x = malloc(sizeof(double) * (size_t)n),
+               *y = malloc(sizeof(double) * (size_t)n);
+        double complex *zab = calloc(nab, sizeof(double complex)), *zx = malloc(sizeof(double complex) * (size_t)n),
+                       *zy = malloc(sizeof(double complex) * (size_t)n);
+        int *piv = malloc(sizeof(int) * (size_t)n);
+        for (size_t i = 0; i < nab; i++) lu.ab[i] = 7.0, zl.ab[i] = 7.0 - 3.0 * I; /* garbage */
+        for (int j = 0; j < n; j++)
+            for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < n; i++) {
+                double v = (i == 0 && j == 0 && n > 1) ? 0.0 : rnd(&seed);
+                double complex z = (i == 0 && j == 0 && n > 1) ? 0.0 : rnd(&seed) + I * rnd(&seed);
+                size_t at = (size_t)(2 * k + i - j) + (size_t)ld * (size_t)j;
+                lu.ab[at] = ab[at] = v;
+                zl.ab[at] = zab[at] = z;
+            }
+        for (int i = 0; i < n; i++) x[i] = y[i] = rnd(&seed), zx[i] = zy[i] = rnd(&seed) + I * rnd(&seed);
+        assert_int_equal(pl_bandlu_factor_narrow(&lu, NULL), PL_OK);
+        pl_bandlu_solve(&lu, x, 1);
+        assert_int_equal(LAPACKE_dgbsv(LAPACK_COL_MAJOR, n, k, k, 1, ab, ld, piv, y, n), 0);
+        for (int i = 0; i < n; i++) assert_rel_floor(x[i], y[i], 1e-11, 1.0);
+        for (int i = 0; i < n; i++) assert_int_equal(lu.ipiv[i], piv[i]); /* the same pivots */
+        assert_int_equal(pl_zbandlu_factor_narrow(&zl, NULL), PL_OK);
+        pl_zbandlu_solve_narrow(&zl, zx);
+        assert_int_equal(LAPACKE_zgbsv(LAPACK_COL_MAJOR, n, k, k, 1, (lapack_complex_double *)zab, ld, piv,
+                                       (lapack_complex_double *)zy, n), 0);
+        for (int i = 0; i < n; i++) {
+            assert_rel_floor(creal(zx[i]), creal(zy[i]), 1e-11, 1.0);
+            assert_rel_floor(cimag(zx[i]), cimag(zy[i]), 1e-11, 1.0);
+            assert_int_equal(zl.ipiv[i], piv[i]);
+        }
+        free(ab), free(x), free(y), free(zab), free(zx), free(zy), free(piv);
+        pl_bandlu_free(&lu);
+        pl_zbandlu_free(&zl);
+    }
+    /* a zero column: singular, with its index, as dgbtrf reports it */
+    pl_bandlu lu;
+    pl_zbandlu zl;
+    assert_int_equal(pl_bandlu_init(&lu, 4, 1, NULL), PL_OK);
+    assert_int_equal(pl_zbandlu_init(&zl, 4, 1, NULL), PL_OK);
+    pl_bandlu_zero(&lu);
+    pl_zbandlu_zero(&zl);
+    for (int i = 0; i < 4; i++)
+        if (i != 2) PL_BANDLU_AT(&lu, i, i) = 1.0, zl.ab[2 + 4 * (size_t)i] = I;
+    pl_error e = {0};
+    assert_int_equal(pl_bandlu_factor_narrow(&lu, &e), PL_E_NUMERIC);
+    assert_non_null(strstr(e.message, "zero pivot at row 3 of 4"));
+    assert_int_equal(pl_zbandlu_factor_narrow(&zl, &e), PL_E_NUMERIC);
+    assert_non_null(strstr(e.message, "zero pivot at row 3 of 4"));
+    pl_bandlu_free(&lu);
+    pl_zbandlu_free(&zl);
+}
+
 static void singular_band_is_reported(void **state)
 {
     (void)state;
@@ -197,6 +263,7 @@ int main(void)
         cmocka_unit_test(real_solve_matches_dense),
         cmocka_unit_test(cholesky_solve_matches_dense),
         cmocka_unit_test(complex_solve_matches_dense),
+        cmocka_unit_test(narrow_factors_match_lapack_band),
         cmocka_unit_test(singular_band_is_reported),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

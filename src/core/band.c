@@ -5,6 +5,7 @@
 #include "band.h"
 
 #include <lapacke.h>
+#include <math.h>
 #include <string.h>
 
 pl_status pl_band_init(pl_band *b, int n, int k, pl_error *err)
@@ -228,3 +229,139 @@ pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
     return PL_OK;
 }
 
+
+/* Column j of the factor in dgbtrf's layout, indexed by the matrix row: AB(i, j) = col[i]. */
+#define PL_LU_COL(F, T, j) ((T *)(F)->ab + (size_t)(3 * (F)->k + 1) * (size_t)(j) + 2 * (F)->k - (j))
+
+pl_status pl_bandlu_factor_narrow(pl_bandlu *f, pl_error *err)
+{
+    const int n = f->n, k = f->k, ld = 3 * k + 1;
+    for (int j = 0; j < n; j++) /* rows above the original k superdiagonals: fill-in, zero */
+        memset(&f->ab[(size_t)ld * (size_t)j], 0, sizeof(double) * (size_t)k);
+    int ju = 0; /* last column reached by a row interchange so far */
+    for (int j = 0; j < n; j++) {
+        double *cj = PL_LU_COL(f, double, j);
+        int km = k < n - 1 - j ? k : n - 1 - j, p = 0;
+        double big = fabs(cj[j]);
+        for (int i = 1; i <= km; i++)
+            if (fabs(cj[j + i]) > big) big = fabs(cj[j + i]), p = i;
+        f->ipiv[j] = j + p + 1;
+        if (big == 0.0)
+            return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", j + 1, n);
+        int jr = j + k + p < n - 1 ? j + k + p : n - 1;
+        if (jr > ju) ju = jr;
+        if (p != 0)
+            for (int c = j; c <= ju; c++) {
+                double *cc = PL_LU_COL(f, double, c), t = cc[j];
+                cc[j] = cc[j + p];
+                cc[j + p] = t;
+            }
+        double d = 1.0 / cj[j];
+        for (int i = 1; i <= km; i++) cj[j + i] *= d;
+        for (int c = j + 1; c <= ju; c++) { /* rank-1 update of the trailing band */
+            double *cc = PL_LU_COL(f, double, c), a = cc[j];
+            if (a == 0.0) continue;
+            for (int i = 1; i <= km; i++) cc[j + i] -= cj[j + i] * a;
+        }
+    }
+    return PL_OK;
+}
+
+pl_status pl_zbandlu_factor_narrow(pl_zbandlu *f, pl_error *err)
+{
+    const int n = f->n, k = f->k, ld = 3 * k + 1;
+    for (int j = 0; j < n; j++)
+        memset(&f->ab[(size_t)ld * (size_t)j], 0, sizeof(double complex) * (size_t)k);
+    int ju = 0;
+    for (int j = 0; j < n; j++) {
+        double *cj = (double *)PL_LU_COL(f, double complex, j); /* re, im pairs */
+        int km = k < n - 1 - j ? k : n - 1 - j, p = 0;
+        double big = fabs(cj[2 * j]) + fabs(cj[2 * j + 1]);
+        for (int i = 1; i <= km; i++) {
+            double a = fabs(cj[2 * (j + i)]) + fabs(cj[2 * (j + i) + 1]);
+            if (a > big) big = a, p = i;
+        }
+        f->ipiv[j] = j + p + 1;
+        if (big == 0.0)
+            return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", j + 1, n);
+        int jr = j + k + p < n - 1 ? j + k + p : n - 1;
+        if (jr > ju) ju = jr;
+        if (p != 0)
+            for (int c = j; c <= ju; c++) {
+                double complex *cc = PL_LU_COL(f, double complex, c), t = cc[j];
+                cc[j] = cc[j + p];
+                cc[j + p] = t;
+            }
+        /* 1 / pivot by Smith's division: no overflow for any scale of the pivot */
+        double pr = cj[2 * j], pi = cj[2 * j + 1], dr, di;
+        if (fabs(pr) >= fabs(pi)) {
+            double t = pi / pr, den = pr + pi * t;
+            dr = 1.0 / den;
+            di = -t / den;
+        } else {
+            double t = pr / pi, den = pr * t + pi;
+            dr = t / den;
+            di = -1.0 / den;
+        }
+        for (int i = 1; i <= km; i++) {
+            double *l = &cj[2 * (j + i)], lr = l[0], li = l[1];
+            l[0] = lr * dr - li * di;
+            l[1] = lr * di + li * dr;
+        }
+        for (int c = j + 1; c <= ju; c++) {
+            double *cc = (double *)PL_LU_COL(f, double complex, c), ar = cc[2 * j], ai = cc[2 * j + 1];
+            if (ar == 0.0 && ai == 0.0) continue;
+            for (int i = 1; i <= km; i++) {
+                const double *l = &cj[2 * (j + i)];
+                double *t = &cc[2 * (j + i)];
+                t[0] -= l[0] * ar - l[1] * ai;
+                t[1] -= l[0] * ai + l[1] * ar;
+            }
+        }
+    }
+    return PL_OK;
+}
+
+void pl_zbandlu_solve_narrow(const pl_zbandlu *f, double complex *bc)
+{
+    const int n = f->n, k = f->k, kd = 2 * k;
+    double *b = (double *)bc;
+    for (int j = 0; j < n - 1; j++) { /* L, with the row interchanges */
+        int lm = k < n - 1 - j ? k : n - 1 - j, l = f->ipiv[j] - 1;
+        if (l != j) {
+            double tr = b[2 * l], ti = b[2 * l + 1];
+            b[2 * l] = b[2 * j];
+            b[2 * l + 1] = b[2 * j + 1];
+            b[2 * j] = tr;
+            b[2 * j + 1] = ti;
+        }
+        const double *col = (const double *)PL_LU_COL(f, double complex, j);
+        double br = b[2 * j], bi = b[2 * j + 1];
+        for (int i = 1; i <= lm; i++) {
+            const double *c = &col[2 * (j + i)];
+            b[2 * (j + i)] -= br * c[0] - bi * c[1];
+            b[2 * (j + i) + 1] -= br * c[1] + bi * c[0];
+        }
+    }
+    for (int j = n - 1; j >= 0; j--) { /* U, half bandwidth 2k */
+        const double *col = (const double *)PL_LU_COL(f, double complex, j);
+        double pr = col[2 * j], pi = col[2 * j + 1], xr, xi, br = b[2 * j], bi = b[2 * j + 1];
+        if (fabs(pr) >= fabs(pi)) { /* Smith's division b / pivot */
+            double t = pi / pr, den = pr + pi * t;
+            xr = (br + bi * t) / den;
+            xi = (bi - br * t) / den;
+        } else {
+            double t = pr / pi, den = pr * t + pi;
+            xr = (br * t + bi) / den;
+            xi = (bi * t - br) / den;
+        }
+        b[2 * j] = xr;
+        b[2 * j + 1] = xi;
+        int i0 = j - kd > 0 ? j - kd : 0;
+        for (int i = i0; i < j; i++) {
+            const double *c = &col[2 * i];
+            b[2 * i] -= xr * c[0] - xi * c[1];
+            b[2 * i + 1] -= xr * c[1] + xi * c[0];
+        }
+    }
+}

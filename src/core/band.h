@@ -80,4 +80,14 @@ void pl_zbandlu_zero(pl_zbandlu *f);
 pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err);
 void pl_zbandlu_solve(const pl_zbandlu *f, double complex *b, int nrhs);
 
+/* Factors written out for narrow bands (the frequency responses' k = 5): the unblocked
+ * dgbtf2/zgbtf2 algorithm (partial pivoting, the same layout and ipiv, so the solves above
+ * apply) without one BLAS call per column; the complex pivot is the largest |re| + |im| (as
+ * izamax), and no complex library call is made in the loops. The fill-in rows of ab need not be
+ * zero on entry. PL_E_NUMERIC with the first zero pivot's index when singular. */
+pl_status pl_bandlu_factor_narrow(pl_bandlu *f, pl_error *err);
+pl_status pl_zbandlu_factor_narrow(pl_zbandlu *f, pl_error *err);
+/* pl_zbandlu_solve of one right-hand side in real arithmetic (no complex division call). */
+void pl_zbandlu_solve_narrow(const pl_zbandlu *f, double complex *b);
+
 #endif
