@@ -35,12 +35,92 @@
 #include <stdio.h>
 #include <string.h>
 
-#define FR_REFINE_TOL 1e-8   /* scaled backward error that triggers refinement / failure */
+#define FR_REFINE_TOL 1e-8   /* scaled backward error after refinement above this: failure */
+#define FR_INCR_TOL 1e-7     /* relative correction below this: the next residual updated in double */
 #define FR_SINGULAR_TOL 1e-13 /* |sigma| / (terms) below this: exact undamped resonance */
 #define FR_RIGID_TOL 1e-9     /* |K z_rigid| / (|K| |z_rigid|) below this: rigid rotation is free */
 
 typedef double complex cplx;
-typedef long double complex lcplx;
+
+/* Double-double arithmetic (error-free transformations with fma) for the residual of the
+ * refinement: a value hi + lo, |lo| <= ulp(hi) / 2. Portable, unlike long double (80 bits on
+ * x86 only). */
+typedef struct dd {
+    double hi, lo;
+} dd;
+
+static dd two_sum(double a, double b)
+{
+    double s = a + b, z = s - a;
+    return (dd){s, (a - (s - z)) + (b - z)};
+}
+static dd dd_add(dd a, dd b)
+{
+    dd t = two_sum(a.hi, b.hi);
+    return two_sum(t.hi, t.lo + a.lo + b.lo);
+}
+/* The rounding error of a b (p = fl(a b)): fma where the hardware has it, else Dekker's
+ * product by Veltkamp splitting (fma() in software would dominate the residual). */
+static inline double prod_err(double a, double b, double p)
+{
+#ifdef FP_FAST_FMA
+    return fma(a, b, -p);
+#else
+    double t = 134217729.0 * a, ah = t - (t - a), al = a - ah;
+    t = 134217729.0 * b;
+    double bh = t - (t - b), bl = b - bh;
+    return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+#endif
+}
+/* Veltkamp's split a = hi + lo, each half of the significand (the operands of Dekker's product) */
+static inline void split(double a, double *hi, double *lo)
+{
+    double t = 134217729.0 * a;
+    *hi = t - (t - a);
+    *lo = a - *hi;
+}
+/* prod_err with both operands split beforehand (the matrix rows once, x once per residual) */
+static inline double prod_err_split(double a, double ah, double al, double b, double bh, double bl, double p)
+{
+#ifdef FP_FAST_FMA
+    (void)ah, (void)al, (void)bh, (void)bl;
+    return fma(a, b, -p);
+#else
+    (void)a, (void)b;
+    return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
+#endif
+}
+static dd dd_mul(dd a, dd b)
+{
+    double p = a.hi * b.hi, e = prod_err(a.hi, b.hi, p) + (a.hi * b.lo + a.lo * b.hi);
+    return two_sum(p, e);
+}
+static dd dd_neg(dd a) { return (dd){-a.hi, -a.lo}; }
+static dd dd_prod(double a, double b) /* a b exactly */
+{
+    double p = a * b;
+    return (dd){p, prod_err(a, b, p)};
+}
+
+/* A dot product accumulated as s + c (Ogita, Rump and Oishi's Dot2: as accurate as twice the
+ * working precision), or plainly (exact = 0: c stays 0). */
+typedef struct dsum {
+    double s, c;
+} dsum;
+
+static inline void dsum_add(dsum *a, double x, double y, int exact)
+{
+    if (!exact) {
+        a->s += x * y;
+        return;
+    }
+    double p = x * y, e = prod_err(x, y, p), t = a->s + p, z = t - a->s;
+    a->c += ((a->s - (t - z)) + (p - z)) + e;
+    a->s = t;
+}
+static dd dsum_dd(dsum a) { return two_sum(a.s, a.c); }
+
+static double nrm1(cplx z) { return fabs(creal(z)) + fabs(cimag(z)); } /* |re| + |im| */
 
 typedef struct fr_ws {
     const pl_system *s;
@@ -48,7 +128,7 @@ typedef struct fr_ws {
     double *zr;          /* nz: the rigid rotation in z (e_hub - t) */
     double *m, *kap;     /* nz: M~ z_rigid (M0 with condensed rows/cols removed), K z_rigid */
     double J, kap_hh;    /* z_rigid^T M~ z_rigid (J_total), z_rigid^T K z_rigid */
-    long double *mL, JL; /* the same in extended precision, for the residual */
+    double *mlo, Jlo;    /* their low parts (m + mlo, J + Jlo in double-double), for the residual */
     double *Ur;          /* nz x nr: modal damping vectors in r (condensed rows 0) */
     int ni, no;          /* inputs and outputs of the pass */
     double *bz, *cz;     /* nz x ni, nz x no: input columns of B and output rows of C in z (dense) */
@@ -63,7 +143,18 @@ typedef struct fr_ws {
     double kabs, mmax;   /* size of the terms of K z_rigid that cancel; max |M~ z_rigid| */
     double omega;        /* rad/s: s = j omega, or s = omega on the real axis (raxis) */
     cplx m2;             /* the factor of M0 in F: s^2 + s alpha_M, s = j omega (or omega: raxis) */
-    lcplx m2L;           /* the same from the extended product */
+    dd m2r, m2i, gi;     /* Re m2, Im m2 and Im g in double-double, for the residual */
+    dd *ad;              /* nr x 2: j omega c_q U_r^T x (re, im) in double-double, for the residual */
+    long refined;        /* refinement steps taken (freq.h) */
+    int xreal;           /* F real (real, no modal damping): x is real, its im parts are 0 */
+    double *rk;          /* 8 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
+                          * and M0 (dynamic row and column), 0 outside the band, for the residual;
+                          * then K and that M0 split (hi, lo) for Dekker's product; then K */
+    size_t rstride;      /* nz (2k+1) */
+    double *xs;          /* nz: real scratch of real_solve */
+    double *xsh, *xsl;   /* nz: x split (Veltkamp) for the real residual */
+    double *zero;        /* nz zeros */
+    cplx *xl, *d, *fd;   /* nz: low part of the iterate, correction, F times it */
     cplx g;              /* 1 + j omega beta_K (raxis: undamped, 1) */
     int path;            /* 0: bordered r solve, 1: z solve (S_bb singular) */
     cplx s_hh, sigma;
@@ -80,11 +171,15 @@ static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
 /* Entry (i, j) of the z operator, i, j != hub (as pl_sys_zfactor builds it). */
 static cplx entry(const fr_ws *w, int i, int j)
 {
-    const pl_system *s = w->s;
-    double kij = PL_BAND_AT(&s->K, i, j);
-    if (is_alg(s, i)) return is_alg(s, j) ? kij : w->g * kij;
-    if (is_alg(s, j)) return kij;
-    return w->m2 * PL_BAND_AT(&s->M0, i, j) + w->g * kij;
+    size_t at = (size_t)(2 * w->s->k + 1) * (size_t)i + (size_t)(j - i + w->s->k);
+    const double *kd = w->rk, *ka = kd + w->rstride, *md = ka + w->rstride;
+    return w->g * kd[at] + ka[at] + w->m2 * md[at];
+}
+static double entry_real(const fr_ws *w, int i, int j) /* the same when real (g = 1, m2 real) */
+{
+    size_t at = (size_t)(2 * w->s->k + 1) * (size_t)i + (size_t)(j - i + w->s->k);
+    const double *kd = w->rk, *ka = kd + w->rstride, *md = ka + w->rstride;
+    return kd[at] + ka[at] + creal(w->m2) * md[at];
 }
 
 static void ws_free(fr_ws *w)
@@ -94,7 +189,7 @@ static void ws_free(fr_ws *w)
     pl_bandlu_free(&w->rlu);
     pl_bandlu_free(&w->rzlu);
     void *a[] = {w->zr, w->m, w->kap, w->Ur, w->bz, w->cz, w->br, w->cr, w->sc, w->ys, w->Y, w->W,
-                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mL};
+                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mlo, w->ad, w->rk, w->xs, w->xsh, w->xsl, w->zero, w->xl, w->d, w->fd};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(w, 0, sizeof *w);
 }
@@ -110,28 +205,52 @@ static pl_status e_alloc(fr_ws *w, pl_error *err)
     return w->lu.ab ? PL_OK : pl_zbandlu_init(&w->lu, w->ne, w->ke, err);
 }
 
-static void e_solve(const fr_ws *w, cplx *v)
+/* A real solve of v's real parts where v is real (xreal), else the complex one. */
+static void real_solve(const fr_ws *w, const pl_bandlu *lu, cplx *v)
 {
-    if (w->real) pl_bandlu_solve_complex(&w->rlu, v, 1);
-    else pl_zbandlu_solve(&w->lu, v, 1);
+    if (!w->xreal) {
+        pl_bandlu_solve_complex(lu, v, 1);
+        return;
+    }
+    double *t = w->xs;
+    for (int i = 0; i < lu->n; i++) t[i] = creal(v[i]);
+    pl_bandlu_solve(lu, t, 1);
+    for (int i = 0; i < lu->n; i++) v[i] = t[i];
 }
 
-/* The z band scaled by scz, as pl_sys_zfactor builds it, factored; the S_bb factor is freed. */
+static void e_solve(const fr_ws *w, cplx *v)
+{
+    if (w->real) real_solve(w, &w->rlu, v);
+    else pl_zbandlu_solve_narrow(&w->lu, v);
+}
+
+/* The z band scaled by scz (the operator of pl_sys_zfactor: entry()), factored; the S_bb factor
+ * is freed. */
 static pl_status z_factor(fr_ws *w, pl_error *err)
 {
-    const pl_system *s = w->s;
-    if (!w->real) {
+    int nz = w->nz, k = w->s->k;
+    size_t ld = (size_t)(3 * k + 1);
+    pl_status st;
+    if (w->real) {
+        pl_bandlu_free(&w->rlu);
+        if (!w->rzlu.ab && (st = pl_bandlu_init(&w->rzlu, nz, k, err))) return st;
+    } else {
         pl_zbandlu_free(&w->lu);
-        return pl_sys_zfactor(s, &w->zlu, creal(w->m2), I * w->omega, 1.0, w->scz, err);
+        if (!w->zlu.ab && (st = pl_zbandlu_init(&w->zlu, nz, k, err))) return st;
     }
-    pl_bandlu_free(&w->rlu);
-    return pl_sys_factor(s, &w->rzlu, creal(w->m2), 0.0, 1.0, 0.0, w->scz, err);
+    for (int j = 0; j < nz; j++)
+        for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < nz; i++) {
+            size_t at = (size_t)(2 * k + i - j) + ld * (size_t)j;
+            if (w->real) w->rzlu.ab[at] = entry_real(w, i, j) * (w->scz[i] * w->scz[j]);
+            else w->zlu.ab[at] = entry(w, i, j) * (w->scz[i] * w->scz[j]);
+        }
+    return w->real ? pl_bandlu_factor_narrow(&w->rzlu, err) : pl_zbandlu_factor_narrow(&w->zlu, err);
 }
 
 static void z_solve(const fr_ws *w, cplx *v)
 {
-    if (w->real) pl_bandlu_solve_complex(&w->rzlu, v, 1);
-    else pl_zbandlu_solve(&w->zlu, v, 1);
+    if (w->real) real_solve(w, &w->rzlu, v);
+    else pl_zbandlu_solve_narrow(&w->zlu, v);
 }
 
 /* Frequency-independent set-up: rigid vector, hub border, r-space input/output and damping. */
@@ -148,7 +267,17 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     size_t n = (size_t)nz, nr = (size_t)w->nr, ne = (size_t)w->ne;
     w->zr = pl_dalloc(n, err);
     w->m = pl_dalloc(n, err);
-    w->mL = pl_calloc(n, sizeof(long double));
+    w->mlo = pl_dalloc(n, err);
+    w->rstride = n * (size_t)(2 * s->k + 1);
+    w->rk = pl_calloc(8 * w->rstride, sizeof(double));
+    w->xs = pl_dalloc(n, err);
+    w->xsh = pl_dalloc(n, err);
+    w->xsl = pl_dalloc(n, err);
+    w->zero = pl_calloc(n, sizeof(double));
+    w->xl = pl_calloc(n, sizeof(cplx));
+    w->d = pl_calloc(n, sizeof(cplx));
+    w->fd = pl_calloc(n, sizeof(cplx));
+    w->ad = nr ? pl_calloc(2 * nr, sizeof(dd)) : NULL;
     w->kap = pl_dalloc(n, err);
     w->ni = ni;
     w->no = no;
@@ -167,15 +296,27 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->r = pl_calloc(n, sizeof(cplx));
     w->t1 = pl_calloc(n, sizeof(cplx));
     w->t2 = nr ? pl_calloc(nr, sizeof(cplx)) : NULL;
-    int ok = w->zr && w->m && w->mL && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
+    int ok = w->zr && w->m && w->mlo && w->rk && w->xs && w->xsh && w->xsl && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
              (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
              w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
     w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
+    w->xreal = w->real && w->nr == 0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
     if (!ok) {
         ws_free(w);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
     }
+    for (int i = 0; i < nz; i++) /* the residual's rows */
+        for (int j = i - s->k < 0 ? 0 : i - s->k; j <= i + s->k && j < nz; j++) {
+            size_t at = (size_t)(2 * s->k + 1) * (size_t)i + (size_t)(j - i + s->k);
+            double kij = PL_BAND_AT(&s->K, i, j);
+            if (is_alg(s, j)) w->rk[w->rstride + at] = kij;
+            else w->rk[at] = kij;
+            if (!is_alg(s, i) && !is_alg(s, j)) w->rk[2 * w->rstride + at] = PL_BAND_AT(&s->M0, i, j);
+            split(kij, &w->rk[3 * w->rstride + at], &w->rk[4 * w->rstride + at]);
+            w->rk[7 * w->rstride + at] = kij;
+            split(w->rk[2 * w->rstride + at], &w->rk[5 * w->rstride + at], &w->rk[6 * w->rstride + at]);
+        }
     /* rigid rotation in z: theta = 1, every displacement x_j, every rotation 1 (z = T^-1 e_hub) */
     for (int i = 0; i < nz; i++) w->zr[i] = (i == h ? 1.0 : 0.0) - (s->t ? s->t[i] : 0.0);
     for (int i = 0; i < nz; i++)
@@ -184,16 +325,17 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     double kmax = 0.0, kabs = 0.0;
     for (int i = 0; i < nz; i++) {
         double ki = 0.0, ka = 0.0;
-        long double mi = 0.0L;
+        dsum mi = {0.0, 0.0};
         int j0 = i - s->k < 0 ? 0 : i - s->k, j1 = i + s->k >= nz ? nz - 1 : i + s->k;
         for (int j = j0; j <= j1; j++) {
             double kij = PL_BAND_AT(&s->K, i, j);
             ki += kij * w->zr[j];
             ka += fabs(kij * w->zr[j]);
-            if (!is_alg(s, i) && !is_alg(s, j)) mi += (long double)PL_BAND_AT(&s->M0, i, j) * w->zr[j];
+            if (!is_alg(s, i) && !is_alg(s, j)) dsum_add(&mi, PL_BAND_AT(&s->M0, i, j), w->zr[j], 1);
         }
-        w->mL[i] = mi;
-        w->m[i] = (double)mi;
+        dd md = dsum_dd(mi);
+        w->m[i] = md.hi;
+        w->mlo[i] = md.lo;
         w->kap[i] = ki;
         if (fabs(ki) > kmax) kmax = fabs(ki);
         if (ka > kabs) kabs = ka;
@@ -204,9 +346,14 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     for (int i = 0; i < nz; i++) w->mmax = fmax(w->mmax, fabs(w->m[i]));
     w->J = 0.0;
     w->kap_hh = 0.0;
-    w->JL = 0.0L;
-    for (int i = 0; i < nz; i++) w->JL += w->zr[i] * w->mL[i];
-    w->J = (double)w->JL;
+    dsum jd = {0.0, 0.0};
+    for (int i = 0; i < nz; i++) {
+        dsum_add(&jd, w->zr[i], w->m[i], 1);
+        jd.c += w->zr[i] * w->mlo[i];
+    }
+    dd jt = dsum_dd(jd);
+    w->J = jt.hi;
+    w->Jlo = jt.lo;
     for (int i = 0; i < nz; i++) {
         w->kap_hh += w->zr[i] * w->kap[i];
     }
@@ -310,84 +457,240 @@ static void full_solve(fr_ws *w, cplx *v)
     }
 }
 
-/* r = v - F x (r-space) in extended precision, with K x and M x formed separately from the
- * stored (exact) matrix entries, so that refinement improves the forward error and not only the
- * backward error; returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
-static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r)
+/* band_row for a real F (g = 1: both K parts in one sum, kall) and real x (w->xs, split in
+ * xsh + xsl), columns j0..j1: Dot2 with Dekker's product from the splits made beforehand. */
+static inline void band_row_real(const fr_ws *w, int i, int j0, int j1, int exact, dsum sum[6], double *mag)
+{
+    int k = w->s->k, wd = 2 * k + 1;
+    const double *kall = &w->rk[7 * w->rstride + (size_t)wd * (size_t)i - (size_t)(i - k)];
+    const double *md = &w->rk[2 * w->rstride + (size_t)wd * (size_t)i - (size_t)(i - k)];
+    const double *kh = md + w->rstride, *kl = kh + w->rstride, *mh = kl + w->rstride, *ml = mh + w->rstride;
+    const double *x = w->xs, *xh = w->xsh, *xl = w->xsl;
+    double ks = sum[0].s, kc = sum[0].c, ms = sum[4].s, mc = sum[4].c, kabs = 0.0, mabs = 0.0;
+    for (int j = j0; j <= j1; j++) {
+        double xr = x[j], kj = kall[j], mj = md[j], pk = kj * xr, pm = mj * xr;
+        if (exact) {
+            double ek = prod_err_split(kj, kh[j], kl[j], xr, xh[j], xl[j], pk);
+            double em = prod_err_split(mj, mh[j], ml[j], xr, xh[j], xl[j], pm);
+            double t = ks + pk, z = t - ks;
+            kc += ((ks - (t - z)) + (pk - z)) + ek;
+            ks = t;
+            t = ms + pm, z = t - ms;
+            mc += ((ms - (t - z)) + (pm - z)) + em;
+            ms = t;
+        } else {
+            ks += pk;
+            ms += pm;
+        }
+        kabs += fabs(pk);
+        mabs += fabs(pm);
+    }
+    sum[0] = (dsum){ks, kc};
+    sum[4] = (dsum){ms, mc};
+    *mag += kabs + nrm1(w->m2) * mabs;
+}
+
+/* Row i of F x, the band part: K on the dynamic columns (sum 0, 1), on the condensed ones
+ * (2, 3: K unscaled), M0 on the dynamic ones of a dynamic row (4, 5), re and im apart (cx = 0:
+ * x is real, the im sums stay 0), from the rows of ws_init; column `skip` (the hub in r, -1 in
+ * z) left out. *mag += |F_ij| |x_j| (|.| = |re| + |im|). */
+static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int exact, int cx, dsum sum[6],
+                            double *mag)
+{
+    int nz = w->nz, k = w->s->k, wd = 2 * k + 1;
+    int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
+    const double *kd = &w->rk[(size_t)wd * (size_t)i - (size_t)(i - k)], *ka = kd + w->rstride,
+                 *md = ka + w->rstride; /* indexed by the column j */
+    double kabs = 0.0, aabs = 0.0, mabs = 0.0;
+    if (!cx) {
+        band_row_real(w, i, j0, skip < j0 || skip > j1 ? j1 : skip - 1, exact, sum, mag);
+        if (skip >= j0 && skip < j1) band_row_real(w, i, skip + 1, j1, exact, sum, mag);
+        return;
+    }
+    for (int j = j0; j <= j1; j++) {
+        if (j == skip) continue;
+        double xr = creal(x[j]), xi = cx ? cimag(x[j]) : 0.0, xa = fabs(xr) + fabs(xi);
+        dsum_add(&sum[0], kd[j], xr, exact);
+        dsum_add(&sum[2], ka[j], xr, exact);
+        dsum_add(&sum[4], md[j], xr, exact);
+        if (cx) {
+            dsum_add(&sum[1], kd[j], xi, exact);
+            dsum_add(&sum[3], ka[j], xi, exact);
+            dsum_add(&sum[5], md[j], xi, exact);
+        }
+        kabs += fabs(kd[j]) * xa;
+        aabs += fabs(ka[j]) * xa;
+        mabs += fabs(md[j]) * xa;
+    }
+    *mag += nrm1(w->g) * kabs + aabs + nrm1(w->m2) * mabs;
+}
+
+/* r_i = v_i - (g K x + K_alg x + m2 M x)_i - (j omega U_r c U_r^T x)_i from the row sums, in
+ * double-double (exact) or double. */
+static inline cplx row_residual(const fr_ws *w, int i, double v, const dsum sum[6], int exact, int cx)
+{
+    int nr = w->nr;
+    if (!cx) { /* real F (no damping): v - (K x + m2 M x) */
+        if (!exact) return v - (sum[0].s + sum[2].s + creal(w->m2) * sum[4].s);
+        dd re = dd_add(dd_add(dsum_dd(sum[0]), dsum_dd(sum[2])), dd_mul(w->m2r, dsum_dd(sum[4])));
+        dd rr = two_sum(v, -re.hi);
+        return rr.hi + (rr.lo - re.lo);
+    }
+    if (!exact) {
+        double kr = sum[0].s, ki = sum[1].s, mr = sum[4].s, mi = sum[5].s;
+        double gi = cimag(w->g), m2r = creal(w->m2), m2i = cimag(w->m2);
+        double re = kr - gi * ki + sum[2].s + m2r * mr - m2i * mi;
+        double im = ki + gi * kr + sum[3].s + m2r * mi + m2i * mr;
+        for (int q = 0; q < nr; q++) {
+            double u = w->Ur[(size_t)q * (size_t)w->nz + (size_t)i];
+            re += w->ad[2 * q].hi * u;
+            im += w->ad[2 * q + 1].hi * u;
+        }
+        return (v - re) - I * im;
+    }
+    dd kr = dsum_dd(sum[0]), ki = dsum_dd(sum[1]), mr = dsum_dd(sum[4]), mi = dsum_dd(sum[5]);
+    dd re = dd_add(dd_add(kr, dd_neg(dd_mul(w->gi, ki))), dsum_dd(sum[2]));
+    dd im = dd_add(dd_add(ki, dd_mul(w->gi, kr)), dsum_dd(sum[3]));
+    re = dd_add(re, dd_add(dd_mul(w->m2r, mr), dd_neg(dd_mul(w->m2i, mi))));
+    im = dd_add(im, dd_add(dd_mul(w->m2r, mi), dd_mul(w->m2i, mr)));
+    for (int q = 0; q < nr; q++) {
+        dd u = {w->Ur[(size_t)q * (size_t)w->nz + (size_t)i], 0.0};
+        re = dd_add(re, dd_mul(w->ad[2 * q], u));
+        im = dd_add(im, dd_mul(w->ad[2 * q + 1], u));
+    }
+    dd rr = two_sum(v, -re.hi);
+    return (rr.hi + (rr.lo - re.lo)) - I * im.hi - I * im.lo;
+}
+
+/* r = v - F x, in r-space (z = 0: the bordered operator, scaling sc) or in z (z = 1: the z band,
+ * scaling scz), with K x and M x formed separately from the stored (exact) matrix entries;
+ * exact: in double-double (the refinement's residual, so that refinement improves the forward
+ * error and not only the backward error), else in double (the check whether refinement is
+ * needed). Returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
+static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, int cx,
+                                 double *den_out)
 {
     const pl_system *s = w->s;
-    int nz = w->nz, h = s->hub, k = s->k;
-    lcplx m2 = w->m2L; /* s^2 + s alpha_M */
-    long double om2 = cabsl(m2);
-    lcplx g = 1.0L + I * (long double)w->omega * (long double)s->beta_K;
-    double num = 0.0, den = 0.0;
-    lcplx xh = x[h];
+    int nz = w->nz, h = s->hub;
+    const double *sc = z ? w->scz : w->sc;
+    double num = 0.0, den = 0.0, om2 = nrm1(w->m2), ag = nrm1(w->g);
+    if (!cx)
+        for (int i = 0; i < nz; i++) {
+            w->xs[i] = creal(x[i]);
+            if (exact) split(w->xs[i], &w->xsh[i], &w->xsl[i]);
+        }
+    for (int q = 0; q < w->nr; q++) { /* j omega c_q (U_r^T x)_q */
+        const double *u = &w->Ur[(size_t)q * (size_t)nz];
+        dsum ar = {0.0, 0.0}, ai = {0.0, 0.0};
+        for (int i = 0; i < nz; i++) {
+            dsum_add(&ar, u[i], creal(x[i]), exact);
+            dsum_add(&ai, u[i], cimag(x[i]), exact);
+        }
+        dd oc = exact ? dd_prod(w->omega, s->c[q]) : (dd){w->omega * s->c[q], 0.0};
+        w->ad[2 * q] = exact ? dd_neg(dd_mul(oc, dsum_dd(ai))) : (dd){-oc.hi * ai.s, 0.0};
+        w->ad[2 * q + 1] = exact ? dd_mul(oc, dsum_dd(ar)) : (dd){oc.hi * ar.s, 0.0};
+    }
     for (int i = 0; i < nz; i++) {
-        lcplx kx = 0.0L, mx = 0.0L;
+        dsum sum[6] = {{0.0, 0.0}};
         double mag = 0.0;
-        if (i == h) { /* hub row: z_rigid^T F (M~ z_rigid, K z_rigid) */
-            mx = w->JL * xh;
-            kx = (long double)w->kap_hh * xh;
-            lcplx kc = 0.0L; /* condensed columns: K unscaled */
+        if (z) {
+            band_row(w, i, -1, x, exact, cx, sum, &mag);
+        } else if (i == h) { /* hub row: z_rigid^T F (M~ z_rigid, K z_rigid) */
+            double xr = creal(x[h]), xi = cimag(x[h]), xa = fabs(xr) + fabs(xi);
+            dsum_add(&sum[4], w->J, xr, exact);
+            dsum_add(&sum[5], w->J, xi, exact);
+            sum[4].c += w->Jlo * xr;
+            sum[5].c += w->Jlo * xi;
+            dsum_add(&sum[0], w->kap_hh, xr, exact);
+            dsum_add(&sum[1], w->kap_hh, xi, exact);
+            mag += (om2 * fabs(w->J) + ag * fabs(w->kap_hh)) * xa;
             for (int j = 0; j < nz; j++) {
                 if (j == h) continue;
-                if (!is_alg(s, j)) mx += w->mL[j] * (lcplx)x[j];
-                if (is_alg(s, j)) kc += (long double)w->kap[j] * (lcplx)x[j];
-                else kx += (long double)w->kap[j] * (lcplx)x[j];
-                mag += (om2 * fabsl(w->mL[j]) + (is_alg(s, j) ? 1.0L : cabsl(g)) * fabs(w->kap[j])) * cabs(x[j]);
+                xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
+                int aj = is_alg(s, j);
+                if (!aj) {
+                    dsum_add(&sum[4], w->m[j], xr, exact);
+                    dsum_add(&sum[5], w->m[j], xi, exact);
+                    sum[4].c += w->mlo[j] * xr;
+                    sum[5].c += w->mlo[j] * xi;
+                }
+                dsum_add(&sum[aj ? 2 : 0], w->kap[j], xr, exact);
+                dsum_add(&sum[aj ? 3 : 1], w->kap[j], xi, exact);
+                mag += (om2 * fabs(w->m[j]) + (aj ? 1.0 : ag) * fabs(w->kap[j])) * xa;
             }
-            mag += (om2 * fabsl(w->JL) + cabsl(g) * fabs(w->kap_hh)) * cabs(x[h]);
-            r[i] = (cplx)((lcplx)v[i] - (g * kx + kc + m2 * mx));
-        } else {
+        } else { /* the hub column (s_col), then the band */
+            double xr = creal(x[h]), xi = cimag(x[h]), xa = fabs(xr) + fabs(xi);
             int alg_i = is_alg(s, i);
-            if (!alg_i) mx = w->mL[i] * xh;
-            kx = (long double)w->kap[i] * xh;
-            mag = (alg_i ? cabsl(g) * fabs(w->kap[i]) : om2 * fabsl(w->mL[i]) + cabsl(g) * fabs(w->kap[i])) * cabs(x[h]);
-            int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
-            /* real long double accumulators (K, M real): re/im parts apart, cheap */
-            long double kr = 0.0L, ki = 0.0L, ar = 0.0L, ai = 0.0L, mr = 0.0L, mi = 0.0L;
-            double kabs = 0.0, mabs = 0.0;
-            for (int j = j0; j <= j1; j++) {
-                if (j == h) continue;
-                double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
-                double kij = PL_BAND_AT(&s->K, i, j);
-                if (is_alg(s, j)) { /* condensed column: K unscaled in every row */
-                    ar += (long double)kij * xr;
-                    ai += (long double)kij * xi;
-                } else {
-                    kr += (long double)kij * xr;
-                    ki += (long double)kij * xi;
-                }
-                kabs += fabs(kij) * xa;
-                if (!alg_i && !is_alg(s, j)) {
-                    double mij = PL_BAND_AT(&s->M0, i, j);
-                    mr += (long double)mij * xr;
-                    mi += (long double)mij * xi;
-                    mabs += fabs(mij) * xa;
-                }
+            if (!alg_i) {
+                dsum_add(&sum[4], w->m[i], xr, exact);
+                dsum_add(&sum[5], w->m[i], xi, exact);
+                sum[4].c += w->mlo[i] * xr;
+                sum[5].c += w->mlo[i] * xi;
             }
-            kx += kr + I * ki;
-            mx += mr + I * mi;
-            lcplx kalg = ar + I * ai;
-            mag += cabsl(g) * kabs + (alg_i ? 0.0L : om2 * mabs);
-            /* g K x on the dynamic columns, K x on the condensed ones, m2 M x (dynamic rows) */
-            lcplx acc = g * kx + kalg + m2 * mx;
-            r[i] = (cplx)((lcplx)v[i] - acc);
+            dsum_add(&sum[0], w->kap[i], xr, exact);
+            dsum_add(&sum[1], w->kap[i], xi, exact);
+            mag += ((alg_i ? 0.0 : om2 * fabs(w->m[i])) + ag * fabs(w->kap[i])) * xa;
+            band_row(w, i, h, x, exact, cx, sum, &mag);
         }
-        double si = w->sc[i];
-        if (si * (mag + fabs(v[i])) > den) den = si * (mag + fabs(v[i]));
+        r[i] = row_residual(w, i, v[i], sum, exact, cx);
+        double si = sc[i], ri = si * nrm1(r[i]), di = si * (mag + fabs(v[i]));
+        if (ri > num) num = ri;
+        if (di > den) den = di;
     }
-    for (int q = 0; q < w->nr; q++) { /* - j omega U_r c U_r^T x */
-        const double *u = &w->Ur[(size_t)q * (size_t)nz];
-        lcplx a = 0.0L;
-        for (int i = 0; i < nz; i++) a += (long double)u[i] * (lcplx)x[i];
-        a *= I * (long double)w->omega * (long double)s->c[q];
-        for (int i = 0; i < nz; i++) r[i] = (cplx)((lcplx)r[i] - a * (long double)u[i]);
-    }
-    for (int i = 0; i < nz; i++)
-        if (w->sc[i] * cabs(r[i]) > num) num = w->sc[i] * cabs(r[i]);
+    *den_out = den;
     if (!(den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
     return num / den;
+}
+
+/* residual_in for each case, so that each is compiled with its constants */
+static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, double *den)
+{
+    if (w->xreal) return exact ? residual_in(w, v, x, r, z, 1, 0, den) : residual_in(w, v, x, r, z, 0, 0, den);
+    return exact ? residual_in(w, v, x, r, z, 1, 1, den) : residual_in(w, v, x, r, z, 0, 1, den);
+}
+
+/* One refinement step's bookkeeping after the correction d = F^-1 r (relative size rel =
+ * max|d| / max|x|, scaled). Where d is small the iterate x + xl (a double-double pair, so that
+ * the step is not lost to the rounding of x) gains d and the residual becomes r - F d with F d in
+ * double: its error eps |F| |d| moves x by about cond eps |d| <= rel |d| (the first correction
+ * measures cond eps), below FR_INCR_TOL^2 |x|. Otherwise x gains d and the residual is computed
+ * anew in double-double. Returns the scaled backward error (den = max sc (|F||x| + |v|) of the
+ * first residual, in the incremental case). */
+static double refine_step(fr_ws *w, const double *v, const cplx *d, cplx *r, int z, double rel, double den)
+{
+    int nz = w->nz;
+    const double *sc = z ? w->scz : w->sc;
+    cplx *x = w->x, *xl = w->xl, *fd = w->fd;
+    if (!(rel <= FR_INCR_TOL)) {
+        for (int i = 0; i < nz; i++) x[i] += xl[i] + d[i], xl[i] = 0.0;
+        return residual(w, v, x, r, z, 1, &den);
+    }
+    for (int i = 0; i < nz; i++) {
+        dd re = two_sum(creal(x[i]), creal(d[i])), im = two_sum(cimag(x[i]), cimag(d[i]));
+        x[i] = re.hi + I * im.hi;
+        xl[i] += re.lo + I * im.lo;
+    }
+    double den2;
+    residual(w, w->zero, d, fd, z, 0, &den2); /* fd = -F d */
+    double num = 0.0;
+    for (int i = 0; i < nz; i++) {
+        r[i] += fd[i];
+        num = fmax(num, sc[i] * nrm1(r[i]));
+    }
+    if (!(den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
+    return num / den;
+}
+
+/* c^T (x + xl) over the dynamic coordinates (z: condensed ones left out) */
+static cplx out_value(const fr_ws *w, const double *c, int z)
+{
+    cplx y = 0.0, yl = 0.0;
+    for (int i = 0; i < w->nz; i++)
+        if (!z || !is_alg(w->s, i)) {
+            y += c[i] * w->x[i];
+            yl += c[i] * w->xl[i];
+        }
+    return y + yl;
 }
 
 static double safe_scale(double d) { return d > 0.0 && isfinite(d) ? 1.0 / sqrt(d) : 1.0; }
@@ -398,9 +701,11 @@ static void set_point(fr_ws *w, double omega, int raxis)
     w->omega = omega;
     double al = w->s->alpha_M; /* raxis: undamped only */
     w->m2 = raxis ? omega * omega : -(omega * omega) + I * omega * al;
-    long double l2 = (long double)omega * (long double)omega;
-    w->m2L = raxis ? l2 : -l2 + I * (long double)omega * (long double)al;
+    dd l2 = dd_prod(omega, omega);
+    w->m2r = raxis ? l2 : dd_neg(l2);
+    w->m2i = raxis ? (dd){0.0, 0.0} : dd_prod(omega, al);
     w->g = 1.0 + I * omega * w->s->beta_K;
+    w->gi = dd_prod(omega, w->s->beta_K);
 }
 
 /* Factors at the point of set_point. *singular = 1 for an exact undamped resonance. force_z:
@@ -409,9 +714,9 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub, ne = w->ne, ke = w->ke;
-    double omega = w->omega, om2 = cabs(w->m2);
+    double omega = w->omega, om2 = nrm1(w->m2);
     *singular = 0;
-    double ag = cabs(w->g);
+    double ag = nrm1(w->g);
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
         double d = is_alg(s, i) ? kd : fmax(ag * kd, om2 * md);
@@ -430,26 +735,26 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
             for (int e = f - ke < 0 ? 0 : f - ke; e <= f + ke && e < ne; e++) {
                 int i = ez(w, e);
                 size_t at = (size_t)(2 * ke + e - f) + ld * (size_t)f;
-                if (w->real) w->rlu.ab[at] = creal(entry(w, i, j)) * w->sc[i] * w->sc[j];
+                if (w->real) w->rlu.ab[at] = entry_real(w, i, j) * w->sc[i] * w->sc[j];
                 else w->lu.ab[at] = entry(w, i, j) * w->sc[i] * w->sc[j];
             }
         }
-        st = w->real ? pl_bandlu_factor(&w->rlu, &e2) : pl_zbandlu_factor(&w->lu, &e2);
+        st = w->real ? pl_bandlu_factor_narrow(&w->rlu, &e2) : pl_zbandlu_factor_narrow(&w->lu, &e2);
     }
     if (st == PL_OK) {
         cplx *y = w->ys;
         for (int e = 0; e < ne; e++) y[e] = w->sc[ez(w, e)] * hub_col(w, ez(w, e));
         if (ne > 0) e_solve(w, y);
         cplx acc = 0.0;
-        double mag = cabs(w->s_hh);
+        double mag = nrm1(w->s_hh);
         for (int e = 0; e < ne; e++) {
             y[e] *= w->sc[ez(w, e)];
             cplx t = hub_row(w, ez(w, e)) * y[e];
             acc += t;
-            mag += cabs(t);
+            mag += nrm1(t);
         }
         w->sigma = w->s_hh - acc;
-        if (!(cabs(w->sigma) > FR_SINGULAR_TOL * mag) || !isfinite(cabs(w->sigma))) {
+        if (!(nrm1(w->sigma) > FR_SINGULAR_TOL * mag) || !isfinite(nrm1(w->sigma))) {
             if (w->nr == 0) {
                 *singular = 1;
                 return PL_OK;
@@ -519,12 +824,11 @@ static pl_status z_prepare(fr_ws *w, int *singular, pl_error *err)
 {
     const pl_system *s = w->s;
     int nz = w->nz;
-    double om2 = cabs(w->m2);
-    cplx g = w->g;
+    double om2 = nrm1(w->m2), ag = nrm1(w->g);
     *singular = 0;
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-        w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(cabs(g) * kd, om2 * md));
+        w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
     }
     pl_error e2 = {0};
     if (z_factor(w, &e2) != PL_OK) {
@@ -545,7 +849,7 @@ typedef struct fr_out {
 
 static int refine_done(double dn, double xn, cplx dy, cplx y)
 {
-    return dn <= 4.0 * DBL_EPSILON * xn && cabs(dy) <= 4.0 * DBL_EPSILON * cabs(y);
+    return dn <= 4.0 * DBL_EPSILON * xn && nrm1(dy) <= 4.0 * DBL_EPSILON * nrm1(y);
 }
 
 /* z path, one input b (z) and every output: the refinement steps are shared, and each output
@@ -554,59 +858,23 @@ static int refine_done(double dn, double xn, cplx dy, cplx y)
 static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
 {
     const pl_system *s = w->s;
-    int nz = w->nz, k = s->k, no = w->no;
-    double om2 = cabs(w->m2), omega = w->omega;
-    cplx g = w->g;
-    cplx *x = w->x, *r = w->r;
-    for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i];
+    int nz = w->nz, no = w->no;
+    cplx *x = w->x, *r = w->r, *d = w->d;
+    for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i], w->xl[i] = 0.0;
     z_solve(w, x);
     for (int i = 0; i < nz; i++) x[i] *= w->scz[i];
-    lcplx L2 = w->m2L; /* s^2 + s alpha_M */
-    long double complex gl = 1.0L + I * (long double)omega * (long double)s->beta_K;
-    double eta = 0.0;
+    double den, eta = residual(w, b, x, r, 1, 1, &den);
     int active = no;
     for (int q = 0; q < no; q++) o[q].done = o[q].fail = 0;
-    for (int it = 0; it < 4 && active > 0; it++) {
-        double num = 0.0, den = 0.0;
-        for (int i = 0; i < nz; i++) { /* r = b - S_z x, K and M products kept apart */
-            long double kr = 0.0L, kim = 0.0L, mr = 0.0L, mim = 0.0L, cr = 0.0L, cim = 0.0L;
-            double kabs = 0.0, mabs = 0.0, cabs_ = 0.0;
-            for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
-                double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
-                double kij = PL_BAND_AT(&s->K, i, j);
-                if (is_alg(s, j)) { /* condensed column: K unscaled in every row */
-                    cr += (long double)kij * xr;
-                    cim += (long double)kij * xi;
-                    cabs_ += fabs(kij) * xa;
-                    continue;
-                }
-                kr += (long double)kij * xr;
-                kim += (long double)kij * xi;
-                kabs += fabs(kij) * xa;
-                if (!is_alg(s, i) && !is_alg(s, j)) {
-                    double mij = PL_BAND_AT(&s->M0, i, j);
-                    mr += (long double)mij * xr;
-                    mim += (long double)mij * xi;
-                    mabs += fabs(mij) * xa;
-                }
-            }
-            long double complex kx = kr + I * kim, mx = mr + I * mim, kc = cr + I * cim;
-            double mag = fabs(b[i]) + cabs(g) * kabs + cabs_ + (is_alg(s, i) ? 0.0 : om2 * mabs);
-            long double complex acc = gl * kx + kc + (is_alg(s, i) ? 0.0L : L2 * mx);
-            r[i] = (cplx)((long double)b[i] - acc);
-            num = fmax(num, w->scz[i] * cabs(r[i]));
-            den = fmax(den, w->scz[i] * mag);
-        }
-        eta = den > 0.0 ? num / den : 0.0;
-        if (it == 3 || num == 0.0) break;
-        for (int i = 0; i < nz; i++) r[i] *= w->scz[i];
-        z_solve(w, r);
+    for (int it = 0; it < 3 && active > 0 && eta != 0.0; it++) {
+        for (int i = 0; i < nz; i++) d[i] = r[i] * w->scz[i];
+        z_solve(w, d);
+        w->refined++;
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
-            r[i] *= w->scz[i];
-            x[i] += r[i];
-            dn = fmax(dn, cabs(r[i]) / w->scz[i]);
-            xn = fmax(xn, cabs(x[i]) / w->scz[i]);
+            d[i] *= w->scz[i];
+            dn = fmax(dn, nrm1(d[i]) / w->scz[i]);
+            xn = fmax(xn, nrm1(x[i] + d[i]) / w->scz[i]);
         }
         for (int q = 0; q < no; q++) {
             if (o[q].done) continue;
@@ -614,81 +882,77 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
             cplx dy = 0.0, yy = 0.0;
             for (int i = 0; i < nz; i++)
                 if (!is_alg(s, i)) {
-                    dy += c[i] * r[i];
-                    yy += c[i] * x[i];
+                    dy += c[i] * d[i];
+                    yy += c[i] * (x[i] + d[i]);
                 }
-            if (!refine_done(dn, xn, dy, yy)) continue;
-            o[q].done = 1; /* stopped here: finished below with this x and eta */
-            o[q].eta = eta;
+            o[q].done = refine_done(dn, xn, dy, yy) ? 2 : 0; /* 2: stops with this step */
+        }
+        double eta0 = eta;
+        eta = refine_step(w, b, d, r, 1, dn / xn, den);
+        for (int q = 0; q < no; q++) {
+            if (o[q].done != 2) continue;
+            o[q].done = 1; /* the value after this step, the residual before it */
+            o[q].eta = eta0;
             o[q].sing = !all_finite(x, nz);
-            cplx acc = 0.0;
-            for (int i = 0; i < nz; i++)
-                if (!is_alg(s, i)) acc += c[i] * x[i];
-            o[q].y = acc;
+            o[q].y = out_value(w, &w->cz[(size_t)nz * (size_t)q], 1);
             active--;
         }
     }
     int fin = all_finite(x, nz);
     for (int q = 0; q < no; q++) {
         if (o[q].done) continue;
-        const double *c = &w->cz[(size_t)nz * (size_t)q];
         o[q].eta = eta;
         o[q].sing = !fin;
-        cplx acc = 0.0;
-        for (int i = 0; i < nz; i++)
-            if (!is_alg(s, i)) acc += c[i] * x[i];
-        o[q].y = acc;
+        o[q].y = out_value(w, &w->cz[(size_t)nz * (size_t)q], 1);
     }
     for (int q = 0; q < no; q++) /* z path: a non-finite solution is singular before the residual */
         o[q].fail = !o[q].sing && !(o[q].eta <= FR_REFINE_TOL);
 }
 
 /* Bordered r path, one input v (r) and every output, after prepare(): iterative refinement
- * with the extended-precision residual, at most 2 steps, until the correction is at the
- * rounding level of x and of the output (a tiny output, such as the hub's reaction to a
+ * with the double-double residual, at most 2 steps, until the correction is at the rounding
+ * level of x and of the output (a tiny output, such as the hub's reaction to a
  * self-equilibrated patch load, is controlled on its own); each output stops where a
  * single-output solve would (see z_solve_input). */
 static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
 {
     int nz = w->nz, no = w->no;
-    cplx *x = w->x, *r = w->r;
+    cplx *x = w->x, *r = w->r, *d = w->d;
     for (int q = 0; q < no; q++) o[q].done = o[q].sing = o[q].fail = 0;
-    for (int i = 0; i < nz; i++) x[i] = v[i];
+    for (int i = 0; i < nz; i++) x[i] = v[i], w->xl[i] = 0.0;
     full_solve(w, x);
     if (!all_finite(x, nz)) {
         for (int q = 0; q < no; q++) o[q].sing = 1;
         return;
     }
-    double eta = residual(w, v, x, r);
+    double den, eta = residual(w, v, x, r, 0, 1, &den);
     int active = no;
     for (int it = 0; it < 2 && eta > 0.0 && active > 0; it++) {
-        full_solve(w, r);
+        for (int i = 0; i < nz; i++) d[i] = r[i];
+        full_solve(w, d);
+        w->refined++;
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
-            x[i] += r[i];
-            dn = fmax(dn, cabs(r[i]) / w->sc[i]);
-            xn = fmax(xn, cabs(x[i]) / w->sc[i]);
+            dn = fmax(dn, nrm1(d[i]) / w->sc[i]);
+            xn = fmax(xn, nrm1(x[i] + d[i]) / w->sc[i]);
         }
-        for (int q = 0; q < no; q++) { /* the outputs' criteria, before r is overwritten */
+        for (int q = 0; q < no; q++) { /* the outputs' criteria on this correction */
             if (o[q].done) continue;
             const double *c = &w->cr[(size_t)nz * (size_t)q];
-            cplx d = 0.0, y = 0.0;
+            cplx dy = 0.0, y = 0.0;
             for (int i = 0; i < nz; i++) {
-                d += c[i] * r[i];
-                y += c[i] * x[i];
+                dy += c[i] * d[i];
+                y += c[i] * (x[i] + d[i]);
             }
-            o[q].done = refine_done(dn, xn, d, y) ? 2 : 0; /* 2: stops after this residual */
+            o[q].done = refine_done(dn, xn, dy, y) ? 2 : 0; /* 2: stops after this step */
         }
-        eta = residual(w, v, x, r);
+        eta = refine_step(w, v, d, r, 0, dn / xn, den);
         for (int q = 0; q < no; q++) {
             if (o[q].done != 2) continue;
             o[q].done = 1;
             o[q].eta = eta;
             o[q].sing = !all_finite(x, nz);
-            const double *c = &w->cr[(size_t)nz * (size_t)q];
-            cplx y = 0.0;
-            for (int i = 0; i < nz; i++) y += c[i] * x[i];
-            o[q].y = y;
+            o[q].y = out_value(w, &w->cr[(size_t)nz * (size_t)q], 0);
             active--;
         }
     }
@@ -697,10 +961,7 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
         if (o[q].done) continue;
         o[q].eta = eta;
         o[q].sing = !fin;
-        const double *c = &w->cr[(size_t)nz * (size_t)q];
-        cplx y = 0.0;
-        for (int i = 0; i < nz; i++) y += c[i] * x[i];
-        o[q].y = y;
+        o[q].y = out_value(w, &w->cr[(size_t)nz * (size_t)q], 0);
     }
     for (int q = 0; q < no; q++) { /* a failed residual is singular only when undamped and x not finite */
         if (o[q].eta <= FR_REFINE_TOL) o[q].sing = 0;
