@@ -11,7 +11,7 @@
 #define BODE_MAX_SIGNALS 16 /* --input and --output given at most this often each */
 #define BODE_PDE_MODES 64   /* PDE frequencies computed for the summary and the refined grid */
 
-enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_SUMMARY, OPT_WITH_MU, OPT_GRID };
+enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINTS, OPT_SUMMARY, OPT_WITH_MU, OPT_GRID, OPT_JOBS };
 enum { GRID_LOG, GRID_LINEAR, GRID_REFINED };
 
 static const cli_option options[] = {
@@ -34,6 +34,8 @@ static const cli_option options[] = {
     {.name = "grid", .id = OPT_GRID, .metavar = "log|linear|refined", .deflt = "log",
      .help = "log- or linearly spaced, or log-spaced plus points clustered at the exact poles and "
              "zeros (see Grid)"},
+    {.name = "jobs", .short_name = 'j', .id = OPT_JOBS, .metavar = "N", .deflt = "1",
+     .help = "threads over the frequencies (the output does not depend on N)"},
     CLI_DAMPING_ROWS,
     {.shared = CLI_OPT_STIFFENING},
     {.shared = CLI_OPT_SPIN_RATE},
@@ -95,7 +97,7 @@ typedef struct bode_args {
     const char *in_s[BODE_MAX_SIGNALS], *out_s[BODE_MAX_SIGNALS];
     int ni, no;
     double fmin, fmax;
-    int points, summary, with_mu, grid;
+    int points, summary, with_mu, grid, jobs;
 } bode_args;
 
 static int bode_option(void *user, int id, const char *arg)
@@ -114,6 +116,7 @@ static int bode_option(void *user, int id, const char *arg)
     case OPT_FMIN: return cli_parse_double("--fmin", arg, 0.0, 1e18, &a->fmin);
     case OPT_FMAX: return cli_parse_double("--fmax", arg, 1e-12, 1e18, &a->fmax);
     case OPT_POINTS: return cli_parse_int("--points", arg, 1, 10000000, &a->points);
+    case OPT_JOBS: return cli_parse_int("--jobs", arg, 1, 256, &a->jobs);
     case OPT_SUMMARY: a->summary = 1; return 0;
     case OPT_WITH_MU: a->with_mu = 1; return 0;
     case OPT_GRID:
@@ -486,7 +489,7 @@ static cJSON *pair_json(const bode_pair *q, const double *f, int n, const double
 
 int cmd_bode(int argc, char **argv)
 {
-    bode_args a = {.fmin = 0.1, .fmax = 0.0, .points = 400};
+    bode_args a = {.fmin = 0.1, .fmax = 0.0, .points = 400, .jobs = 1};
     cli_setup c;
     int rc = cli_parse(&spec, &c, argc, argv, bode_option, &a);
     if (rc) return rc;
@@ -659,7 +662,8 @@ int cmd_bode(int argc, char **argv)
             }
         }
     } else {
-        st = pl_freqresp_mimo_output(s, inputs, ni, (const pl_output *const *)yo, no, f, n, re, im, sing, &e);
+        st = pl_freqresp_mimo_output_threads(s, inputs, ni, (const pl_output *const *)yo, no, f, n, a.jobs, re, im,
+                                             sing, &e);
     }
     if (st) {
         rc = cli_report(&e);

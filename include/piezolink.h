@@ -684,6 +684,17 @@ PL_API pl_status pl_freqresp_threads(const pl_system *s, int input, int output, 
 PL_API pl_status pl_freqresp_output_threads(const pl_system *s, int input, const pl_output *o,
                                             const double *f_hz, int n, int threads, double *re,
                                             double *im, int *singular, pl_error *err);
+/* pl_freqresp_mimo and pl_freqresp_mimo_output with the frequencies spread over `threads` POSIX
+ * threads in the same way: the same values bit for bit, and the same error, for any count. */
+PL_API pl_status pl_freqresp_mimo_threads(const pl_system *s, const int *inputs, int ni,
+                                          const int *outputs, int no, const double *f_hz, int n,
+                                          int threads, double *re, double *im, int *singular,
+                                          pl_error *err);
+PL_API pl_status pl_freqresp_mimo_output_threads(const pl_system *s, const int *inputs, int ni,
+                                                 const pl_output *const *outputs, int no,
+                                                 const double *f_hz, int n, int threads,
+                                                 double *re, double *im, int *singular,
+                                                 pl_error *err);
 
 /* ------------------------------------------------------------------------------------------ */
 /* Poles, zeros and grids (freq.c, poles.c, zeros.c, grid.c)                                   */

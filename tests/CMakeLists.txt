@@ -33,6 +33,7 @@ set(PL_TEST_LABELS
   test_fem:unit,cli
   test_freq:unit,cli,slow
   test_freq_threads:unit,threads
+  test_freq_kernel:unit
   test_fuzz_corpus:unit
   test_grid:unit
   test_hub_motion:unit,cli

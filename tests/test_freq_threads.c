@@ -1,4 +1,5 @@
-/* Frequency responses spread over threads (pl_freqresp_threads, pl_freqresp_output_threads):
+/* Frequency responses spread over threads (pl_freqresp_threads, pl_freqresp_output_threads,
+ * pl_freqresp_mimo_threads, pl_freqresp_mimo_output_threads):
  * the same values, bit for bit, as the serial pl_freqresp for any thread count, the same
  * singular flags and the same errors (under ThreadSanitizer with make check TSAN=1). */
 #include "support.h"
@@ -81,9 +82,74 @@ static void test_threads_errors(void **state)
     pl_system_free(s);
 }
 
+/* The input-by-output matrices: the same bits as the serial pl_freqresp_mimo(_output) for any
+ * thread count, undamped (real kernel) and with modal damping (complex, Woodbury). */
+static void test_mimo_threads_equal_serial(void **state)
+{
+    (void)state;
+    int inputs[3] = {PL_IN_TORQUE, 1, PL_IN_TORQUE}, outputs[2] = {PL_OUT_TIP, PL_OUT_THETA};
+    size_t m = (size_t)NF * 3 * 2;
+    double f[NF], *re0 = malloc(sizeof(double) * m), *im0 = malloc(sizeof(double) * m),
+                  *re = malloc(sizeof(double) * m), *im = malloc(sizeof(double) * m);
+    int s0[NF], s1[NF];
+    assert_non_null(im);
+    freqs(f, NF);
+    for (int c = 0; c < 2; c++) {
+        pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 20);
+        if (c == 1) s = pl_test_damped(s, 0.0, 0.01, 3);
+        pl_error e = {0};
+        assert_int_equal(pl_freqresp_mimo(s, inputs, 3, outputs, 2, f, NF, re0, im0, s0, &e), PL_OK);
+        int thr[4] = {1, 2, 5, NF + 3}; /* more threads than frequencies: one each */
+        for (int t = 0; t < 4; t++) {
+            memset(re, 0, sizeof(double) * m);
+            assert_int_equal(pl_freqresp_mimo_threads(s, inputs, 3, outputs, 2, f, NF, thr[t],
+                                                      re, im, s1, &e),
+                             PL_OK);
+            same_bits(re, re0, (int)m);
+            same_bits(im, im0, (int)m);
+            for (int i = 0; i < NF; i++) assert_int_equal(s1[i], s0[i]);
+        }
+        pl_output *o[2] = {NULL, NULL};
+        assert_int_equal(pl_output_parse(s, "tip_acc", &o[0], &e), PL_OK);
+        assert_int_equal(pl_output_parse(s, "strain", &o[1], &e), PL_OK);
+        assert_int_equal(pl_freqresp_mimo_output(s, inputs, 3, (const pl_output *const *)o, 2, f, NF, re0, im0, s0, &e),
+                         PL_OK);
+        assert_int_equal(pl_freqresp_mimo_output_threads(s, inputs, 3, (const pl_output *const *)o, 2, f, NF, 3, re,
+                                                         im, s1, &e),
+                         PL_OK);
+        same_bits(re, re0, (int)m);
+        same_bits(im, im0, (int)m);
+        pl_output_free(o[0]);
+        pl_output_free(o[1]);
+        pl_system_free(s);
+    }
+    /* an undamped system through exact resonances, no flag array: the serial error, and bad
+     * arguments reported as the serial call reports them */
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 4);
+    pl_mode_result mr;
+    pl_error e = {0}, e1 = {0}, e4 = {0};
+    assert_int_equal(pl_modes(s, 3, 0, &mr, &e), PL_OK);
+    f[30] = mr.freq_hz[2];
+    f[80] = mr.freq_hz[1];
+    pl_status st1 = pl_freqresp_mimo(s, inputs, 3, outputs, 2, f, NF, re, im, NULL, &e1);
+    pl_status st4 = pl_freqresp_mimo_threads(s, inputs, 3, outputs, 2, f, NF, 4, re, im, NULL, &e4);
+    assert_int_equal(st1, PL_E_NUMERIC);
+    assert_int_equal(st4, st1);
+    assert_string_equal(e4.message, e1.message);
+    st1 = pl_freqresp_mimo(s, inputs, 0, outputs, 2, f, NF, re, im, NULL, &e1);
+    st4 = pl_freqresp_mimo_threads(s, inputs, 0, outputs, 2, f, NF, 4, re, im, NULL, &e4);
+    assert_int_equal(st1, PL_E_INVALID);
+    assert_int_equal(st4, st1);
+    assert_string_equal(e4.message, e1.message);
+    pl_mode_result_free(&mr);
+    pl_system_free(s);
+    free(re0), free(im0), free(re), free(im);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_mimo_threads_equal_serial),
         cmocka_unit_test(test_threads_equal_serial),
         cmocka_unit_test(test_threads_errors),
     };

@@ -26,6 +26,7 @@
  * If S_bb itself has a zero pivot (an exact clamped-beam frequency), the whole z band is
  * factored instead (pl_sys_zfactor). At high frequencies (see use_z) the z band is solved directly.
  */
+#include "freq.h"
 #include "poles.h"
 
 #include <float.h>
@@ -145,7 +146,7 @@ typedef struct fr_ws {
     cplx m2;             /* the factor of M0 in F: s^2 + s alpha_M, s = j omega (or omega: raxis) */
     dd m2r, m2i, gi;     /* Re m2, Im m2 and Im g in double-double, for the residual */
     dd *ad;              /* nr x 2: j omega c_q U_r^T x (re, im) in double-double, for the residual */
-    long refined;        /* refinement steps taken (freq.h) */
+    pl_freq_counts cnt;  /* solves, refinement steps, double-double residuals (freq.h) */
     int xreal;           /* F real (real, no modal damping): x is real, its im parts are 0 */
     double *rk;          /* 8 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
                           * and M0 (dynamic row and column), 0 outside the band, for the residual;
@@ -645,6 +646,7 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
 /* residual_in for each case, so that each is compiled with its constants */
 static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, double *den)
 {
+    w->cnt.exact += exact;
     if (w->xreal) return exact ? residual_in(w, v, x, r, z, 1, 0, den) : residual_in(w, v, x, r, z, 0, 0, den);
     return exact ? residual_in(w, v, x, r, z, 1, 1, den) : residual_in(w, v, x, r, z, 0, 1, den);
 }
@@ -860,6 +862,7 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
     const pl_system *s = w->s;
     int nz = w->nz, no = w->no;
     cplx *x = w->x, *r = w->r, *d = w->d;
+    w->cnt.solves++;
     for (int i = 0; i < nz; i++) x[i] = w->scz[i] * b[i], w->xl[i] = 0.0;
     z_solve(w, x);
     for (int i = 0; i < nz; i++) x[i] *= w->scz[i];
@@ -869,7 +872,7 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
     for (int it = 0; it < 3 && active > 0 && eta != 0.0; it++) {
         for (int i = 0; i < nz; i++) d[i] = r[i] * w->scz[i];
         z_solve(w, d);
-        w->refined++;
+        w->cnt.steps++;
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
             d[i] *= w->scz[i];
@@ -919,6 +922,7 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
     int nz = w->nz, no = w->no;
     cplx *x = w->x, *r = w->r, *d = w->d;
     for (int q = 0; q < no; q++) o[q].done = o[q].sing = o[q].fail = 0;
+    w->cnt.solves++;
     for (int i = 0; i < nz; i++) x[i] = v[i], w->xl[i] = 0.0;
     full_solve(w, x);
     if (!all_finite(x, nz)) {
@@ -930,7 +934,7 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
     for (int it = 0; it < 2 && eta > 0.0 && active > 0; it++) {
         for (int i = 0; i < nz; i++) d[i] = r[i];
         full_solve(w, d);
-        w->refined++;
+        w->cnt.steps++;
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
             dn = fmax(dn, nrm1(d[i]) / w->sc[i]);
@@ -977,7 +981,7 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
  * -1. */
 static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
                       const double *f_hz, int n, int raxis, double *re, double *im, int *singular,
-                      int label, int *first_sing, pl_error *err)
+                      int label, int *first_sing, pl_freq_counts *counts, pl_error *err)
 {
     *first_sing = -1;
     fr_ws w;
@@ -1046,13 +1050,14 @@ static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *
         if (singular) singular[p] = any;
         if (any && *first_sing < 0) *first_sing = p;
     }
+    if (counts) *counts = w.cnt;
     pl_free(o);
     ws_free(&w);
     return st;
 }
 
-pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
-                      double *re, double *im, int *singular, pl_error *err)
+static pl_status freqresp_pair(const pl_system *s, int input, int output, const double *f_hz, int n,
+                               double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err)
 {
     if (!s) return pl_fail(err, PL_E_INVALID, "frequency response: no system");
     if (input < 0 || input >= s->nu)
@@ -1064,12 +1069,26 @@ pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f
         if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
             return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
     int first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, err);
+    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, counts, err);
     if (!st && !singular && first_sing >= 0) /* no flag array to report it in: never a silent NaN */
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
                      f_hz[first_sing]);
     return st;
+}
+
+pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
+                      double *re, double *im, int *singular, pl_error *err)
+{
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, NULL, err);
+}
+
+pl_status pl_freqresp_counted(const pl_system *s, int input, int output, const double *f_hz, int n,
+                              double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err)
+{
+    pl_freq_counts zero = {0, 0, 0};
+    if (counts) *counts = zero;
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, err);
 }
 
 pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
@@ -1100,7 +1119,7 @@ pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const 
     if ((size_t)ni * (size_t)no > SIZE_MAX / sizeof(double) / (size_t)n)
         return pl_fail(err, PL_E_NOMEM, "frequency response: %d x %d pairs at %d points: too large", ni, no, n);
     int first_sing;
-    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, err);
+    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, NULL, err);
     if (!st && !singular && first_sing >= 0)
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
@@ -1116,7 +1135,7 @@ pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double si
         return pl_fail(err, PL_E_INVALID, "response on the real axis: s = %.17g: not a finite value > 0", sigma);
     double f = sigma / (2.0 * PL_PI), im = 0.0;
     int sing = 0, first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, err);
+    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, NULL, err);
     if (!st && sing) st = pl_fail(err, PL_E_NUMERIC, "response on the real axis: singular at s = %.17g", sigma);
     return st;
 }
