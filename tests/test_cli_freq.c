@@ -323,6 +323,27 @@ static void mimo_columns_equal_pairs(void **state)
     cJSON_Delete(doc);
 }
 
+/* bode -j N: the same bytes for any thread count (damped, several pairs); a bad count refused. */
+static void jobs_do_not_change_the_output(void **state)
+{
+    (void)state;
+    static char one[BUF], many[BUF];
+    const char *base = "bode --model fem --elements 12 --input torque --input patch:1 --output tip --output theta "
+                       "--damping-alpha 0.1 --damping-beta 1e-4 --damping-zeta 0.01 --damping-modes 2 --fmin 0.5 --fmax 500 --points 57";
+    char cmd[512];
+    snprintf(cmd, sizeof cmd, "%s -j 1", base);
+    assert_int_equal(pl_test_cli(cmd, one, sizeof one, g_err, sizeof g_err), 0);
+    const char *jobs[2] = {"-j 3", "--jobs 64"};
+    for (int t = 0; t < 2; t++) {
+        snprintf(cmd, sizeof cmd, "%s %s", base, jobs[t]);
+        assert_int_equal(pl_test_cli(cmd, many, sizeof many, g_err, sizeof g_err), 0);
+        assert_string_equal(many, one);
+    }
+    snprintf(cmd, sizeof cmd, "%s -j 0", base);
+    assert_int_equal(pl_test_cli(cmd, many, sizeof many, g_err, sizeof g_err), 2);
+    assert_non_null(strstr(g_err, "--jobs"));
+}
+
 /* --grid refined: the log base plus f_c (1 +- 10^-k), k = 2..6, at each mode in the range; the
  * largest |G| of the undamped response is within 1e-6 of a mode. --grid linear is evenly spaced.
  * The default range ends at 200 Hz for the default FEM (1.25 times its fifth elastic frequency,
@@ -382,6 +403,7 @@ int main(void)
         cmocka_unit_test(poles_match_modes),        cmocka_unit_test(damped_poles_closed_form),
         cmocka_unit_test(zeros_against_pde),        cmocka_unit_test(summary_matches_modes),
         cmocka_unit_test(mimo_columns_equal_pairs), cmocka_unit_test(grids_and_default_range),
+        cmocka_unit_test(jobs_do_not_change_the_output),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
