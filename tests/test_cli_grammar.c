@@ -306,7 +306,7 @@ static void help_lists_every_option(void **state)
                       "--dry-run", "--help"}},
         {"modes", {SHARED_MODEL, "--count", "--json", "--plot", ROTATION, "--dry-run", "--help"}},
         {"eig", {"-c", "--set", "--elements", "--h12", "--json", "--plot", "--help"}},
-        {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", "--grid", DAMPING, ROTATION,
+        {"bode", {SHARED_MODEL, "--input", "--output", "--fmin", "--fmax", "--points", "--grid", "--jobs", DAMPING, ROTATION,
                   "--with-mu", "-o", "--json", "--summary", "--plot", "--dry-run", "--help"}},
         {"poles", {SHARED_MODEL, "--count", "--fmax", "--dense", DAMPING, ROTATION, "-o", "--json", "--dry-run", "--help"}},
         {"zeros", {SHARED_MODEL, "--input", "--output", "--fmax", DAMPING, ROTATION, "-o", "--json", "--dry-run", "--help"}},

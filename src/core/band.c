@@ -233,6 +233,17 @@ pl_status pl_zbandlu_factor(pl_zbandlu *f, pl_error *err)
 /* Column j of the factor in dgbtrf's layout, indexed by the matrix row: AB(i, j) = col[i]. */
 #define PL_LU_COL(F, T, j) ((T *)(F)->ab + (size_t)(3 * (F)->k + 1) * (size_t)(j) + 2 * (F)->k - (j))
 
+/* Records row j + p as column j's pivot (1-based, as LAPACK) and widens ju, the last column
+ * its row interchange reaches; PL_E_NUMERIC when the pivot is zero (the first one, as dgbtrf). */
+static pl_status pivot_taken(int *ipiv, int j, int p, int k, int n, double big, int *ju, pl_error *err)
+{
+    ipiv[j] = j + p + 1;
+    if (big == 0.0) return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", j + 1, n);
+    int jr = j + k + p < n - 1 ? j + k + p : n - 1;
+    if (jr > *ju) *ju = jr;
+    return PL_OK;
+}
+
 pl_status pl_bandlu_factor_narrow(pl_bandlu *f, pl_error *err)
 {
     const int n = f->n, k = f->k, ld = 3 * k + 1;
@@ -245,11 +256,7 @@ pl_status pl_bandlu_factor_narrow(pl_bandlu *f, pl_error *err)
         double big = fabs(cj[j]);
         for (int i = 1; i <= km; i++)
             if (fabs(cj[j + i]) > big) big = fabs(cj[j + i]), p = i;
-        f->ipiv[j] = j + p + 1;
-        if (big == 0.0)
-            return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", j + 1, n);
-        int jr = j + k + p < n - 1 ? j + k + p : n - 1;
-        if (jr > ju) ju = jr;
+        if (pivot_taken(f->ipiv, j, p, k, n, big, &ju, err)) return PL_E_NUMERIC;
         if (p != 0)
             for (int c = j; c <= ju; c++) {
                 double *cc = PL_LU_COL(f, double, c), t = cc[j];
@@ -281,11 +288,7 @@ pl_status pl_zbandlu_factor_narrow(pl_zbandlu *f, pl_error *err)
             double a = fabs(cj[2 * (j + i)]) + fabs(cj[2 * (j + i) + 1]);
             if (a > big) big = a, p = i;
         }
-        f->ipiv[j] = j + p + 1;
-        if (big == 0.0)
-            return pl_fail(err, PL_E_NUMERIC, "singular matrix: zero pivot at row %d of %d", j + 1, n);
-        int jr = j + k + p < n - 1 ? j + k + p : n - 1;
-        if (jr > ju) ju = jr;
+        if (pivot_taken(f->ipiv, j, p, k, n, big, &ju, err)) return PL_E_NUMERIC;
         if (p != 0)
             for (int c = j; c <= ju; c++) {
                 double complex *cc = PL_LU_COL(f, double complex, c), t = cc[j];

@@ -18,13 +18,17 @@
  * K_red by condensation), s_col = F_z z_rigid, s_hh = z_rigid^T F_z z_rigid. The stiffness part
  * of s_col is exactly zero (a rigid rotation stores no energy); it is set to zero when K z_rigid
  * is at rounding level, so that s_hh = -omega^2 J_total holds to the last bit at low frequency.
- * One band LU of S_bb (diagonally scaled; real when beta_K = 0) per frequency plus the scalar Schur complement
+ * One band LU of S_bb (diagonally scaled; real without Rayleigh damping) per frequency plus the Schur complement
  * sigma = s_hh - s_row S_bb^-1 s_col: O(N k^2). Modal damping (rank nr) is added by Woodbury.
- * The residual of F_r x = b is checked with band products; one step of iterative refinement is
- * taken when the scaled backward error exceeds 1e-8. An undamped resonance shows as sigma
+ * The residual of F_r x = b is formed from K and M apart in double-double (band products), and
+ * iterative refinement runs until the correction is at rounding level (at most 2 steps; a scaled
+ * backward error above 1e-8 after it is an error). The band factors are the narrow-band LU of
+ * band.c (real when F is real: then the solves and the residual are real too). An undamped
+ * resonance shows as sigma
  * cancelling to rounding level (or a zero pivot): that point is reported singular (NaN).
  * If S_bb itself has a zero pivot (an exact clamped-beam frequency), the whole z band is
- * factored instead (pl_sys_zfactor). At high frequencies (see use_z) the z band is solved directly.
+ * factored instead (the operator of pl_sys_zfactor). At high frequencies (see use_z) the z band
+ * is solved directly.
  */
 #include "freq.h"
 #include "poles.h"
@@ -563,6 +567,21 @@ static inline cplx row_residual(const fr_ws *w, int i, double v, const dsum sum[
     return (rr.hi + (rr.lo - re.lo)) - I * im.hi - I * im.lo;
 }
 
+/* The terms of the hub's row or column at x = xr + j xi: (m + mlo) x into the M sums (with_m)
+ * and kap x into the K sums kslot, kslot + 1 (0: dynamic, 2: condensed). */
+static inline void rigid_terms(dsum sum[6], int with_m, double m, double mlo, double kap, int kslot, double xr,
+                               double xi, int exact)
+{
+    if (with_m) {
+        dsum_add(&sum[4], m, xr, exact);
+        dsum_add(&sum[5], m, xi, exact);
+        sum[4].c += mlo * xr;
+        sum[5].c += mlo * xi;
+    }
+    dsum_add(&sum[kslot], kap, xr, exact);
+    dsum_add(&sum[kslot + 1], kap, xi, exact);
+}
+
 /* r = v - F x, in r-space (z = 0: the bordered operator, scaling sc) or in z (z = 1: the z band,
  * scaling scz), with K x and M x formed separately from the stored (exact) matrix entries;
  * exact: in double-double (the refinement's residual, so that refinement improves the forward
@@ -598,38 +617,19 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
             band_row(w, i, -1, x, exact, cx, sum, &mag);
         } else if (i == h) { /* hub row: z_rigid^T F (M~ z_rigid, K z_rigid) */
             double xr = creal(x[h]), xi = cimag(x[h]), xa = fabs(xr) + fabs(xi);
-            dsum_add(&sum[4], w->J, xr, exact);
-            dsum_add(&sum[5], w->J, xi, exact);
-            sum[4].c += w->Jlo * xr;
-            sum[5].c += w->Jlo * xi;
-            dsum_add(&sum[0], w->kap_hh, xr, exact);
-            dsum_add(&sum[1], w->kap_hh, xi, exact);
+            rigid_terms(sum, 1, w->J, w->Jlo, w->kap_hh, 0, xr, xi, exact);
             mag += (om2 * fabs(w->J) + ag * fabs(w->kap_hh)) * xa;
             for (int j = 0; j < nz; j++) {
                 if (j == h) continue;
                 xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
                 int aj = is_alg(s, j);
-                if (!aj) {
-                    dsum_add(&sum[4], w->m[j], xr, exact);
-                    dsum_add(&sum[5], w->m[j], xi, exact);
-                    sum[4].c += w->mlo[j] * xr;
-                    sum[5].c += w->mlo[j] * xi;
-                }
-                dsum_add(&sum[aj ? 2 : 0], w->kap[j], xr, exact);
-                dsum_add(&sum[aj ? 3 : 1], w->kap[j], xi, exact);
+                rigid_terms(sum, !aj, w->m[j], w->mlo[j], w->kap[j], aj ? 2 : 0, xr, xi, exact);
                 mag += (om2 * fabs(w->m[j]) + (aj ? 1.0 : ag) * fabs(w->kap[j])) * xa;
             }
         } else { /* the hub column (s_col), then the band */
             double xr = creal(x[h]), xi = cimag(x[h]), xa = fabs(xr) + fabs(xi);
             int alg_i = is_alg(s, i);
-            if (!alg_i) {
-                dsum_add(&sum[4], w->m[i], xr, exact);
-                dsum_add(&sum[5], w->m[i], xi, exact);
-                sum[4].c += w->mlo[i] * xr;
-                sum[5].c += w->mlo[i] * xi;
-            }
-            dsum_add(&sum[0], w->kap[i], xr, exact);
-            dsum_add(&sum[1], w->kap[i], xi, exact);
+            rigid_terms(sum, !alg_i, w->m[i], w->mlo[i], w->kap[i], 0, xr, xi, exact);
             mag += ((alg_i ? 0.0 : om2 * fabs(w->m[i])) + ag * fabs(w->kap[i])) * xa;
             band_row(w, i, h, x, exact, cx, sum, &mag);
         }
