@@ -815,7 +815,7 @@ static int all_finite(const cplx *x, int n)
  * cancellation, the z band is solved directly (pl_sys_zfactor). There the bordered form would
  * lose the hub's reaction to a remote load (an evanescent, tiny theta computed as a difference),
  * while in z it is an ordinary band unknown. Undamped or beta_K only (modal damping stays in r).
- * Refined with the z residual in extended precision. */
+ * Refined with the z residual in double-double. */
 static int use_z(const fr_ws *w, double omega)
 {
     return w->s->t && w->nr == 0 && DBL_EPSILON * w->kabs <= 1e-14 * omega * omega * w->mmax;
