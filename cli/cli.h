@@ -172,6 +172,8 @@ int cli_plot_target(const cli_setup *c, char *buf, size_t len);
  * nonzero on failure, naming `key`. */
 int cli_parse_int(const char *key, const char *value, long lo, long hi, int *out);
 int cli_parse_double(const char *key, const char *value, double lo, double hi, double *out);
+/* An integrator name of --method (esdirk, bdf, adams, exact, genalpha); else a usage error. */
+int cli_parse_method(const char *value, pl_sim_method *out);
 /* Comma-separated list of doubles (at most max). */
 int cli_parse_list(const char *key, const char *value, double lo, double hi, double *out, int max, int *n);
 

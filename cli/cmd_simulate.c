@@ -299,14 +299,7 @@ static int sim_option(void *user, int id, const char *arg)
     case OPT_RATESCALE: return cli_parse_double("--rate-scale", arg, 1e-12, 1e12, &o->rate_scale);
     case OPT_RTOL: return cli_parse_double("--rtol", arg, 1e-15, 0.1, &o->rtol);
     case OPT_ATOL: return cli_parse_double("--atol", arg, 1e-30, 1.0, &o->atol);
-    case OPT_METHOD:
-        if (!strcmp(arg, "bdf")) o->method = PL_SIM_BDF;
-        else if (!strcmp(arg, "adams")) o->method = PL_SIM_ADAMS;
-        else if (!strcmp(arg, "esdirk")) o->method = PL_SIM_ESDIRK;
-        else if (!strcmp(arg, "exact")) o->method = PL_SIM_EXACT;
-        else if (!strcmp(arg, "genalpha")) o->method = PL_SIM_GENALPHA;
-        else return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams, exact, genalpha)", arg);
-        return 0;
+    case OPT_METHOD: return cli_parse_method(arg, &o->method);
     case OPT_LINEAR: o->linear = 1; return 0;
     case OPT_THETA0: return cli_parse_double("--theta0", arg, -1e6, 1e6, &a->theta0);
     case OPT_OMEGA0: return cli_parse_double("--omega0", arg, -1e6, 1e6, &a->omega0);

@@ -10,7 +10,7 @@
 
 enum {
     OPT_VARY = CLI_OPT_FIRST_FREE, OPT_CSV, OPT_JOBS, OPT_FORMAT, OPT_FREQ, OPT_BODE, OPT_COUNT, OPT_FMIN, OPT_FMAX,
-    OPT_SIM, OPT_TORQUE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_METHOD, OPT_LINEAR,
+    OPT_SIM, OPT_TORQUE, OPT_VOLTAGE, OPT_TIPFORCE, OPT_TEND, OPT_DTOUT, OPT_RTOL, OPT_METHOD, OPT_RHOINF, OPT_LINEAR,
     OPT_CONTROLLER, OPT_REFERENCE, OPT_SAMPLE, OPT_SETTLE, OPT_PLOT_METRIC, OPT_PLOT_X, OPT_PLOT_BY,
     OPT_PLOT_Y
 };
@@ -58,8 +58,10 @@ static const cli_option options[] = {
      .help = "interval of the rows the settling time is read from"},
     {.name = "rtol", .id = OPT_RTOL, .metavar = "R", .deflt = "1e-8", .needs = "simulate",
      .help = "relative tolerance of the integrator"},
-    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams", .deflt = "esdirk", .needs = "simulate",
-     .help = "integrator (as in simulate)"},
+    {.name = "method", .id = OPT_METHOD, .metavar = "esdirk|bdf|adams|exact|genalpha", .deflt = "esdirk",
+     .needs = "simulate", .help = "integrator (as in simulate; exact needs --linear)"},
+    {.name = "rho-inf", .id = OPT_RHOINF, .metavar = "R", .deflt = "0.9", .needs = "simulate",
+     .help = "genalpha: spectral radius at infinite frequency, 0 to 1 (as in simulate)"},
     {.name = "linear", .id = OPT_LINEAR, .deflt = "off", .needs = "simulate",
      .help = "integrate the equations linearized at rest"},
     {.name = "controller", .id = OPT_CONTROLLER, .metavar = "SPEC", .deflt = "none", .needs = "simulate",
@@ -122,11 +124,14 @@ static const cli_spec spec = {
 typedef struct sweep_args {
     const char *vary[MAX_VARY];
     int n_vary;
-    const char *csv, *format, *bode, *torque, *tipforce, *ctrl, *ref, *method, *plot_metric, *plot_x, *plot_by,
+    const char *csv, *format, *bode, *torque, *tipforce, *ctrl, *ref, *plot_metric, *plot_x, *plot_by,
         *plot_y;
     const char *volt_spec[SWEEP_MAX_INPUTS];
     int volt_k[SWEEP_MAX_INPUTS], n_volt;
     int jobs, frequencies, count, simulate, linear;
+    pl_sim_method method;
+    int method_given, rho_inf_given;
+    double rho_inf;
     double fmin, fmax, t_end, dt_out, rtol, sample_time, settle;
 } sweep_args;
 
@@ -168,11 +173,8 @@ static int sweep_option(void *user, int id, const char *arg)
     case OPT_TEND: return cli_parse_double("--t-end", arg, 1e-12, 1e9, &a->t_end);
     case OPT_DTOUT: return cli_parse_double("--dt-out", arg, 1e-12, 1e9, &a->dt_out);
     case OPT_RTOL: return cli_parse_double("--rtol", arg, 1e-15, 0.1, &a->rtol);
-    case OPT_METHOD:
-        if (strcmp(arg, "esdirk") && strcmp(arg, "bdf") && strcmp(arg, "adams"))
-            return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams)", arg);
-        a->method = arg;
-        return 0;
+    case OPT_METHOD: a->method_given = 1; return cli_parse_method(arg, &a->method);
+    case OPT_RHOINF: a->rho_inf_given = 1; return cli_parse_double("--rho-inf", arg, 0.0, 1.0, &a->rho_inf);
     case OPT_LINEAR: a->linear = 1; return 0;
     case OPT_CONTROLLER: a->ctrl = arg; return 0;
     case OPT_REFERENCE: a->ref = arg; return 0;
@@ -322,7 +324,6 @@ int cmd_sweep(int argc, char **argv)
     sweep_analysis an;
     memset(&an, 0, sizeof an);
     pl_signal *sig[PL_MAX_PATCHES + 2] = {0};
-    pthread_mutex_t lock = PTHREAD_MUTEX_INITIALIZER;
     sweep_plot plot = {0};
     double *keep = NULL;
     unsigned char *keep_ok = NULL;
@@ -343,14 +344,21 @@ int cmd_sweep(int argc, char **argv)
         if (a.t_end > 0.0) an.sim.t_end = a.t_end;
         if (a.dt_out > 0.0) an.sim.dt_out = a.dt_out;
         if (a.rtol > 0.0) an.sim.rtol = a.rtol;
-        if (a.method) an.sim.method = !strcmp(a.method, "bdf") ? PL_SIM_BDF : !strcmp(a.method, "adams") ? PL_SIM_ADAMS
-                                                                                                       : PL_SIM_ESDIRK;
+        if (a.method_given) an.sim.method = a.method;
+        if (a.rho_inf_given) an.sim.rho_inf = a.rho_inf;
         an.sim.linear = a.linear;
+        if (a.rho_inf_given && an.sim.method != PL_SIM_GENALPHA) {
+            rc = cli_fail(CLI_USAGE, "--rho-inf: applies to --method genalpha only");
+            goto out;
+        }
+        if (an.sim.method == PL_SIM_EXACT && !a.linear) {
+            rc = cli_fail(CLI_USAGE, "--method exact: integrates the linearized model only (allowed with --linear)");
+            goto out;
+        }
         an.ctrl_spec = a.ctrl;
         an.ref_spec = a.ref;
         an.sample_time = a.sample_time;
         an.settle_band = a.settle;
-        an.parse_lock = &lock;
         if ((rc = parse_signals(&a, &base, sig, &an))) goto out;
     }
     if (an.ctrl_spec && (rc = check_controller(&an, &base))) goto out;

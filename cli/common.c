@@ -74,6 +74,18 @@ int cli_parse_int(const char *key, const char *value, long lo, long hi, int *out
     return 0;
 }
 
+int cli_parse_method(const char *value, pl_sim_method *out)
+{
+    static const struct {
+        const char *name;
+        pl_sim_method method;
+    } methods[] = {{"esdirk", PL_SIM_ESDIRK}, {"bdf", PL_SIM_BDF}, {"adams", PL_SIM_ADAMS},
+                   {"exact", PL_SIM_EXACT}, {"genalpha", PL_SIM_GENALPHA}};
+    for (size_t i = 0; i < sizeof methods / sizeof *methods; i++)
+        if (!strcmp(value, methods[i].name)) return *out = methods[i].method, 0;
+    return cli_fail(CLI_USAGE, "--method = %s: unknown (allowed: esdirk, bdf, adams, exact, genalpha)", value);
+}
+
 int cli_parse_double(const char *key, const char *value, double lo, double hi, double *out)
 {
     char *end = NULL;

@@ -80,9 +80,6 @@ typedef struct sweep_analysis {
     const pl_signal *voltage[PL_MAX_PATCHES + 1]; /* by patch number, 1-based */
     const char *ctrl_spec, *ref_spec;
     double sample_time, settle_band;
-    /* pl_controller_parse may read JSON, and cJSON's parser writes a process-wide error
-     * pointer: controllers are parsed under this lock (NULL: one thread) */
-    pthread_mutex_t *parse_lock;
     volatile int *stop; /* set by SIGINT: an interrupted simulation is not a finished set */
     /* the metric columns (names without the set's keys) */
     int nmetrics;

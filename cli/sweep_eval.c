@@ -137,9 +137,7 @@ static pl_status simulate(const sweep_analysis *a, const pl_system *s, double *m
     pl_controller *ctrl = NULL;
     pl_status st = PL_OK;
     if (a->ctrl_spec) {
-        if (a->parse_lock) pthread_mutex_lock(a->parse_lock);
         st = pl_controller_parse(s, a->ctrl_spec, &ctrl, e);
-        if (a->parse_lock) pthread_mutex_unlock(a->parse_lock);
         if (!st && a->ref_spec) {
             pl_reference ref;
             st = pl_reference_parse(a->ref_spec, &ref, e);

@@ -131,6 +131,40 @@ static void metrics_equal_commands(void **state)
     free(sweep);
 }
 
+/* --method exact and genalpha (with --rho-inf) in a sweep: each row's metrics are those of
+ * `simulate` with the same method on that set. */
+static void methods_equal_simulate(void **state)
+{
+    (void)state;
+    static const char *const m[][2] = {{"--linear --method exact", "--linear --method exact"},
+                                       {"--method genalpha --rho-inf 0.5", "--method genalpha --rho-inf 0.5"}};
+    for (int k = 0; k < 2; k++) {
+        char args[400];
+        snprintf(args, sizeof args, "sweep --model fem --elements 8 --vary payload.mass=0.02:0.04:2 --simulate --t-end 0.3 "
+                 "--torque pulse:0.2,0.05 %s -j 1", m[k][0]);
+        int rc = run(args);
+        if (rc) print_error("%s", err);
+        assert_int_equal(rc, 0);
+        char *sweep = strdup(out);
+        snprintf(args, sizeof args, "simulate --model fem --elements 8 --set payload.mass=0.04 --t-end 0.3 "
+                 "--torque pulse:0.2,0.05 %s --json", m[k][1]);
+        assert_int_equal(run(args), 0);
+        const char *pk = strstr(out, "\"peak_tip_m\":"), *th = strstr(out, "\"final_theta_rad\":");
+        assert_true(pk && th);
+        assert_true(num(sweep, 2, 2) == atof(pk + 13));
+        assert_true(num(sweep, 2, 7) == atof(th + 18));
+        free(sweep);
+    }
+    assert_int_equal(run("sweep --model fem --elements 8 --vary payload.mass=0:1:2 --simulate --method genalpha "
+                         "--linear --t-end 0.1 -j 1"), 0);
+    assert_int_not_equal(run("sweep --model fem --elements 8 --vary payload.mass=0:1:2 --simulate --method exact"), 0);
+    assert_non_null(strstr(err, "--method exact: integrates the linearized model only (allowed with --linear)"));
+    assert_int_not_equal(run("sweep --model fem --elements 8 --vary payload.mass=0:1:2 --simulate --rho-inf 0.5"), 0);
+    assert_non_null(strstr(err, "--rho-inf: applies to --method genalpha only"));
+    assert_int_not_equal(run("sweep --model fem --elements 8 --vary payload.mass=0:1:2 --simulate --method rk4"), 0);
+    assert_non_null(strstr(err, "--method = rk4: unknown (allowed: esdirk, bdf, adams, exact, genalpha)"));
+}
+
 /* Patch keys: start and length move the patch as a whole (the end is start + length), over -c
  * and --set; the bode poles of an undamped model are +-j omega of its modes. */
 static void patches_and_bode(void **state)
@@ -359,6 +393,7 @@ int main(void)
         cmocka_unit_test(grid_order_and_values),
         cmocka_unit_test(frequencies_against_pde),
         cmocka_unit_test(metrics_equal_commands),
+        cmocka_unit_test(methods_equal_simulate),
         cmocka_unit_test(patches_and_bode),
         cmocka_unit_test(bode_input_spellings),
         cmocka_unit_test(failing_set_and_jsonl),

@@ -95,9 +95,76 @@ static void threads(void **state)
     pl_system_free(s);
 }
 
+/* Controller files in JSON parsed by two threads at once: each thread gets what a parse on its
+ * own gives, a good file a controller and a malformed one the same one-line error (positions
+ * from the parse's own end pointer). cJSON also writes one process-wide error position on every
+ * parse, which the library serializes with a lock; ThreadSanitizer cannot see that write (Debian's
+ * libcjson is not instrumented), so this test checks the results, not the lock. */
+typedef struct json_run {
+    const pl_system *s;
+    const char *spec;
+    pl_status st;
+    char message[sizeof(((pl_error *)0)->message)];
+    int nstates;
+} json_run;
+
+static void *json_body(void *arg)
+{
+    json_run *r = arg;
+    for (int k = 0; k < 40; k++) {
+        pl_error e = {0};
+        pl_controller *c = NULL;
+        r->st = pl_controller_parse(r->s, r->spec, &c, &e);
+        memcpy(r->message, e.message, sizeof r->message);
+        r->nstates = c ? pl_controller_nstates(c) : -1;
+        pl_controller_free(c);
+    }
+    return NULL;
+}
+
+static void json_parsers(void **state)
+{
+    (void)state;
+    pl_system *s = pl_test_build(NULL, PL_MODEL_AMM, 2);
+    int nu = pl_system_ninputs(s), n = pl_system_ndof(s);
+    char dir[256], good[300], bad[300], text[4096];
+    pl_test_tmpdir(dir, sizeof dir);
+    snprintf(good, sizeof good, "%s/k.json", dir);
+    snprintf(bad, sizeof bad, "%s/bad.json", dir);
+    size_t w = (size_t)snprintf(text, sizeof text, "{\"K\": [");
+    for (int i = 0; i < nu; i++)
+        for (int j = 0; j < 2 * n; j++)
+            w += (size_t)snprintf(text + w, sizeof text - w, "%s%s%g%s", j ? "" : (i ? ", [" : "["), j ? ", " : "",
+                                  i == 0 && j == 0 ? 2.0 : 0.0, j == 2 * n - 1 ? "]" : "");
+    snprintf(text + w, sizeof text - w, "]}\n");
+    assert_int_equal(pl_test_write_file(good, text), 0);
+    assert_int_equal(pl_test_write_file(bad, "{\"K\": [[1, 2,, 3]]}\n"), 0);
+    char sg[320], sb[320];
+    snprintf(sg, sizeof sg, "state-feedback:%s", good);
+    snprintf(sb, sizeof sb, "state-feedback:%s", bad);
+    json_run seq[2] = {{.s = s, .spec = sg}, {.s = s, .spec = sb}}, par[2];
+    memcpy(par, seq, sizeof seq);
+    for (int i = 0; i < 2; i++) json_body(&seq[i]);
+    pthread_t th[2];
+    for (int i = 0; i < 2; i++) assert_int_equal(pthread_create(&th[i], NULL, json_body, &par[i]), 0);
+    for (int i = 0; i < 2; i++) assert_int_equal(pthread_join(th[i], NULL), 0);
+    assert_int_equal(seq[0].st, PL_OK);
+    assert_int_equal(seq[0].nstates, 0);
+    assert_int_not_equal(seq[1].st, PL_OK);
+    assert_non_null(strstr(seq[1].message, "not valid JSON at byte"));
+    for (int i = 0; i < 2; i++) {
+        assert_int_equal(par[i].st, seq[i].st);
+        assert_string_equal(par[i].message, seq[i].message);
+        assert_int_equal(par[i].nstates, seq[i].nstates);
+    }
+    pl_test_rmdir(dir);
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(json_parsers),
         cmocka_unit_test(threads),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

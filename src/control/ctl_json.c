@@ -5,8 +5,15 @@
 
 #include <cjson/cJSON.h>
 #include <math.h>
+#include <pthread.h>
 #include <stdio.h>
 #include <string.h>
+
+/* cJSON's parser records its error position in one process-wide variable (cJSON_GetErrorPtr),
+ * written by every call, so two threads parsing at once race on it. This lock serializes the
+ * parse (not the reading of the parsed document): the library's only shared object, and it holds
+ * no data of piezolink's. */
+static pthread_mutex_t cjson_parse_lock = PTHREAD_MUTEX_INITIALIZER;
 
 static int is_allowed(const char *const *allowed, const char *name)
 {
@@ -117,7 +124,9 @@ pl_status pl_ctl_json_text(const char *file, const char *text, size_t len, const
         return pl_fail(err, PL_E_INVALID, "%s: empty file (allowed: a JSON object with %s)",
                        pl_ctl_quote(file, q), list);
     const char *end = NULL;
+    pthread_mutex_lock(&cjson_parse_lock);
     cJSON *doc = cJSON_ParseWithLengthOpts(text, len, &end, 0);
+    pthread_mutex_unlock(&cjson_parse_lock);
     if (!doc) {
         size_t at = end && end >= text && end <= text + len ? (size_t)(end - text) : 0;
         return pl_fail(err, PL_E_INVALID, "%s: not valid JSON at byte %zu (allowed: a JSON object with %s)",
