@@ -15,12 +15,7 @@ enum { OPT_INPUT = CLI_OPT_FIRST_FREE, OPT_OUTPUT, OPT_FMIN, OPT_FMAX, OPT_POINT
 enum { GRID_LOG, GRID_LINEAR, GRID_REFINED };
 
 static const cli_option options[] = {
-    {.shared = CLI_OPT_CONFIG},
-    {.shared = CLI_OPT_SET},
-    {.shared = CLI_OPT_MODEL},
-    {.shared = CLI_OPT_MODES},
-    {.shared = CLI_OPT_ELEMENTS},
-    {.shared = CLI_OPT_MAGNETIC},
+    CLI_MODEL_ROWS,
     {.name = "input", .id = OPT_INPUT, .metavar = "torque|patch:K|tipforce", .deflt = "required",
      .help = "the input u: hub torque (N m), voltage on patch K (V) or tip force (N); repeatable"},
     {.name = "output", .id = OPT_OUTPUT, .metavar = "NAME", .deflt = "required",

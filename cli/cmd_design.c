@@ -14,9 +14,6 @@ enum { OPT_WEIGHT = CLI_OPT_FIRST_FREE, OPT_INPUT_WEIGHT, OPT_PNOISE, OPT_MNOISE
 /* What each command takes */
 enum { USE_LQR = 1, USE_KALMAN = 2 };
 
-#define DESIGN_SHARED_HEAD                                                                          \
-    {.shared = CLI_OPT_CONFIG}, {.shared = CLI_OPT_SET}, {.shared = CLI_OPT_MODEL},                 \
-        {.shared = CLI_OPT_MODES}, {.shared = CLI_OPT_ELEMENTS}, {.shared = CLI_OPT_MAGNETIC}
 #define DESIGN_SHARED_TAIL                                                                          \
     CLI_DAMPING_ROWS,                                                                              \
         {.shared = CLI_OPT_JSON, .help = "the report (poles) as JSON on stdout, numbers with %.17g"}, \
@@ -47,7 +44,7 @@ enum { USE_LQR = 1, USE_KALMAN = 2 };
              "(the weights per sample); 0: continuous time"}
 
 static const cli_option lqr_options[] = {
-    DESIGN_SHARED_HEAD,
+    CLI_MODEL_ROWS,
     OPTION_WEIGHT,
     OPTION_INPUT_WEIGHT,
     OPTION_TS,
@@ -60,7 +57,7 @@ static const cli_option lqr_options[] = {
 };
 
 static const cli_option kalman_options[] = {
-    DESIGN_SHARED_HEAD,
+    CLI_MODEL_ROWS,
     OPTION_PNOISE,
     OPTION_MNOISE,
     OPTION_TS,
@@ -72,7 +69,7 @@ static const cli_option kalman_options[] = {
 };
 
 static const cli_option lqg_options[] = {
-    DESIGN_SHARED_HEAD,
+    CLI_MODEL_ROWS,
     OPTION_WEIGHT,
     OPTION_INPUT_WEIGHT,
     OPTION_PNOISE,

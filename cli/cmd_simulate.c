@@ -18,12 +18,7 @@ enum {
 };
 
 static const cli_option options[] = {
-    {.shared = CLI_OPT_CONFIG},
-    {.shared = CLI_OPT_SET},
-    {.shared = CLI_OPT_MODEL},
-    {.shared = CLI_OPT_MODES},
-    {.shared = CLI_OPT_ELEMENTS},
-    {.shared = CLI_OPT_MAGNETIC},
+    CLI_MODEL_ROWS,
     {.name = "torque", .id = OPT_TORQUE, .metavar = "SPEC", .deflt = "pulse:0.1,0.1", .unit = "N m",
      .help = "hub motor torque tau(t)"},
     {.name = "voltage", .id = OPT_VOLTAGE, .metavar = "K=SPEC", .deflt = "0", .unit = "V",
