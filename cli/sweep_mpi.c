@@ -4,7 +4,12 @@
  * chunks on their own threads. MPI is started only when the launcher's environment says there
  * are several ranks, so a piezolink started without mpirun never initializes it. A rank that
  * dies (or a stop: SIGINT, SIGTERM) is reported by rank 0 with the sets it held. Compiled only
- * when CMake finds MPI (PL_HAVE_MPI). */
+ * when CMake finds MPI (PL_HAVE_MPI).
+ * Open MPI's mpirun tears a job down (a rank died, or mpirun was stopped) by sending the ranks
+ * left SIGCONT, then after odls_base_sigkill_timeout (1 s) SIGTERM and SIGKILL a few ms apart:
+ * rank 0 waiting for SIGTERM would lose its report whenever it is not scheduled in those ms, so
+ * it takes SIGCONT as the stop and is done within the second. (mpirun sends the ranks SIGCONT
+ * only then, unless run with orte_forward_job_control, when a resumed job stops the same way.) */
 #define _POSIX_C_SOURCE 200809L
 #include "sweep.h"
 
@@ -92,12 +97,13 @@ static int root_rank(const sweep_sets *s, const sweep_analysis *a, const sweep_r
     FILE *fp = pl_outfile_stream(f);
     fputs(head, fp);
     free(head);
-    struct sigaction sa, old_int, old_term;
+    struct sigaction sa, old_int, old_term, old_cont;
     memset(&sa, 0, sizeof sa);
     sa.sa_handler = on_term;
     sigemptyset(&sa.sa_mask);
     sigaction(SIGTERM, &sa, &old_term);
     sigaction(SIGINT, &sa, &old_int);
+    sigaction(SIGCONT, &sa, &old_cont); /* mpirun's teardown begins with it (see above) */
     int *chunk = calloc((size_t)size, sizeof(int));
     long next = 0, written = 0;
     int active = size - 1, failed = 0;
@@ -174,6 +180,7 @@ static int root_rank(const sweep_sets *s, const sweep_analysis *a, const sweep_r
     }
     sigaction(SIGTERM, &old_term, NULL);
     sigaction(SIGINT, &old_int, NULL);
+    sigaction(SIGCONT, &old_cont, NULL);
     for (long i = 0; i < s->nsets; i++) free(rows[i]);
     free(rows);
     free(held);
