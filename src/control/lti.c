@@ -115,11 +115,16 @@ pl_status pl_ctl_lti(const pl_system *s, const char *label, int nc, int nm, int 
             append(list, sizeof list, &n, " .. ", pl_ctl_state_name(s, (int)n2 - 1, b));
             append(list, sizeof list, &n, ", or a named output of the state: ",
                    "voltage:K of a sensor patch, strain@X, hub_rate, tip_abs, charge:K");
-            const char *m = why.message, *dep = inputs[i] ? strstr(m, "': depends on ") : NULL;
+            /* why.message quotes the name as given: used only for a printable name, and the
+             * "depends on" reason searched after the name (which may contain those words) */
+            int plain = inputs[i] && printable(inputs[i]);
+            const char *m = why.message, *dep = NULL;
+            if (plain && !strncmp(m, "output '", 8) && !strncmp(m + 8, inputs[i], strlen(inputs[i])))
+                dep = strstr(m + 8 + strlen(inputs[i]), "': depends on ");
             if (dep)
                 st = pl_fail(err, PL_E_INVALID, "%s: inputs(%d) = '%s'%s", lq, i + 1, pl_ctl_quote(inputs[i], q2),
                              dep + 1);
-            else if (inputs[i] && printable(inputs[i]) && (strchr(inputs[i], ':') || strchr(inputs[i], '@')))
+            else if (plain && (strchr(inputs[i], ':') || strchr(inputs[i], '@')))
                 st = pl_fail(err, PL_E_INVALID, "%s: inputs(%d): %s", lq, i + 1, m); /* a named output's why */
             else
                 st = pl_fail(err, PL_E_INVALID, "%s: inputs(%d) = '%s': not a signal of the model (allowed: %s)",
