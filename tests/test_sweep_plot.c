@@ -86,14 +86,14 @@ static void heatmap_png_data_equal_rows(void **state)
     char *data = read_in(dir, "hm.csv"), *rows = read_in(dir, "rows.csv");
     assert_int_equal(lines(data), 17);
     assert_int_equal(lines(rows), 17);
-    char b[512], *f[16];
+    char b[512], *f[16] = {0};
     assert_string_equal(line_of(data, 0, b, sizeof b), "payload.mass,piezo.h12,f2_hz,x_lo,x_hi,y_lo,y_hi");
     /* the sets: h12 outer, mass inner; the cells: y (h12) outer, x (mass) inner: the same order */
     int blank = 0;
     for (int i = 1; i <= 16; i++) {
         char r[512];
         line_of(rows, i, r, sizeof r);
-        char *rf[16];
+        char *rf[16] = {0};
         assert_true(split(r, rf, 16) >= 7); /* set,h12,mass,f1,f2,status,message (may hold commas) */
         line_of(data, i, b, sizeof b);
         assert_int_equal(split(b, f, 16), 7);
