@@ -68,6 +68,11 @@ int pl_test_cli_env(const char *dir, const char *env, const char *args, char *ou
 {
     char tmp[256], cmd[8192], o[300], e[300], cd[700] = "", envcmd[1200] = "";
     pl_test_tmpdir(tmp, sizeof tmp);
+    if (!tmp[0]) { /* no capture directory: report it, never write to /out and /err */
+        snprintf(errbuf ? errbuf : o, errbuf ? err_len : sizeof o, "test support: mkdtemp failed");
+        if (out && out_len) out[0] = '\0';
+        return -1;
+    }
     snprintf(o, sizeof o, "%s/out", tmp);
     snprintf(e, sizeof e, "%s/err", tmp);
     if (dir) snprintf(cd, sizeof cd, "cd '%s' && ", dir);

@@ -473,6 +473,17 @@ static pl_status figure_files(const char *path, const pl_plot_options *o, char *
     return PL_OK;
 }
 
+/* The options to draw with (the defaults when none are given) and the format named by path. */
+static pl_status plot_begin(const pl_plot_options **o, pl_plot_options *defaults, const char *path,
+                            pl_plot_format *fmt, pl_error *err)
+{
+    if (!*o) {
+        pl_plot_options_default(defaults);
+        *o = defaults;
+    }
+    return pl_plot_format_of(path, fmt, err);
+}
+
 static pl_status run_script(const pl_plot_options *o, const char *path, const char *dir, const char *csv,
                             const char *gp, pl_error *err);
 
@@ -480,10 +491,9 @@ static pl_status render(const pl_plot_series *s, int ns, const pl_plot_options *
                         const char *path, pl_error *err)
 {
     pl_plot_options defaults;
-    pl_plot_options_default(&defaults);
-    const pl_plot_options *o = opt ? opt : &defaults;
+    const pl_plot_options *o = opt;
     pl_plot_format fmt;
-    pl_status st = pl_plot_format_of(path, &fmt, err);
+    pl_status st = plot_begin(&o, &defaults, path, &fmt, err);
     if (st) return st;
     if (!s || ns < 1) return pl_fail(err, PL_E_INVALID, "plot %s: no curves to draw", path);
     for (int i = 0; i < ns; i++) {
@@ -652,10 +662,9 @@ pl_status pl_plot_heatmap(const double *x, int nx, const double *y, int ny, cons
                           const pl_plot_options *opt, const char *path, pl_error *err)
 {
     pl_plot_options defaults;
-    pl_plot_options_default(&defaults);
-    const pl_plot_options *o = opt ? opt : &defaults;
+    const pl_plot_options *o = opt;
     pl_plot_format fmt;
-    pl_status st = pl_plot_format_of(path, &fmt, err);
+    pl_status st = plot_begin(&o, &defaults, path, &fmt, err);
     if (st) return st;
     if ((st = check_axis(path, "x", x, nx, o->logx, err)) || (st = check_axis(path, "y", y, ny, o->logy, err)))
         return st;
