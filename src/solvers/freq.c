@@ -31,6 +31,7 @@
  * is solved directly.
  */
 #include "freq.h"
+#include "freq_kernel.h"
 #include "poles.h"
 
 #include <float.h>
@@ -74,24 +75,6 @@ static inline double prod_err(double a, double b, double p)
     double t = 134217729.0 * a, ah = t - (t - a), al = a - ah;
     t = 134217729.0 * b;
     double bh = t - (t - b), bl = b - bh;
-    return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
-#endif
-}
-/* Veltkamp's split a = hi + lo, each half of the significand (the operands of Dekker's product) */
-static inline void split(double a, double *hi, double *lo)
-{
-    double t = 134217729.0 * a;
-    *hi = t - (t - a);
-    *lo = a - *hi;
-}
-/* prod_err with both operands split beforehand (the matrix rows once, x once per residual) */
-static inline double prod_err_split(double a, double ah, double al, double b, double bh, double bl, double p)
-{
-#ifdef FP_FAST_FMA
-    (void)ah, (void)al, (void)bh, (void)bl;
-    return fma(a, b, -p);
-#else
-    (void)a, (void)b;
     return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
 #endif
 }
@@ -152,12 +135,14 @@ typedef struct fr_ws {
     dd *ad;              /* nr x 2: j omega c_q U_r^T x (re, im) in double-double, for the residual */
     pl_freq_counts cnt;  /* solves, refinement steps, double-double residuals (freq.h) */
     int xreal;           /* F real (real, no modal damping): x is real, its im parts are 0 */
-    double *rk;          /* 8 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
+    double *rk;          /* 4 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
                           * and M0 (dynamic row and column), 0 outside the band, for the residual;
-                          * then K and that M0 split (hi, lo) for Dekker's product; then K */
+                          * then K (all columns) */
     size_t rstride;      /* nz (2k+1) */
-    double *xs;          /* nz: real scratch of real_solve */
-    double *xsh, *xsl;   /* nz: x split (Veltkamp) for the real residual */
+    double *xs, *rs;     /* nz: real scratch of real_solve and of the real residual */
+    pl_fk fk;            /* xreal: F at the point in double-double, for the residual (freq_kernel.h) */
+    int fk_hub;          /* the operator fk holds: the bordered one (the hub's index), the z band
+                          * (-1), or none yet at this point (-2) */
     double *zero;        /* nz zeros */
     cplx *xl, *d, *fd;   /* nz: low part of the iterate, correction, F times it */
     cplx g;              /* 1 + j omega beta_K (raxis: undamped, 1) */
@@ -193,8 +178,9 @@ static void ws_free(fr_ws *w)
     pl_zbandlu_free(&w->zlu);
     pl_bandlu_free(&w->rlu);
     pl_bandlu_free(&w->rzlu);
+    pl_fk_free(&w->fk);
     void *a[] = {w->zr, w->m, w->kap, w->Ur, w->bz, w->cz, w->br, w->cr, w->sc, w->ys, w->Y, w->W,
-                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mlo, w->ad, w->rk, w->xs, w->xsh, w->xsl, w->zero, w->xl, w->d, w->fd};
+                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mlo, w->ad, w->rk, w->xs, w->rs, w->zero, w->xl, w->d, w->fd};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(w, 0, sizeof *w);
 }
@@ -274,10 +260,9 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->m = pl_dalloc(n, err);
     w->mlo = pl_dalloc(n, err);
     w->rstride = n * (size_t)(2 * s->k + 1);
-    w->rk = pl_calloc(8 * w->rstride, sizeof(double));
+    w->rk = pl_calloc(4 * w->rstride, sizeof(double));
     w->xs = pl_dalloc(n, err);
-    w->xsh = pl_dalloc(n, err);
-    w->xsl = pl_dalloc(n, err);
+    w->rs = pl_dalloc(n, err);
     w->zero = pl_calloc(n, sizeof(double));
     w->xl = pl_calloc(n, sizeof(cplx));
     w->d = pl_calloc(n, sizeof(cplx));
@@ -301,12 +286,14 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->r = pl_calloc(n, sizeof(cplx));
     w->t1 = pl_calloc(n, sizeof(cplx));
     w->t2 = nr ? pl_calloc(nr, sizeof(cplx)) : NULL;
-    int ok = w->zr && w->m && w->mlo && w->rk && w->xs && w->xsh && w->xsl && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
+    int ok = w->zr && w->m && w->mlo && w->rk && w->xs && w->rs && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
              (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
              w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
     w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
     w->xreal = w->real && w->nr == 0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
+    if (ok && w->xreal && pl_fk_init(&w->fk, nz, s->k, err) != PL_OK) ok = 0;
+    w->fk_hub = -2;
     if (!ok) {
         ws_free(w);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
@@ -318,9 +305,7 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
             if (is_alg(s, j)) w->rk[w->rstride + at] = kij;
             else w->rk[at] = kij;
             if (!is_alg(s, i) && !is_alg(s, j)) w->rk[2 * w->rstride + at] = PL_BAND_AT(&s->M0, i, j);
-            split(kij, &w->rk[3 * w->rstride + at], &w->rk[4 * w->rstride + at]);
-            w->rk[7 * w->rstride + at] = kij;
-            split(w->rk[2 * w->rstride + at], &w->rk[5 * w->rstride + at], &w->rk[6 * w->rstride + at]);
+            w->rk[3 * w->rstride + at] = kij;
         }
     /* rigid rotation in z: theta = 1, every displacement x_j, every rotation 1 (z = T^-1 e_hub) */
     for (int i = 0; i < nz; i++) w->zr[i] = (i == h ? 1.0 : 0.0) - (s->t ? s->t[i] : 0.0);
@@ -462,67 +447,26 @@ static void full_solve(fr_ws *w, cplx *v)
     }
 }
 
-/* band_row for a real F (g = 1: both K parts in one sum, kall) and real x (w->xs, split in
- * xsh + xsl), columns j0..j1: Dot2 with Dekker's product from the splits made beforehand. */
-static inline void band_row_real(const fr_ws *w, int i, int j0, int j1, int exact, dsum sum[6], double *mag)
-{
-    int k = w->s->k, wd = 2 * k + 1;
-    const double *kall = &w->rk[7 * w->rstride + (size_t)wd * (size_t)i - (size_t)(i - k)];
-    const double *md = &w->rk[2 * w->rstride + (size_t)wd * (size_t)i - (size_t)(i - k)];
-    const double *kh = md + w->rstride, *kl = kh + w->rstride, *mh = kl + w->rstride, *ml = mh + w->rstride;
-    const double *x = w->xs, *xh = w->xsh, *xl = w->xsl;
-    double ks = sum[0].s, kc = sum[0].c, ms = sum[4].s, mc = sum[4].c, kabs = 0.0, mabs = 0.0;
-    for (int j = j0; j <= j1; j++) {
-        double xr = x[j], kj = kall[j], mj = md[j], pk = kj * xr, pm = mj * xr;
-        if (exact) {
-            double ek = prod_err_split(kj, kh[j], kl[j], xr, xh[j], xl[j], pk);
-            double em = prod_err_split(mj, mh[j], ml[j], xr, xh[j], xl[j], pm);
-            double t = ks + pk, z = t - ks;
-            kc += ((ks - (t - z)) + (pk - z)) + ek;
-            ks = t;
-            t = ms + pm, z = t - ms;
-            mc += ((ms - (t - z)) + (pm - z)) + em;
-            ms = t;
-        } else {
-            ks += pk;
-            ms += pm;
-        }
-        kabs += fabs(pk);
-        mabs += fabs(pm);
-    }
-    sum[0] = (dsum){ks, kc};
-    sum[4] = (dsum){ms, mc};
-    *mag += kabs + nrm1(w->m2) * mabs;
-}
-
 /* Row i of F x, the band part: K on the dynamic columns (sum 0, 1), on the condensed ones
- * (2, 3: K unscaled), M0 on the dynamic ones of a dynamic row (4, 5), re and im apart (cx = 0:
- * x is real, the im sums stay 0), from the rows of ws_init; column `skip` (the hub in r, -1 in
- * z) left out. *mag += |F_ij| |x_j| (|.| = |re| + |im|). */
-static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int exact, int cx, dsum sum[6],
-                            double *mag)
+ * (2, 3: K unscaled), M0 on the dynamic ones of a dynamic row (4, 5), re and im apart, from the
+ * rows of ws_init; column `skip` (the hub in r, -1 in z) left out. *mag += |F_ij| |x_j|
+ * (|.| = |re| + |im|). Complex F or x only (the real case: freq_kernel.c). */
+static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int exact, dsum sum[6], double *mag)
 {
     int nz = w->nz, k = w->s->k, wd = 2 * k + 1;
     int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
     const double *kd = &w->rk[(size_t)wd * (size_t)i - (size_t)(i - k)], *ka = kd + w->rstride,
                  *md = ka + w->rstride; /* indexed by the column j */
     double kabs = 0.0, aabs = 0.0, mabs = 0.0;
-    if (!cx) {
-        band_row_real(w, i, j0, skip < j0 || skip > j1 ? j1 : skip - 1, exact, sum, mag);
-        if (skip >= j0 && skip < j1) band_row_real(w, i, skip + 1, j1, exact, sum, mag);
-        return;
-    }
     for (int j = j0; j <= j1; j++) {
         if (j == skip) continue;
-        double xr = creal(x[j]), xi = cx ? cimag(x[j]) : 0.0, xa = fabs(xr) + fabs(xi);
+        double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
         dsum_add(&sum[0], kd[j], xr, exact);
         dsum_add(&sum[2], ka[j], xr, exact);
         dsum_add(&sum[4], md[j], xr, exact);
-        if (cx) {
-            dsum_add(&sum[1], kd[j], xi, exact);
-            dsum_add(&sum[3], ka[j], xi, exact);
-            dsum_add(&sum[5], md[j], xi, exact);
-        }
+        dsum_add(&sum[1], kd[j], xi, exact);
+        dsum_add(&sum[3], ka[j], xi, exact);
+        dsum_add(&sum[5], md[j], xi, exact);
         kabs += fabs(kd[j]) * xa;
         aabs += fabs(ka[j]) * xa;
         mabs += fabs(md[j]) * xa;
@@ -532,15 +476,9 @@ static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int 
 
 /* r_i = v_i - (g K x + K_alg x + m2 M x)_i - (j omega U_r c U_r^T x)_i from the row sums, in
  * double-double (exact) or double. */
-static inline cplx row_residual(const fr_ws *w, int i, double v, const dsum sum[6], int exact, int cx)
+static inline cplx row_residual(const fr_ws *w, int i, double v, const dsum sum[6], int exact)
 {
     int nr = w->nr;
-    if (!cx) { /* real F (no damping): v - (K x + m2 M x) */
-        if (!exact) return v - (sum[0].s + sum[2].s + creal(w->m2) * sum[4].s);
-        dd re = dd_add(dd_add(dsum_dd(sum[0]), dsum_dd(sum[2])), dd_mul(w->m2r, dsum_dd(sum[4])));
-        dd rr = two_sum(v, -re.hi);
-        return rr.hi + (rr.lo - re.lo);
-    }
     if (!exact) {
         double kr = sum[0].s, ki = sum[1].s, mr = sum[4].s, mi = sum[5].s;
         double gi = cimag(w->g), m2r = creal(w->m2), m2i = cimag(w->m2);
@@ -587,18 +525,13 @@ static inline void rigid_terms(dsum sum[6], int with_m, double m, double mlo, do
  * exact: in double-double (the refinement's residual, so that refinement improves the forward
  * error and not only the backward error), else in double (the check whether refinement is
  * needed). Returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
-static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, int cx,
+static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact,
                                  double *den_out)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub;
     const double *sc = z ? w->scz : w->sc;
     double num = 0.0, den = 0.0, om2 = nrm1(w->m2), ag = nrm1(w->g);
-    if (!cx)
-        for (int i = 0; i < nz; i++) {
-            w->xs[i] = creal(x[i]);
-            if (exact) split(w->xs[i], &w->xsh[i], &w->xsl[i]);
-        }
     for (int q = 0; q < w->nr; q++) { /* j omega c_q (U_r^T x)_q */
         const double *u = &w->Ur[(size_t)q * (size_t)nz];
         dsum ar = {0.0, 0.0}, ai = {0.0, 0.0};
@@ -614,7 +547,7 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
         dsum sum[6] = {{0.0, 0.0}};
         double mag = 0.0;
         if (z) {
-            band_row(w, i, -1, x, exact, cx, sum, &mag);
+            band_row(w, i, -1, x, exact, sum, &mag);
         } else if (i == h) { /* hub row: z_rigid^T F (M~ z_rigid, K z_rigid) */
             double xr = creal(x[h]), xi = cimag(x[h]), xa = fabs(xr) + fabs(xi);
             rigid_terms(sum, 1, w->J, w->Jlo, w->kap_hh, 0, xr, xi, exact);
@@ -631,9 +564,9 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
             int alg_i = is_alg(s, i);
             rigid_terms(sum, !alg_i, w->m[i], w->mlo[i], w->kap[i], 0, xr, xi, exact);
             mag += ((alg_i ? 0.0 : om2 * fabs(w->m[i])) + ag * fabs(w->kap[i])) * xa;
-            band_row(w, i, h, x, exact, cx, sum, &mag);
+            band_row(w, i, h, x, exact, sum, &mag);
         }
-        r[i] = row_residual(w, i, v[i], sum, exact, cx);
+        r[i] = row_residual(w, i, v[i], sum, exact);
         double si = sc[i], ri = si * nrm1(r[i]), di = si * (mag + fabs(v[i]));
         if (ri > num) num = ri;
         if (di > den) den = di;
@@ -643,12 +576,24 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
     return num / den;
 }
 
-/* residual_in for each case, so that each is compiled with its constants */
+/* residual_in (complex F or x; each case compiled with its constants), or the real kernel of
+ * freq_kernel.c, the operator at this point (bordered or z) set up at its first residual. */
 static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, double *den)
 {
     w->cnt.exact += exact;
-    if (w->xreal) return exact ? residual_in(w, v, x, r, z, 1, 0, den) : residual_in(w, v, x, r, z, 0, 0, den);
-    return exact ? residual_in(w, v, x, r, z, 1, 1, den) : residual_in(w, v, x, r, z, 0, 1, den);
+    if (!w->xreal) return exact ? residual_in(w, v, x, r, z, 1, den) : residual_in(w, v, x, r, z, 0, den);
+    int nz = w->nz, hub = z ? -1 : w->s->hub;
+    if (w->fk_hub != hub) {
+        pl_fk_set(&w->fk, &w->rk[3 * w->rstride], &w->rk[2 * w->rstride], w->m2r.hi, w->m2r.lo, hub, w->m, w->mlo,
+                  w->kap, w->J, w->Jlo, w->kap_hh);
+        w->fk_hub = hub;
+    }
+    for (int i = 0; i < nz; i++) w->xs[i] = creal(x[i]);
+    double num;
+    pl_fk_residual(&w->fk, v, w->xs, w->rs, z ? w->scz : w->sc, exact, &num, den);
+    for (int i = 0; i < nz; i++) r[i] = w->rs[i];
+    if (!(*den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
+    return num / *den;
 }
 
 /* One refinement step's bookkeeping after the correction d = F^-1 r (relative size rel =
@@ -708,6 +653,7 @@ static void set_point(fr_ws *w, double omega, int raxis)
     w->m2i = raxis ? (dd){0.0, 0.0} : dd_prod(omega, al);
     w->g = 1.0 + I * omega * w->s->beta_K;
     w->gi = dd_prod(omega, w->s->beta_K);
+    w->fk_hub = -2;
 }
 
 /* Factors at the point of set_point. *singular = 1 for an exact undamped resonance. force_z:
