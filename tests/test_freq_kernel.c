@@ -1,9 +1,12 @@
 /* The frequency-response kernel (freq.c): its values against a dense complex LAPACK solve of the
  * same linearized system (zgesv on K + j omega D - omega^2 M from pl_system_dense), undamped,
- * Rayleigh- and modally damped, reduced and full FEM; and where its iterative refinement takes
- * the double-double residual (the work counts of pl_freqresp_counted). */
+ * Rayleigh- and modally damped, reduced and full FEM; where its iterative refinement takes
+ * the double-double residual (the work counts of pl_freqresp_counted); and the real residual's
+ * two builds (freq_kernel.c: fma, Dekker's product) against long double and against each other,
+ * bit for bit. */
 #include "support.h"
 #include "freq.h"
+#include "freq_kernel.h"
 
 #include <complex.h>
 #include <lapacke.h>
@@ -106,11 +109,128 @@ static void refinement_counts(void **state)
     pl_system_free(s);
 }
 
+/* A random band operator (bordered, hub 7, and z), x and v: r = v - F x against long double
+ * (80 bits on x86-64: the double-double r is exact to far beyond its 64-bit significand), and
+ * the two builds equal bit for bit (the fma build where the processor has one). */
+static void residual_builds_agree(void **state)
+{
+    (void)state;
+    const int n = 300, k = 5, wd = 2 * k + 1, hub = 7;
+    double *kall = calloc((size_t)(wd * n), sizeof(double)), *md = calloc((size_t)(wd * n), sizeof(double));
+    double m[300], mlo[300], kap[300], x[300], v[300], sc[300], r0[300], r1[300];
+    assert_non_null(kall);
+    assert_non_null(md);
+    srand(12345);
+#define RND() ((double)rand() / RAND_MAX - 0.5)
+    for (int i = 0; i < n; i++) {
+        for (int d = 0; d < wd; d++) {
+            int j = i + d - k;
+            if (j < 0 || j >= n) continue;
+            kall[wd * i + d] = RND() * 1e6;
+            md[wd * i + d] = RND() * (1.0 + 1e-9 * RND());
+        }
+        m[i] = RND(), mlo[i] = 1e-17 * RND(), kap[i] = 1e-3 * RND();
+        x[i] = RND() * pow(10.0, 6.0 * RND()), v[i] = RND() * 1e6, sc[i] = 1.0 + RND();
+    }
+    double m2 = -(2.0 * PL_PI * 317.3) * (2.0 * PL_PI * 317.3), m2lo = fma(-(2.0 * PL_PI * 317.3), 2.0 * PL_PI * 317.3, -m2);
+    double J = 2.5, Jlo = 1e-16, khh = 0.0;
+    int builds = pl_fk_fma_available() ? 2 : 1;
+    if (builds == 1) print_message("no fma kernel here: Dekker's build alone\n");
+    for (int zmode = 0; zmode < 2; zmode++)
+        for (int exact = 0; exact < 2; exact++) {
+            double num[2], den[2];
+            for (int b = 0; b < builds; b++) {
+                pl_fk f;
+                pl_error e = {0};
+                assert_int_equal(pl_fk_init(&f, n, k, &e), PL_OK);
+                f.fma = b;
+                pl_fk_set(&f, kall, md, m2, m2lo, zmode ? -1 : hub, m, mlo, kap, J, Jlo, khh);
+                pl_fk_residual(&f, v, x, b ? r1 : r0, sc, exact, &num[b], &den[b]);
+                pl_fk_free(&f);
+            }
+            double worst = 0.0;
+            for (int i = 0; i < n; i++) { /* long double reference, and the term sizes */
+                long double fx = 0.0L, mag = 0.0L, m2l = (long double)m2 + m2lo;
+                for (int d = 0; d < wd; d++) {
+                    int j = i + d - k;
+                    if (j < 0 || j >= n || (!zmode && (i == hub || j == hub))) continue;
+                    long double fij = kall[wd * i + d] + m2l * md[wd * i + d];
+                    fx += fij * x[j];
+                    mag += fabsl(fij * x[j]);
+                }
+                if (!zmode) {
+                    if (i == hub) {
+                        for (int j = 0; j < n; j++) {
+                            long double fij = j == hub ? m2l * ((long double)J + Jlo) + khh
+                                                       : m2l * ((long double)m[j] + mlo[j]) + kap[j];
+                            fx += fij * x[j];
+                            mag += fabsl(fij * x[j]);
+                        }
+                    } else {
+                        long double fij = m2l * ((long double)m[i] + mlo[i]) + kap[i];
+                        fx += fij * x[hub];
+                        mag += fabsl(fij * x[hub]);
+                    }
+                }
+                /* the exact residual is rounded to double once: eps / 2 of |r|, plus its error
+                 * relative to the terms (double-double: far below eps) */
+                long double ref = v[i] - fx, err = fabsl(r0[i] - ref) - (exact ? 0x1p-53L * fabsl(ref) : 0.0L);
+                worst = fmax(worst, (double)(err / (mag + (exact ? 0.0L : fabsl(ref)))));
+                if (builds == 2 && memcmp(&r0[i], &r1[i], sizeof(double)))
+                    fail_msg("z %d exact %d row %d: fma %.17g, Dekker %.17g", zmode, exact, i, r1[i], r0[i]);
+            }
+            print_message("z %d exact %d: worst error of r vs long double, relative to |F||x| = %.3g\n", zmode, exact, worst);
+            assert_true(worst < (exact ? 1e-18 : 1e-15));
+            if (builds == 2) {
+                assert_memory_equal(&num[0], &num[1], sizeof(double));
+                assert_memory_equal(&den[0], &den[1], sizeof(double));
+            }
+        }
+#undef RND
+    free(kall);
+    free(md);
+}
+
+/* The whole response with either build of the residual, undamped reduced and full FEM over
+ * the bench's range (the bordered and the z path): the same bits and the same work. */
+static void frf_builds_agree(void **state)
+{
+    (void)state;
+    if (!pl_fk_fma_available()) skip();
+    enum { NP = 120 };
+    double f[NP], re[2][NP], im[2][NP];
+    int sing[2][NP];
+    freqs(f, NP, 0.1, 1e4);
+    pl_model_kind kinds[2] = {PL_MODEL_FEM, PL_MODEL_FEM_FULL};
+    for (int m = 0; m < 2; m++) {
+        pl_system *s = pl_test_build(NULL, kinds[m], 200);
+        pl_freq_counts c[2];
+        for (int b = 0; b < 2; b++) {
+            pl_error e = {0};
+            assert_int_equal(pl_freqresp_kernel(s, PL_IN_TORQUE, PL_OUT_TIP, f, NP, 1 + b, re[b], im[b], sing[b], &c[b], &e),
+                             PL_OK);
+        }
+        assert_memory_equal(re[0], re[1], sizeof re[0]);
+        assert_memory_equal(im[0], im[1], sizeof im[0]);
+        assert_memory_equal(sing[0], sing[1], sizeof sing[0]);
+        assert_int_equal(c[0].steps, c[1].steps);
+        assert_int_equal(c[0].exact, c[1].exact);
+        pl_system_free(s);
+    }
+    pl_error e = {0};
+    pl_system *s = pl_test_build(NULL, PL_MODEL_FEM, 8);
+    assert_int_equal(pl_freqresp_kernel(s, PL_IN_TORQUE, PL_OUT_TIP, f, NP, 3, re[0], im[0], sing[0], NULL, &e),
+                     PL_E_INVALID);
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(kernel_matches_dense_lapack),
         cmocka_unit_test(refinement_counts),
+        cmocka_unit_test(residual_builds_agree),
+        cmocka_unit_test(frf_builds_agree),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

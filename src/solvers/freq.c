@@ -927,12 +927,13 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
  * -1. */
 static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
                       const double *f_hz, int n, int raxis, double *re, double *im, int *singular,
-                      int label, int *first_sing, pl_freq_counts *counts, pl_error *err)
+                      int label, int *first_sing, pl_freq_counts *counts, int kernel, pl_error *err)
 {
     *first_sing = -1;
     fr_ws w;
     pl_status st = ws_init(&w, s, inputs, ni, outputs, no, err);
     if (st) return st;
+    if (kernel == 1) w.fk.fma = 0;
     size_t np = (size_t)ni * (size_t)no;
     fr_out *o = pl_calloc(np + (size_t)no, sizeof(fr_out)), *o2 = o + np;
     if (!o) {
@@ -1003,7 +1004,8 @@ static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *
 }
 
 static pl_status freqresp_pair(const pl_system *s, int input, int output, const double *f_hz, int n,
-                               double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err)
+                               double *re, double *im, int *singular, pl_freq_counts *counts, int kernel,
+                               pl_error *err)
 {
     if (!s) return pl_fail(err, PL_E_INVALID, "frequency response: no system");
     if (input < 0 || input >= s->nu)
@@ -1015,7 +1017,7 @@ static pl_status freqresp_pair(const pl_system *s, int input, int output, const 
         if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
             return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
     int first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, counts, err);
+    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, counts, kernel, err);
     if (!st && !singular && first_sing >= 0) /* no flag array to report it in: never a silent NaN */
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
@@ -1026,7 +1028,7 @@ static pl_status freqresp_pair(const pl_system *s, int input, int output, const 
 pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                       double *re, double *im, int *singular, pl_error *err)
 {
-    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, NULL, err);
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, NULL, 0, err);
 }
 
 pl_status pl_freqresp_counted(const pl_system *s, int input, int output, const double *f_hz, int n,
@@ -1034,7 +1036,19 @@ pl_status pl_freqresp_counted(const pl_system *s, int input, int output, const d
 {
     pl_freq_counts zero = {0, 0, 0};
     if (counts) *counts = zero;
-    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, err);
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, 0, err);
+}
+
+pl_status pl_freqresp_kernel(const pl_system *s, int input, int output, const double *f_hz, int n, int kernel,
+                             double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err)
+{
+    if (kernel < 0 || kernel > 2)
+        return pl_fail(err, PL_E_INVALID, "residual kernel = %d: out of range (allowed: 0 to 2)", kernel);
+    if (kernel == 2 && !pl_fk_fma_available())
+        return pl_fail(err, PL_E_INVALID, "residual kernel = 2: this processor or build has no fma kernel");
+    pl_freq_counts zero = {0, 0, 0};
+    if (counts) *counts = zero;
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, kernel, err);
 }
 
 pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
@@ -1065,7 +1079,7 @@ pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const 
     if ((size_t)ni * (size_t)no > SIZE_MAX / sizeof(double) / (size_t)n)
         return pl_fail(err, PL_E_NOMEM, "frequency response: %d x %d pairs at %d points: too large", ni, no, n);
     int first_sing;
-    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, NULL, err);
+    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, NULL, 0, err);
     if (!st && !singular && first_sing >= 0)
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
@@ -1081,7 +1095,7 @@ pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double si
         return pl_fail(err, PL_E_INVALID, "response on the real axis: s = %.17g: not a finite value > 0", sigma);
     double f = sigma / (2.0 * PL_PI), im = 0.0;
     int sing = 0, first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, NULL, err);
+    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, NULL, 0, err);
     if (!st && sing) st = pl_fail(err, PL_E_NUMERIC, "response on the real axis: singular at s = %.17g", sigma);
     return st;
 }

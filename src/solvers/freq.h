@@ -16,4 +16,10 @@ typedef struct pl_freq_counts {
 pl_status pl_freqresp_counted(const pl_system *s, int input, int output, const double *f_hz, int n,
                               double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err);
 
+/* pl_freqresp_counted with the residual kernel of undamped systems chosen (freq_kernel.h):
+ * kernel 0 as detected, 1 Dekker's product, 2 the fma build (PL_E_INVALID where there is none).
+ * The two give the same bits; this is how the tests compare them. */
+pl_status pl_freqresp_kernel(const pl_system *s, int input, int output, const double *f_hz, int n, int kernel,
+                             double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err);
+
 #endif
