@@ -45,6 +45,8 @@
 #define FR_INCR_TOL 1e-7     /* relative correction below this: the next residual updated in double */
 #define FR_SINGULAR_TOL 1e-13 /* |sigma| / (terms) below this: exact undamped resonance */
 #define FR_RIGID_TOL 1e-9     /* |K z_rigid| / (|K| |z_rigid|) below this: rigid rotation is free */
+#define FR_STEPS 2            /* refinement steps (bordered path) that are always taken when needed */
+#define FR_STEPS_MAX 4        /* ... and at most this many while each correction halves the last */
 
 typedef double complex cplx;
 
@@ -107,6 +109,10 @@ static inline void dsum_add(dsum *a, double x, double y, int exact)
     a->s = t;
 }
 static dd dsum_dd(dsum a) { return two_sum(a.s, a.c); }
+
+/* fmax(a, b) for an a that is never NaN (a running maximum), inline: the same value, also for a
+ * NaN b (fmax ignores it too); libm's fmax is a call. */
+static inline double maxd(double a, double b) { return b > a ? b : a; }
 
 static double nrm1(cplx z) { return fabs(creal(z)) + fabs(cimag(z)); } /* |re| + |im| */
 
@@ -622,7 +628,7 @@ static double refine_step(fr_ws *w, const double *v, const cplx *d, cplx *r, int
     double num = 0.0;
     for (int i = 0; i < nz; i++) {
         r[i] += fd[i];
-        num = fmax(num, sc[i] * nrm1(r[i]));
+        num = maxd(num, sc[i] * nrm1(r[i]));
     }
     if (!(den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
     return num / den;
@@ -667,8 +673,8 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
     double ag = nrm1(w->g);
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-        double d = is_alg(s, i) ? kd : fmax(ag * kd, om2 * md);
-        if (i == h) d = fmax(om2 * fabs(w->J), ag * fabs(w->kap_hh));
+        double d = is_alg(s, i) ? kd : maxd(ag * kd, om2 * md);
+        if (i == h) d = maxd(om2 * fabs(w->J), ag * fabs(w->kap_hh));
         w->sc[i] = safe_scale(d);
     }
     w->s_hh = w->m2 * w->J + w->g * w->kap_hh;
@@ -677,14 +683,24 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
     if (ne > 0 && !force_z) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
         pl_error e2 = {0};
         if ((st = e_alloc(w, &e2)) != PL_OK) return pl_fail(err, st, "%s", e2.message);
-        size_t ld = (size_t)(3 * ke + 1);
+        size_t ld = (size_t)(3 * ke + 1), wd = (size_t)(2 * s->k + 1);
+        const double *kall = &w->rk[3 * w->rstride], *md = &w->rk[2 * w->rstride], *sc = w->sc;
+        double m2 = creal(w->m2);
         for (int f = 0; f < ne; f++) {
-            int j = ez(w, f);
-            for (int e = f - ke < 0 ? 0 : f - ke; e <= f + ke && e < ne; e++) {
-                int i = ez(w, e);
-                size_t at = (size_t)(2 * ke + e - f) + ld * (size_t)f;
-                if (w->real) w->rlu.ab[at] = entry_real(w, i, j) * w->sc[i] * w->sc[j];
-                else w->lu.ab[at] = entry(w, i, j) * w->sc[i] * w->sc[j];
+            int j = ez(w, f), e0 = f - ke < 0 ? 0 : f - ke, e1 = f + ke < ne ? f + ke : ne - 1;
+            if (!w->real) {
+                for (int e = e0; e <= e1; e++) {
+                    int i = ez(w, e);
+                    w->lu.ab[(size_t)(2 * ke + e - f) + ld * (size_t)f] = entry(w, i, j) * w->sc[i] * w->sc[j];
+                }
+                continue;
+            }
+            /* entry_real (K on the dynamic and condensed columns: one of the two is 0), inline */
+            double *col = w->rlu.ab + ((ptrdiff_t)ld * f + 2 * ke - f), sj = sc[j];
+            for (int e = e0; e <= e1; e++) {
+                int i = e < h ? e : e + 1;
+                size_t at = wd * (size_t)i + (size_t)(j - i + s->k);
+                col[e] = (kall[at] + m2 * md[at]) * sc[i] * sj;
             }
         }
         st = w->real ? pl_bandlu_factor_narrow(&w->rlu, &e2) : pl_zbandlu_factor_narrow(&w->lu, &e2);
@@ -713,7 +729,7 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
         w->path = 1;
         for (int i = 0; i < nz; i++) {
             double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-            w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
+            w->scz[i] = safe_scale(is_alg(s, i) ? kd : maxd(ag * kd, om2 * md));
         }
         pl_error e2 = {0};
         if (z_factor(w, &e2) != PL_OK) {
@@ -776,7 +792,7 @@ static pl_status z_prepare(fr_ws *w, int *singular, pl_error *err)
     *singular = 0;
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-        w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
+        w->scz[i] = safe_scale(is_alg(s, i) ? kd : maxd(ag * kd, om2 * md));
     }
     pl_error e2 = {0};
     if (z_factor(w, &e2) != PL_OK) {
@@ -822,8 +838,8 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
             d[i] *= w->scz[i];
-            dn = fmax(dn, nrm1(d[i]) / w->scz[i]);
-            xn = fmax(xn, nrm1(x[i] + d[i]) / w->scz[i]);
+            dn = maxd(dn, nrm1(d[i]) / w->scz[i]);
+            xn = maxd(xn, nrm1(x[i] + d[i]) / w->scz[i]);
         }
         for (int q = 0; q < no; q++) {
             if (o[q].done) continue;
@@ -859,10 +875,12 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
 }
 
 /* Bordered r path, one input v (r) and every output, after prepare(): iterative refinement
- * with the double-double residual, at most 2 steps, until the correction is at the rounding
- * level of x and of the output (a tiny output, such as the hub's reaction to a
- * self-equilibrated patch load, is controlled on its own); each output stops where a
- * single-output solve would (see z_solve_input). */
+ * with the double-double residual until the correction is at the rounding level of x and of
+ * the output (a tiny output, such as the hub's reaction to a self-equilibrated patch load, is
+ * controlled on its own): up to FR_STEPS steps, then up to FR_STEPS_MAX while each correction
+ * is at most half the previous one (refinement still converging: cond(F) eps near 1e-2 next to
+ * a resonance of a fine mesh needs more than two steps; a correction that does not shrink is
+ * not applied). Each output stops where a single-output solve would (see z_solve_input). */
 static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
 {
     int nz = w->nz, no = w->no;
@@ -875,17 +893,19 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
         for (int q = 0; q < no; q++) o[q].sing = 1;
         return;
     }
-    double den, eta = residual(w, v, x, r, 0, 1, &den);
+    double den, eta = residual(w, v, x, r, 0, 1, &den), dprev = INFINITY;
     int active = no;
-    for (int it = 0; it < 2 && eta > 0.0 && active > 0; it++) {
+    for (int it = 0; it < FR_STEPS_MAX && eta > 0.0 && active > 0; it++) {
         for (int i = 0; i < nz; i++) d[i] = r[i];
         full_solve(w, d);
         w->cnt.steps++;
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
-            dn = fmax(dn, nrm1(d[i]) / w->sc[i]);
-            xn = fmax(xn, nrm1(x[i] + d[i]) / w->sc[i]);
+            dn = maxd(dn, nrm1(d[i]) / w->sc[i]);
+            xn = maxd(xn, nrm1(x[i] + d[i]) / w->sc[i]);
         }
+        if (it >= FR_STEPS && !(dn <= 0.5 * dprev)) break; /* no longer converging */
+        dprev = dn;
         for (int q = 0; q < no; q++) { /* the outputs' criteria on this correction */
             if (o[q].done) continue;
             const double *c = &w->cr[(size_t)nz * (size_t)q];
