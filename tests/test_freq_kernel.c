@@ -142,9 +142,9 @@ static void residual_builds_agree(void **state)
             for (int b = 0; b < builds; b++) {
                 pl_fk f;
                 pl_error e = {0};
-                assert_int_equal(pl_fk_init(&f, n, k, &e), PL_OK);
+                assert_int_equal(pl_fk_init(&f, n, k, kall, md, &e), PL_OK);
                 f.fma = b;
-                pl_fk_set(&f, kall, md, m2, m2lo, zmode ? -1 : hub, m, mlo, kap, J, Jlo, khh);
+                pl_fk_set(&f, m2, m2lo, zmode ? -1 : hub, m, mlo, kap, J, Jlo, khh);
                 pl_fk_residual(&f, v, x, b ? r1 : r0, sc, exact, &num[b], &den[b]);
                 pl_fk_free(&f);
             }

@@ -187,9 +187,53 @@ pl_status pl_bandlu_factor(pl_bandlu *f, pl_error *err)
 
 /* One substitution body for the three factor / right-hand-side pairs: real factor and real or
  * complex right-hand sides (undamped frequency responses), complex factor and right-hand side. */
-PL_DEFINE_BANDLU_SOLVE(pl_bandlu_solve, pl_bandlu, double, double)
+static void bandlu_solve_any(const pl_bandlu *f, double *b, int nrhs);
+PL_DEFINE_BANDLU_SOLVE(bandlu_solve_any, pl_bandlu, double, double)
 PL_DEFINE_BANDLU_SOLVE(pl_bandlu_solve_complex, pl_bandlu, double, double complex)
 PL_DEFINE_BANDLU_SOLVE(pl_zbandlu_solve, pl_zbandlu, double complex, double complex)
+
+/* The real solve for half bandwidth 5 (the FEM's): the same operations in the same order as
+ * bandlu_solve_any, with the inner loops of constant length away from the last rows (the
+ * compiler unrolls them), so the same bits. */
+static void bandlu_solve_k5(const pl_bandlu *f, double *b, int nrhs)
+{
+    enum { K = 5, KD = 10, LD = 16 };
+    const int n = f->n;
+    for (int c = 0; c < nrhs; c++, b += n) {
+        for (int j = 0; j < n - 1; j++) {
+            int l = f->ipiv[j] - 1;
+            if (l != j) {
+                double t = b[l];
+                b[l] = b[j];
+                b[j] = t;
+            }
+            const double *col = &f->ab[(size_t)KD + (size_t)LD * (size_t)j];
+            double bj = b[j];
+            if (j < n - 1 - K)
+                for (int i = 1; i <= K; i++) b[j + i] -= bj * col[i];
+            else
+                for (int i = 1; i <= n - 1 - j; i++) b[j + i] -= bj * col[i];
+        }
+        for (int j = n - 1; j >= 0; j--) {
+            const double *col = &f->ab[(size_t)KD + (size_t)LD * (size_t)j];
+            double bj = b[j] / col[0];
+            b[j] = bj;
+            if (j >= KD) {
+                double *bb = &b[j - KD];
+                const double *cc = col - KD;
+                for (int i = 0; i < KD; i++) bb[i] -= bj * cc[i];
+            } else {
+                for (int i = 0; i < j; i++) b[i] -= bj * col[i - j];
+            }
+        }
+    }
+}
+
+void pl_bandlu_solve(const pl_bandlu *f, double *b, int nrhs)
+{
+    if (f->k == 5) bandlu_solve_k5(f, b, nrhs);
+    else bandlu_solve_any(f, b, nrhs);
+}
 
 
 pl_status pl_zbandlu_init(pl_zbandlu *f, int n, int k, pl_error *err)

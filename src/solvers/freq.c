@@ -298,7 +298,6 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
     w->xreal = w->real && w->nr == 0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
-    if (ok && w->xreal && pl_fk_init(&w->fk, nz, s->k, err) != PL_OK) ok = 0;
     w->fk_hub = -2;
     if (!ok) {
         ws_free(w);
@@ -313,6 +312,10 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
             if (!is_alg(s, i) && !is_alg(s, j)) w->rk[2 * w->rstride + at] = PL_BAND_AT(&s->M0, i, j);
             w->rk[3 * w->rstride + at] = kij;
         }
+    if (w->xreal && pl_fk_init(&w->fk, nz, s->k, &w->rk[3 * w->rstride], &w->rk[2 * w->rstride], err) != PL_OK) {
+        ws_free(w);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
+    }
     /* rigid rotation in z: theta = 1, every displacement x_j, every rotation 1 (z = T^-1 e_hub) */
     for (int i = 0; i < nz; i++) w->zr[i] = (i == h ? 1.0 : 0.0) - (s->t ? s->t[i] : 0.0);
     for (int i = 0; i < nz; i++)
@@ -590,8 +593,7 @@ static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r, int z,
     if (!w->xreal) return exact ? residual_in(w, v, x, r, z, 1, den) : residual_in(w, v, x, r, z, 0, den);
     int nz = w->nz, hub = z ? -1 : w->s->hub;
     if (w->fk_hub != hub) {
-        pl_fk_set(&w->fk, &w->rk[3 * w->rstride], &w->rk[2 * w->rstride], w->m2r.hi, w->m2r.lo, hub, w->m, w->mlo,
-                  w->kap, w->J, w->Jlo, w->kap_hh);
+        pl_fk_set(&w->fk, w->m2r.hi, w->m2r.lo, hub, w->m, w->mlo, w->kap, w->J, w->Jlo, w->kap_hh);
         w->fk_hub = hub;
     }
     for (int i = 0; i < nz; i++) w->xs[i] = creal(x[i]);

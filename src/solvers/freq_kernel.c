@@ -49,23 +49,24 @@ FK_INLINE void dd_axpc(double a, double al, double b, double bl, double c, doubl
     *lo = t - (h - s);
 }
 
-FK_INLINE void set_body(pl_fk *f, const double *kall, const double *md, double m2hi, double m2lo, int hub,
-                        const double *m, const double *mlo, const double *kap, double J, double Jlo,
-                        double kap_hh, int use_fma)
+/* FK_BLOCK entries of one diagonal of F (vectorized as diag_exact below) */
+FK_INLINE void set_block(double *restrict hi, double *restrict lo, double *restrict ab, const double *restrict kd,
+                         const double *restrict mdd, double m2hi, double m2lo, double om2, int use_fma)
+{
+    for (int i = 0; i < FK_BLOCK; i++) {
+        dd_axpc(m2hi, m2lo, mdd[i], 0.0, kd[i], &hi[i], &lo[i], use_fma);
+        ab[i] = fabs(kd[i]) + om2 * fabs(mdd[i]);
+    }
+}
+
+FK_INLINE void set_body(pl_fk *f, double m2hi, double m2lo, int hub, const double *m, const double *mlo,
+                        const double *kap, double J, double Jlo, double kap_hh, int use_fma)
 {
     const int n = f->n, np = f->np, k = f->k, wd = 2 * k + 1;
     const double om2 = fabs(m2hi);
     f->hub = hub;
-    for (int d = 0; d < wd; d++) {
-        double *hi = f->hi + (size_t)d * (size_t)np, *lo = f->lo + (size_t)d * (size_t)np,
-               *ab = f->ab + (size_t)d * (size_t)np;
-        const double *kd = kall + d, *mm = md + d;
-        for (int i = 0; i < n; i++) {
-            double kij = kd[(size_t)wd * (size_t)i], mij = mm[(size_t)wd * (size_t)i];
-            dd_axpc(m2hi, m2lo, mij, 0.0, kij, &hi[i], &lo[i], use_fma);
-            ab[i] = fabs(kij) + om2 * fabs(mij);
-        }
-    }
+    for (size_t at = 0; at < (size_t)wd * (size_t)np; at += FK_BLOCK)
+        set_block(f->hi + at, f->lo + at, f->ab + at, f->kd + at, f->md + at, m2hi, m2lo, om2, use_fma);
     if (hub < 0) return;
     for (int d = 0; d < wd; d++) { /* the hub's row and column leave the band */
         f->hi[(size_t)d * (size_t)np + (size_t)hub] = f->lo[(size_t)d * (size_t)np + (size_t)hub] = 0.0;
@@ -227,10 +228,10 @@ FK_INLINE void residual_body(pl_fk *f, const double *v, const double *x, double 
     *den = dn;
 }
 
-static void set_portable(pl_fk *f, const double *kall, const double *md, double m2hi, double m2lo, int hub,
-                         const double *m, const double *mlo, const double *kap, double J, double Jlo, double kap_hh)
+static void set_portable(pl_fk *f, double m2hi, double m2lo, int hub, const double *m, const double *mlo,
+                         const double *kap, double J, double Jlo, double kap_hh)
 {
-    set_body(f, kall, md, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh, 0);
+    set_body(f, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh, 0);
 }
 static void residual_portable(pl_fk *f, const double *v, const double *x, double *r, const double *sc, int exact,
                               double *num, double *den)
@@ -239,11 +240,10 @@ static void residual_portable(pl_fk *f, const double *v, const double *x, double
 }
 
 #if FK_HAVE_FMA
-FK_FMA_TARGET static void set_fma(pl_fk *f, const double *kall, const double *md, double m2hi, double m2lo, int hub,
-                                  const double *m, const double *mlo, const double *kap, double J, double Jlo,
-                                  double kap_hh)
+FK_FMA_TARGET static void set_fma(pl_fk *f, double m2hi, double m2lo, int hub, const double *m, const double *mlo,
+                                  const double *kap, double J, double Jlo, double kap_hh)
 {
-    set_body(f, kall, md, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh, 1);
+    set_body(f, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh, 1);
 }
 FK_FMA_TARGET static void residual_fma(pl_fk *f, const double *v, const double *x, double *r, const double *sc,
                                        int exact, double *num, double *den)
@@ -262,7 +262,7 @@ int pl_fk_fma_available(void)
 #endif
 }
 
-pl_status pl_fk_init(pl_fk *f, int n, int k, pl_error *err)
+pl_status pl_fk_init(pl_fk *f, int n, int k, const double *kall, const double *md, pl_error *err)
 {
     memset(f, 0, sizeof *f);
     f->n = n;
@@ -282,30 +282,37 @@ pl_status pl_fk_init(pl_fk *f, int n, int k, pl_error *err)
     f->s = pl_calloc(np, sizeof(double));
     f->c = pl_calloc(np, sizeof(double));
     f->m = pl_calloc(np, sizeof(double));
-    if (!f->hi || !f->lo || !f->ab || !f->chi || !f->clo || !f->cab || !f->xp || !f->xa || !f->s || !f->c || !f->m) {
+    f->kd = pl_calloc(band, sizeof(double));
+    f->md = pl_calloc(band, sizeof(double));
+    if (!f->kd || !f->md || !f->hi || !f->lo || !f->ab || !f->chi || !f->clo || !f->cab || !f->xp || !f->xa || !f->s || !f->c || !f->m) {
         pl_fk_free(f);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the residual of %d coordinates", n);
     }
+    for (int i = 0; i < n; i++) /* rows to diagonals */
+        for (int d = 0; d < 2 * k + 1; d++) {
+            f->kd[(size_t)d * np + (size_t)i] = kall[(size_t)(2 * k + 1) * (size_t)i + (size_t)d];
+            f->md[(size_t)d * np + (size_t)i] = md[(size_t)(2 * k + 1) * (size_t)i + (size_t)d];
+        }
     return PL_OK;
 }
 
 void pl_fk_free(pl_fk *f)
 {
-    void *a[] = {f->hi, f->lo, f->ab, f->chi, f->clo, f->cab, f->xp, f->xa, f->s, f->c, f->m};
+    void *a[] = {f->kd, f->md, f->hi, f->lo, f->ab, f->chi, f->clo, f->cab, f->xp, f->xa, f->s, f->c, f->m};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(f, 0, sizeof *f);
 }
 
-void pl_fk_set(pl_fk *f, const double *kall, const double *md, double m2hi, double m2lo, int hub,
-               const double *m, const double *mlo, const double *kap, double J, double Jlo, double kap_hh)
+void pl_fk_set(pl_fk *f, double m2hi, double m2lo, int hub, const double *m, const double *mlo, const double *kap,
+               double J, double Jlo, double kap_hh)
 {
 #if FK_HAVE_FMA
     if (f->fma) {
-        set_fma(f, kall, md, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh);
+        set_fma(f, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh);
         return;
     }
 #endif
-    set_portable(f, kall, md, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh);
+    set_portable(f, m2hi, m2lo, hub, m, mlo, kap, J, Jlo, kap_hh);
 }
 
 void pl_fk_residual(pl_fk *f, const double *v, const double *x, double *r, const double *sc, int exact,

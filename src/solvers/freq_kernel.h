@@ -15,6 +15,7 @@ typedef struct pl_fk {
     int np;              /* n rounded up to whole blocks of rows (the rows past n are zero) */
     int hub;             /* bordered r operator: the hub's index (its row and column dense), or -1 (z band) */
     int fma;             /* 1: the fma build of the kernels (pl_fk_fma_available), 0: Dekker's */
+    double *kd, *md;     /* (2k+1) x np, by diagonals as hi: K, and M0 without the condensed rows and columns */
     double *hi, *lo;     /* (2k+1) x np, diagonal d = j - i + k, row i at [d np + i]: F_ij = hi + lo */
     double *ab;          /* the same layout: |K_ij| + |m2| |M_ij| (the size of the terms, for the backward error) */
     double *chi, *clo;   /* np: the hub column (= row) of the bordered operator, hub entry at hub */
@@ -25,16 +26,17 @@ typedef struct pl_fk {
 
 /* 1 when the processor has FMA and this build has the fma kernels. */
 int pl_fk_fma_available(void);
-pl_status pl_fk_init(pl_fk *f, int n, int k, pl_error *err);
+/* From the rows of K (kall) and of M0 without the condensed rows and columns (md), both stored
+ * by rows as (2k+1) x n with entry (i, j) at [(2k+1) i + j - i + k] (0 outside the matrix). */
+pl_status pl_fk_init(pl_fk *f, int n, int k, const double *kall, const double *md, pl_error *err);
 void pl_fk_free(pl_fk *f);
 
-/* The operator at one point, from the rows of K (kall) and of M0 without the condensed rows
- * and columns (md), both stored by rows as (2k+1) x n with entry (i, j) at [(2k+1) i + j - i + k]
- * (0 outside the matrix), and m2 = m2hi + m2lo. hub >= 0: the bordered operator in the paper's
- * coordinates, whose hub column (= row) is m2 (m + mlo) + kap, hub entry m2 (J + Jlo) + kap_hh,
- * and whose band leaves out the hub's row and column; hub < 0: the z band (m etc. unused). */
-void pl_fk_set(pl_fk *f, const double *kall, const double *md, double m2hi, double m2lo, int hub,
-               const double *m, const double *mlo, const double *kap, double J, double Jlo, double kap_hh);
+/* The operator K + m2 M0 at one point, m2 = m2hi + m2lo. hub >= 0: the bordered operator in the
+ * paper's coordinates, whose hub column (= row) is m2 (m + mlo) + kap, hub entry
+ * m2 (J + Jlo) + kap_hh, and whose band leaves out the hub's row and column; hub < 0: the z band
+ * (m etc. unused). */
+void pl_fk_set(pl_fk *f, double m2hi, double m2lo, int hub, const double *m, const double *mlo, const double *kap,
+               double J, double Jlo, double kap_hh);
 
 /* r = v - F x in double-double (exact) or double; num = max sc |r|, den = max sc (|F||x| + |v|)
  * (|F| the term sizes of ab, cab). */
