@@ -20,10 +20,12 @@
  * is at rounding level, so that s_hh = -omega^2 J_total holds to the last bit at low frequency.
  * One band LU of S_bb (diagonally scaled; real without Rayleigh damping) per frequency plus the Schur complement
  * sigma = s_hh - s_row S_bb^-1 s_col: O(N k^2). Modal damping (rank nr) is added by Woodbury.
- * The residual of F_r x = b is formed from K and M apart in double-double (band products), and
- * iterative refinement runs until the correction is at rounding level (at most 2 steps; a scaled
- * backward error above 1e-8 after it is an error). The band factors are the narrow-band LU of
- * band.c (real when F is real: then the solves and the residual are real too). An undamped
+ * The residual of F_r x = b is formed in double-double: from K and M apart (band products) when
+ * F is complex, from F itself formed once per point in double-double when it is real
+ * (freq_kernel.c). Iterative refinement runs until the correction is at rounding level (2 steps,
+ * up to 6 while each correction halves the last; a scaled backward error above 1e-8 after it is
+ * an error). The band factors are the narrow-band LU of band.c (real when F is real: then the
+ * solves and the residual are real too). An undamped
  * resonance shows as sigma
  * cancelling to rounding level (or a zero pivot): that point is reported singular (NaN).
  * If S_bb itself has a zero pivot (an exact clamped-beam frequency), the whole z band is
@@ -46,7 +48,7 @@
 #define FR_SINGULAR_TOL 1e-13 /* |sigma| / (terms) below this: exact undamped resonance */
 #define FR_RIGID_TOL 1e-9     /* |K z_rigid| / (|K| |z_rigid|) below this: rigid rotation is free */
 #define FR_STEPS 2            /* refinement steps (bordered path) that are always taken when needed */
-#define FR_STEPS_MAX 4        /* ... and at most this many while each correction halves the last */
+#define FR_STEPS_MAX 6        /* ... and at most this many while each correction halves the last */
 
 typedef double complex cplx;
 
