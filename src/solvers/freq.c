@@ -20,10 +20,12 @@
  * is at rounding level, so that s_hh = -omega^2 J_total holds to the last bit at low frequency.
  * One band LU of S_bb (diagonally scaled; real without Rayleigh damping) per frequency plus the Schur complement
  * sigma = s_hh - s_row S_bb^-1 s_col: O(N k^2). Modal damping (rank nr) is added by Woodbury.
- * The residual of F_r x = b is formed from K and M apart in double-double (band products), and
- * iterative refinement runs until the correction is at rounding level (at most 2 steps; a scaled
- * backward error above 1e-8 after it is an error). The band factors are the narrow-band LU of
- * band.c (real when F is real: then the solves and the residual are real too). An undamped
+ * The residual of F_r x = b is formed in double-double: from K and M apart (band products) when
+ * F is complex, from F itself formed once per point in double-double when it is real
+ * (freq_kernel.c). Iterative refinement runs until the correction is at rounding level (2 steps,
+ * up to 6 while each correction halves the last; a scaled backward error above 1e-8 after it is
+ * an error). The band factors are the narrow-band LU of band.c (real when F is real: then the
+ * solves and the residual are real too). An undamped
  * resonance shows as sigma
  * cancelling to rounding level (or a zero pivot): that point is reported singular (NaN).
  * If S_bb itself has a zero pivot (an exact clamped-beam frequency), the whole z band is
@@ -31,6 +33,7 @@
  * is solved directly.
  */
 #include "freq.h"
+#include "freq_kernel.h"
 #include "poles.h"
 
 #include <float.h>
@@ -44,6 +47,8 @@
 #define FR_INCR_TOL 1e-7     /* relative correction below this: the next residual updated in double */
 #define FR_SINGULAR_TOL 1e-13 /* |sigma| / (terms) below this: exact undamped resonance */
 #define FR_RIGID_TOL 1e-9     /* |K z_rigid| / (|K| |z_rigid|) below this: rigid rotation is free */
+#define FR_STEPS 2            /* refinement steps (bordered path) that are always taken when needed */
+#define FR_STEPS_MAX 6        /* ... and at most this many while each correction halves the last */
 
 typedef double complex cplx;
 
@@ -77,24 +82,6 @@ static inline double prod_err(double a, double b, double p)
     return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
 #endif
 }
-/* Veltkamp's split a = hi + lo, each half of the significand (the operands of Dekker's product) */
-static inline void split(double a, double *hi, double *lo)
-{
-    double t = 134217729.0 * a;
-    *hi = t - (t - a);
-    *lo = a - *hi;
-}
-/* prod_err with both operands split beforehand (the matrix rows once, x once per residual) */
-static inline double prod_err_split(double a, double ah, double al, double b, double bh, double bl, double p)
-{
-#ifdef FP_FAST_FMA
-    (void)ah, (void)al, (void)bh, (void)bl;
-    return fma(a, b, -p);
-#else
-    (void)a, (void)b;
-    return ((ah * bh - p) + ah * bl + al * bh) + al * bl;
-#endif
-}
 static dd dd_mul(dd a, dd b)
 {
     double p = a.hi * b.hi, e = prod_err(a.hi, b.hi, p) + (a.hi * b.lo + a.lo * b.hi);
@@ -125,6 +112,10 @@ static inline void dsum_add(dsum *a, double x, double y, int exact)
 }
 static dd dsum_dd(dsum a) { return two_sum(a.s, a.c); }
 
+/* fmax(a, b) for an a that is never NaN (a running maximum), inline: the same value, also for a
+ * NaN b (fmax ignores it too); libm's fmax is a call. */
+static inline double maxd(double a, double b) { return b > a ? b : a; }
+
 static double nrm1(cplx z) { return fabs(creal(z)) + fabs(cimag(z)); } /* |re| + |im| */
 
 typedef struct fr_ws {
@@ -152,12 +143,14 @@ typedef struct fr_ws {
     dd *ad;              /* nr x 2: j omega c_q U_r^T x (re, im) in double-double, for the residual */
     pl_freq_counts cnt;  /* solves, refinement steps, double-double residuals (freq.h) */
     int xreal;           /* F real (real, no modal damping): x is real, its im parts are 0 */
-    double *rk;          /* 8 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
+    double *rk;          /* 4 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
                           * and M0 (dynamic row and column), 0 outside the band, for the residual;
-                          * then K and that M0 split (hi, lo) for Dekker's product; then K */
+                          * then K (all columns) */
     size_t rstride;      /* nz (2k+1) */
-    double *xs;          /* nz: real scratch of real_solve */
-    double *xsh, *xsl;   /* nz: x split (Veltkamp) for the real residual */
+    double *xs, *rs;     /* nz: real scratch of real_solve and of the real residual */
+    pl_fk fk;            /* xreal: F at the point in double-double, for the residual (freq_kernel.h) */
+    int fk_hub;          /* the operator fk holds: the bordered one (the hub's index), the z band
+                          * (-1), or none yet at this point (-2) */
     double *zero;        /* nz zeros */
     cplx *xl, *d, *fd;   /* nz: low part of the iterate, correction, F times it */
     cplx g;              /* 1 + j omega beta_K (raxis: undamped, 1) */
@@ -193,8 +186,9 @@ static void ws_free(fr_ws *w)
     pl_zbandlu_free(&w->zlu);
     pl_bandlu_free(&w->rlu);
     pl_bandlu_free(&w->rzlu);
+    pl_fk_free(&w->fk);
     void *a[] = {w->zr, w->m, w->kap, w->Ur, w->bz, w->cz, w->br, w->cr, w->sc, w->ys, w->Y, w->W,
-                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mlo, w->ad, w->rk, w->xs, w->xsh, w->xsl, w->zero, w->xl, w->d, w->fd};
+                 w->wpiv, w->x, w->r, w->t1, w->t2, w->scz, w->mlo, w->ad, w->rk, w->xs, w->rs, w->zero, w->xl, w->d, w->fd};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(w, 0, sizeof *w);
 }
@@ -274,10 +268,9 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->m = pl_dalloc(n, err);
     w->mlo = pl_dalloc(n, err);
     w->rstride = n * (size_t)(2 * s->k + 1);
-    w->rk = pl_calloc(8 * w->rstride, sizeof(double));
+    w->rk = pl_calloc(4 * w->rstride, sizeof(double));
     w->xs = pl_dalloc(n, err);
-    w->xsh = pl_dalloc(n, err);
-    w->xsl = pl_dalloc(n, err);
+    w->rs = pl_dalloc(n, err);
     w->zero = pl_calloc(n, sizeof(double));
     w->xl = pl_calloc(n, sizeof(cplx));
     w->d = pl_calloc(n, sizeof(cplx));
@@ -301,12 +294,13 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->r = pl_calloc(n, sizeof(cplx));
     w->t1 = pl_calloc(n, sizeof(cplx));
     w->t2 = nr ? pl_calloc(nr, sizeof(cplx)) : NULL;
-    int ok = w->zr && w->m && w->mlo && w->rk && w->xs && w->xsh && w->xsl && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
+    int ok = w->zr && w->m && w->mlo && w->rk && w->xs && w->rs && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
              (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
              w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
     w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
     w->xreal = w->real && w->nr == 0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
+    w->fk_hub = -2;
     if (!ok) {
         ws_free(w);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
@@ -318,10 +312,12 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
             if (is_alg(s, j)) w->rk[w->rstride + at] = kij;
             else w->rk[at] = kij;
             if (!is_alg(s, i) && !is_alg(s, j)) w->rk[2 * w->rstride + at] = PL_BAND_AT(&s->M0, i, j);
-            split(kij, &w->rk[3 * w->rstride + at], &w->rk[4 * w->rstride + at]);
-            w->rk[7 * w->rstride + at] = kij;
-            split(w->rk[2 * w->rstride + at], &w->rk[5 * w->rstride + at], &w->rk[6 * w->rstride + at]);
+            w->rk[3 * w->rstride + at] = kij;
         }
+    if (w->xreal && pl_fk_init(&w->fk, nz, s->k, &w->rk[3 * w->rstride], &w->rk[2 * w->rstride], err) != PL_OK) {
+        ws_free(w);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
+    }
     /* rigid rotation in z: theta = 1, every displacement x_j, every rotation 1 (z = T^-1 e_hub) */
     for (int i = 0; i < nz; i++) w->zr[i] = (i == h ? 1.0 : 0.0) - (s->t ? s->t[i] : 0.0);
     for (int i = 0; i < nz; i++)
@@ -462,67 +458,26 @@ static void full_solve(fr_ws *w, cplx *v)
     }
 }
 
-/* band_row for a real F (g = 1: both K parts in one sum, kall) and real x (w->xs, split in
- * xsh + xsl), columns j0..j1: Dot2 with Dekker's product from the splits made beforehand. */
-static inline void band_row_real(const fr_ws *w, int i, int j0, int j1, int exact, dsum sum[6], double *mag)
-{
-    int k = w->s->k, wd = 2 * k + 1;
-    const double *kall = &w->rk[7 * w->rstride + (size_t)wd * (size_t)i - (size_t)(i - k)];
-    const double *md = &w->rk[2 * w->rstride + (size_t)wd * (size_t)i - (size_t)(i - k)];
-    const double *kh = md + w->rstride, *kl = kh + w->rstride, *mh = kl + w->rstride, *ml = mh + w->rstride;
-    const double *x = w->xs, *xh = w->xsh, *xl = w->xsl;
-    double ks = sum[0].s, kc = sum[0].c, ms = sum[4].s, mc = sum[4].c, kabs = 0.0, mabs = 0.0;
-    for (int j = j0; j <= j1; j++) {
-        double xr = x[j], kj = kall[j], mj = md[j], pk = kj * xr, pm = mj * xr;
-        if (exact) {
-            double ek = prod_err_split(kj, kh[j], kl[j], xr, xh[j], xl[j], pk);
-            double em = prod_err_split(mj, mh[j], ml[j], xr, xh[j], xl[j], pm);
-            double t = ks + pk, z = t - ks;
-            kc += ((ks - (t - z)) + (pk - z)) + ek;
-            ks = t;
-            t = ms + pm, z = t - ms;
-            mc += ((ms - (t - z)) + (pm - z)) + em;
-            ms = t;
-        } else {
-            ks += pk;
-            ms += pm;
-        }
-        kabs += fabs(pk);
-        mabs += fabs(pm);
-    }
-    sum[0] = (dsum){ks, kc};
-    sum[4] = (dsum){ms, mc};
-    *mag += kabs + nrm1(w->m2) * mabs;
-}
-
 /* Row i of F x, the band part: K on the dynamic columns (sum 0, 1), on the condensed ones
- * (2, 3: K unscaled), M0 on the dynamic ones of a dynamic row (4, 5), re and im apart (cx = 0:
- * x is real, the im sums stay 0), from the rows of ws_init; column `skip` (the hub in r, -1 in
- * z) left out. *mag += |F_ij| |x_j| (|.| = |re| + |im|). */
-static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int exact, int cx, dsum sum[6],
-                            double *mag)
+ * (2, 3: K unscaled), M0 on the dynamic ones of a dynamic row (4, 5), re and im apart, from the
+ * rows of ws_init; column `skip` (the hub in r, -1 in z) left out. *mag += |F_ij| |x_j|
+ * (|.| = |re| + |im|). Complex F or x only (the real case: freq_kernel.c). */
+static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int exact, dsum sum[6], double *mag)
 {
     int nz = w->nz, k = w->s->k, wd = 2 * k + 1;
     int j0 = i - k < 0 ? 0 : i - k, j1 = i + k >= nz ? nz - 1 : i + k;
     const double *kd = &w->rk[(size_t)wd * (size_t)i - (size_t)(i - k)], *ka = kd + w->rstride,
                  *md = ka + w->rstride; /* indexed by the column j */
     double kabs = 0.0, aabs = 0.0, mabs = 0.0;
-    if (!cx) {
-        band_row_real(w, i, j0, skip < j0 || skip > j1 ? j1 : skip - 1, exact, sum, mag);
-        if (skip >= j0 && skip < j1) band_row_real(w, i, skip + 1, j1, exact, sum, mag);
-        return;
-    }
     for (int j = j0; j <= j1; j++) {
         if (j == skip) continue;
-        double xr = creal(x[j]), xi = cx ? cimag(x[j]) : 0.0, xa = fabs(xr) + fabs(xi);
+        double xr = creal(x[j]), xi = cimag(x[j]), xa = fabs(xr) + fabs(xi);
         dsum_add(&sum[0], kd[j], xr, exact);
         dsum_add(&sum[2], ka[j], xr, exact);
         dsum_add(&sum[4], md[j], xr, exact);
-        if (cx) {
-            dsum_add(&sum[1], kd[j], xi, exact);
-            dsum_add(&sum[3], ka[j], xi, exact);
-            dsum_add(&sum[5], md[j], xi, exact);
-        }
+        dsum_add(&sum[1], kd[j], xi, exact);
+        dsum_add(&sum[3], ka[j], xi, exact);
+        dsum_add(&sum[5], md[j], xi, exact);
         kabs += fabs(kd[j]) * xa;
         aabs += fabs(ka[j]) * xa;
         mabs += fabs(md[j]) * xa;
@@ -532,15 +487,9 @@ static inline void band_row(const fr_ws *w, int i, int skip, const cplx *x, int 
 
 /* r_i = v_i - (g K x + K_alg x + m2 M x)_i - (j omega U_r c U_r^T x)_i from the row sums, in
  * double-double (exact) or double. */
-static inline cplx row_residual(const fr_ws *w, int i, double v, const dsum sum[6], int exact, int cx)
+static inline cplx row_residual(const fr_ws *w, int i, double v, const dsum sum[6], int exact)
 {
     int nr = w->nr;
-    if (!cx) { /* real F (no damping): v - (K x + m2 M x) */
-        if (!exact) return v - (sum[0].s + sum[2].s + creal(w->m2) * sum[4].s);
-        dd re = dd_add(dd_add(dsum_dd(sum[0]), dsum_dd(sum[2])), dd_mul(w->m2r, dsum_dd(sum[4])));
-        dd rr = two_sum(v, -re.hi);
-        return rr.hi + (rr.lo - re.lo);
-    }
     if (!exact) {
         double kr = sum[0].s, ki = sum[1].s, mr = sum[4].s, mi = sum[5].s;
         double gi = cimag(w->g), m2r = creal(w->m2), m2i = cimag(w->m2);
@@ -587,18 +536,13 @@ static inline void rigid_terms(dsum sum[6], int with_m, double m, double mlo, do
  * exact: in double-double (the refinement's residual, so that refinement improves the forward
  * error and not only the backward error), else in double (the check whether refinement is
  * needed). Returns the scaled backward error max|sc r| / max(sc (|F||x| + |v|)). */
-static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, int cx,
+static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact,
                                  double *den_out)
 {
     const pl_system *s = w->s;
     int nz = w->nz, h = s->hub;
     const double *sc = z ? w->scz : w->sc;
     double num = 0.0, den = 0.0, om2 = nrm1(w->m2), ag = nrm1(w->g);
-    if (!cx)
-        for (int i = 0; i < nz; i++) {
-            w->xs[i] = creal(x[i]);
-            if (exact) split(w->xs[i], &w->xsh[i], &w->xsl[i]);
-        }
     for (int q = 0; q < w->nr; q++) { /* j omega c_q (U_r^T x)_q */
         const double *u = &w->Ur[(size_t)q * (size_t)nz];
         dsum ar = {0.0, 0.0}, ai = {0.0, 0.0};
@@ -614,7 +558,7 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
         dsum sum[6] = {{0.0, 0.0}};
         double mag = 0.0;
         if (z) {
-            band_row(w, i, -1, x, exact, cx, sum, &mag);
+            band_row(w, i, -1, x, exact, sum, &mag);
         } else if (i == h) { /* hub row: z_rigid^T F (M~ z_rigid, K z_rigid) */
             double xr = creal(x[h]), xi = cimag(x[h]), xa = fabs(xr) + fabs(xi);
             rigid_terms(sum, 1, w->J, w->Jlo, w->kap_hh, 0, xr, xi, exact);
@@ -631,9 +575,9 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
             int alg_i = is_alg(s, i);
             rigid_terms(sum, !alg_i, w->m[i], w->mlo[i], w->kap[i], 0, xr, xi, exact);
             mag += ((alg_i ? 0.0 : om2 * fabs(w->m[i])) + ag * fabs(w->kap[i])) * xa;
-            band_row(w, i, h, x, exact, cx, sum, &mag);
+            band_row(w, i, h, x, exact, sum, &mag);
         }
-        r[i] = row_residual(w, i, v[i], sum, exact, cx);
+        r[i] = row_residual(w, i, v[i], sum, exact);
         double si = sc[i], ri = si * nrm1(r[i]), di = si * (mag + fabs(v[i]));
         if (ri > num) num = ri;
         if (di > den) den = di;
@@ -643,12 +587,23 @@ static inline double residual_in(fr_ws *w, const double *v, const cplx *x, cplx 
     return num / den;
 }
 
-/* residual_in for each case, so that each is compiled with its constants */
+/* residual_in (complex F or x; each case compiled with its constants), or the real kernel of
+ * freq_kernel.c, the operator at this point (bordered or z) set up at its first residual. */
 static double residual(fr_ws *w, const double *v, const cplx *x, cplx *r, int z, int exact, double *den)
 {
     w->cnt.exact += exact;
-    if (w->xreal) return exact ? residual_in(w, v, x, r, z, 1, 0, den) : residual_in(w, v, x, r, z, 0, 0, den);
-    return exact ? residual_in(w, v, x, r, z, 1, 1, den) : residual_in(w, v, x, r, z, 0, 1, den);
+    if (!w->xreal) return exact ? residual_in(w, v, x, r, z, 1, den) : residual_in(w, v, x, r, z, 0, den);
+    int nz = w->nz, hub = z ? -1 : w->s->hub;
+    if (w->fk_hub != hub) {
+        pl_fk_set(&w->fk, w->m2r.hi, w->m2r.lo, hub, w->m, w->mlo, w->kap, w->J, w->Jlo, w->kap_hh);
+        w->fk_hub = hub;
+    }
+    for (int i = 0; i < nz; i++) w->xs[i] = creal(x[i]);
+    double num;
+    pl_fk_residual(&w->fk, v, w->xs, w->rs, z ? w->scz : w->sc, exact, &num, den);
+    for (int i = 0; i < nz; i++) r[i] = w->rs[i];
+    if (!(*den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
+    return num / *den;
 }
 
 /* One refinement step's bookkeeping after the correction d = F^-1 r (relative size rel =
@@ -677,7 +632,7 @@ static double refine_step(fr_ws *w, const double *v, const cplx *d, cplx *r, int
     double num = 0.0;
     for (int i = 0; i < nz; i++) {
         r[i] += fd[i];
-        num = fmax(num, sc[i] * nrm1(r[i]));
+        num = maxd(num, sc[i] * nrm1(r[i]));
     }
     if (!(den > 0.0)) return num > 0.0 ? INFINITY : 0.0;
     return num / den;
@@ -708,6 +663,7 @@ static void set_point(fr_ws *w, double omega, int raxis)
     w->m2i = raxis ? (dd){0.0, 0.0} : dd_prod(omega, al);
     w->g = 1.0 + I * omega * w->s->beta_K;
     w->gi = dd_prod(omega, w->s->beta_K);
+    w->fk_hub = -2;
 }
 
 /* Factors at the point of set_point. *singular = 1 for an exact undamped resonance. force_z:
@@ -721,8 +677,8 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
     double ag = nrm1(w->g);
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-        double d = is_alg(s, i) ? kd : fmax(ag * kd, om2 * md);
-        if (i == h) d = fmax(om2 * fabs(w->J), ag * fabs(w->kap_hh));
+        double d = is_alg(s, i) ? kd : maxd(ag * kd, om2 * md);
+        if (i == h) d = maxd(om2 * fabs(w->J), ag * fabs(w->kap_hh));
         w->sc[i] = safe_scale(d);
     }
     w->s_hh = w->m2 * w->J + w->g * w->kap_hh;
@@ -731,14 +687,24 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
     if (ne > 0 && !force_z) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
         pl_error e2 = {0};
         if ((st = e_alloc(w, &e2)) != PL_OK) return pl_fail(err, st, "%s", e2.message);
-        size_t ld = (size_t)(3 * ke + 1);
+        size_t ld = (size_t)(3 * ke + 1), wd = (size_t)(2 * s->k + 1);
+        const double *kall = &w->rk[3 * w->rstride], *md = &w->rk[2 * w->rstride], *sc = w->sc;
+        double m2 = creal(w->m2);
         for (int f = 0; f < ne; f++) {
-            int j = ez(w, f);
-            for (int e = f - ke < 0 ? 0 : f - ke; e <= f + ke && e < ne; e++) {
-                int i = ez(w, e);
-                size_t at = (size_t)(2 * ke + e - f) + ld * (size_t)f;
-                if (w->real) w->rlu.ab[at] = entry_real(w, i, j) * w->sc[i] * w->sc[j];
-                else w->lu.ab[at] = entry(w, i, j) * w->sc[i] * w->sc[j];
+            int j = ez(w, f), e0 = f - ke < 0 ? 0 : f - ke, e1 = f + ke < ne ? f + ke : ne - 1;
+            if (!w->real) {
+                for (int e = e0; e <= e1; e++) {
+                    int i = ez(w, e);
+                    w->lu.ab[(size_t)(2 * ke + e - f) + ld * (size_t)f] = entry(w, i, j) * w->sc[i] * w->sc[j];
+                }
+                continue;
+            }
+            /* entry_real (K on the dynamic and condensed columns: one of the two is 0), inline */
+            double *col = w->rlu.ab + ((ptrdiff_t)ld * f + 2 * ke - f), sj = sc[j];
+            for (int e = e0; e <= e1; e++) {
+                int i = e < h ? e : e + 1;
+                size_t at = wd * (size_t)i + (size_t)(j - i + s->k);
+                col[e] = (kall[at] + m2 * md[at]) * sc[i] * sj;
             }
         }
         st = w->real ? pl_bandlu_factor_narrow(&w->rlu, &e2) : pl_zbandlu_factor_narrow(&w->lu, &e2);
@@ -767,7 +733,7 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
         w->path = 1;
         for (int i = 0; i < nz; i++) {
             double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-            w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
+            w->scz[i] = safe_scale(is_alg(s, i) ? kd : maxd(ag * kd, om2 * md));
         }
         pl_error e2 = {0};
         if (z_factor(w, &e2) != PL_OK) {
@@ -830,7 +796,7 @@ static pl_status z_prepare(fr_ws *w, int *singular, pl_error *err)
     *singular = 0;
     for (int i = 0; i < nz; i++) {
         double kd = fabs(PL_BAND_AT(&s->K, i, i)), md = fabs(PL_BAND_AT(&s->M0, i, i));
-        w->scz[i] = safe_scale(is_alg(s, i) ? kd : fmax(ag * kd, om2 * md));
+        w->scz[i] = safe_scale(is_alg(s, i) ? kd : maxd(ag * kd, om2 * md));
     }
     pl_error e2 = {0};
     if (z_factor(w, &e2) != PL_OK) {
@@ -876,8 +842,8 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
             d[i] *= w->scz[i];
-            dn = fmax(dn, nrm1(d[i]) / w->scz[i]);
-            xn = fmax(xn, nrm1(x[i] + d[i]) / w->scz[i]);
+            dn = maxd(dn, nrm1(d[i]) / w->scz[i]);
+            xn = maxd(xn, nrm1(x[i] + d[i]) / w->scz[i]);
         }
         for (int q = 0; q < no; q++) {
             if (o[q].done) continue;
@@ -913,10 +879,12 @@ static void z_solve_input(fr_ws *w, const double *b, fr_out *o)
 }
 
 /* Bordered r path, one input v (r) and every output, after prepare(): iterative refinement
- * with the double-double residual, at most 2 steps, until the correction is at the rounding
- * level of x and of the output (a tiny output, such as the hub's reaction to a
- * self-equilibrated patch load, is controlled on its own); each output stops where a
- * single-output solve would (see z_solve_input). */
+ * with the double-double residual until the correction is at the rounding level of x and of
+ * the output (a tiny output, such as the hub's reaction to a self-equilibrated patch load, is
+ * controlled on its own): up to FR_STEPS steps, then up to FR_STEPS_MAX while each correction
+ * is at most half the previous one (refinement still converging: cond(F) eps near 1e-2 next to
+ * a resonance of a fine mesh needs more than two steps; a correction that does not shrink is
+ * not applied). Each output stops where a single-output solve would (see z_solve_input). */
 static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
 {
     int nz = w->nz, no = w->no;
@@ -929,17 +897,19 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
         for (int q = 0; q < no; q++) o[q].sing = 1;
         return;
     }
-    double den, eta = residual(w, v, x, r, 0, 1, &den);
+    double den, eta = residual(w, v, x, r, 0, 1, &den), dprev = INFINITY;
     int active = no;
-    for (int it = 0; it < 2 && eta > 0.0 && active > 0; it++) {
+    for (int it = 0; it < FR_STEPS_MAX && eta > 0.0 && active > 0; it++) {
         for (int i = 0; i < nz; i++) d[i] = r[i];
         full_solve(w, d);
         w->cnt.steps++;
         double dn = 0.0, xn = 0.0;
         for (int i = 0; i < nz; i++) {
-            dn = fmax(dn, nrm1(d[i]) / w->sc[i]);
-            xn = fmax(xn, nrm1(x[i] + d[i]) / w->sc[i]);
+            dn = maxd(dn, nrm1(d[i]) / w->sc[i]);
+            xn = maxd(xn, nrm1(x[i] + d[i]) / w->sc[i]);
         }
+        if (it >= FR_STEPS && !(dn <= 0.5 * dprev)) break; /* no longer converging */
+        dprev = dn;
         for (int q = 0; q < no; q++) { /* the outputs' criteria on this correction */
             if (o[q].done) continue;
             const double *c = &w->cr[(size_t)nz * (size_t)q];
@@ -981,12 +951,13 @@ static void r_solve_input(fr_ws *w, const double *v, fr_out *o)
  * -1. */
 static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
                       const double *f_hz, int n, int raxis, double *re, double *im, int *singular,
-                      int label, int *first_sing, pl_freq_counts *counts, pl_error *err)
+                      int label, int *first_sing, pl_freq_counts *counts, int kernel, pl_error *err)
 {
     *first_sing = -1;
     fr_ws w;
     pl_status st = ws_init(&w, s, inputs, ni, outputs, no, err);
     if (st) return st;
+    if (kernel == 1) w.fk.fma = 0;
     size_t np = (size_t)ni * (size_t)no;
     fr_out *o = pl_calloc(np + (size_t)no, sizeof(fr_out)), *o2 = o + np;
     if (!o) {
@@ -1057,7 +1028,8 @@ static pl_status pass(const pl_system *s, const int *inputs, int ni, const int *
 }
 
 static pl_status freqresp_pair(const pl_system *s, int input, int output, const double *f_hz, int n,
-                               double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err)
+                               double *re, double *im, int *singular, pl_freq_counts *counts, int kernel,
+                               pl_error *err)
 {
     if (!s) return pl_fail(err, PL_E_INVALID, "frequency response: no system");
     if (input < 0 || input >= s->nu)
@@ -1069,7 +1041,7 @@ static pl_status freqresp_pair(const pl_system *s, int input, int output, const 
         if (!(f_hz[i] >= 0.0) || !isfinite(f_hz[i]))
             return pl_fail(err, PL_E_INVALID, "frequency %d = %.17g Hz: not a finite value >= 0", i, f_hz[i]);
     int first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, counts, err);
+    pl_status st = pass(s, &input, 1, &output, 1, f_hz, n, 0, re, im, singular, 0, &first_sing, counts, kernel, err);
     if (!st && !singular && first_sing >= 0) /* no flag array to report it in: never a silent NaN */
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
@@ -1080,7 +1052,7 @@ static pl_status freqresp_pair(const pl_system *s, int input, int output, const 
 pl_status pl_freqresp(const pl_system *s, int input, int output, const double *f_hz, int n,
                       double *re, double *im, int *singular, pl_error *err)
 {
-    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, NULL, err);
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, NULL, 0, err);
 }
 
 pl_status pl_freqresp_counted(const pl_system *s, int input, int output, const double *f_hz, int n,
@@ -1088,7 +1060,19 @@ pl_status pl_freqresp_counted(const pl_system *s, int input, int output, const d
 {
     pl_freq_counts zero = {0, 0, 0};
     if (counts) *counts = zero;
-    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, err);
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, 0, err);
+}
+
+pl_status pl_freqresp_kernel(const pl_system *s, int input, int output, const double *f_hz, int n, int kernel,
+                             double *re, double *im, int *singular, pl_freq_counts *counts, pl_error *err)
+{
+    if (kernel < 0 || kernel > 2)
+        return pl_fail(err, PL_E_INVALID, "residual kernel = %d: out of range (allowed: 0 to 2)", kernel);
+    if (kernel == 2 && !pl_fk_fma_available())
+        return pl_fail(err, PL_E_INVALID, "residual kernel = 2: this processor or build has no fma kernel");
+    pl_freq_counts zero = {0, 0, 0};
+    if (counts) *counts = zero;
+    return freqresp_pair(s, input, output, f_hz, n, re, im, singular, counts, kernel, err);
 }
 
 pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const int *outputs, int no,
@@ -1119,7 +1103,7 @@ pl_status pl_freqresp_mimo(const pl_system *s, const int *inputs, int ni, const 
     if ((size_t)ni * (size_t)no > SIZE_MAX / sizeof(double) / (size_t)n)
         return pl_fail(err, PL_E_NOMEM, "frequency response: %d x %d pairs at %d points: too large", ni, no, n);
     int first_sing;
-    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, NULL, err);
+    pl_status st = pass(s, inputs, ni, outputs, no, f_hz, n, 0, re, im, singular, ni * no > 1, &first_sing, NULL, 0, err);
     if (!st && !singular && first_sing >= 0)
         st = pl_fail(err, PL_E_NUMERIC,
                      "frequency response at f = %.9g Hz: exact undamped resonance (singular system)",
@@ -1135,7 +1119,7 @@ pl_status pl_freq_real_axis(const pl_system *s, int input, int output, double si
         return pl_fail(err, PL_E_INVALID, "response on the real axis: s = %.17g: not a finite value > 0", sigma);
     double f = sigma / (2.0 * PL_PI), im = 0.0;
     int sing = 0, first_sing;
-    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, NULL, err);
+    pl_status st = pass(s, &input, 1, &output, 1, &f, 1, 1, g, &im, &sing, 0, &first_sing, NULL, 0, err);
     if (!st && sing) st = pl_fail(err, PL_E_NUMERIC, "response on the real axis: singular at s = %.17g", sigma);
     return st;
 }
