@@ -109,25 +109,29 @@ static void refinement_counts(void **state)
     pl_system_free(s);
 }
 
-/* A random band operator (bordered, hub 7, and z), x and v: r = v - F x against long double
- * (80 bits on x86-64: the double-double r is exact to far beyond its 64-bit significand), and
- * the two builds equal bit for bit (the fma build where the processor has one). */
+/* A random symmetric band pair K, M0 with condensed coordinates (M0 leaves out their rows and
+ * columns), bordered (hub 7, in a block at the border, and hub 600, inside) and z, x and v:
+ * r = v - F x against long double (80 bits on x86-64: the double-double r is exact to far
+ * beyond its 64-bit significand), and the two builds equal bit for bit (the fma build where the
+ * processor has one). n spans border blocks and whole inside blocks of the kernel. */
 static void residual_builds_agree(void **state)
 {
     (void)state;
-    const int n = 300, k = 5, wd = 2 * k + 1, hub = 7;
-    double *kall = calloc((size_t)(wd * n), sizeof(double)), *md = calloc((size_t)(wd * n), sizeof(double));
-    double m[300], mlo[300], kap[300], x[300], v[300], sc[300], r0[300], r1[300];
-    assert_non_null(kall);
-    assert_non_null(md);
+    enum { n = 1100 };
+    const int k = 5, wd = 2 * k + 1, hubs[3] = {-1, 7, 600};
+    pl_band K, M;
+    pl_error e = {0};
+    assert_int_equal(pl_band_init(&K, n, k, &e), PL_OK);
+    assert_int_equal(pl_band_init(&M, n, k, &e), PL_OK);
+    static double m[n], mlo[n], kap[n], x[n], v[n], sc[n], r0[n], r1[n];
+    static unsigned char alg[n];
     srand(12345);
 #define RND() ((double)rand() / RAND_MAX - 0.5)
     for (int i = 0; i < n; i++) {
-        for (int d = 0; d < wd; d++) {
-            int j = i + d - k;
-            if (j < 0 || j >= n) continue;
-            kall[wd * i + d] = RND() * 1e6;
-            md[wd * i + d] = RND() * (1.0 + 1e-9 * RND());
+        alg[i] = i % 7 == 3;
+        for (int j = i; j <= i + k && j < n; j++) {
+            PL_BAND_AT(&K, i, j) = RND() * 1e6;
+            PL_BAND_AT(&M, i, j) = RND() * (1.0 + 1e-9 * RND());
         }
         m[i] = RND(), mlo[i] = 1e-17 * RND(), kap[i] = 1e-3 * RND();
         x[i] = RND() * pow(10.0, 6.0 * RND()), v[i] = RND() * 1e6, sc[i] = 1.0 + RND();
@@ -136,15 +140,15 @@ static void residual_builds_agree(void **state)
     double J = 2.5, Jlo = 1e-16, khh = 0.0;
     int builds = pl_fk_fma_available() ? 2 : 1;
     if (builds == 1) print_message("no fma kernel here: Dekker's build alone\n");
-    for (int zmode = 0; zmode < 2; zmode++)
+    for (int hi = 0; hi < 3; hi++)
         for (int exact = 0; exact < 2; exact++) {
+            int hub = hubs[hi], zmode = hub < 0;
             double num[2], den[2];
             for (int b = 0; b < builds; b++) {
                 pl_fk f;
-                pl_error e = {0};
-                assert_int_equal(pl_fk_init(&f, n, k, kall, md, &e), PL_OK);
+                assert_int_equal(pl_fk_init(&f, &K, &M, alg, &e), PL_OK);
                 f.fma = b;
-                pl_fk_set(&f, m2, m2lo, zmode ? -1 : hub, m, mlo, kap, J, Jlo, khh);
+                pl_fk_set(&f, m2, m2lo, hub, m, mlo, kap, J, Jlo, khh);
                 pl_fk_residual(&f, v, x, b ? r1 : r0, sc, exact, &num[b], &den[b]);
                 pl_fk_free(&f);
             }
@@ -154,7 +158,8 @@ static void residual_builds_agree(void **state)
                 for (int d = 0; d < wd; d++) {
                     int j = i + d - k;
                     if (j < 0 || j >= n || (!zmode && (i == hub || j == hub))) continue;
-                    long double fij = kall[wd * i + d] + m2l * md[wd * i + d];
+                    double mij = alg[i] || alg[j] ? 0.0 : PL_BAND_AT(&M, i, j);
+                    long double fij = PL_BAND_AT(&K, i, j) + m2l * mij;
                     fx += fij * x[j];
                     mag += fabsl(fij * x[j]);
                 }
@@ -177,9 +182,10 @@ static void residual_builds_agree(void **state)
                 long double ref = v[i] - fx, err = fabsl(r0[i] - ref) - (exact ? 0x1p-53L * fabsl(ref) : 0.0L);
                 worst = fmax(worst, (double)(err / (mag + (exact ? 0.0L : fabsl(ref)))));
                 if (builds == 2 && memcmp(&r0[i], &r1[i], sizeof(double)))
-                    fail_msg("z %d exact %d row %d: fma %.17g, Dekker %.17g", zmode, exact, i, r1[i], r0[i]);
+                    fail_msg("hub %d exact %d row %d: fma %.17g, Dekker %.17g", hub, exact, i, r1[i], r0[i]);
             }
-            print_message("z %d exact %d: worst error of r vs long double, relative to |F||x| = %.3g\n", zmode, exact, worst);
+            print_message("hub %d exact %d: worst error of r vs long double, relative to |F||x| = %.3g\n", hub, exact,
+                          worst);
             assert_true(worst < (exact ? 1e-18 : 1e-15));
             if (builds == 2) {
                 assert_memory_equal(&num[0], &num[1], sizeof(double));
@@ -187,8 +193,8 @@ static void residual_builds_agree(void **state)
             }
         }
 #undef RND
-    free(kall);
-    free(md);
+    pl_band_free(&K);
+    pl_band_free(&M);
 }
 
 /* The whole response with either build of the residual, undamped reduced and full FEM over

@@ -143,9 +143,9 @@ typedef struct fr_ws {
     dd *ad;              /* nr x 2: j omega c_q U_r^T x (re, im) in double-double, for the residual */
     pl_freq_counts cnt;  /* solves, refinement steps, double-double residuals (freq.h) */
     int xreal;           /* F real (real, no modal damping): x is real, its im parts are 0 */
-    double *rk;          /* 4 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
-                          * and M0 (dynamic row and column), 0 outside the band, for the residual;
-                          * then K (all columns) */
+    double *rk;          /* 3 x nz x (2k+1): the rows of K (dynamic columns), K (condensed columns)
+                          * and M0 (dynamic row and column), 0 outside the band, for the complex
+                          * residual (NULL when F is real: freq_kernel.c reads the bands) */
     size_t rstride;      /* nz (2k+1) */
     double *xs, *rs;     /* nz: real scratch of real_solve and of the real residual */
     pl_fk fk;            /* xreal: F at the point in double-double, for the residual (freq_kernel.h) */
@@ -173,11 +173,14 @@ static cplx entry(const fr_ws *w, int i, int j)
     const double *kd = w->rk, *ka = kd + w->rstride, *md = ka + w->rstride;
     return w->g * kd[at] + ka[at] + w->m2 * md[at];
 }
+/* M0 (i, j) on the dynamic rows and columns, 0 on the condensed ones */
+static double m_dyn(const pl_system *s, int i, int j)
+{
+    return is_alg(s, i) || is_alg(s, j) ? 0.0 : PL_BAND_AT(&s->M0, i, j);
+}
 static double entry_real(const fr_ws *w, int i, int j) /* the same when real (g = 1, m2 real) */
 {
-    size_t at = (size_t)(2 * w->s->k + 1) * (size_t)i + (size_t)(j - i + w->s->k);
-    const double *kd = w->rk, *ka = kd + w->rstride, *md = ka + w->rstride;
-    return kd[at] + ka[at] + creal(w->m2) * md[at];
+    return PL_BAND_AT(&w->s->K, i, j) + creal(w->m2) * m_dyn(w->s, i, j);
 }
 
 static void ws_free(fr_ws *w)
@@ -268,7 +271,9 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->m = pl_dalloc(n, err);
     w->mlo = pl_dalloc(n, err);
     w->rstride = n * (size_t)(2 * s->k + 1);
-    w->rk = pl_calloc(4 * w->rstride, sizeof(double));
+    w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
+    w->xreal = w->real && w->nr == 0;
+    w->rk = w->xreal ? NULL : pl_calloc(3 * w->rstride, sizeof(double));
     w->xs = pl_dalloc(n, err);
     w->rs = pl_dalloc(n, err);
     w->zero = pl_calloc(n, sizeof(double));
@@ -294,27 +299,24 @@ static pl_status ws_init(fr_ws *w, const pl_system *s, const int *inputs, int ni
     w->r = pl_calloc(n, sizeof(cplx));
     w->t1 = pl_calloc(n, sizeof(cplx));
     w->t2 = nr ? pl_calloc(nr, sizeof(cplx)) : NULL;
-    int ok = w->zr && w->m && w->mlo && w->rk && w->xs && w->rs && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
+    int ok = w->zr && w->m && w->mlo && (w->xreal || w->rk) && w->xs && w->rs && w->zero && w->xl && w->d && w->fd && (!nr || w->ad) && w->kap && w->bz && w->cz && w->br && w->cr && w->sc && w->scz &&
              (!nr || (w->Ur && w->Y && w->W && w->wpiv)) &&
              w->ys && w->x && w->r && w->t1 && (!nr || w->t2);
-    w->real = s->beta_K == 0.0 && s->alpha_M == 0.0;
-    w->xreal = w->real && w->nr == 0;
     if (ok && w->ne > 0 && e_alloc(w, err) != PL_OK) ok = 0;
     w->fk_hub = -2;
     if (!ok) {
         ws_free(w);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
     }
-    for (int i = 0; i < nz; i++) /* the residual's rows */
+    for (int i = 0; w->rk && i < nz; i++) /* the complex residual's rows */
         for (int j = i - s->k < 0 ? 0 : i - s->k; j <= i + s->k && j < nz; j++) {
             size_t at = (size_t)(2 * s->k + 1) * (size_t)i + (size_t)(j - i + s->k);
             double kij = PL_BAND_AT(&s->K, i, j);
             if (is_alg(s, j)) w->rk[w->rstride + at] = kij;
             else w->rk[at] = kij;
-            if (!is_alg(s, i) && !is_alg(s, j)) w->rk[2 * w->rstride + at] = PL_BAND_AT(&s->M0, i, j);
-            w->rk[3 * w->rstride + at] = kij;
+            w->rk[2 * w->rstride + at] = m_dyn(s, i, j);
         }
-    if (w->xreal && pl_fk_init(&w->fk, nz, s->k, &w->rk[3 * w->rstride], &w->rk[2 * w->rstride], err) != PL_OK) {
+    if (w->xreal && pl_fk_init(&w->fk, &s->K, &s->M0, s->alg, err) != PL_OK) {
         ws_free(w);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the frequency response of %d coordinates", nz);
     }
@@ -687,8 +689,8 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
     if (ne > 0 && !force_z) { /* elastic band, scaled: lu(e, f) = sc_e F(ez e, ez f) sc_f */
         pl_error e2 = {0};
         if ((st = e_alloc(w, &e2)) != PL_OK) return pl_fail(err, st, "%s", e2.message);
-        size_t ld = (size_t)(3 * ke + 1), wd = (size_t)(2 * s->k + 1);
-        const double *kall = &w->rk[3 * w->rstride], *md = &w->rk[2 * w->rstride], *sc = w->sc;
+        size_t ld = (size_t)(3 * ke + 1);
+        const double *sc = w->sc;
         double m2 = creal(w->m2);
         for (int f = 0; f < ne; f++) {
             int j = ez(w, f), e0 = f - ke < 0 ? 0 : f - ke, e1 = f + ke < ne ? f + ke : ne - 1;
@@ -699,12 +701,14 @@ static pl_status prepare(fr_ws *w, int force_z, int *singular, pl_error *err)
                 }
                 continue;
             }
-            /* entry_real (K on the dynamic and condensed columns: one of the two is 0), inline */
+            /* entry_real, inline: column j of K and M0 from their symmetric bands */
             double *col = w->rlu.ab + ((ptrdiff_t)ld * f + 2 * ke - f), sj = sc[j];
+            const unsigned char *alg = s->alg;
+            int dj = !(alg && alg[j]);
             for (int e = e0; e <= e1; e++) {
                 int i = e < h ? e : e + 1;
-                size_t at = wd * (size_t)i + (size_t)(j - i + s->k);
-                col[e] = (kall[at] + m2 * md[at]) * sc[i] * sj;
+                double mv = dj && !(alg && alg[i]) ? PL_BAND_AT(&s->M0, i, j) : 0.0;
+                col[e] = (PL_BAND_AT(&s->K, i, j) + m2 * mv) * sc[i] * sj;
             }
         }
         st = w->real ? pl_bandlu_factor_narrow(&w->rlu, &e2) : pl_zbandlu_factor_narrow(&w->lu, &e2);

@@ -1,7 +1,7 @@
-/* The real residual of the frequency response's refinement (freq_kernel.h): the operator at one
- * point in double-double by diagonals, and its residual by rows in blocks, the inner loop over
- * the rows of one diagonal (contiguous, no branch: x is padded with zeros), so that it runs in
- * vector registers. Every kernel is written once (the *_body functions) and compiled twice:
+/* The real residual of the frequency response's refinement (freq_kernel.h): by rows in blocks,
+ * the inner loop over the rows of one diagonal (no branch inside a block: x is padded with
+ * zeros), which forms that diagonal's entries of F = K + m2 M0 in double-double from the bands
+ * and adds their Dot2 terms, so that it runs in vector registers. Every kernel is written once (the *_body functions) and compiled twice:
  * with fma(a, b, -p) for the rounding error of a product, in a function built for FMA
  * (x86-64, GCC or Clang, chosen at run time), and with Dekker's product by Veltkamp's split.
  * Both give the exact error of a product of doubles (no overflow or underflow here), so both
@@ -49,34 +49,16 @@ FK_INLINE void dd_axpc(double a, double al, double b, double bl, double c, doubl
     *lo = t - (h - s);
 }
 
-/* FK_BLOCK entries of one diagonal of F (vectorized as diag_exact below) */
-FK_INLINE void set_block(double *restrict hi, double *restrict lo, double *restrict ab, const double *restrict kd,
-                         const double *restrict mdd, double m2hi, double m2lo, double om2, int use_fma)
-{
-    for (int i = 0; i < FK_BLOCK; i++) {
-        dd_axpc(m2hi, m2lo, mdd[i], 0.0, kd[i], &hi[i], &lo[i], use_fma);
-        ab[i] = fabs(kd[i]) + om2 * fabs(mdd[i]);
-    }
-}
-
 FK_INLINE void set_body(pl_fk *f, double m2hi, double m2lo, int hub, const double *m, const double *mlo,
                         const double *kap, double J, double Jlo, double kap_hh, int use_fma)
 {
-    const int n = f->n, np = f->np, k = f->k, wd = 2 * k + 1;
+    const int n = f->n;
     const double om2 = fabs(m2hi);
     f->hub = hub;
-    for (size_t at = 0; at < (size_t)wd * (size_t)np; at += FK_BLOCK)
-        set_block(f->hi + at, f->lo + at, f->ab + at, f->kd + at, f->md + at, m2hi, m2lo, om2, use_fma);
+    f->m2hi = m2hi;
+    f->m2lo = m2lo;
+    f->om2 = om2;
     if (hub < 0) return;
-    for (int d = 0; d < wd; d++) { /* the hub's row and column leave the band */
-        f->hi[(size_t)d * (size_t)np + (size_t)hub] = f->lo[(size_t)d * (size_t)np + (size_t)hub] = 0.0;
-        f->ab[(size_t)d * (size_t)np + (size_t)hub] = 0.0;
-        int i = hub - d + k; /* the row whose column hub is diagonal d */
-        if (i >= 0 && i < n) {
-            f->hi[(size_t)d * (size_t)np + (size_t)i] = f->lo[(size_t)d * (size_t)np + (size_t)i] = 0.0;
-            f->ab[(size_t)d * (size_t)np + (size_t)i] = 0.0;
-        }
-    }
     for (int i = 0; i < n; i++) {
         dd_axpc(m2hi, m2lo, m[i], mlo[i], kap[i], &f->chi[i], &f->clo[i], use_fma);
         f->cab[i] = om2 * fabs(m[i]) + fabs(kap[i]);
@@ -131,25 +113,50 @@ FK_INLINE double hub_row_body(const pl_fk *f, const double *x, double *mag, doub
     return h;
 }
 
-/* One diagonal's terms for FK_BLOCK rows: a constant trip count and restrict operands, so that
- * the loop is vectorized without a remainder or an overlap check. */
-FK_INLINE void diag_exact(double *restrict s, double *restrict c, double *restrict m, const double *restrict hi,
-                          const double *restrict lo, const double *restrict ab, const double *restrict x,
-                          const double *restrict xa, int use_fma)
+/* One diagonal's terms for FK_BLOCK rows: the entries F_ij = K_ij + m2 M_ij (j = i + o) formed
+ * in double-double from the bands (kb[(k+1) i], mb[(k+1) i]: the symmetric storage walks a
+ * diagonal with stride k+1; dr[i] dc[i]: the dynamic flags of row and column), then their Dot2
+ * terms. A constant trip count and restrict operands: the loop is vectorized without a remainder
+ * or an overlap check. */
+FK_INLINE void diag_terms(double *restrict s, double *restrict c, double *restrict m, const double *restrict kb,
+                          const double *restrict mb, int ld, const double *restrict dr, const double *restrict dc,
+                          const double *restrict x, const double *restrict xa, double m2hi, double m2lo, double om2,
+                          int exact, int use_fma)
 {
     for (int i = 0; i < FK_BLOCK; i++) {
-        double p = hi[i] * x[i], t = s[i] + p, z = t - s[i];
-        c[i] += ((s[i] - (t - z)) + (p - z)) + perr(hi[i], x[i], p, use_fma) + lo[i] * x[i];
+        double kv = kb[(ptrdiff_t)ld * i], mv = mb[(ptrdiff_t)ld * i] * dr[i] * dc[i], hi, lo;
+        dd_axpc(m2hi, m2lo, mv, 0.0, kv, &hi, &lo, use_fma);
+        m[i] += (fabs(kv) + om2 * fabs(mv)) * xa[i];
+        if (!exact) {
+            s[i] += hi * x[i];
+            continue;
+        }
+        double p = hi * x[i], t = s[i] + p, z = t - s[i];
+        c[i] += ((s[i] - (t - z)) + (p - z)) + perr(hi, x[i], p, use_fma) + lo * x[i];
         s[i] = t;
-        m[i] += ab[i] * xa[i];
     }
 }
-FK_INLINE void diag_plain(double *restrict s, double *restrict m, const double *restrict hi,
-                          const double *restrict ab, const double *restrict x, const double *restrict xa)
+
+/* The same for a block at the border of the matrix or holding the hub: entries outside the
+ * matrix, in the hub's row or in its column are 0 (the hub's are the bordered row and column). */
+FK_INLINE void diag_terms_edge(double *restrict s, double *restrict c, double *restrict m, const pl_fk *f, int i0,
+                               int o, const double *restrict x, const double *restrict xa, int exact, int use_fma)
 {
+    const int n = f->n, k = f->k, ld = k + 1;
     for (int i = 0; i < FK_BLOCK; i++) {
-        s[i] += hi[i] * x[i];
-        m[i] += ab[i] * xa[i];
+        int r = i0 + i, j = r + o;
+        if (r >= n || j < 0 || j >= n || r == f->hub || j == f->hub) continue;
+        ptrdiff_t at = (ptrdiff_t)ld * r + (o <= 0 ? (ptrdiff_t)o * k : o);
+        double kv = f->K->a[at], mv = f->M->a[at] * f->dyn[r] * f->dyn[j], hi, lo;
+        dd_axpc(f->m2hi, f->m2lo, mv, 0.0, kv, &hi, &lo, use_fma);
+        m[i] += (fabs(kv) + f->om2 * fabs(mv)) * xa[i];
+        if (!exact) {
+            s[i] += hi * x[i];
+            continue;
+        }
+        double p = hi * x[i], t = s[i] + p, z = t - s[i];
+        c[i] += ((s[i] - (t - z)) + (p - z)) + perr(hi, x[i], p, use_fma) + lo * x[i];
+        s[i] = t;
     }
 }
 
@@ -158,8 +165,9 @@ FK_INLINE void diag_plain(double *restrict s, double *restrict m, const double *
 FK_INLINE void rows_body(pl_fk *f, const double *v, double *r, const double *sc, int i0, int i1, int exact,
                          double *num, double *den, int use_fma)
 {
-    const int np = f->np, k = f->k, wd = 2 * k + 1, hub = f->hub;
-    double *s = f->s, *c = f->c, *m = f->m;
+    const int n = f->n, k = f->k, wd = 2 * k + 1, hub = f->hub, ld = k + 1;
+    double sb[FK_BLOCK], cb[FK_BLOCK], mb[FK_BLOCK]; /* the block's row sums (Dot2 sum, its correction), term sizes */
+    double *s = sb - i0, *c = cb - i0, *m = mb - i0;  /* indexed by the row */
     if (hub >= 0) { /* the hub column's terms */
         double xh = f->xp[hub + k], xa = fabs(xh);
         for (int i = i0; i < i0 + FK_BLOCK; i++) {
@@ -169,13 +177,20 @@ FK_INLINE void rows_body(pl_fk *f, const double *v, double *r, const double *sc,
             m[i] = f->cab[i] * xa;
         }
     } else {
-        for (int i = i0; i < i0 + FK_BLOCK; i++) s[i] = c[i] = m[i] = 0.0;
+        for (int i = 0; i < FK_BLOCK; i++) sb[i] = cb[i] = mb[i] = 0.0;
     }
+    /* inside: every row and column of the block in the matrix, the hub's neither */
+    int inside = i0 >= k && i0 + FK_BLOCK + k <= n && (hub < 0 || hub < i0 - k || hub >= i0 + FK_BLOCK + k);
     for (int d = 0; d < wd; d++) {
-        size_t at = (size_t)d * (size_t)np + (size_t)i0;
+        int o = d - k; /* column j = i + o */
         const double *x = f->xp + d + i0, *xa = f->xa + d + i0; /* x_{i - k + d} */
-        if (exact) diag_exact(s + i0, c + i0, m + i0, f->hi + at, f->lo + at, f->ab + at, x, xa, use_fma);
-        else diag_plain(s + i0, m + i0, f->hi + at, f->ab + at, x, xa);
+        if (inside) {
+            ptrdiff_t at = (ptrdiff_t)ld * i0 + (o <= 0 ? (ptrdiff_t)o * k : o);
+            diag_terms(sb, cb, mb, f->K->a + at, f->M->a + at, ld, f->dyn + i0, f->dyn + i0 + o, x, xa, f->m2hi,
+                       f->m2lo, f->om2, exact, use_fma);
+        } else {
+            diag_terms_edge(sb, cb, mb, f, i0, o, x, xa, exact, use_fma);
+        }
     }
     double nm = *num, dn = *den;
     for (int i = i0; i < i1; i++) {
@@ -262,43 +277,35 @@ int pl_fk_fma_available(void)
 #endif
 }
 
-pl_status pl_fk_init(pl_fk *f, int n, int k, const double *kall, const double *md, pl_error *err)
+pl_status pl_fk_init(pl_fk *f, const pl_band *K, const pl_band *M0, const unsigned char *alg, pl_error *err)
 {
     memset(f, 0, sizeof *f);
+    const int n = K->n, k = K->k;
     f->n = n;
     f->k = k;
+    f->K = K;
+    f->M = M0;
     f->hub = -1;
     f->fma = pl_fk_fma_available();
     f->np = (n + FK_BLOCK - 1) / FK_BLOCK * FK_BLOCK;
-    size_t np = (size_t)f->np, band = (size_t)(2 * k + 1) * np, pad = np + 2 * (size_t)k;
-    f->hi = pl_calloc(band, sizeof(double));
-    f->lo = pl_calloc(band, sizeof(double));
-    f->ab = pl_calloc(band, sizeof(double));
+    size_t np = (size_t)f->np, pad = np + 2 * (size_t)k;
+    f->dyn = pl_calloc(np + (size_t)k, sizeof(double));
     f->chi = pl_calloc(np, sizeof(double));
     f->clo = pl_calloc(np, sizeof(double));
     f->cab = pl_calloc(np, sizeof(double));
     f->xp = pl_calloc(pad, sizeof(double));
     f->xa = pl_calloc(pad, sizeof(double));
-    f->s = pl_calloc(np, sizeof(double));
-    f->c = pl_calloc(np, sizeof(double));
-    f->m = pl_calloc(np, sizeof(double));
-    f->kd = pl_calloc(band, sizeof(double));
-    f->md = pl_calloc(band, sizeof(double));
-    if (!f->kd || !f->md || !f->hi || !f->lo || !f->ab || !f->chi || !f->clo || !f->cab || !f->xp || !f->xa || !f->s || !f->c || !f->m) {
+    if (!f->dyn || !f->chi || !f->clo || !f->cab || !f->xp || !f->xa) {
         pl_fk_free(f);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the residual of %d coordinates", n);
     }
-    for (int i = 0; i < n; i++) /* rows to diagonals */
-        for (int d = 0; d < 2 * k + 1; d++) {
-            f->kd[(size_t)d * np + (size_t)i] = kall[(size_t)(2 * k + 1) * (size_t)i + (size_t)d];
-            f->md[(size_t)d * np + (size_t)i] = md[(size_t)(2 * k + 1) * (size_t)i + (size_t)d];
-        }
+    for (int i = 0; i < n; i++) f->dyn[i] = alg && alg[i] ? 0.0 : 1.0;
     return PL_OK;
 }
 
 void pl_fk_free(pl_fk *f)
 {
-    void *a[] = {f->kd, f->md, f->hi, f->lo, f->ab, f->chi, f->clo, f->cab, f->xp, f->xa, f->s, f->c, f->m};
+    void *a[] = {f->dyn, f->chi, f->clo, f->cab, f->xp, f->xa};
     for (size_t i = 0; i < sizeof a / sizeof a[0]; i++) pl_free(a[i]);
     memset(f, 0, sizeof *f);
 }

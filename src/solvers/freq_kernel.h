@@ -1,6 +1,7 @@
-/* The real residual of the frequency response's iterative refinement (freq.c): F = K + m2 M0 at
- * one point held in double-double by diagonals, and r = v - F x from it in double-double (one
- * Dot2 per band entry) or in double. Two builds of the same error-free transformations: with
+/* The real residual of the frequency response's iterative refinement (freq.c): r = v - F x for
+ * F = K + m2 M0 at one point, in double-double (one Dot2 per band entry) or in double. F is
+ * formed in double-double block by block from the system's bands as the residual runs (no
+ * copy of the band: the memory stays that of the model). Two builds of the same error-free transformations: with
  * the hardware fma (x86-64 with FMA, chosen at run time) and with Dekker's product; their
  * results are the same bit for bit. */
 #ifndef PL_FREQ_KERNEL_H
@@ -15,20 +16,19 @@ typedef struct pl_fk {
     int np;              /* n rounded up to whole blocks of rows (the rows past n are zero) */
     int hub;             /* bordered r operator: the hub's index (its row and column dense), or -1 (z band) */
     int fma;             /* 1: the fma build of the kernels (pl_fk_fma_available), 0: Dekker's */
-    double *kd, *md;     /* (2k+1) x np, by diagonals as hi: K, and M0 without the condensed rows and columns */
-    double *hi, *lo;     /* (2k+1) x np, diagonal d = j - i + k, row i at [d np + i]: F_ij = hi + lo */
-    double *ab;          /* the same layout: |K_ij| + |m2| |M_ij| (the size of the terms, for the backward error) */
+    const pl_band *K, *M; /* the system's K and M0 (symmetric band storage) */
+    double *dyn;         /* np: 1 on a dynamic coordinate, 0 on a condensed one (M0 acts on the former) */
+    double m2hi, m2lo, om2; /* the point: m2 in double-double and |m2| */
     double *chi, *clo;   /* np: the hub column (= row) of the bordered operator, hub entry at hub */
     double *cab;         /* np: its term sizes */
     double *xp, *xa;     /* np + 2k: x and |x| with k zeros before and at least k after */
-    double *s, *c, *m;   /* np: row sums (Dot2 sum, its correction) and term sizes */
 } pl_fk;
 
 /* 1 when the processor has FMA and this build has the fma kernels. */
 int pl_fk_fma_available(void);
-/* From the rows of K (kall) and of M0 without the condensed rows and columns (md), both stored
- * by rows as (2k+1) x n with entry (i, j) at [(2k+1) i + j - i + k] (0 outside the matrix). */
-pl_status pl_fk_init(pl_fk *f, int n, int k, const double *kall, const double *md, pl_error *err);
+/* For the bands K and M0 of order n, half bandwidth k (held, not copied: they must outlive f);
+ * alg (n flags, or NULL) marks the condensed coordinates, whose rows and columns M0 leaves out. */
+pl_status pl_fk_init(pl_fk *f, const pl_band *K, const pl_band *M0, const unsigned char *alg, pl_error *err);
 void pl_fk_free(pl_fk *f);
 
 /* The operator K + m2 M0 at one point, m2 = m2hi + m2lo. hub >= 0: the bordered operator in the
