@@ -113,6 +113,23 @@ FK_INLINE double hub_row_body(const pl_fk *f, const double *x, double *mag, doub
     return h;
 }
 
+/* One entry F_ij = kv + m2 mv of a row: formed in double-double, its size (|kv| + |m2| |mv|)
+ * |x_j| added to *m, and F_ij x_j to the row's Dot2 sum *s + *c (to *s alone when not exact). */
+FK_INLINE void term(double *s, double *c, double *m, double kv, double mv, double xj, double xa, double m2hi,
+                    double m2lo, double om2, int exact, int use_fma)
+{
+    double hi, lo;
+    dd_axpc(m2hi, m2lo, mv, 0.0, kv, &hi, &lo, use_fma);
+    *m += (fabs(kv) + om2 * fabs(mv)) * xa;
+    if (!exact) {
+        *s += hi * xj;
+        return;
+    }
+    double p = hi * xj, t = *s + p, z = t - *s;
+    *c += ((*s - (t - z)) + (p - z)) + perr(hi, xj, p, use_fma) + lo * xj;
+    *s = t;
+}
+
 /* One diagonal's terms for FK_BLOCK rows: the entries F_ij = K_ij + m2 M_ij (j = i + o) formed
  * in double-double from the bands (kb[(k+1) i], mb[(k+1) i]: the symmetric storage walks a
  * diagonal with stride k+1; dr[i] dc[i]: the dynamic flags of row and column), then their Dot2
@@ -124,16 +141,8 @@ FK_INLINE void diag_terms(double *restrict s, double *restrict c, double *restri
                           int exact, int use_fma)
 {
     for (int i = 0; i < FK_BLOCK; i++) {
-        double kv = kb[(ptrdiff_t)ld * i], mv = mb[(ptrdiff_t)ld * i] * dr[i] * dc[i], hi, lo;
-        dd_axpc(m2hi, m2lo, mv, 0.0, kv, &hi, &lo, use_fma);
-        m[i] += (fabs(kv) + om2 * fabs(mv)) * xa[i];
-        if (!exact) {
-            s[i] += hi * x[i];
-            continue;
-        }
-        double p = hi * x[i], t = s[i] + p, z = t - s[i];
-        c[i] += ((s[i] - (t - z)) + (p - z)) + perr(hi, x[i], p, use_fma) + lo * x[i];
-        s[i] = t;
+        term(&s[i], &c[i], &m[i], kb[(ptrdiff_t)ld * i], mb[(ptrdiff_t)ld * i] * dr[i] * dc[i], x[i], xa[i], m2hi,
+             m2lo, om2, exact, use_fma);
     }
 }
 
@@ -147,16 +156,8 @@ FK_INLINE void diag_terms_edge(double *restrict s, double *restrict c, double *r
         int r = i0 + i, j = r + o;
         if (r >= n || j < 0 || j >= n || r == f->hub || j == f->hub) continue;
         ptrdiff_t at = (ptrdiff_t)ld * r + (o <= 0 ? (ptrdiff_t)o * k : o);
-        double kv = f->K->a[at], mv = f->M->a[at] * f->dyn[r] * f->dyn[j], hi, lo;
-        dd_axpc(f->m2hi, f->m2lo, mv, 0.0, kv, &hi, &lo, use_fma);
-        m[i] += (fabs(kv) + f->om2 * fabs(mv)) * xa[i];
-        if (!exact) {
-            s[i] += hi * x[i];
-            continue;
-        }
-        double p = hi * x[i], t = s[i] + p, z = t - s[i];
-        c[i] += ((s[i] - (t - z)) + (p - z)) + perr(hi, x[i], p, use_fma) + lo * x[i];
-        s[i] = t;
+        term(&s[i], &c[i], &m[i], f->K->a[at], f->M->a[at] * f->dyn[r] * f->dyn[j], x[i], xa[i], f->m2hi, f->m2lo,
+             f->om2, exact, use_fma);
     }
 }
 
