@@ -18,6 +18,7 @@
  * on the exact solution inside the piece (the first one, and those that may raise the peak). */
 #define _POSIX_C_SOURCE 200809L
 #include "sim.h"
+#include "modes_dense.h"
 
 #include <cblas.h>
 #include <math.h>
@@ -156,7 +157,8 @@ static pl_status make_sources(ex_run *r, pl_error *err)
 
 /* Modal blocks: K phi = w^2 M phi with the rigid rotation e_theta (K e_theta = 0) deflated:
  * the elastic modes are v of K_vv v = w^2 (M_vv - m m^T / J) v, phi = [-m^T v / J; v]. */
-static pl_status make_modal(ex_run *r, double *D, const double *B, int *classical, pl_error *err)
+static pl_status make_modal(ex_run *r, const double *Mq, const double *Kq, double *D, const double *B,
+                            int *classical, pl_error *err)
 {
     int n = r->n, nu = r->nu, ns = r->nsrc;
     size_t nn = (size_t)n * (size_t)n;
@@ -165,23 +167,32 @@ static pl_status make_modal(ex_run *r, double *D, const double *B, int *classica
     double *Ms = pl_dalloc(2 * (size_t)n + nf, err);
     if (!Ms) return PL_E_NOMEM;
     double *lam = Ms, *F = lam + n, *dm = F + nf;
-    /* every mode of K phi = w^2 M0 phi from pl_modes: the rigid one first with w = 0 exactly (a
-     * double integrator), each eigenpair refined with the structured band factor. A dense
-     * eigensolver on the dense M, K errs by eps |K| / |M| in w^2, which at N = 100 is already
-     * 6e-8 of the first mode's frequency (a phase error of 3e-6 over 2 s). */
-    pl_mode_result mr;
-    pl_status st = pl_modes(s, n, 1, &mr, err);
-    if (st) {
+    /* every mode of K phi = w^2 M0 phi, the rigid one first with w = 0 exactly (a double
+     * integrator): the dense solve in q refined on the band (modes_dense.c), or, where that is
+     * outside its reach (the full FEM's electrical coordinates, close eigenvalues), pl_modes,
+     * each eigenpair refined by inverse iteration with the structured band factor. A dense
+     * eigensolver alone errs by eps |K| / |M| in w^2, which at N = 100 is already 6e-8 of the
+     * first mode's frequency (a phase error of 3e-6 over 2 s). */
+    double *Phi = r->Phi;
+    pl_status st = pl_modes_dense_all(s, Mq, Kq, Phi, lam, err);
+    if (st == PL_E_NUMERIC) {
+        pl_error_clear(err);
+        pl_mode_result mr;
+        st = pl_modes(s, n, 1, &mr, err);
+        if (st) {
+            pl_free(Ms);
+            return st;
+        }
+        memcpy(Phi, mr.shapes, nn * sizeof *Phi);
+        for (int i = 0; i < n; i++) {
+            double w = mr.omega_rad_s[i];
+            lam[i] = w < 0.0 ? -w * w : w * w; /* negative: a divergence rate (stability case 2) */
+        }
+        pl_mode_result_free(&mr);
+    } else if (st) {
         pl_free(Ms);
         return st;
     }
-    double *Phi = r->Phi;
-    memcpy(Phi, mr.shapes, nn * sizeof *Phi);
-    for (int i = 0; i < n; i++) {
-        double w = mr.omega_rad_s[i];
-        lam[i] = w < 0.0 ? -w * w : w * w; /* negative: a divergence rate (stability case 2) */
-    }
-    pl_mode_result_free(&mr);
     memcpy(r->lam, lam, sizeof(double) * (size_t)n);
     /* the modal damping: beta_K lambda, plus Phi^T D_m Phi, which must be diagonal */
     for (int i = 0; i < n; i++) dm[i] = s->beta_K * lam[i];
@@ -791,7 +802,7 @@ static pl_status setup(ex_run *r, pl_error *err)
     if (!fo) {
         int classical = 1;
         st = path_alloc(r, n, 2, err);
-        if (!st) st = make_modal(r, D, B, &classical, err);
+        if (!st) st = make_modal(r, M, K, D, B, &classical, err);
         if (!st && !classical) fo = 1;
     }
     /* The full FEM's electrical modes (near 1e10 rad/s beside a rigid mode at 0) leave the
