@@ -18,6 +18,7 @@
  * on the exact solution inside the piece (the first one, and those that may raise the peak). */
 #define _POSIX_C_SOURCE 200809L
 #include "sim.h"
+#include "expm_small.h"
 #include "modes_dense.h"
 
 #include <cblas.h>
@@ -319,7 +320,8 @@ static pl_status exponentials(ex_run *r, double h, double *E, pl_error *err)
                 M[so + 1 + (size_t)N * so] = -e->omega;
             }
         }
-        pl_status st = pl_c2d(N, 0, M, NULL, h, r->Ead, NULL, err);
+        pl_status st = N <= PL_EXPM_SMALL_MAX ? pl_expm_small(N, M, h, r->Ead, err)
+                                              : pl_c2d(N, 0, M, NULL, h, r->Ead, NULL, err);
         if (st) return st;
         double *Eb = E + (size_t)bs * (size_t)N * (size_t)b;
         for (int j = 0; j < N; j++) memcpy(Eb + (size_t)bs * j, r->Ead + (size_t)N * j, sizeof(double) * (size_t)bs);
