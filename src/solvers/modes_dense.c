@@ -22,7 +22,7 @@
 #include <math.h>
 #include <string.h>
 
-#define PL_MD_LOW 1e-2    /* modes corrected: w^2 at most this fraction of the largest */
+#define PL_MD_LOW 1e-3    /* modes corrected: w^2 at most this fraction of the largest */
 #define PL_MD_DONE 1e-10  /* largest mixing coefficient left uncorrected */
 #define PL_MD_CLOSE 1e-3  /* mixing beyond this: close eigenvalues, perturbation theory fails */
 #define PL_MD_PASSES 4
@@ -66,7 +66,7 @@ static double bnorm2(int n, const double *M, const double *v)
     return q - mv * mv / M[0];
 }
 
-pl_status pl_modes_dense_all(const pl_system *s, const double *M, const double *K, double *Phi,
+pl_status pl_modes_dense_all(const pl_system *s, const double *M, double *K, double *Phi,
                              double *lam, pl_error *err)
 {
     int n = s->nq, ne = n - 1, nz = s->nz;
@@ -76,19 +76,34 @@ pl_status pl_modes_dense_all(const pl_system *s, const double *M, const double *
         if (s->dof_elec[s->qz[i]])
             return pl_fail(err, PL_E_NUMERIC, "modes: dynamic electrical coordinates (the dense solve is inexact)");
     size_t nee = (size_t)ne * (size_t)ne;
-    double *V = pl_dalloc(2 * nee + (size_t)ne, err);
-    if (!V) return PL_E_NOMEM;
-    double *Bm = V + nee, *w = Bm + nee, J = M[0];
+    /* V: the elastic block of K, moved forward in place (each entry moves to a lower index) */
+    double *V = K, J = M[0];
     for (int j = 0; j < ne; j++)
-        for (int i = 0; i < ne; i++) {
-            size_t qij = (size_t)(i + 1) + (size_t)n * (size_t)(j + 1);
-            V[i + (size_t)ne * j] = K[qij];
-            Bm[i + (size_t)ne * j] = M[qij] - M[i + 1] * M[j + 1] / J;
-        }
-    lapack_int info = LAPACKE_dsygvd(LAPACK_COL_MAJOR, 1, 'V', 'U', ne, V, ne, Bm, ne, w);
+        for (int i = 0; i < ne; i++) V[i + (size_t)ne * j] = K[(size_t)(i + 1) + (size_t)n * (size_t)(j + 1)];
+    /* one block: B and the dsygvd workspace, then (B is dead) the correction's arrays */
+    double wq = 0.0;
+    lapack_int iwq = 0, info = LAPACKE_dsygvd_work(LAPACK_COL_MAJOR, 1, 'V', 'U', ne, V, ne, NULL, ne, NULL, &wq, -1, &iwq, -1);
+    if (info != 0) return pl_fail(err, PL_E_NUMERIC, "modes: LAPACKE_dsygvd workspace query failed (info %d)", (int)info);
+    size_t lwork = (size_t)wq, liwork = (size_t)iwq, nblk = nee + 2 * (size_t)ne + lwork;
+    double *blk = pl_dalloc(nblk, err);
+    lapack_int *iwork = pl_calloc(liwork, sizeof *iwork);
+    double *mem = NULL, *w = blk, *Bm = blk ? blk + ne : NULL;
+    long double *acc = NULL;
+    int *idx = NULL;
+    pl_status st = PL_OK;
+    if (!blk || !iwork) {
+        st = blk ? pl_fail(err, PL_E_NOMEM, "modes: out of memory") : PL_E_NOMEM;
+        goto out;
+    }
+    double *work = Bm + nee;
+    for (int j = 0; j < ne; j++)
+        for (int i = 0; i < ne; i++)
+            Bm[i + (size_t)ne * j] = M[(size_t)(i + 1) + (size_t)n * (size_t)(j + 1)] - M[i + 1] * M[j + 1] / J;
+    info = LAPACKE_dsygvd_work(LAPACK_COL_MAJOR, 1, 'V', 'U', ne, V, ne, Bm, ne, w, work, (lapack_int)lwork, iwork,
+                               (lapack_int)liwork);
     if (info != 0) {
-        pl_free(V);
-        return pl_fail(err, PL_E_NUMERIC, "modes: LAPACKE_dsygvd failed (info %d)", (int)info);
+        st = pl_fail(err, PL_E_NUMERIC, "modes: LAPACKE_dsygvd failed (info %d)", (int)info);
+        goto out;
     }
     /* the low modes L */
     double wmax = 0.0;
@@ -96,11 +111,10 @@ pl_status pl_modes_dense_all(const pl_system *s, const double *M, const double *
     int nl = 0;
     for (int i = 0; i < ne; i++) nl += fabs(w[i]) <= PL_MD_LOW * wmax;
     size_t nzl = (size_t)nz * (size_t)nl;
-    double *mem = pl_dalloc(2 * nzl + 3 * (size_t)ne * (size_t)nl + 3 * (size_t)nl * (size_t)nl + 2 * (size_t)nl,
-                            err);
-    long double *acc = pl_calloc((size_t)nz, sizeof *acc);
-    int *idx = pl_calloc((size_t)nl + 1, sizeof *idx);
-    pl_status st = PL_OK;
+    size_t need = 2 * nzl + 3 * (size_t)ne * (size_t)nl + 3 * (size_t)nl * (size_t)nl + 2 * (size_t)nl;
+    mem = need <= nblk - (size_t)ne ? Bm : pl_dalloc(need, err);
+    acc = pl_calloc((size_t)nz, sizeof *acc);
+    idx = pl_calloc((size_t)nl + 1, sizeof *idx);
     if (!mem || !acc || !idx) {
         st = mem ? pl_fail(err, PL_E_NOMEM, "modes: out of memory") : PL_E_NOMEM;
         goto out;
@@ -176,7 +190,8 @@ pl_status pl_modes_dense_all(const pl_system *s, const double *M, const double *
 out:
     pl_free(idx);
     pl_free(acc);
-    pl_free(mem);
-    pl_free(V);
+    if (mem != Bm) pl_free(mem);
+    pl_free(iwork);
+    pl_free(blk);
     return st;
 }

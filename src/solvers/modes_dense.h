@@ -8,8 +8,8 @@
  * theta exactly zero): Phi (n x n, M-orthonormal, the rigid rotation first) and lam (n values of
  * w^2, rad^2/s^2, the rigid one exactly 0). PL_E_NUMERIC when the model is outside the method's
  * reach (dynamic electrical coordinates, a hub that is not free, close eigenvalues): the caller
- * then uses pl_modes. M and K are kept. */
-pl_status pl_modes_dense_all(const pl_system *s, const double *M, const double *K, double *Phi,
+ * then uses pl_modes. M is kept, K is overwritten. */
+pl_status pl_modes_dense_all(const pl_system *s, const double *M, double *K, double *Phi,
                              double *lam, pl_error *err);
 
 #endif

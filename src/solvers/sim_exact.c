@@ -158,13 +158,14 @@ static pl_status make_sources(ex_run *r, pl_error *err)
 
 /* Modal blocks: K phi = w^2 M phi with the rigid rotation e_theta (K e_theta = 0) deflated:
  * the elastic modes are v of K_vv v = w^2 (M_vv - m m^T / J) v, phi = [-m^T v / J; v]. */
-static pl_status make_modal(ex_run *r, const double *Mq, const double *Kq, double *D, const double *B,
+static pl_status make_modal(ex_run *r, const double *Mq, double *Kq, double *D, const double *B,
                             int *classical, pl_error *err)
 {
     int n = r->n, nu = r->nu, ns = r->nsrc;
     size_t nn = (size_t)n * (size_t)n;
     const pl_system *s = r->s;
-    size_t nf = (size_t)n * (size_t)(n > nu ? n : nu); /* F: n x nu, and n x n scratch before */
+    /* F: n x nu, and n x n scratch before it for the modal damping */
+    size_t nf = (size_t)n * (size_t)(s->nr > 0 && n > nu ? n : nu);
     double *Ms = pl_dalloc(2 * (size_t)n + nf, err);
     if (!Ms) return PL_E_NOMEM;
     double *lam = Ms, *F = lam + n, *dm = F + nf;
@@ -783,9 +784,10 @@ static pl_status setup(ex_run *r, pl_error *err)
     r->work = m, m += 3 * nz;
     r->field = m;
     /* dense matrices for the modes (freed before the run) */
-    double *M = pl_dalloc(3 * nn + (size_t)n * (size_t)nu + (size_t)ny * (size_t)n, err);
+    size_t nd_dense = s->nr > 0 ? nn : 0; /* D only for the modal damping's test */
+    double *M = pl_dalloc(2 * nn + nd_dense + (size_t)n * (size_t)nu + (size_t)ny * (size_t)n, err);
     if (!M) return PL_E_NOMEM;
-    double *D = M + nn, *K = D + nn, *B = K + nn, *C = B + (size_t)n * (size_t)nu;
+    double *K = M + nn, *D = nd_dense ? K + nn : NULL, *B = K + nn + nd_dense, *C = B + (size_t)n * (size_t)nu;
     st = pl_system_dense(s, EX_MAX_NDOF, M, D, K, B, C, err);
     if (st) goto out;
     /* the rigid rotation stores no energy and is never damped: its row and column of K and D are
@@ -799,7 +801,8 @@ static pl_status setup(ex_run *r, pl_error *err)
         st = pl_fail(err, PL_E_NUMERIC, "method exact: the rigid rotation is not free of stiffness (K row theta %g)", khub);
         goto out;
     }
-    for (int i = 0; i < n; i++) K[i] = K[(size_t)n * i] = D[i] = D[(size_t)n * i] = 0.0;
+    for (int i = 0; i < n; i++) K[i] = K[(size_t)n * i] = 0.0;
+    for (int i = 0; D && i < n; i++) D[i] = D[(size_t)n * i] = 0.0;
     for (int i = 0; i < n; i++) r->ctip[i] = C[PL_OUT_TIP + (size_t)ny * i];
     if (!fo) {
         int classical = 1;
@@ -819,7 +822,7 @@ static pl_status setup(ex_run *r, pl_error *err)
         if (!st) st = make_first_order(r, err);
     }
     if (!st && r->modal) { /* the tip on the modal positions: ctip Phi */
-        double *ct = M; /* free now */
+        double *ct = r->xn; /* scratch until the run (M is still needed below) */
         cblas_dgemv(CblasColMajor, CblasTrans, n, n, 1.0, r->Phi, n, r->ctip, 1, 0.0, ct, 1);
         memcpy(r->ctip, ct, sizeof(double) * (size_t)n);
     }
