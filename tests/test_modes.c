@@ -4,6 +4,7 @@
  * (m3 = 0), solved here by bisection, and the `piezolink modes` command. */
 #include "support.h"
 #include "internal.h"
+#include "modes_dense.h"
 
 #include <cjson/cJSON.h>
 #include <math.h>
@@ -445,6 +446,55 @@ static void cli_modes(void **state)
     assert_non_null(strstr(out, "usage: piezolink modes"));
 }
 
+/* The exact simulation's modes (one dense solve in q and a perturbation correction of the low
+ * modes on the band) against pl_modes (inverse iteration on the band factor): the reduced FEM at
+ * 60 elements, whose dense eigenvalues alone are off by about eps N^4 at the first mode. Every
+ * frequency to 1e-11, the shapes to 1e-8 (up to sign), M-orthonormal to 1e-12, the rigid mode
+ * exactly at 0, and the hub-beam closed form for the first elastic modes. */
+static void dense_all_modes(void **state)
+{
+    (void)state;
+    pl_params p;
+    pl_params_default(&p);
+    pl_system *s = pl_test_build(&p, PL_MODEL_FEM, 60);
+    int n = pl_system_ndof(s);
+    size_t nn = (size_t)n * (size_t)n;
+    double *M = calloc(3 * nn + (size_t)n, sizeof *M), *K = M + nn, *Phi = K + nn, *lam = Phi + nn;
+    pl_error e = {0};
+    assert_int_equal(pl_system_dense(s, n, M, NULL, K, NULL, NULL, &e), PL_OK);
+    for (int i = 0; i < n; i++) K[i] = K[(size_t)n * i] = 0.0;
+    assert_int_equal(pl_modes_dense_all(s, M, K, Phi, lam, &e), PL_OK);
+    pl_mode_result mr;
+    assert_int_equal(pl_modes(s, n, 1, &mr, &e), PL_OK);
+    assert_true(lam[0] == 0.0);
+    double ex[4];
+    exact_omegas(&p, 4, ex);
+    for (int j = 1; j <= 4; j++) assert_rel(sqrt(lam[j]), ex[j - 1], 1e-5);
+    for (int j = 0; j < n; j++) { /* lam ascends; pl_modes orders by |w|, the same here */
+        double wj = sqrt(lam[j]);
+        if (j > 0) assert_rel(wj, mr.omega_rad_s[j], 1e-11);
+        const double *a = Phi + (size_t)n * (size_t)j, *b = mr.shapes + (size_t)n * (size_t)j;
+        double dot = 0.0, amax = 0.0;
+        for (int i = 0; i < n; i++) dot += a[i] * b[i], amax = fmax(amax, fabs(b[i]));
+        double sg = dot < 0.0 ? -1.0 : 1.0;
+        for (int i = 0; i < n; i++) assert_true(fabs(a[i] - sg * b[i]) <= 1e-8 * amax);
+    }
+    for (int j = 0; j < n; j += 7) /* Phi^T M Phi = I, sampled columns */
+        for (int k = 0; k < n; k++) {
+            const double *a = Phi + (size_t)n * (size_t)j, *b = Phi + (size_t)n * (size_t)k;
+            double g = 0.0;
+            for (int c = 0; c < n; c++) {
+                double mb = 0.0;
+                for (int r = 0; r < n; r++) mb += M[r + (size_t)n * (size_t)c] * b[r];
+                g += a[c] * mb;
+            }
+            assert_true(fabs(g - (j == k ? 1.0 : 0.0)) <= 1e-12);
+        }
+    pl_mode_result_free(&mr);
+    free(M);
+    pl_system_free(s);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -452,7 +502,7 @@ int main(void)
         cmocka_unit_test(amm_clamped_limit), cmocka_unit_test(amm_shapes), cmocka_unit_test(fem_all_modes),
         cmocka_unit_test(amm_unstable),    cmocka_unit_test(stiffness_eigs),
         cmocka_unit_test(fem_convergence), cmocka_unit_test(fem_full_electrical),
-        cmocka_unit_test(cli_modes),
+        cmocka_unit_test(cli_modes),       cmocka_unit_test(dense_all_modes),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
