@@ -58,6 +58,8 @@ typedef struct ex_run {
     int fast_energy; /* modal, no voltage acts, no field: the energy from the modes */
     double *ctip; /* tip functional on the block state: bs * nb values for the positions */
     double *mem, *pmem; /* the allocations */
+    double *dense;       /* the set-up's dense matrices, kept for the row batch (fresh pages cost) */
+    size_t ndense;
     double *x, *xn, *xa, *xt, *g, *aug, *Ead, *Etmp;
     double *q, *qd, *y, *u, *uhold, *unext, *xc, *meas, *ud, *z, *zd, *work, *field;
     ex_cache cache[EX_CACHE];
@@ -846,7 +848,7 @@ static pl_status setup(ex_run *r, pl_error *err)
         memcpy(r->x + n, qd0, sizeof(double) * (size_t)n);
     }
 out:
-    pl_free(M);
+    r->dense = M, r->ndense = 2 * nn + nd_dense + (size_t)n * (size_t)nu + (size_t)ny * (size_t)n;
     return st;
 }
 
@@ -865,7 +867,14 @@ pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink 
     int nbreaks = 0, ib = 0;
     st = setup(&r, err);
     size_t nbat = (size_t)EX_BATCH * (4 * (size_t)r.n + (size_t)r.nu + 4);
-    if (!st && r.modal && !(r.bat = pl_dalloc(nbat, err))) st = PL_E_NOMEM;
+    if (!st && r.modal && r.ndense >= nbat) { /* the dense matrices are dead: their pages are touched */
+        r.bat = r.dense, r.dense = NULL;
+        memset(r.bat, 0, nbat * sizeof *r.bat);
+    } else if (!st && r.modal && !(r.bat = pl_dalloc(nbat, err))) {
+        st = PL_E_NOMEM;
+    }
+    pl_free(r.dense);
+    r.dense = NULL;
     if (!st && r.modal) {
         r.fast_energy = o->field_points == 0;
         for (int c = 0; c < r.nsrc; c++) /* a voltage enters the condensed energy */
