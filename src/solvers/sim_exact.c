@@ -18,6 +18,8 @@
  * on the exact solution inside the piece (the first one, and those that may raise the peak). */
 #define _POSIX_C_SOURCE 200809L
 #include "sim.h"
+#include "expm_small.h"
+#include "modes_dense.h"
 
 #include <cblas.h>
 #include <math.h>
@@ -56,6 +58,8 @@ typedef struct ex_run {
     int fast_energy; /* modal, no voltage acts, no field: the energy from the modes */
     double *ctip; /* tip functional on the block state: bs * nb values for the positions */
     double *mem, *pmem; /* the allocations */
+    double *dense;       /* the set-up's dense matrices, kept for the row batch (fresh pages cost) */
+    size_t ndense;
     double *x, *xn, *xa, *xt, *g, *aug, *Ead, *Etmp;
     double *q, *qd, *y, *u, *uhold, *unext, *xc, *meas, *ud, *z, *zd, *work, *field;
     ex_cache cache[EX_CACHE];
@@ -156,32 +160,43 @@ static pl_status make_sources(ex_run *r, pl_error *err)
 
 /* Modal blocks: K phi = w^2 M phi with the rigid rotation e_theta (K e_theta = 0) deflated:
  * the elastic modes are v of K_vv v = w^2 (M_vv - m m^T / J) v, phi = [-m^T v / J; v]. */
-static pl_status make_modal(ex_run *r, double *D, const double *B, int *classical, pl_error *err)
+static pl_status make_modal(ex_run *r, const double *Mq, double *Kq, double *D, const double *B,
+                            int *classical, pl_error *err)
 {
     int n = r->n, nu = r->nu, ns = r->nsrc;
     size_t nn = (size_t)n * (size_t)n;
     const pl_system *s = r->s;
-    size_t nf = (size_t)n * (size_t)(n > nu ? n : nu); /* F: n x nu, and n x n scratch before */
+    /* F: n x nu, and n x n scratch before it for the modal damping */
+    size_t nf = (size_t)n * (size_t)(s->nr > 0 && n > nu ? n : nu);
     double *Ms = pl_dalloc(2 * (size_t)n + nf, err);
     if (!Ms) return PL_E_NOMEM;
     double *lam = Ms, *F = lam + n, *dm = F + nf;
-    /* every mode of K phi = w^2 M0 phi from pl_modes: the rigid one first with w = 0 exactly (a
-     * double integrator), each eigenpair refined with the structured band factor. A dense
-     * eigensolver on the dense M, K errs by eps |K| / |M| in w^2, which at N = 100 is already
-     * 6e-8 of the first mode's frequency (a phase error of 3e-6 over 2 s). */
-    pl_mode_result mr;
-    pl_status st = pl_modes(s, n, 1, &mr, err);
-    if (st) {
+    /* every mode of K phi = w^2 M0 phi, the rigid one first with w = 0 exactly (a double
+     * integrator): the dense solve in q refined on the band (modes_dense.c), or, where that is
+     * outside its reach (the full FEM's electrical coordinates, close eigenvalues), pl_modes,
+     * each eigenpair refined by inverse iteration with the structured band factor. A dense
+     * eigensolver alone errs by eps |K| / |M| in w^2, which at N = 100 is already 6e-8 of the
+     * first mode's frequency (a phase error of 3e-6 over 2 s). */
+    double *Phi = r->Phi;
+    pl_status st = pl_modes_dense_all(s, Mq, Kq, Phi, lam, err);
+    if (st == PL_E_NUMERIC) {
+        pl_error_clear(err);
+        pl_mode_result mr;
+        st = pl_modes(s, n, 1, &mr, err);
+        if (st) {
+            pl_free(Ms);
+            return st;
+        }
+        memcpy(Phi, mr.shapes, nn * sizeof *Phi);
+        for (int i = 0; i < n; i++) {
+            double w = mr.omega_rad_s[i];
+            lam[i] = w < 0.0 ? -w * w : w * w; /* negative: a divergence rate (stability case 2) */
+        }
+        pl_mode_result_free(&mr);
+    } else if (st) {
         pl_free(Ms);
         return st;
     }
-    double *Phi = r->Phi;
-    memcpy(Phi, mr.shapes, nn * sizeof *Phi);
-    for (int i = 0; i < n; i++) {
-        double w = mr.omega_rad_s[i];
-        lam[i] = w < 0.0 ? -w * w : w * w; /* negative: a divergence rate (stability case 2) */
-    }
-    pl_mode_result_free(&mr);
     memcpy(r->lam, lam, sizeof(double) * (size_t)n);
     /* the modal damping: beta_K lambda, plus Phi^T D_m Phi, which must be diagonal */
     for (int i = 0; i < n; i++) dm[i] = s->beta_K * lam[i];
@@ -308,7 +323,8 @@ static pl_status exponentials(ex_run *r, double h, double *E, pl_error *err)
                 M[so + 1 + (size_t)N * so] = -e->omega;
             }
         }
-        pl_status st = pl_c2d(N, 0, M, NULL, h, r->Ead, NULL, err);
+        pl_status st = N <= PL_EXPM_SMALL_MAX ? pl_expm_small(N, M, h, r->Ead, err)
+                                              : pl_c2d(N, 0, M, NULL, h, r->Ead, NULL, err);
         if (st) return st;
         double *Eb = E + (size_t)bs * (size_t)N * (size_t)b;
         for (int j = 0; j < N; j++) memcpy(Eb + (size_t)bs * j, r->Ead + (size_t)N * j, sizeof(double) * (size_t)bs);
@@ -770,9 +786,10 @@ static pl_status setup(ex_run *r, pl_error *err)
     r->work = m, m += 3 * nz;
     r->field = m;
     /* dense matrices for the modes (freed before the run) */
-    double *M = pl_dalloc(3 * nn + (size_t)n * (size_t)nu + (size_t)ny * (size_t)n, err);
+    size_t nd_dense = s->nr > 0 ? nn : 0; /* D only for the modal damping's test */
+    double *M = pl_dalloc(2 * nn + nd_dense + (size_t)n * (size_t)nu + (size_t)ny * (size_t)n, err);
     if (!M) return PL_E_NOMEM;
-    double *D = M + nn, *K = D + nn, *B = K + nn, *C = B + (size_t)n * (size_t)nu;
+    double *K = M + nn, *D = nd_dense ? K + nn : NULL, *B = K + nn + nd_dense, *C = B + (size_t)n * (size_t)nu;
     st = pl_system_dense(s, EX_MAX_NDOF, M, D, K, B, C, err);
     if (st) goto out;
     /* the rigid rotation stores no energy and is never damped: its row and column of K and D are
@@ -786,12 +803,13 @@ static pl_status setup(ex_run *r, pl_error *err)
         st = pl_fail(err, PL_E_NUMERIC, "method exact: the rigid rotation is not free of stiffness (K row theta %g)", khub);
         goto out;
     }
-    for (int i = 0; i < n; i++) K[i] = K[(size_t)n * i] = D[i] = D[(size_t)n * i] = 0.0;
+    for (int i = 0; i < n; i++) K[i] = K[(size_t)n * i] = 0.0;
+    for (int i = 0; D && i < n; i++) D[i] = D[(size_t)n * i] = 0.0;
     for (int i = 0; i < n; i++) r->ctip[i] = C[PL_OUT_TIP + (size_t)ny * i];
     if (!fo) {
         int classical = 1;
         st = path_alloc(r, n, 2, err);
-        if (!st) st = make_modal(r, D, B, &classical, err);
+        if (!st) st = make_modal(r, M, K, D, B, &classical, err);
         if (!st && !classical) fo = 1;
     }
     /* The full FEM's electrical modes (near 1e10 rad/s beside a rigid mode at 0) leave the
@@ -806,7 +824,7 @@ static pl_status setup(ex_run *r, pl_error *err)
         if (!st) st = make_first_order(r, err);
     }
     if (!st && r->modal) { /* the tip on the modal positions: ctip Phi */
-        double *ct = M; /* free now */
+        double *ct = r->xn; /* scratch until the run (M is still needed below) */
         cblas_dgemv(CblasColMajor, CblasTrans, n, n, 1.0, r->Phi, n, r->ctip, 1, 0.0, ct, 1);
         memcpy(r->ctip, ct, sizeof(double) * (size_t)n);
     }
@@ -830,7 +848,7 @@ static pl_status setup(ex_run *r, pl_error *err)
         memcpy(r->x + n, qd0, sizeof(double) * (size_t)n);
     }
 out:
-    pl_free(M);
+    r->dense = M, r->ndense = 2 * nn + nd_dense + (size_t)n * (size_t)nu + (size_t)ny * (size_t)n;
     return st;
 }
 
@@ -849,7 +867,14 @@ pl_status pl_sim_exact(const pl_system *s, const pl_sim_options *o, pl_sim_sink 
     int nbreaks = 0, ib = 0;
     st = setup(&r, err);
     size_t nbat = (size_t)EX_BATCH * (4 * (size_t)r.n + (size_t)r.nu + 4);
-    if (!st && r.modal && !(r.bat = pl_dalloc(nbat, err))) st = PL_E_NOMEM;
+    if (!st && r.modal && r.ndense >= nbat) { /* the dense matrices are dead: their pages are touched */
+        r.bat = r.dense, r.dense = NULL;
+        memset(r.bat, 0, nbat * sizeof *r.bat);
+    } else if (!st && r.modal && !(r.bat = pl_dalloc(nbat, err))) {
+        st = PL_E_NOMEM;
+    }
+    pl_free(r.dense);
+    r.dense = NULL;
     if (!st && r.modal) {
         r.fast_energy = o->field_points == 0;
         for (int c = 0; c < r.nsrc; c++) /* a voltage enters the condensed energy */
