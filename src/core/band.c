@@ -40,42 +40,75 @@ void pl_band_add(pl_band *b, int i, int j, double v)
     if (i >= j) PL_BAND_AT(b, i, j) += v;
 }
 
+/* The kernels below take the half bandwidth k as an argument and are inlined into callers that
+ * pass a constant: the models' k = 4 (the FEM's G) and k = 5 (its M0, K) get loops of fixed
+ * length over the interior columns, any other k the same loops with a variable bound. The
+ * operations and their order are those of the generic loop, so the results do not depend on
+ * the specialization. */
+#define PL_KERNEL static inline __attribute__((always_inline))
+
 /* Column j of the lower triangle serves row j (its transpose) and column j below the diagonal. */
-void pl_band_gemv(const pl_band *b, const double *x, double *y)
+PL_KERNEL void gemv_k(const double *a, int n, int k, const double *x, double *y)
 {
-    int n = b->n, k = b->k;
     for (int i = 0; i < n; i++) y[i] = 0.0;
     for (int j = 0; j < n; j++) {
         int m = j + k >= n ? n - 1 - j : k;
-        const double *col = &b->a[(size_t)(k + 1) * (size_t)j];
+        const double *col = &a[(size_t)(k + 1) * (size_t)j];
         double xj = x[j], yj = col[0] * xj;
-        for (int l = 1; l <= m; l++) {
-            y[j + l] += col[l] * xj;
-            yj += col[l] * x[j + l];
-        }
+        if (m == k)
+            for (int l = 1; l <= k; l++) {
+                y[j + l] += col[l] * xj;
+                yj += col[l] * x[j + l];
+            }
+        else
+            for (int l = 1; l <= m; l++) {
+                y[j + l] += col[l] * xj;
+                yj += col[l] * x[j + l];
+            }
         y[j] += yj;
     }
 }
 
-double pl_band_dot(const pl_band *b, const double *x, const double *y)
+void pl_band_gemv(const pl_band *b, const double *x, double *y)
 {
-    int n = b->n, k = b->k;
+    switch (b->k) {
+    case 4: gemv_k(b->a, b->n, 4, x, y); break;
+    case 5: gemv_k(b->a, b->n, 5, x, y); break;
+    default: gemv_k(b->a, b->n, b->k, x, y); break;
+    }
+}
+
+PL_KERNEL double dot_k(const double *a, int n, int k, const double *x, const double *y)
+{
     double s = 0.0;
     for (int j = 0; j < n; j++) {
         int m = j + k >= n ? n - 1 - j : k;
-        const double *col = &b->a[(size_t)(k + 1) * (size_t)j];
+        const double *col = &a[(size_t)(k + 1) * (size_t)j];
         double c = col[0] * x[j] * y[j];
-        for (int l = 1; l <= m; l++) c += col[l] * (x[j + l] * y[j] + x[j] * y[j + l]);
+        if (m == k)
+            for (int l = 1; l <= k; l++) c += col[l] * (x[j + l] * y[j] + x[j] * y[j + l]);
+        else
+            for (int l = 1; l <= m; l++) c += col[l] * (x[j + l] * y[j] + x[j] * y[j + l]);
         s += c;
     }
     return s;
+}
+
+double pl_band_dot(const pl_band *b, const double *x, const double *y)
+{
+    switch (b->k) {
+    case 4: return dot_k(b->a, b->n, 4, x, y);
+    case 5: return dot_k(b->a, b->n, 5, x, y);
+    default: return dot_k(b->a, b->n, b->k, x, y);
+    }
 }
 
 pl_status pl_bandchol_init(pl_bandchol *f, int n, int k, pl_error *err)
 {
     f->n = n;
     f->k = k;
-    f->ab = pl_dalloc((size_t)(k + 1) * (size_t)n, err);
+    f->ab = pl_dalloc((size_t)(k + 2) * (size_t)n, err); /* the band, then 1/L_jj */
+    f->rd = f->ab ? f->ab + (size_t)(k + 1) * (size_t)n : NULL;
     if (!f->ab) return pl_fail(err, PL_E_NOMEM, "out of memory for a band factor of order %d", n);
     return PL_OK;
 }
@@ -85,6 +118,7 @@ void pl_bandchol_free(pl_bandchol *f)
     if (!f) return;
     pl_free(f->ab);
     f->ab = NULL;
+    f->rd = NULL;
 }
 
 pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
@@ -94,30 +128,45 @@ pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
         return pl_fail(err, PL_E_NUMERIC, "matrix not positive definite: leading minor %d of %d",
                        (int)info, f->n);
     if (info < 0) return pl_fail(err, PL_E_NUMERIC, "dpbtrf: bad argument %d", (int)-info);
+    /* the solves multiply by the reciprocal pivots: a division on the sweeps' dependency chain
+     * cost more than the rest of a column */
+    for (int j = 0; j < f->n; j++) f->rd[j] = 1.0 / f->ab[(size_t)(f->k + 1) * (size_t)j];
     return PL_OK;
 }
 
 /* L y = b by columns, then L^T x = y by rows of L^T (columns of L): both sweeps read the factor
  * column by column, (k+1) doubles each (dpbtrs would make one BLAS call per column). */
+PL_KERNEL void chol_solve_k(const double *ab, const double *rd, int n, int k, double *b)
+{
+    const int ld = k + 1, nf = n - k > 0 ? n - k : 0; /* columns j < nf have all k below */
+    for (int j = 0; j < n; j++) {
+        const double *col = &ab[(size_t)ld * (size_t)j];
+        double bj = b[j] * rd[j];
+        b[j] = bj;
+        if (j < nf)
+            for (int l = 1; l <= k; l++) b[j + l] -= bj * col[l];
+        else
+            for (int l = 1; l <= n - 1 - j; l++) b[j + l] -= bj * col[l];
+    }
+    for (int j = n - 1; j >= 0; j--) {
+        const double *col = &ab[(size_t)ld * (size_t)j];
+        double t = b[j];
+        if (j < nf)
+            for (int l = 1; l <= k; l++) t -= col[l] * b[j + l];
+        else
+            for (int l = 1; l <= n - 1 - j; l++) t -= col[l] * b[j + l];
+        b[j] = t * rd[j];
+    }
+}
+
 void pl_bandchol_solve(const pl_bandchol *f, double *b, int nrhs)
 {
-    const int n = f->n, k = f->k, ld = k + 1;
-    for (int c = 0; c < nrhs; c++, b += n) {
-        for (int j = 0; j < n; j++) {
-            int m = j + k >= n ? n - 1 - j : k;
-            const double *col = &f->ab[(size_t)ld * (size_t)j];
-            double bj = b[j] / col[0];
-            b[j] = bj;
-            for (int l = 1; l <= m; l++) b[j + l] -= bj * col[l];
+    const int n = f->n, k = f->k;
+    for (int c = 0; c < nrhs; c++, b += n) switch (k) {
+        case 4: chol_solve_k(f->ab, f->rd, n, 4, b); break;
+        case 5: chol_solve_k(f->ab, f->rd, n, 5, b); break;
+        default: chol_solve_k(f->ab, f->rd, n, k, b); break;
         }
-        for (int j = n - 1; j >= 0; j--) {
-            int m = j + k >= n ? n - 1 - j : k;
-            const double *col = &f->ab[(size_t)ld * (size_t)j];
-            double t = b[j];
-            for (int l = 1; l <= m; l++) t -= col[l] * b[j + l];
-            b[j] = t / col[0];
-        }
-    }
 }
 
 pl_status pl_bandlu_init(pl_bandlu *f, int n, int k, pl_error *err)

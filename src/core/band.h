@@ -37,6 +37,7 @@ double pl_band_dot(const pl_band *b, const double *x, const double *y); /* x^T A
 typedef struct pl_bandchol {
     int n, k;
     double *ab; /* (k+1) x n, the pl_band layout: A's lower triangle before, L after factoring */
+    double *rd; /* n, after factoring: 1 / L_jj (stored after the band, one allocation) */
 } pl_bandchol;
 
 pl_status pl_bandchol_init(pl_bandchol *f, int n, int k, pl_error *err);

@@ -2,6 +2,7 @@
 #include "system.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -78,8 +79,10 @@ void pl_system_free(pl_system *s)
     pl_band_free(&s->G);
     pl_bandchol_free(&s->mass_chol);
     pl_bandlu_free(&s->cond_lu);
+    pl_bandlu_free(&s->cond_cc);
     void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_elec,
-                      s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap};
+                      s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap,
+                      s->cond_z, s->cond_ptr, s->cond_col, s->cond_val};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) pl_free(arrays[i]);
     pl_free(s);
 }
@@ -92,6 +95,61 @@ void pl_sys_row_free(pl_sys_row *r)
 }
 
 static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
+
+/* The condensation restricted to the condensed coordinates: K_cc in their own numbering (its
+ * half bandwidth there is that of the nonzero pairs, 1 for the FEM's d's against 5 in z), and
+ * the rows K_cd. Solving K_cc z_c = b_c - K_cd z_d is what the solve with cond_lu does, at the
+ * cost of a band of n_alg unknowns instead of nz. */
+static pl_status condense_setup(pl_system *s, pl_error *err)
+{
+    int nz = s->nz, k = s->k, na = s->n_alg;
+    s->cond_z = pl_calloc((size_t)na, sizeof(int));
+    s->cond_ptr = pl_calloc((size_t)na + 1, sizeof(int));
+    int *pos = pl_calloc((size_t)nz, sizeof(int)); /* condensed index of z coordinate i, or -1 */
+    if (!s->cond_z || !s->cond_ptr || !pos) {
+        pl_free(pos);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
+    }
+    int a = 0, ka = 0;
+    size_t nnz = 0;
+    for (int i = 0; i < nz; i++) pos[i] = is_alg(s, i) ? (s->cond_z[a] = i, a++) : -1;
+    for (a = 0; a < na; a++) {
+        int i = s->cond_z[a];
+        for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
+            if (PL_BAND_AT(&s->K, i, j) == 0.0) continue;
+            if (pos[j] < 0) nnz++;
+            else if (abs(pos[j] - a) > ka) ka = abs(pos[j] - a);
+        }
+    }
+    s->cond_col = pl_calloc(nnz + 1, sizeof(int));
+    s->cond_val = pl_dalloc(nnz + 1, err);
+    pl_status st = s->cond_col && s->cond_val ? pl_bandlu_init(&s->cond_cc, na, ka, err) : PL_E_NOMEM;
+    if (st) {
+        pl_free(pos);
+        return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
+    }
+    memset(s->cond_cc.ab, 0, sizeof(double) * (size_t)(3 * ka + 1) * (size_t)na);
+    nnz = 0;
+    for (a = 0; a < na; a++) {
+        int i = s->cond_z[a];
+        s->cond_ptr[a] = (int)nnz;
+        for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
+            double v = PL_BAND_AT(&s->K, i, j);
+            if (v == 0.0) continue;
+            if (pos[j] < 0) {
+                s->cond_col[nnz] = j;
+                s->cond_val[nnz++] = v;
+            } else {
+                PL_BANDLU_AT(&s->cond_cc, a, pos[j]) = v;
+            }
+        }
+    }
+    s->cond_ptr[na] = (int)nnz;
+    pl_free(pos);
+    if (pl_bandlu_factor(&s->cond_cc, err))
+        return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
+    return PL_OK;
+}
 
 pl_status pl_sys_finish(pl_system *s, pl_error *err)
 {
@@ -124,6 +182,8 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
                     is_alg(s, i) ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
         st = pl_bandlu_factor(&s->cond_lu, err);
         if (st) return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
+        st = condense_setup(s, err);
+        if (st) return st;
     }
     return PL_OK;
 }
@@ -192,16 +252,22 @@ double pl_sys_output_dot_q(const pl_system *s, int k, const double *x)
 
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work)
 {
-    if (s->n_alg == 0) return;
-    for (int i = 0; i < s->nz; i++) work[i] = is_alg(s, i) ? 0.0 : z[i];
-    for (int j = 0; u && j < s->nu; j++) { /* condensed rows: (B u)_i, summed over j in order */
+    int na = s->n_alg;
+    if (na == 0) return;
+    for (int i = 0; i < s->nz; i++) /* condensed rows: (B u)_i, summed over j in order */
+        if (is_alg(s, i)) z[i] = 0.0;
+    for (int j = 0; u && j < s->nu; j++) {
         const pl_spvec *b = &s->B[j];
         for (int n = 0; n < b->n; n++)
-            if (is_alg(s, b->idx[n])) work[b->idx[n]] += b->val[n] * u[j];
+            if (is_alg(s, b->idx[n])) z[b->idx[n]] += b->val[n] * u[j];
     }
-    pl_bandlu_solve(&s->cond_lu, work, 1);
-    for (int i = 0; i < s->nz; i++)
-        if (is_alg(s, i)) z[i] = work[i];
+    for (int a = 0; a < na; a++) { /* b_c - K_cd z_d */
+        double v = z[s->cond_z[a]];
+        for (int n = s->cond_ptr[a]; n < s->cond_ptr[a + 1]; n++) v -= s->cond_val[n] * z[s->cond_col[n]];
+        work[a] = v;
+    }
+    pl_bandlu_solve(&s->cond_cc, work, 1);
+    for (int a = 0; a < na; a++) z[s->cond_z[a]] = work[a];
 }
 
 void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,

@@ -49,6 +49,12 @@ struct pl_system {
     pl_spvec *C;             /* ny output rows, nonzeros acting on z */
     pl_bandchol mass_chol;   /* Cholesky of M0, condensed rows and columns replaced by identity */
     pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
+    /* The condensation on the condensed coordinates alone (pl_sys_condense): their z indices
+     * cond_z (n_alg), K_cc among them as a band LU in that numbering (cond_cc), and the rows
+     * K_cd on the dynamic coordinates (CSR: cond_ptr, n_alg + 1; cond_col, z indices; cond_val). */
+    int *cond_z, *cond_ptr, *cond_col;
+    double *cond_val;
+    pl_bandlu cond_cc;
     double *mass_inv_hub;    /* M0^-1 e_hub, for the hub term (Sherman-Morrison) */
     pl_dof_name_fn dof_name; /* names and units of the z coordinates, computed from the index */
     pl_dof_unit_fn dof_unit;
