@@ -16,8 +16,7 @@ pl_status pl_system_acceleration(const pl_system *s, const double *q, const doub
     pl_sys_force(s, z, zd, u, f, work);
     double phi = 0.0;
     if (!linear) {
-        pl_sys_add_gyroscopic(s, z, zd, f, work);
-        pl_sys_hub_terms(s, z, NULL, &phi, NULL, work);
+        pl_sys_add_gyroscopic_phi(s, z, zd, f, &phi, work);
     }
     pl_sys_mass_solve(s, phi, f);
     pl_sys_z_to_q(s, f, qddot); /* r'' = z'' + t theta'' */

@@ -41,7 +41,8 @@ void pl_band_add(pl_band *b, int i, int j, double v)
 }
 
 /* The kernels below take the half bandwidth k as an argument and are inlined into callers that
- * pass a constant: the models' k = 4 (the FEM's G) and k = 5 (its M0, K) get loops of fixed
+ * pass a constant: the models' k = 3 (the reduced FEM's M0 on its dynamic coordinates), 4 (the FEM's G) and
+ * 5 (its M0, K) get loops of fixed
  * length over the interior columns, any other k the same loops with a variable bound. The
  * operations and their order are those of the generic loop, so the results do not depend on
  * the specialization. */
@@ -72,6 +73,7 @@ PL_KERNEL void gemv_k(const double *a, int n, int k, const double *x, double *y)
 void pl_band_gemv(const pl_band *b, const double *x, double *y)
 {
     switch (b->k) {
+    case 3: gemv_k(b->a, b->n, 3, x, y); break;
     case 4: gemv_k(b->a, b->n, 4, x, y); break;
     case 5: gemv_k(b->a, b->n, 5, x, y); break;
     default: gemv_k(b->a, b->n, b->k, x, y); break;
@@ -97,6 +99,7 @@ PL_KERNEL double dot_k(const double *a, int n, int k, const double *x, const dou
 double pl_band_dot(const pl_band *b, const double *x, const double *y)
 {
     switch (b->k) {
+    case 3: return dot_k(b->a, b->n, 3, x, y);
     case 4: return dot_k(b->a, b->n, 4, x, y);
     case 5: return dot_k(b->a, b->n, 5, x, y);
     default: return dot_k(b->a, b->n, b->k, x, y);
@@ -163,6 +166,7 @@ void pl_bandchol_solve(const pl_bandchol *f, double *b, int nrhs)
 {
     const int n = f->n, k = f->k;
     for (int c = 0; c < nrhs; c++, b += n) switch (k) {
+        case 3: chol_solve_k(f->ab, f->rd, n, 3, b); break;
         case 4: chol_solve_k(f->ab, f->rd, n, 4, b); break;
         case 5: chol_solve_k(f->ab, f->rd, n, 5, b); break;
         default: chol_solve_k(f->ab, f->rd, n, k, b); break;

@@ -80,6 +80,7 @@ void pl_system_free(pl_system *s)
     pl_bandchol_free(&s->mass_chol);
     pl_bandlu_free(&s->cond_lu);
     pl_bandlu_free(&s->cond_cc);
+    pl_bandchol_free(&s->cond_chol);
     void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_elec,
                       s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap,
                       s->cond_z, s->cond_ptr, s->cond_col, s->cond_val};
@@ -124,11 +125,13 @@ static pl_status condense_setup(pl_system *s, pl_error *err)
     s->cond_col = pl_calloc(nnz + 1, sizeof(int));
     s->cond_val = pl_dalloc(nnz + 1, err);
     pl_status st = s->cond_col && s->cond_val ? pl_bandlu_init(&s->cond_cc, na, ka, err) : PL_E_NOMEM;
+    if (!st) st = pl_bandchol_init(&s->cond_chol, na, ka, err);
     if (st) {
         pl_free(pos);
         return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
     }
     memset(s->cond_cc.ab, 0, sizeof(double) * (size_t)(3 * ka + 1) * (size_t)na);
+    memset(s->cond_chol.ab, 0, sizeof(double) * (size_t)(ka + 1) * (size_t)na);
     nnz = 0;
     for (a = 0; a < na; a++) {
         int i = s->cond_z[a];
@@ -141,11 +144,18 @@ static pl_status condense_setup(pl_system *s, pl_error *err)
                 s->cond_val[nnz++] = v;
             } else {
                 PL_BANDLU_AT(&s->cond_cc, a, pos[j]) = v;
+                if (pos[j] <= a) PL_BANDCHOL_AT(&s->cond_chol, a, pos[j]) = v;
             }
         }
     }
     s->cond_ptr[na] = (int)nnz;
     pl_free(pos);
+    if (pl_bandchol_factor(&s->cond_chol, NULL) == PL_OK) { /* K is symmetric: K_cc too */
+        pl_bandlu_free(&s->cond_cc);
+        return PL_OK;
+    }
+    pl_bandchol_free(&s->cond_chol);
+    s->cond_lu_used = 1;
     if (pl_bandlu_factor(&s->cond_cc, err))
         return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
     return PL_OK;
@@ -160,19 +170,22 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
         if (is_alg(s, i)) s->n_alg++;
         else s->qz[s->nq++] = i;
     }
-    pl_status st = pl_bandchol_init(&s->mass_chol, nz, k, err);
+    /* M0 on the dynamic coordinates in their own numbering q: the condensed rows and columns
+     * (zero mass) dropped, which narrows the band too (the reduced FEM's 5 in z to 3 in q) */
+    int nq = s->nq, km = 0;
+    for (int a = 0; a < nq; a++)
+        for (int b = a + 1; b < nq && s->qz[b] - s->qz[a] <= k; b++)
+            if (PL_BAND_AT(&s->M0, s->qz[b], s->qz[a]) != 0.0 && b - a > km) km = b - a;
+    pl_status st = pl_bandchol_init(&s->mass_chol, nq, km, err);
     if (st) return st;
-    for (int j = 0; j < nz; j++)
-        for (int i = j; i <= j + k && i < nz; i++) {
-            double v = (is_alg(s, i) || is_alg(s, j)) ? (i == j ? 1.0 : 0.0) : PL_BAND_AT(&s->M0, i, j);
-            PL_BANDCHOL_AT(&s->mass_chol, i, j) = v;
-        }
+    for (int a = 0; a < nq; a++)
+        for (int b = a; b <= a + km && b < nq; b++)
+            PL_BANDCHOL_AT(&s->mass_chol, b, a) =
+                s->qz[b] - s->qz[a] <= k ? PL_BAND_AT(&s->M0, s->qz[b], s->qz[a]) : 0.0;
     st = pl_bandchol_factor(&s->mass_chol, err);
     if (st) return pl_fail(err, PL_E_NUMERIC, "the mass matrix is not positive definite: %s", err ? err->message : "");
     s->mass_inv_hub = pl_dalloc((size_t)nz, err);
     if (!s->mass_inv_hub) return PL_E_NOMEM;
-    s->mass_inv_hub[s->hub] = 1.0;
-    pl_bandchol_solve(&s->mass_chol, s->mass_inv_hub, 1);
     if (s->n_alg > 0) {
         st = pl_bandlu_init(&s->cond_lu, nz, k, err);
         if (st) return st;
@@ -185,6 +198,8 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
         st = condense_setup(s, err);
         if (st) return st;
     }
+    s->mass_inv_hub[s->hub] = 1.0;
+    pl_sys_mass_solve(s, 0.0, s->mass_inv_hub);
     return PL_OK;
 }
 
@@ -266,7 +281,8 @@ void pl_sys_condense(const pl_system *s, double *z, const double *u, double *wor
         for (int n = s->cond_ptr[a]; n < s->cond_ptr[a + 1]; n++) v -= s->cond_val[n] * z[s->cond_col[n]];
         work[a] = v;
     }
-    pl_bandlu_solve(&s->cond_cc, work, 1);
+    if (s->cond_lu_used) pl_bandlu_solve(&s->cond_cc, work, 1);
+    else pl_bandchol_solve(&s->cond_chol, work, 1);
     for (int a = 0; a < na; a++) z[s->cond_z[a]] = work[a];
 }
 
@@ -343,13 +359,24 @@ void pl_sys_energy(const pl_system *s, double *z, const double *zdot, const doub
 void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
                            double *work)
 {
+    double phi;
+    pl_sys_add_gyroscopic_phi(s, z, zdot, f, &phi, work);
+}
+
+void pl_sys_add_gyroscopic_phi(const pl_system *s, const double *z, const double *zdot, double *f,
+                               double *phi, double *work)
+{
     int nz = s->nz;
     double *r = work, *rd = work + nz, *gr = work + 2 * nz;
     pl_sys_z_to_r(s, z, r);
     pl_sys_z_to_r(s, zdot, rd);
     pl_band_gemv(&s->G, r, gr); /* G r */
-    double psi = 0.0;
-    for (int i = 0; i < nz; i++) psi += rd[i] * gr[i];
+    double psi = 0.0, ph = 0.0;
+    for (int i = 0; i < nz; i++) {
+        psi += rd[i] * gr[i];
+        ph += r[i] * gr[i];
+    }
+    *phi = ph;
     double w = zdot[s->hub];
     /* In r: g_theta = 2 theta' (r^T G r'), g_r = -theta'^2 G r; in z: g_z = T^T g_r. */
     double g_hub = 2.0 * w * psi, tg = 0.0;
@@ -365,7 +392,14 @@ void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zd
 
 void pl_sys_mass_solve(const pl_system *s, double phi, double *f)
 {
-    pl_bandchol_solve(&s->mass_chol, f, 1);
+    if (s->n_alg > 0) { /* gather the dynamic rows in place (qz[i] >= i, increasing) */
+        for (int i = 0; i < s->nq; i++) f[i] = f[s->qz[i]];
+        pl_bandchol_solve(&s->mass_chol, f, 1);
+        for (int i = s->nq - 1; i >= 0; i--) f[s->qz[i]] = f[i];
+        for (int a = 0; a < s->n_alg; a++) f[s->cond_z[a]] = 0.0;
+    } else {
+        pl_bandchol_solve(&s->mass_chol, f, 1);
+    }
     if (phi != 0.0) { /* Sherman-Morrison for M0 + phi e e^T */
         const double *m = s->mass_inv_hub;
         double c = phi * f[s->hub] / (1.0 + phi * m[s->hub]);

@@ -47,14 +47,17 @@ struct pl_system {
     int nu, ny;
     pl_spvec *B;             /* nu input columns, nonzeros in z coordinates */
     pl_spvec *C;             /* ny output rows, nonzeros acting on z */
-    pl_bandchol mass_chol;   /* Cholesky of M0, condensed rows and columns replaced by identity */
+    pl_bandchol mass_chol;   /* Cholesky of M0 on the dynamic coordinates (order nq, q numbering) */
     pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
     /* The condensation on the condensed coordinates alone (pl_sys_condense): their z indices
-     * cond_z (n_alg), K_cc among them as a band LU in that numbering (cond_cc), and the rows
-     * K_cd on the dynamic coordinates (CSR: cond_ptr, n_alg + 1; cond_col, z indices; cond_val). */
+     * cond_z (n_alg), K_cc among them in that numbering, factored by band Cholesky (cond_chol)
+     * when positive definite (K^E of the FEM), else by band LU (cond_cc, cond_lu_used), and the
+     * rows K_cd on the dynamic coordinates (CSR: cond_ptr, n_alg + 1; cond_col, z indices). */
     int *cond_z, *cond_ptr, *cond_col;
     double *cond_val;
+    pl_bandchol cond_chol;
     pl_bandlu cond_cc;
+    int cond_lu_used;
     double *mass_inv_hub;    /* M0^-1 e_hub, for the hub term (Sherman-Morrison) */
     pl_dof_name_fn dof_name; /* names and units of the z coordinates, computed from the index */
     pl_dof_unit_fn dof_unit;
@@ -117,6 +120,10 @@ void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, d
  * inputs u, NULL: 0); work has nz. */
 void pl_sys_energy(const pl_system *s, double *z, const double *zdot, const double *u,
                    double *kinetic, double *potential, double *work);
+/* pl_sys_add_gyroscopic and the hub term phi = r^T G r of pl_sys_hub_terms from the same
+ * product G r (one pass over G instead of two); work has 3 nz. */
+void pl_sys_add_gyroscopic_phi(const pl_system *s, const double *z, const double *zdot, double *f,
+                               double *phi, double *work);
 /* Adds -g (centripetal/Coriolis, eqs. 77-78, in z) to f; work has 3 nz. */
 void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
                            double *work);

@@ -50,8 +50,7 @@ void pl_sim_accel(pl_sim_ctx *c, double t)
     pl_sys_force(s, c->z, c->zd, c->u, c->f, c->work);
     double phi = 0.0;
     if (!c->o->linear) {
-        pl_sys_add_gyroscopic(s, c->z, c->zd, c->f, c->work);
-        pl_sys_hub_terms(s, c->z, NULL, &phi, NULL, c->work);
+        pl_sys_add_gyroscopic_phi(s, c->z, c->zd, c->f, &phi, c->work);
     }
     c->phi_last = phi;
     if (c->o->hub_motion) c->tau = pl_simp_solve(c, t, phi, c->f);
