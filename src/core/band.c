@@ -48,25 +48,24 @@ void pl_band_add(pl_band *b, int i, int j, double v)
  * the specialization. */
 #define PL_KERNEL static inline __attribute__((always_inline))
 
-/* Column j of the lower triangle serves row j (its transpose) and column j below the diagonal. */
+/* Row i by its entries: those left of the diagonal from the columns i - l (offset l), the
+ * diagonal and those right of it from column i. Every row is an independent sum (no update of
+ * y through memory from one column to the next). */
 PL_KERNEL void gemv_k(const double *a, int n, int k, const double *x, double *y)
 {
-    for (int i = 0; i < n; i++) y[i] = 0.0;
-    for (int j = 0; j < n; j++) {
-        int m = j + k >= n ? n - 1 - j : k;
-        const double *col = &a[(size_t)(k + 1) * (size_t)j];
-        double xj = x[j], yj = col[0] * xj;
-        if (m == k)
-            for (int l = 1; l <= k; l++) {
-                y[j + l] += col[l] * xj;
-                yj += col[l] * x[j + l];
-            }
-        else
-            for (int l = 1; l <= m; l++) {
-                y[j + l] += col[l] * xj;
-                yj += col[l] * x[j + l];
-            }
-        y[j] += yj;
+    const int ld = k + 1;
+    for (int i = 0; i < n; i++) {
+        int lo = i < k ? i : k, hi = n - 1 - i < k ? n - 1 - i : k;
+        const double *col = &a[(size_t)ld * (size_t)i];
+        double v = col[0] * x[i];
+        if (lo == k && hi == k) {
+            for (int l = k; l >= 1; l--) v += a[(size_t)ld * (size_t)(i - l) + (size_t)l] * x[i - l];
+            for (int l = 1; l <= k; l++) v += col[l] * x[i + l];
+        } else {
+            for (int l = lo; l >= 1; l--) v += a[(size_t)ld * (size_t)(i - l) + (size_t)l] * x[i - l];
+            for (int l = 1; l <= hi; l++) v += col[l] * x[i + l];
+        }
+        y[i] = v;
     }
 }
 
@@ -137,28 +136,36 @@ pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
     return PL_OK;
 }
 
-/* L y = b by columns, then L^T x = y by rows of L^T (columns of L): both sweeps read the factor
- * column by column, (k+1) doubles each (dpbtrs would make one BLAS call per column). */
+/* L y = b, then L^T x = y, each entry as its row's sum in the order that leaves the entry just
+ * computed (kept in a register) for the last product: the chain from one entry to the next is
+ * one product and one multiplication by the reciprocal pivot (dpbtrs would make one BLAS call
+ * per column). Row j of L left of the diagonal is read from the columns j - l (offset l). */
 PL_KERNEL void chol_solve_k(const double *ab, const double *rd, int n, int k, double *b)
 {
-    const int ld = k + 1, nf = n - k > 0 ? n - k : 0; /* columns j < nf have all k below */
+    const int ld = k + 1;
+    double prev = 0.0;
     for (int j = 0; j < n; j++) {
-        const double *col = &ab[(size_t)ld * (size_t)j];
-        double bj = b[j] * rd[j];
-        b[j] = bj;
-        if (j < nf)
-            for (int l = 1; l <= k; l++) b[j + l] -= bj * col[l];
+        int lo = j < k ? j : k;
+        double v = b[j];
+        if (lo == k)
+            for (int l = k; l >= 2; l--) v -= ab[(size_t)ld * (size_t)(j - l) + (size_t)l] * b[j - l];
         else
-            for (int l = 1; l <= n - 1 - j; l++) b[j + l] -= bj * col[l];
+            for (int l = lo; l >= 2; l--) v -= ab[(size_t)ld * (size_t)(j - l) + (size_t)l] * b[j - l];
+        if (lo >= 1) v -= ab[(size_t)ld * (size_t)(j - 1) + 1] * prev;
+        prev = v * rd[j];
+        b[j] = prev;
     }
     for (int j = n - 1; j >= 0; j--) {
+        int hi = n - 1 - j < k ? n - 1 - j : k;
         const double *col = &ab[(size_t)ld * (size_t)j];
-        double t = b[j];
-        if (j < nf)
-            for (int l = 1; l <= k; l++) t -= col[l] * b[j + l];
+        double v = b[j];
+        if (hi == k)
+            for (int l = k; l >= 2; l--) v -= col[l] * b[j + l];
         else
-            for (int l = 1; l <= n - 1 - j; l++) t -= col[l] * b[j + l];
-        b[j] = t * rd[j];
+            for (int l = hi; l >= 2; l--) v -= col[l] * b[j + l];
+        if (hi >= 1) v -= col[1] * prev;
+        prev = v * rd[j];
+        b[j] = prev;
     }
 }
 
