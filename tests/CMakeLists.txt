@@ -52,6 +52,7 @@ set(PL_TEST_LABELS
   test_signal:unit
   test_sim_exact:unit,slow
   test_sim_genalpha:unit
+  test_sim_kernels:unit
   test_sim:unit,cli,slow
   test_threads:unit,threads
   test_sensors:unit,cli
