@@ -396,7 +396,7 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
     c->deduce = c->newton_exact || s->opt.kind == PL_MODEL_FEM_FULL;
     size_t fp = (size_t)o->field_points, nr = s->nr > 0 ? (size_t)s->nr : 0;
     size_t nco = o->ctrl ? (size_t)o->ctrl->nc : 0;
-    c->mem = pl_dalloc(6 * nz + 2 * nu + ny + fp + nr, err);
+    c->mem = pl_dalloc(6 * nz + 3 * nq + 3 * nu + ny + fp + nr, err);
     sim->obs = c->mem ? pl_dalloc(2 * nq + ny + nu + nco + 1, err) : NULL;
     if (!sim->obs) {
         sim_free(sim);
@@ -413,6 +413,9 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
     c->uc = m, m += nu;
     c->y = m, m += ny;
     c->field = m, m += fp;
+    c->rc_x = m, m += 2 * nq;
+    c->rc_a = m, m += nq;
+    c->rc_u = m, m += nu;
     c->wood = m;
     m = sim->obs;
     sim->oq = m, m += nq;
