@@ -1,7 +1,8 @@
 /* The kernels of the simulation's right-hand side and Newton solve against dense references:
  * the band products and Cholesky solves at the specialized half bandwidths 3, 4, 5 (and others)
  * for every order around the band's width (LAPACK dposv, dense products), and, on the reduced FEM,
- * the condensation on the condensed coordinates (a dense solve of K_cc z_c = b_c - K_cd z_d),
+ * both condensations (pl_sys_condense_fast on the condensed coordinates, pl_sys_condense over all
+ * of z) against a dense solve of K_cc z_c = b_c - K_cd z_d,
  * the mass solve on the dynamic coordinates (dense (M0 + phi e e^T) a = f) and the gyroscopic
  * terms with the hub term from one product (pl_sys_add_gyroscopic, pl_sys_hub_terms). */
 #include "support.h"
@@ -112,12 +113,19 @@ static void condensation_and_mass_solve(void **state)
     double zd[64];
     assert_true(nq <= 64);
     for (int q = 0; q < nq; q++) zd[q] = z[cd[q]];
-    pl_sys_condense(s, z, u, w);
-    for (int q = 0; q < nq; q++) assert_true(z[cd[q]] == zd[q]); /* dynamic entries kept */
+    double *z2 = calloc((size_t)nz, sizeof(double));
+    memcpy(z2, z, sizeof(double) * (size_t)nz);
+    pl_sys_condense(s, z2, u, w); /* the band solve over all nz */
+    pl_sys_condense_fast(s, z, u, w);
+    for (int q = 0; q < nq; q++) assert_true(z[cd[q]] == zd[q] && z2[cd[q]] == zd[q]); /* dynamic entries kept */
     double bmax = 0.0;
     for (int a = 0; a < na; a++) bmax = fmax(bmax, fabs(b[a]));
     assert_true(bmax > 0.0);
-    for (int a = 0; a < na; a++) assert_rel_floor(z[ca[a]], b[a], 1e-10, 1e-12 * bmax);
+    for (int a = 0; a < na; a++) {
+        assert_rel_floor(z[ca[a]], b[a], 1e-10, 1e-12 * bmax);
+        assert_rel_floor(z2[ca[a]], b[a], 1e-10, 1e-12 * bmax);
+    }
+    free(z2);
 
     /* (M0 + phi e_hub e_hub^T) a = f on the dynamic rows, 0 on the condensed ones */
     double phi = 0.37 * PL_BAND_AT(&s->M0, s->hub, s->hub);

@@ -12,7 +12,7 @@ pl_status pl_system_acceleration(const pl_system *s, const double *q, const doub
     double *zd = z + nz, *f = zd + nz, *work = f + nz;
     pl_sys_q_to_z(s, q, z);
     if (qdot) pl_sys_q_to_z(s, qdot, zd);
-    pl_sys_condense(s, z, u, work);
+    pl_sys_condense_fast(s, z, u, work);
     pl_sys_force(s, z, zd, u, f, work);
     double phi = 0.0;
     if (!linear) {

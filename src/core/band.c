@@ -48,24 +48,25 @@ void pl_band_add(pl_band *b, int i, int j, double v)
  * the specialization. */
 #define PL_KERNEL static inline __attribute__((always_inline))
 
-/* Row i by its entries: those left of the diagonal from the columns i - l (offset l), the
- * diagonal and those right of it from column i. Every row is an independent sum (no update of
- * y through memory from one column to the next). */
+/* Column j of the lower triangle serves row j (its transpose) and column j below the diagonal. */
 PL_KERNEL void gemv_k(const double *a, int n, int k, const double *x, double *y)
 {
-    const int ld = k + 1;
-    for (int i = 0; i < n; i++) {
-        int lo = i < k ? i : k, hi = n - 1 - i < k ? n - 1 - i : k;
-        const double *col = &a[(size_t)ld * (size_t)i];
-        double v = col[0] * x[i];
-        if (lo == k && hi == k) {
-            for (int l = k; l >= 1; l--) v += a[(size_t)ld * (size_t)(i - l) + (size_t)l] * x[i - l];
-            for (int l = 1; l <= k; l++) v += col[l] * x[i + l];
-        } else {
-            for (int l = lo; l >= 1; l--) v += a[(size_t)ld * (size_t)(i - l) + (size_t)l] * x[i - l];
-            for (int l = 1; l <= hi; l++) v += col[l] * x[i + l];
-        }
-        y[i] = v;
+    for (int i = 0; i < n; i++) y[i] = 0.0;
+    for (int j = 0; j < n; j++) {
+        int m = j + k >= n ? n - 1 - j : k;
+        const double *col = &a[(size_t)(k + 1) * (size_t)j];
+        double xj = x[j], yj = col[0] * xj;
+        if (m == k)
+            for (int l = 1; l <= k; l++) {
+                y[j + l] += col[l] * xj;
+                yj += col[l] * x[j + l];
+            }
+        else
+            for (int l = 1; l <= m; l++) {
+                y[j + l] += col[l] * xj;
+                yj += col[l] * x[j + l];
+            }
+        y[j] += yj;
     }
 }
 

@@ -83,7 +83,7 @@ void pl_system_free(pl_system *s)
     pl_bandchol_free(&s->cond_chol);
     void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_elec,
                       s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap,
-                      s->cond_z, s->cond_ptr, s->cond_col, s->cond_val};
+                      s->cond_z};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) pl_free(arrays[i]);
     pl_free(s);
 }
@@ -97,65 +97,53 @@ void pl_sys_row_free(pl_sys_row *r)
 
 static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
 
-/* The condensation restricted to the condensed coordinates: K_cc in their own numbering (its
- * half bandwidth there is that of the nonzero pairs, 1 for the FEM's d's against 5 in z), and
- * the rows K_cd. Solving K_cc z_c = b_c - K_cd z_d is what the solve with cond_lu does, at the
- * cost of a band of n_alg unknowns instead of nz. */
+/* Index of z coordinate j among the condensed ones (cond_z is increasing), -1 if dynamic. */
+static int cond_index(const pl_system *s, int j)
+{
+    if (!is_alg(s, j)) return -1;
+    int lo = 0, hi = s->n_alg - 1;
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (s->cond_z[mid] < j) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
+/* The condensation restricted to the condensed coordinates (pl_sys_condense_fast): K_cc in their
+ * own numbering, whose half bandwidth there is that of the nonzero pairs (1 for the FEM's d's
+ * against 5 in z), by band Cholesky, or by band LU when not positive definite. Solving
+ * K_cc z_c = b_c - K_cd z_d is what the solve with cond_lu does, with a band of n_alg unknowns
+ * instead of nz. */
 static pl_status condense_setup(pl_system *s, pl_error *err)
 {
-    int nz = s->nz, k = s->k, na = s->n_alg;
+    int nz = s->nz, k = s->k, na = s->n_alg, ka = 0;
     s->cond_z = pl_calloc((size_t)na, sizeof(int));
-    s->cond_ptr = pl_calloc((size_t)na + 1, sizeof(int));
-    int *pos = pl_calloc((size_t)nz, sizeof(int)); /* condensed index of z coordinate i, or -1 */
-    if (!s->cond_z || !s->cond_ptr || !pos) {
-        pl_free(pos);
-        return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
-    }
-    int a = 0, ka = 0;
-    size_t nnz = 0;
-    for (int i = 0; i < nz; i++) pos[i] = is_alg(s, i) ? (s->cond_z[a] = i, a++) : -1;
-    for (a = 0; a < na; a++) {
-        int i = s->cond_z[a];
-        for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
-            if (PL_BAND_AT(&s->K, i, j) == 0.0) continue;
-            if (pos[j] < 0) nnz++;
-            else if (abs(pos[j] - a) > ka) ka = abs(pos[j] - a);
-        }
-    }
-    s->cond_col = pl_calloc(nnz + 1, sizeof(int));
-    s->cond_val = pl_dalloc(nnz + 1, err);
-    pl_status st = s->cond_col && s->cond_val ? pl_bandlu_init(&s->cond_cc, na, ka, err) : PL_E_NOMEM;
-    if (!st) st = pl_bandchol_init(&s->cond_chol, na, ka, err);
-    if (st) {
-        pl_free(pos);
-        return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
-    }
-    memset(s->cond_cc.ab, 0, sizeof(double) * (size_t)(3 * ka + 1) * (size_t)na);
-    memset(s->cond_chol.ab, 0, sizeof(double) * (size_t)(ka + 1) * (size_t)na);
-    nnz = 0;
-    for (a = 0; a < na; a++) {
-        int i = s->cond_z[a];
-        s->cond_ptr[a] = (int)nnz;
-        for (int j = i - k < 0 ? 0 : i - k; j <= i + k && j < nz; j++) {
-            double v = PL_BAND_AT(&s->K, i, j);
-            if (v == 0.0) continue;
-            if (pos[j] < 0) {
-                s->cond_col[nnz] = j;
-                s->cond_val[nnz++] = v;
-            } else {
-                PL_BANDLU_AT(&s->cond_cc, a, pos[j]) = v;
-                if (pos[j] <= a) PL_BANDCHOL_AT(&s->cond_chol, a, pos[j]) = v;
+    if (!s->cond_z) return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
+    for (int i = 0, a = 0; i < nz; i++)
+        if (is_alg(s, i)) s->cond_z[a++] = i;
+    for (int a = 0; a < na; a++)
+        for (int j = s->cond_z[a] + 1; j <= s->cond_z[a] + k && j < nz; j++)
+            if (PL_BAND_AT(&s->K, j, s->cond_z[a]) != 0.0 && is_alg(s, j)) {
+                int d = cond_index(s, j) - a;
+                if (d > ka) ka = d;
             }
-        }
-    }
-    s->cond_ptr[na] = (int)nnz;
-    pl_free(pos);
-    if (pl_bandchol_factor(&s->cond_chol, NULL) == PL_OK) { /* K is symmetric: K_cc too */
-        pl_bandlu_free(&s->cond_cc);
-        return PL_OK;
-    }
+    pl_status st = pl_bandchol_init(&s->cond_chol, na, ka, err);
+    if (st) return st;
+    for (int a = 0; a < na; a++)
+        for (int b = a; b <= a + ka && b < na; b++)
+            PL_BANDCHOL_AT(&s->cond_chol, b, a) =
+                s->cond_z[b] - s->cond_z[a] <= k ? PL_BAND_AT(&s->K, s->cond_z[b], s->cond_z[a]) : 0.0;
+    if (pl_bandchol_factor(&s->cond_chol, NULL) == PL_OK) return PL_OK; /* K, hence K_cc, symmetric */
     pl_bandchol_free(&s->cond_chol);
     s->cond_lu_used = 1;
+    st = pl_bandlu_init(&s->cond_cc, na, ka, err);
+    if (st) return st;
+    memset(s->cond_cc.ab, 0, sizeof(double) * (size_t)(3 * ka + 1) * (size_t)na);
+    for (int a = 0; a < na; a++)
+        for (int b = a - ka < 0 ? 0 : a - ka; b <= a + ka && b < na; b++)
+            if (abs(s->cond_z[b] - s->cond_z[a]) <= k)
+                PL_BANDLU_AT(&s->cond_cc, a, b) = PL_BAND_AT(&s->K, s->cond_z[a], s->cond_z[b]);
     if (pl_bandlu_factor(&s->cond_cc, err))
         return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
     return PL_OK;
@@ -267,19 +255,35 @@ double pl_sys_output_dot_q(const pl_system *s, int k, const double *x)
 
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work)
 {
-    int na = s->n_alg;
-    if (na == 0) return;
-    for (int i = 0; i < s->nz; i++) /* condensed rows: (B u)_i, summed over j in order */
-        if (is_alg(s, i)) z[i] = 0.0;
-    for (int j = 0; u && j < s->nu; j++) {
+    if (s->n_alg == 0) return;
+    for (int i = 0; i < s->nz; i++) work[i] = is_alg(s, i) ? 0.0 : z[i];
+    for (int j = 0; u && j < s->nu; j++) { /* condensed rows: (B u)_i, summed over j in order */
         const pl_spvec *b = &s->B[j];
         for (int n = 0; n < b->n; n++)
-            if (is_alg(s, b->idx[n])) z[b->idx[n]] += b->val[n] * u[j];
+            if (is_alg(s, b->idx[n])) work[b->idx[n]] += b->val[n] * u[j];
     }
-    for (int a = 0; a < na; a++) { /* b_c - K_cd z_d */
-        double v = z[s->cond_z[a]];
-        for (int n = s->cond_ptr[a]; n < s->cond_ptr[a + 1]; n++) v -= s->cond_val[n] * z[s->cond_col[n]];
+    pl_bandlu_solve(&s->cond_lu, work, 1);
+    for (int i = 0; i < s->nz; i++)
+        if (is_alg(s, i)) z[i] = work[i];
+}
+
+void pl_sys_condense_fast(const pl_system *s, double *z, const double *u, double *work)
+{
+    int na = s->n_alg, k = s->k, nz = s->nz, ld = k + 1;
+    if (na == 0) return;
+    const double *kb = s->K.a;
+    for (int a = 0; a < na; a++) z[s->cond_z[a]] = 0.0;
+    for (int a = 0; a < na; a++) { /* -K_cd z_d: row i of K, the condensed entries of z being 0 */
+        int i = s->cond_z[a], lo = i - k < 0 ? 0 : i - k, hi = i + k >= nz ? nz - 1 : i + k;
+        double v = 0.0;
+        for (int j = lo; j < i; j++) v -= kb[(size_t)ld * (size_t)j + (size_t)(i - j)] * z[j];
+        for (int j = i + 1; j <= hi; j++) v -= kb[(size_t)ld * (size_t)i + (size_t)(j - i)] * z[j];
         work[a] = v;
+    }
+    for (int j = 0; u && j < s->nu; j++) { /* + (B u)_c */
+        const pl_spvec *b = &s->B[j];
+        for (int n = 0; n < b->n; n++)
+            if (is_alg(s, b->idx[n])) work[cond_index(s, b->idx[n])] += b->val[n] * u[j];
     }
     if (s->cond_lu_used) pl_bandlu_solve(&s->cond_cc, work, 1);
     else pl_bandchol_solve(&s->cond_chol, work, 1);
@@ -328,8 +332,7 @@ void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const
         if (!(z0 == 0.0 && signbit(z0)))
             for (int i = 0; i < nz; i++) f[i] += z0;
     }
-    for (int i = 0; i < nz; i++)
-        if (is_alg(s, i)) f[i] = 0.0;
+    for (int a = 0; a < s->n_alg; a++) f[s->cond_z[a]] = 0.0;
 }
 
 void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, double *phi,
@@ -386,8 +389,7 @@ void pl_sys_add_gyroscopic_phi(const pl_system *s, const double *z, const double
         if (s->t) tg += s->t[i] * gi;
     }
     f[s->hub] -= g_hub + tg;
-    for (int i = 0; i < nz; i++)
-        if (is_alg(s, i)) f[i] = 0.0;
+    for (int a = 0; a < s->n_alg; a++) f[s->cond_z[a]] = 0.0;
 }
 
 void pl_sys_mass_solve(const pl_system *s, double phi, double *f)

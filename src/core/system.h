@@ -49,12 +49,11 @@ struct pl_system {
     pl_spvec *C;             /* ny output rows, nonzeros acting on z */
     pl_bandchol mass_chol;   /* Cholesky of M0 on the dynamic coordinates (order nq, q numbering) */
     pl_bandlu cond_lu;       /* rows of K for condensed coordinates, identity elsewhere */
-    /* The condensation on the condensed coordinates alone (pl_sys_condense): their z indices
-     * cond_z (n_alg), K_cc among them in that numbering, factored by band Cholesky (cond_chol)
-     * when positive definite (K^E of the FEM), else by band LU (cond_cc, cond_lu_used), and the
-     * rows K_cd on the dynamic coordinates (CSR: cond_ptr, n_alg + 1; cond_col, z indices). */
-    int *cond_z, *cond_ptr, *cond_col;
-    double *cond_val;
+    /* The condensation on the condensed coordinates alone (pl_sys_condense_fast): their z
+     * indices cond_z (n_alg, increasing), K_cc among them in that numbering, factored by band
+     * Cholesky (cond_chol) when positive definite (K^E of the FEM), else by band LU (cond_cc,
+     * cond_lu_used). */
+    int *cond_z;
     pl_bandchol cond_chol;
     pl_bandlu cond_cc;
     int cond_lu_used;
@@ -107,8 +106,12 @@ void pl_sys_rigid(const pl_system *s, double *zr, double *m, double *J, int *fre
  * pl_sys_rigid). work has nz. */
 void pl_sys_output_matrix(const pl_system *s, const double *zr, double *Cq, double *work);
 
-/* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0). */
+/* Sets the condensed entries of z from its dynamic entries and the inputs u (NULL: 0); work
+ * has nz. */
 void pl_sys_condense(const pl_system *s, double *z, const double *u, double *work);
+/* The same by the band of the condensed coordinates alone (the simulation's right-hand side and
+ * Newton solve): equal to pl_sys_condense to rounding; work has n_alg. */
+void pl_sys_condense_fast(const pl_system *s, double *z, const double *u, double *work);
 /* f = B u - K z - D zdot on dynamic rows (0 on condensed rows); z condensed; zdot, u may be NULL.
  * D = alpha_M M0 + beta_K K_red + U diag(c) U^T. work has 2 nz. */
 void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,

@@ -34,11 +34,12 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Scatter the dynamic entries v (nd) into a zeroed z vector (nz). */
+/* Scatter the dynamic entries v (nd) into z (nz), the condensed entries zeroed. */
 static void scatter(const pl_sim_ctx *c, const double *v, double *z)
 {
-    memset(z, 0, sizeof(double) * (size_t)c->nz);
-    for (int i = 0; i < c->nd; i++) z[c->s->qz[i]] = v[i];
+    const pl_system *s = c->s;
+    for (int i = 0; i < c->nd; i++) z[s->qz[i]] = v[i];
+    for (int a = 0; a < s->n_alg; a++) z[s->cond_z[a]] = 0.0;
 }
 
 /* Acceleration a = M(q)^-1 (B u - K z - D z' - g) in c->f, from c->z, c->zd, c->u; with a
@@ -46,7 +47,7 @@ static void scatter(const pl_sim_ctx *c, const double *v, double *z)
 void pl_sim_accel(pl_sim_ctx *c, double t)
 {
     const pl_system *s = c->s;
-    pl_sys_condense(s, c->z, c->u, c->work);
+    pl_sys_condense_fast(s, c->z, c->u, c->work);
     pl_sys_force(s, c->z, c->zd, c->u, c->f, c->work);
     double phi = 0.0;
     if (!c->o->linear) {

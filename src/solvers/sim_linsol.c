@@ -45,7 +45,7 @@ static void input_columns(pl_sim_ctx *c)
         memset(c->u, 0, sizeof(double) * (size_t)s->nu);
         c->u[k->in[j]] = 1.0;
         memset(c->z, 0, sizeof(double) * nz);
-        pl_sys_condense(s, c->z, c->u, c->work);
+        pl_sys_condense_fast(s, c->z, c->u, c->work);
         pl_sys_force(s, c->z, NULL, c->u, &c->beff[(size_t)j * nz], c->work);
     }
 }
@@ -297,19 +297,16 @@ int pl_sim_structured_solve(pl_sim_ctx *c, const double *b, double *x)
     /* scratch: the whole work block of the context (no right-hand side runs meanwhile) */
     double *r1 = c->z, *rhs = c->zd, *v2 = c->f, *kr = c->work;
     /* K r1 = -force(r1 condensed, u = 0) */
-    memset(r1, 0, sizeof(double) * (size_t)nz);
-    for (int i = 0; i < nd; i++) r1[s->qz[i]] = b[i];
-    pl_sys_condense(s, r1, NULL, c->work);
+    for (int i = 0; i < nd; i++) r1[s->qz[i]] = b[i]; /* the condensed entries: set next */
+    pl_sys_condense_fast(s, r1, NULL, c->work);
     pl_sys_force(s, r1, NULL, NULL, kr, c->work + nz);
     /* M r2 = M0 r2 + phi e_hub e_hub^T r2 */
-    memset(v2, 0, sizeof(double) * (size_t)nz);
     for (int i = 0; i < nd; i++) v2[s->qz[i]] = b[nd + i];
+    for (int a = 0; a < s->n_alg; a++) v2[s->cond_z[a]] = 0.0;
     pl_band_gemv(&s->M0, v2, rhs);
     rhs[s->hub] += phi * v2[s->hub];
     for (int i = 0; i < nz; i++) rhs[i] += g * kr[i];
-    if (s->alg)
-        for (int i = 0; i < nz; i++)
-            if (s->alg[i]) rhs[i] = 0.0;
+    for (int a = 0; a < s->n_alg; a++) rhs[s->cond_z[a]] = 0.0;
     const pl_controller *k = c->o->ctrl;
     if (c->newton_fb) { /* + gamma B (Cc A_i r3 + G Sx [P r1; 0]) */
         feedback_rhs(c, r1, b + 2 * nd, c->fb_t);
