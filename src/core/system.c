@@ -97,17 +97,28 @@ void pl_sys_row_free(pl_sys_row *r)
 
 static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
 
-/* Index of z coordinate j among the condensed ones (cond_z is increasing), -1 if dynamic. */
-static int cond_index(const pl_system *s, int j)
+/* The position of j in the increasing list v (n values), which holds it. */
+static int find_sorted(const int *v, int n, int j)
 {
-    if (!is_alg(s, j)) return -1;
-    int lo = 0, hi = s->n_alg - 1;
+    int lo = 0, hi = n - 1;
     while (lo < hi) {
         int mid = lo + (hi - lo) / 2;
-        if (s->cond_z[mid] < j) lo = mid + 1;
+        if (v[mid] < j) lo = mid + 1;
         else hi = mid;
     }
     return lo;
+}
+
+/* Index of z coordinate j among the condensed ones (cond_z is increasing), -1 if dynamic. */
+static int cond_index(const pl_system *s, int j) { return is_alg(s, j) ? find_sorted(s->cond_z, s->n_alg, j) : -1; }
+
+/* f = the lower band of A restricted to the z coordinates idx (n, increasing) in their own
+ * numbering, half bandwidth f->k (A's half bandwidth k). */
+static void fill_sub_band(const pl_band *A, const int *idx, int n, pl_bandchol *f)
+{
+    for (int a = 0; a < n; a++)
+        for (int b = a; b <= a + f->k && b < n; b++)
+            PL_BANDCHOL_AT(f, b, a) = idx[b] - idx[a] <= A->k ? PL_BAND_AT(A, idx[b], idx[a]) : 0.0;
 }
 
 /* The condensation restricted to the condensed coordinates (pl_sys_condense_fast): K_cc in their
@@ -130,10 +141,7 @@ static pl_status condense_setup(pl_system *s, pl_error *err)
             }
     pl_status st = pl_bandchol_init(&s->cond_chol, na, ka, err);
     if (st) return st;
-    for (int a = 0; a < na; a++)
-        for (int b = a; b <= a + ka && b < na; b++)
-            PL_BANDCHOL_AT(&s->cond_chol, b, a) =
-                s->cond_z[b] - s->cond_z[a] <= k ? PL_BAND_AT(&s->K, s->cond_z[b], s->cond_z[a]) : 0.0;
+    fill_sub_band(&s->K, s->cond_z, na, &s->cond_chol);
     if (pl_bandchol_factor(&s->cond_chol, NULL) == PL_OK) return PL_OK; /* K, hence K_cc, symmetric */
     pl_bandchol_free(&s->cond_chol);
     s->cond_lu_used = 1;
@@ -166,10 +174,7 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
             if (PL_BAND_AT(&s->M0, s->qz[b], s->qz[a]) != 0.0 && b - a > km) km = b - a;
     pl_status st = pl_bandchol_init(&s->mass_chol, nq, km, err);
     if (st) return st;
-    for (int a = 0; a < nq; a++)
-        for (int b = a; b <= a + km && b < nq; b++)
-            PL_BANDCHOL_AT(&s->mass_chol, b, a) =
-                s->qz[b] - s->qz[a] <= k ? PL_BAND_AT(&s->M0, s->qz[b], s->qz[a]) : 0.0;
+    fill_sub_band(&s->M0, s->qz, nq, &s->mass_chol);
     st = pl_bandchol_factor(&s->mass_chol, err);
     if (st) return pl_fail(err, PL_E_NUMERIC, "the mass matrix is not positive definite: %s", err ? err->message : "");
     s->mass_inv_hub = pl_dalloc((size_t)nz, err);
@@ -231,13 +236,7 @@ int pl_sys_q_index(const pl_system *s, int j)
 {
     if (!s->alg) return j; /* no condensed coordinates: q is z */
     if (s->alg[j]) return -1;
-    int lo = 0, hi = s->nq - 1; /* qz is increasing */
-    while (lo < hi) {
-        int mid = lo + (hi - lo) / 2;
-        if (s->qz[mid] < j) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo;
+    return find_sorted(s->qz, s->nq, j); /* qz is increasing */
 }
 
 double pl_sys_output_dot_q(const pl_system *s, int k, const double *x)
