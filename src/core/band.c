@@ -41,11 +41,10 @@ void pl_band_add(pl_band *b, int i, int j, double v)
 }
 
 /* The kernels below take the half bandwidth k as an argument and are inlined into callers that
- * pass a constant: the models' k = 3 (the reduced FEM's M0 on its dynamic coordinates), 4 (the FEM's G) and
- * 5 (its M0, K) get loops of fixed
- * length over the interior columns, any other k the same loops with a variable bound. The
- * operations and their order are those of the generic loop, so the results do not depend on
- * the specialization. */
+ * pass a constant: the models' k = 3 (the reduced FEM's M0 on its dynamic coordinates), 4 (the
+ * FEM's G) and 5 (its M0, K) get loops of fixed length over the interior columns, any other k
+ * the same loops with a variable bound. The operations and their order are the same either way,
+ * so the results do not depend on the specialization. */
 #define PL_KERNEL static inline __attribute__((always_inline))
 
 /* Column j of the lower triangle serves row j (its transpose) and column j below the diagonal. */
@@ -110,8 +109,7 @@ pl_status pl_bandchol_init(pl_bandchol *f, int n, int k, pl_error *err)
 {
     f->n = n;
     f->k = k;
-    f->ab = pl_dalloc((size_t)(k + 2) * (size_t)n, err); /* the band, then 1/L_jj */
-    f->rd = f->ab ? f->ab + (size_t)(k + 1) * (size_t)n : NULL;
+    f->ab = pl_dalloc((size_t)(k + 1) * (size_t)n, err);
     if (!f->ab) return pl_fail(err, PL_E_NOMEM, "out of memory for a band factor of order %d", n);
     return PL_OK;
 }
@@ -121,7 +119,6 @@ void pl_bandchol_free(pl_bandchol *f)
     if (!f) return;
     pl_free(f->ab);
     f->ab = NULL;
-    f->rd = NULL;
 }
 
 pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
@@ -133,7 +130,7 @@ pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
     if (info < 0) return pl_fail(err, PL_E_NUMERIC, "dpbtrf: bad argument %d", (int)-info);
     /* the solves multiply by the reciprocal pivots: a division on the sweeps' dependency chain
      * cost more than the rest of a column */
-    for (int j = 0; j < f->n; j++) f->rd[j] = 1.0 / f->ab[(size_t)(f->k + 1) * (size_t)j];
+    for (int j = 0; j < f->n; j++) f->ab[(size_t)(f->k + 1) * (size_t)j] = 1.0 / f->ab[(size_t)(f->k + 1) * (size_t)j];
     return PL_OK;
 }
 
@@ -141,7 +138,7 @@ pl_status pl_bandchol_factor(pl_bandchol *f, pl_error *err)
  * computed (kept in a register) for the last product: the chain from one entry to the next is
  * one product and one multiplication by the reciprocal pivot (dpbtrs would make one BLAS call
  * per column). Row j of L left of the diagonal is read from the columns j - l (offset l). */
-PL_KERNEL void chol_solve_k(const double *ab, const double *rd, int n, int k, double *b)
+PL_KERNEL void chol_solve_k(const double *ab, int n, int k, double *b)
 {
     const int ld = k + 1;
     double prev = 0.0;
@@ -153,7 +150,7 @@ PL_KERNEL void chol_solve_k(const double *ab, const double *rd, int n, int k, do
         else
             for (int l = lo; l >= 2; l--) v -= ab[(size_t)ld * (size_t)(j - l) + (size_t)l] * b[j - l];
         if (lo >= 1) v -= ab[(size_t)ld * (size_t)(j - 1) + 1] * prev;
-        prev = v * rd[j];
+        prev = v * ab[(size_t)ld * (size_t)j];
         b[j] = prev;
     }
     for (int j = n - 1; j >= 0; j--) {
@@ -165,7 +162,7 @@ PL_KERNEL void chol_solve_k(const double *ab, const double *rd, int n, int k, do
         else
             for (int l = hi; l >= 2; l--) v -= col[l] * b[j + l];
         if (hi >= 1) v -= col[1] * prev;
-        prev = v * rd[j];
+        prev = v * ab[(size_t)ld * (size_t)j];
         b[j] = prev;
     }
 }
@@ -174,10 +171,10 @@ void pl_bandchol_solve(const pl_bandchol *f, double *b, int nrhs)
 {
     const int n = f->n, k = f->k;
     for (int c = 0; c < nrhs; c++, b += n) switch (k) {
-        case 3: chol_solve_k(f->ab, f->rd, n, 3, b); break;
-        case 4: chol_solve_k(f->ab, f->rd, n, 4, b); break;
-        case 5: chol_solve_k(f->ab, f->rd, n, 5, b); break;
-        default: chol_solve_k(f->ab, f->rd, n, k, b); break;
+        case 3: chol_solve_k(f->ab, n, 3, b); break;
+        case 4: chol_solve_k(f->ab, n, 4, b); break;
+        case 5: chol_solve_k(f->ab, n, 5, b); break;
+        default: chol_solve_k(f->ab, n, k, b); break;
         }
 }
 

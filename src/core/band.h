@@ -36,8 +36,8 @@ double pl_band_dot(const pl_band *b, const double *x, const double *y); /* x^T A
 /* Band Cholesky factor A = L L^T (dpbtrf, lower) of a symmetric positive definite band matrix. */
 typedef struct pl_bandchol {
     int n, k;
-    double *ab; /* (k+1) x n, the pl_band layout: A's lower triangle before, L after factoring */
-    double *rd; /* n, after factoring: 1 / L_jj (stored after the band, one allocation) */
+    double *ab; /* (k+1) x n, the pl_band layout: A's lower triangle before, L after factoring
+                 * with its diagonal held as 1 / L_jj (the solves multiply) */
 } pl_bandchol;
 
 pl_status pl_bandchol_init(pl_bandchol *f, int n, int k, pl_error *err);

@@ -83,10 +83,12 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
         return -1;
     }
     /* The accelerations depend on t only through the inputs u and, with a prescribed hub
-     * motion, theta''(t): the same mechanical state and inputs as at the last evaluation give
-     * the same accelerations, bit for bit. That is frequent: ARKODE's predictor of every stage
-     * of a step is the step's initial state (its first Newton residual evaluates there), and
-     * the inputs are constant between their breaks. */
+     * motion, theta''(t): the same mechanical state and inputs as a held evaluation give the
+     * same accelerations, bit for bit. That is frequent: ARKODE's Newton iteration of every
+     * stage starts at the step's initial state, and the inputs are constant between their
+     * breaks. The held evaluation is replaced by a new one only when the call before was not
+     * answered by it either: the stages' own evaluations between those at the initial state
+     * (one each) leave it in place, a new step (two new states in a row) replaces it. */
     size_t nx2 = sizeof(double) * 2 * (size_t)nd, nub = sizeof(double) * (size_t)c->s->nu;
     if (c->rc_valid && !c->o->hub_motion && memcmp(xv, c->rc_x, nx2) == 0 && memcmp(c->u, c->rc_u, nub) == 0) {
         for (int i = 0; i < nd; i++) {
@@ -94,9 +96,11 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
             dv[nd + i] = c->rc_a[i];
         }
         c->phi_last = c->rc_phi;
+        c->rc_hit = 1;
         return 0;
     }
-    c->rc_valid = 0;
+    int keep = c->rc_valid && c->rc_hit;
+    c->rc_hit = 0;
     pl_sim_accel(c, t);
     c->n_rhs++;
     for (int i = 0; i < nd; i++) {
@@ -110,6 +114,7 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
             return 1;
         }
     }
+    if (keep) return 0;
     memcpy(c->rc_x, xv, nx2);
     memcpy(c->rc_u, c->u, nub);
     for (int i = 0; i < nd; i++) c->rc_a[i] = dv[nd + i];

@@ -31,10 +31,11 @@ typedef struct pl_sim_ctx {
     double *y;             /* ny outputs */
     double *field;         /* field_points */
     double *wood;          /* nr, the Woodbury coefficients of the linear solve */
-    /* The last evaluated right-hand side (sim.c): its state's 2 nd mechanical values, its inputs
-     * and its accelerations (nd), with the hub term; rc_valid once one is held. */
+    /* A held right-hand side (sim.c): its state's 2 nd mechanical values, its inputs and its
+     * accelerations (nd), with the hub term; rc_valid once one is held, rc_hit: the last call
+     * returned it. */
     double *rc_x, *rc_u, *rc_a, rc_phi;
-    int rc_valid;
+    int rc_valid, rc_hit;
     double seg_mid;        /* midpoint of the current integration segment (signal pieces) */
     double phi_last;       /* hub term r^T G r at the last right-hand side */
     double pin;            /* prescribed hub motion: the hub pivot added to the Newton matrix */
