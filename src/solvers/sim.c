@@ -88,7 +88,9 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
      * stage starts at the step's initial state, and the inputs are constant between their
      * breaks. The held evaluation is replaced by a new one only when the call before was not
      * answered by it either: the stages' own evaluations between those at the initial state
-     * (one each) leave it in place, a new step (two new states in a row) replaces it. */
+     * (one each) leave it in place, a new step (two new states in a row) replaces it. The
+     * linearized model with the exact Newton matrix deduces its stage derivatives (no
+     * evaluations in between): there every new state replaces it. */
     size_t nx2 = sizeof(double) * 2 * (size_t)nd, nub = sizeof(double) * (size_t)c->s->nu;
     if (c->rc_valid && !c->o->hub_motion && memcmp(xv, c->rc_x, nx2) == 0 && memcmp(c->u, c->rc_u, nub) == 0) {
         for (int i = 0; i < nd; i++) {
@@ -99,7 +101,7 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
         c->rc_hit = 1;
         return 0;
     }
-    int keep = c->rc_valid && c->rc_hit;
+    int keep = c->rc_valid && c->rc_hit && !c->newton_exact;
     c->rc_hit = 0;
     pl_sim_accel(c, t);
     c->n_rhs++;
