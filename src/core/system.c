@@ -2,6 +2,7 @@
 #include "system.h"
 
 #include <math.h>
+#include <stdlib.h>
 #include <stdio.h>
 #include <string.h>
 
@@ -78,8 +79,11 @@ void pl_system_free(pl_system *s)
     pl_band_free(&s->G);
     pl_bandchol_free(&s->mass_chol);
     pl_bandlu_free(&s->cond_lu);
+    pl_bandlu_free(&s->cond_cc);
+    pl_bandchol_free(&s->cond_chol);
     void *arrays[] = {s->t, s->alg, s->qz, s->U, s->c, s->B, s->C, s->mass_inv_hub, s->dof_elec,
-                      s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap};
+                      s->in_name, s->in_unit, s->out_name, s->out_unit, s->charge, s->volt, s->cap,
+                      s->cond_z};
     for (size_t i = 0; i < sizeof arrays / sizeof arrays[0]; i++) pl_free(arrays[i]);
     pl_free(s);
 }
@@ -93,6 +97,66 @@ void pl_sys_row_free(pl_sys_row *r)
 
 static int is_alg(const pl_system *s, int i) { return s->alg && s->alg[i]; }
 
+/* The position of j in the increasing list v (n values), which holds it. */
+static int find_sorted(const int *v, int n, int j)
+{
+    int lo = 0, hi = n - 1;
+    while (lo < hi) {
+        int mid = lo + (hi - lo) / 2;
+        if (v[mid] < j) lo = mid + 1;
+        else hi = mid;
+    }
+    return lo;
+}
+
+/* Index of z coordinate j among the condensed ones (cond_z is increasing), -1 if dynamic. */
+static int cond_index(const pl_system *s, int j) { return is_alg(s, j) ? find_sorted(s->cond_z, s->n_alg, j) : -1; }
+
+/* f = the lower band of A restricted to the z coordinates idx (n, increasing) in their own
+ * numbering, half bandwidth f->k (A's half bandwidth k). */
+static void fill_sub_band(const pl_band *A, const int *idx, int n, pl_bandchol *f)
+{
+    for (int a = 0; a < n; a++)
+        for (int b = a; b <= a + f->k && b < n; b++)
+            PL_BANDCHOL_AT(f, b, a) = idx[b] - idx[a] <= A->k ? PL_BAND_AT(A, idx[b], idx[a]) : 0.0;
+}
+
+/* The condensation restricted to the condensed coordinates (pl_sys_condense_fast): K_cc in their
+ * own numbering, whose half bandwidth there is that of the nonzero pairs (1 for the FEM's d's
+ * against 5 in z), by band Cholesky, or by band LU when not positive definite. Solving
+ * K_cc z_c = b_c - K_cd z_d is what the solve with cond_lu does, with a band of n_alg unknowns
+ * instead of nz. */
+static pl_status condense_setup(pl_system *s, pl_error *err)
+{
+    int nz = s->nz, k = s->k, na = s->n_alg, ka = 0;
+    s->cond_z = pl_calloc((size_t)na, sizeof(int));
+    if (!s->cond_z) return pl_fail(err, PL_E_NOMEM, "out of memory for the condensation of %d coordinates", na);
+    for (int i = 0, a = 0; i < nz; i++)
+        if (is_alg(s, i)) s->cond_z[a++] = i;
+    for (int a = 0; a < na; a++)
+        for (int j = s->cond_z[a] + 1; j <= s->cond_z[a] + k && j < nz; j++)
+            if (PL_BAND_AT(&s->K, j, s->cond_z[a]) != 0.0 && is_alg(s, j)) {
+                int d = cond_index(s, j) - a;
+                if (d > ka) ka = d;
+            }
+    pl_status st = pl_bandchol_init(&s->cond_chol, na, ka, err);
+    if (st) return st;
+    fill_sub_band(&s->K, s->cond_z, na, &s->cond_chol);
+    if (pl_bandchol_factor(&s->cond_chol, NULL) == PL_OK) return PL_OK; /* K, hence K_cc, symmetric */
+    pl_bandchol_free(&s->cond_chol);
+    s->cond_lu_used = 1;
+    st = pl_bandlu_init(&s->cond_cc, na, ka, err);
+    if (st) return st;
+    memset(s->cond_cc.ab, 0, sizeof(double) * (size_t)(3 * ka + 1) * (size_t)na);
+    for (int a = 0; a < na; a++)
+        for (int b = a - ka < 0 ? 0 : a - ka; b <= a + ka && b < na; b++)
+            if (abs(s->cond_z[b] - s->cond_z[a]) <= k)
+                PL_BANDLU_AT(&s->cond_cc, a, b) = PL_BAND_AT(&s->K, s->cond_z[a], s->cond_z[b]);
+    if (pl_bandlu_factor(&s->cond_cc, err))
+        return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
+    return PL_OK;
+}
+
 pl_status pl_sys_finish(pl_system *s, pl_error *err)
 {
     int nz = s->nz, k = s->k;
@@ -102,19 +166,19 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
         if (is_alg(s, i)) s->n_alg++;
         else s->qz[s->nq++] = i;
     }
-    pl_status st = pl_bandchol_init(&s->mass_chol, nz, k, err);
+    /* M0 on the dynamic coordinates in their own numbering q: the condensed rows and columns
+     * (zero mass) dropped, which narrows the band too (the reduced FEM's 5 in z to 3 in q) */
+    int nq = s->nq, km = 0;
+    for (int a = 0; a < nq; a++)
+        for (int b = a + 1; b < nq && s->qz[b] - s->qz[a] <= k; b++)
+            if (PL_BAND_AT(&s->M0, s->qz[b], s->qz[a]) != 0.0 && b - a > km) km = b - a;
+    pl_status st = pl_bandchol_init(&s->mass_chol, nq, km, err);
     if (st) return st;
-    for (int j = 0; j < nz; j++)
-        for (int i = j; i <= j + k && i < nz; i++) {
-            double v = (is_alg(s, i) || is_alg(s, j)) ? (i == j ? 1.0 : 0.0) : PL_BAND_AT(&s->M0, i, j);
-            PL_BANDCHOL_AT(&s->mass_chol, i, j) = v;
-        }
+    fill_sub_band(&s->M0, s->qz, nq, &s->mass_chol);
     st = pl_bandchol_factor(&s->mass_chol, err);
     if (st) return pl_fail(err, PL_E_NUMERIC, "the mass matrix is not positive definite: %s", err ? err->message : "");
     s->mass_inv_hub = pl_dalloc((size_t)nz, err);
     if (!s->mass_inv_hub) return PL_E_NOMEM;
-    s->mass_inv_hub[s->hub] = 1.0;
-    pl_bandchol_solve(&s->mass_chol, s->mass_inv_hub, 1);
     if (s->n_alg > 0) {
         st = pl_bandlu_init(&s->cond_lu, nz, k, err);
         if (st) return st;
@@ -124,7 +188,11 @@ pl_status pl_sys_finish(pl_system *s, pl_error *err)
                     is_alg(s, i) ? PL_BAND_AT(&s->K, i, j) : (i == j ? 1.0 : 0.0);
         st = pl_bandlu_factor(&s->cond_lu, err);
         if (st) return pl_fail(err, PL_E_NUMERIC, "the electrical stiffness K^E is singular");
+        st = condense_setup(s, err);
+        if (st) return st;
     }
+    s->mass_inv_hub[s->hub] = 1.0;
+    pl_sys_mass_solve(s, 0.0, s->mass_inv_hub);
     return PL_OK;
 }
 
@@ -168,13 +236,7 @@ int pl_sys_q_index(const pl_system *s, int j)
 {
     if (!s->alg) return j; /* no condensed coordinates: q is z */
     if (s->alg[j]) return -1;
-    int lo = 0, hi = s->nq - 1; /* qz is increasing */
-    while (lo < hi) {
-        int mid = lo + (hi - lo) / 2;
-        if (s->qz[mid] < j) lo = mid + 1;
-        else hi = mid;
-    }
-    return lo;
+    return find_sorted(s->qz, s->nq, j); /* qz is increasing */
 }
 
 double pl_sys_output_dot_q(const pl_system *s, int k, const double *x)
@@ -202,6 +264,29 @@ void pl_sys_condense(const pl_system *s, double *z, const double *u, double *wor
     pl_bandlu_solve(&s->cond_lu, work, 1);
     for (int i = 0; i < s->nz; i++)
         if (is_alg(s, i)) z[i] = work[i];
+}
+
+void pl_sys_condense_fast(const pl_system *s, double *z, const double *u, double *work)
+{
+    int na = s->n_alg, k = s->k, nz = s->nz, ld = k + 1;
+    if (na == 0) return;
+    const double *kb = s->K.a;
+    for (int a = 0; a < na; a++) z[s->cond_z[a]] = 0.0;
+    for (int a = 0; a < na; a++) { /* -K_cd z_d: row i of K, the condensed entries of z being 0 */
+        int i = s->cond_z[a], lo = i - k < 0 ? 0 : i - k, hi = i + k >= nz ? nz - 1 : i + k;
+        double v = 0.0;
+        for (int j = lo; j < i; j++) v -= kb[(size_t)ld * (size_t)j + (size_t)(i - j)] * z[j];
+        for (int j = i + 1; j <= hi; j++) v -= kb[(size_t)ld * (size_t)i + (size_t)(j - i)] * z[j];
+        work[a] = v;
+    }
+    for (int j = 0; u && j < s->nu; j++) { /* + (B u)_c */
+        const pl_spvec *b = &s->B[j];
+        for (int n = 0; n < b->n; n++)
+            if (is_alg(s, b->idx[n])) work[cond_index(s, b->idx[n])] += b->val[n] * u[j];
+    }
+    if (s->cond_lu_used) pl_bandlu_solve(&s->cond_cc, work, 1);
+    else pl_bandchol_solve(&s->cond_chol, work, 1);
+    for (int a = 0; a < na; a++) z[s->cond_z[a]] = work[a];
 }
 
 void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const double *u,
@@ -246,8 +331,7 @@ void pl_sys_force(const pl_system *s, const double *z, const double *zdot, const
         if (!(z0 == 0.0 && signbit(z0)))
             for (int i = 0; i < nz; i++) f[i] += z0;
     }
-    for (int i = 0; i < nz; i++)
-        if (is_alg(s, i)) f[i] = 0.0;
+    for (int a = 0; a < s->n_alg; a++) f[s->cond_z[a]] = 0.0;
 }
 
 void pl_sys_hub_terms(const pl_system *s, const double *z, const double *zdot, double *phi,
@@ -277,13 +361,24 @@ void pl_sys_energy(const pl_system *s, double *z, const double *zdot, const doub
 void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zdot, double *f,
                            double *work)
 {
+    double phi;
+    pl_sys_add_gyroscopic_phi(s, z, zdot, f, &phi, work);
+}
+
+void pl_sys_add_gyroscopic_phi(const pl_system *s, const double *z, const double *zdot, double *f,
+                               double *phi, double *work)
+{
     int nz = s->nz;
     double *r = work, *rd = work + nz, *gr = work + 2 * nz;
     pl_sys_z_to_r(s, z, r);
     pl_sys_z_to_r(s, zdot, rd);
     pl_band_gemv(&s->G, r, gr); /* G r */
-    double psi = 0.0;
-    for (int i = 0; i < nz; i++) psi += rd[i] * gr[i];
+    double psi = 0.0, ph = 0.0;
+    for (int i = 0; i < nz; i++) {
+        psi += rd[i] * gr[i];
+        ph += r[i] * gr[i];
+    }
+    *phi = ph;
     double w = zdot[s->hub];
     /* In r: g_theta = 2 theta' (r^T G r'), g_r = -theta'^2 G r; in z: g_z = T^T g_r. */
     double g_hub = 2.0 * w * psi, tg = 0.0;
@@ -293,13 +388,19 @@ void pl_sys_add_gyroscopic(const pl_system *s, const double *z, const double *zd
         if (s->t) tg += s->t[i] * gi;
     }
     f[s->hub] -= g_hub + tg;
-    for (int i = 0; i < nz; i++)
-        if (is_alg(s, i)) f[i] = 0.0;
+    for (int a = 0; a < s->n_alg; a++) f[s->cond_z[a]] = 0.0;
 }
 
 void pl_sys_mass_solve(const pl_system *s, double phi, double *f)
 {
-    pl_bandchol_solve(&s->mass_chol, f, 1);
+    if (s->n_alg > 0) { /* gather the dynamic rows in place (qz[i] >= i, increasing) */
+        for (int i = 0; i < s->nq; i++) f[i] = f[s->qz[i]];
+        pl_bandchol_solve(&s->mass_chol, f, 1);
+        for (int i = s->nq - 1; i >= 0; i--) f[s->qz[i]] = f[i];
+        for (int a = 0; a < s->n_alg; a++) f[s->cond_z[a]] = 0.0;
+    } else {
+        pl_bandchol_solve(&s->mass_chol, f, 1);
+    }
     if (phi != 0.0) { /* Sherman-Morrison for M0 + phi e e^T */
         const double *m = s->mass_inv_hub;
         double c = phi * f[s->hub] / (1.0 + phi * m[s->hub]);

@@ -34,11 +34,12 @@ static double now_seconds(void)
     return (double)ts.tv_sec + 1e-9 * (double)ts.tv_nsec;
 }
 
-/* Scatter the dynamic entries v (nd) into a zeroed z vector (nz). */
+/* Scatter the dynamic entries v (nd) into z (nz), the condensed entries zeroed. */
 static void scatter(const pl_sim_ctx *c, const double *v, double *z)
 {
-    memset(z, 0, sizeof(double) * (size_t)c->nz);
-    for (int i = 0; i < c->nd; i++) z[c->s->qz[i]] = v[i];
+    const pl_system *s = c->s;
+    for (int i = 0; i < c->nd; i++) z[s->qz[i]] = v[i];
+    for (int a = 0; a < s->n_alg; a++) z[s->cond_z[a]] = 0.0;
 }
 
 /* Acceleration a = M(q)^-1 (B u - K z - D z' - g) in c->f, from c->z, c->zd, c->u; with a
@@ -46,12 +47,11 @@ static void scatter(const pl_sim_ctx *c, const double *v, double *z)
 void pl_sim_accel(pl_sim_ctx *c, double t)
 {
     const pl_system *s = c->s;
-    pl_sys_condense(s, c->z, c->u, c->work);
+    pl_sys_condense_fast(s, c->z, c->u, c->work);
     pl_sys_force(s, c->z, c->zd, c->u, c->f, c->work);
     double phi = 0.0;
     if (!c->o->linear) {
-        pl_sys_add_gyroscopic(s, c->z, c->zd, c->f, c->work);
-        pl_sys_hub_terms(s, c->z, NULL, &phi, NULL, c->work);
+        pl_sys_add_gyroscopic_phi(s, c->z, c->zd, c->f, &phi, c->work);
     }
     c->phi_last = phi;
     if (c->o->hub_motion) c->tau = pl_simp_solve(c, t, phi, c->f);
@@ -82,6 +82,27 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
         c->fail_t = t;
         return -1;
     }
+    /* The accelerations depend on t only through the inputs u and, with a prescribed hub
+     * motion, theta''(t): the same mechanical state and inputs as a held evaluation give the
+     * same accelerations, bit for bit. That is frequent: ARKODE's Newton iteration of every
+     * stage starts at the step's initial state, and the inputs are constant between their
+     * breaks. The held evaluation is replaced by a new one only when the call before was not
+     * answered by it either: the stages' own evaluations between those at the initial state
+     * (one each) leave it in place, a new step (two new states in a row) replaces it. The
+     * linearized model with the exact Newton matrix deduces its stage derivatives (no
+     * evaluations in between): there every new state replaces it. */
+    size_t nx2 = sizeof(double) * 2 * (size_t)nd, nub = sizeof(double) * (size_t)c->s->nu;
+    if (c->rc_valid && !c->o->hub_motion && memcmp(xv, c->rc_x, nx2) == 0 && memcmp(c->u, c->rc_u, nub) == 0) {
+        for (int i = 0; i < nd; i++) {
+            dv[i] = xv[nd + i];
+            dv[nd + i] = c->rc_a[i];
+        }
+        c->phi_last = c->rc_phi;
+        c->rc_hit = 1;
+        return 0;
+    }
+    int keep = c->rc_valid && c->rc_hit && !c->newton_exact;
+    c->rc_hit = 0;
     pl_sim_accel(c, t);
     c->n_rhs++;
     for (int i = 0; i < nd; i++) {
@@ -95,6 +116,12 @@ int pl_sim_rhs(sunrealtype t, N_Vector x, N_Vector xdot, void *user)
             return 1;
         }
     }
+    if (keep) return 0;
+    memcpy(c->rc_x, xv, nx2);
+    memcpy(c->rc_u, c->u, nub);
+    for (int i = 0; i < nd; i++) c->rc_a[i] = dv[nd + i];
+    c->rc_phi = c->phi_last;
+    c->rc_valid = 1;
     return 0;
 }
 
