@@ -246,6 +246,7 @@ static pl_status observe(pl_sim *sim, int record, pl_error *err)
         pl_sim_accel(c, t);
         tau = c->tau;
     }
+    c->rc_valid = 0; /* its state is overwritten by the observation */
     pl_sys_z_to_q(s, c->z, sim->oq);
     pl_sys_z_to_q(s, c->zd, sim->oqd);
     pl_system_outputs(s, sim->oq, sim->oy);
@@ -397,7 +398,7 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
     size_t fp = (size_t)o->field_points, nr = s->nr > 0 ? (size_t)s->nr : 0;
     size_t nco = o->ctrl ? (size_t)o->ctrl->nc : 0;
     c->mem = pl_dalloc(6 * nz + 3 * nq + 3 * nu + ny + fp + nr, err);
-    sim->obs = c->mem ? pl_dalloc(2 * nq + ny + nu + nco + 1, err) : NULL;
+    sim->obs = c->mem ? pl_dalloc(ny + nu + nco + 1, err) : NULL;
     if (!sim->obs) {
         sim_free(sim);
         return PL_E_NOMEM;
@@ -417,9 +418,11 @@ pl_status pl_sim_create_run(const pl_system *s, const pl_sim_options *o, double 
     c->rc_a = m, m += nq;
     c->rc_u = m, m += nu;
     c->wood = m;
+    /* The observed q, q' share the held evaluation's state (2 nq): an observation drops the held
+     * evaluation, and the next evaluation (a step: the state changes) overwrites them. */
+    sim->oq = c->rc_x;
+    sim->oqd = c->rc_x + nq;
     m = sim->obs;
-    sim->oq = m, m += nq;
-    sim->oqd = m, m += nq;
     sim->oy = m, m += ny;
     sim->ou = m, m += nu;
     sim->oxc = m;
