@@ -197,3 +197,21 @@ int pl_test_png_colours(const char *path)
     pclose(p);
     return out[0] ? atoi(out) : -1;
 }
+
+double pl_test_rnd(unsigned *s)
+{
+    *s = *s * 1103515245u + 12345u;
+    return ((*s >> 8) & 0xffff) / 32768.0 - 1.0;
+}
+
+void pl_test_fill_sym_band(struct pl_band *a, double *dense, double shift, unsigned *seed)
+{
+    int n = a->n, k = a->k;
+    memset(dense, 0, sizeof(double) * (size_t)n * (size_t)n);
+    for (int j = 0; j < n; j++)
+        for (int i = j; i <= j + k && i < n; i++) {
+            double v = pl_test_rnd(seed) + (i == j ? shift : 0.0);
+            PL_BAND_AT(a, i, j) = v;
+            dense[(size_t)i + (size_t)n * (size_t)j] = dense[(size_t)j + (size_t)n * (size_t)i] = v;
+        }
+}

@@ -54,6 +54,14 @@ int pl_test_count_entries(const char *dir);
 void pl_test_assert_cli_refused(const char *args, const char *want, const char *const *files, const char *file,
                                 int line);
 
+/* A pseudo-random value in [-1, 1) from the state *s (a linear congruential step): the random
+ * matrices of the band tests, the same on every platform. */
+double pl_test_rnd(unsigned *s);
+/* A random symmetric band matrix (its lower triangle written: PL_BAND_AT of the upper reads it
+ * back), shifted by `shift` on the diagonal, and its dense copy dense[i + n j]. */
+struct pl_band;
+void pl_test_fill_sym_band(struct pl_band *a, double *dense, double shift, unsigned *seed);
+
 /* Fails the test unless path is a PNG (signature, IHDR) of width w and height h pixels. */
 #define assert_png_size(path, w, h) pl_test_assert_png_size((path), (w), (h), __FILE__, __LINE__)
 void pl_test_assert_png_size(const char *path, unsigned w, unsigned h, const char *file, int line);

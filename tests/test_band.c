@@ -8,12 +8,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static double rnd(unsigned *s)
-{
-    *s = *s * 1103515245u + 12345u;
-    return ((*s >> 8) & 0xffff) / 32768.0 - 1.0;
-}
-
 /* A random general band matrix in the LU factor's layout (not diagonally dominant, so that
  * pivoting is exercised), and its dense copy. */
 static void fill_lu(pl_bandlu *f, double *dense, unsigned *seed)
@@ -22,23 +16,9 @@ static void fill_lu(pl_bandlu *f, double *dense, unsigned *seed)
     memset(dense, 0, sizeof(double) * (size_t)n * (size_t)n);
     for (int j = 0; j < n; j++)
         for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < n; i++) {
-            double v = rnd(seed);
+            double v = pl_test_rnd(seed);
             PL_BANDLU_AT(f, i, j) = v;
             dense[(size_t)i + (size_t)n * (size_t)j] = v;
-        }
-}
-
-/* A random symmetric band matrix (lower triangle written, PL_BAND_AT of the upper must read it
- * back), shifted by `shift` on the diagonal, and its dense copy. */
-static void fill_sym(pl_band *a, double *dense, double shift, unsigned *seed)
-{
-    int n = a->n, k = a->k;
-    memset(dense, 0, sizeof(double) * (size_t)n * (size_t)n);
-    for (int j = 0; j < n; j++)
-        for (int i = j; i <= j + k && i < n; i++) {
-            double v = rnd(seed) + (i == j ? shift : 0.0);
-            PL_BAND_AT(a, i, j) = v;
-            dense[(size_t)i + (size_t)n * (size_t)j] = dense[(size_t)j + (size_t)n * (size_t)i] = v;
         }
 }
 
@@ -54,8 +34,8 @@ static void symmetric_products_match_dense(void **state)
         assert_int_equal((int)pl_band_size(&a), (k + 1) * n);
         double *dense = malloc(sizeof(double) * (size_t)n * (size_t)n), *x = malloc(sizeof(double) * (size_t)n),
                *y = malloc(sizeof(double) * (size_t)n), *ax = malloc(sizeof(double) * (size_t)n);
-        fill_sym(&a, dense, 0.0, &seed);
-        for (int i = 0; i < n; i++) x[i] = rnd(&seed), y[i] = rnd(&seed);
+        pl_test_fill_sym_band(&a, dense, 0.0, &seed);
+        for (int i = 0; i < n; i++) x[i] = pl_test_rnd(&seed), y[i] = pl_test_rnd(&seed);
         for (int i = 0; i < n; i++)
             for (int j = 0; j < n; j++) {
                 double d = dense[(size_t)i + (size_t)n * (size_t)j];
@@ -96,7 +76,7 @@ static void real_solve_matches_dense(void **state)
                *y = malloc(sizeof(double) * 2 * (size_t)n);
         int *piv = malloc(sizeof(int) * (size_t)n);
         fill_lu(&lu, dense, &seed);
-        for (int i = 0; i < 2 * n; i++) x[i] = y[i] = rnd(&seed);
+        for (int i = 0; i < 2 * n; i++) x[i] = y[i] = pl_test_rnd(&seed);
         assert_int_equal(pl_bandlu_factor(&lu, NULL), PL_OK);
         pl_bandlu_solve(&lu, x, 2); /* two right-hand sides */
         assert_int_equal(LAPACKE_dgesv(LAPACK_COL_MAJOR, n, 2, dense, n, piv, y, n), 0);
@@ -122,9 +102,9 @@ static void cholesky_solve_matches_dense(void **state)
         double *dense = malloc(sizeof(double) * (size_t)n * (size_t)n), *x = malloc(sizeof(double) * 3 * (size_t)n),
                *y = malloc(sizeof(double) * 3 * (size_t)n);
         /* diagonal shift 2k + 1.5 > the off-diagonal row sums: positive definite, yet not by far */
-        fill_sym(&a, dense, 2.0 * k + 1.5, &seed);
+        pl_test_fill_sym_band(&a, dense, 2.0 * k + 1.5, &seed);
         memcpy(f.ab, a.a, sizeof(double) * pl_band_size(&a)); /* the same layout */
-        for (int i = 0; i < 3 * n; i++) x[i] = y[i] = rnd(&seed);
+        for (int i = 0; i < 3 * n; i++) x[i] = y[i] = pl_test_rnd(&seed);
         assert_int_equal(pl_bandchol_factor(&f, NULL), PL_OK);
         pl_bandchol_solve(&f, x, 3);
         assert_int_equal(LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', n, 3, dense, n, y, n), 0);
@@ -160,11 +140,11 @@ static void complex_solve_matches_dense(void **state)
         int *piv = malloc(sizeof(int) * (size_t)n);
         for (int j = 0; j < n; j++)
             for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < n; i++) {
-                double complex v = rnd(&seed) + I * rnd(&seed);
+                double complex v = pl_test_rnd(&seed) + I * pl_test_rnd(&seed);
                 lu.ab[(size_t)(2 * k + i - j) + (size_t)(3 * k + 1) * (size_t)j] = v;
                 dense[(size_t)i + (size_t)n * (size_t)j] = v;
             }
-        for (int i = 0; i < n; i++) x[i] = y[i] = rnd(&seed) + I * rnd(&seed);
+        for (int i = 0; i < n; i++) x[i] = y[i] = pl_test_rnd(&seed) + I * pl_test_rnd(&seed);
         assert_int_equal(pl_zbandlu_factor(&lu, NULL), PL_OK);
         pl_zbandlu_solve(&lu, x, 1);
         assert_int_equal(LAPACKE_zgesv(LAPACK_COL_MAJOR, n, 1, (lapack_complex_double *)dense, n, piv,
@@ -201,13 +181,13 @@ static void narrow_factors_match_lapack_band(void **state)
         for (size_t i = 0; i < nab; i++) lu.ab[i] = 7.0, zl.ab[i] = 7.0 - 3.0 * I; /* garbage */
         for (int j = 0; j < n; j++)
             for (int i = j - k < 0 ? 0 : j - k; i <= j + k && i < n; i++) {
-                double v = (i == 0 && j == 0 && n > 1) ? 0.0 : rnd(&seed);
-                double complex z = (i == 0 && j == 0 && n > 1) ? 0.0 : rnd(&seed) + I * rnd(&seed);
+                double v = (i == 0 && j == 0 && n > 1) ? 0.0 : pl_test_rnd(&seed);
+                double complex z = (i == 0 && j == 0 && n > 1) ? 0.0 : pl_test_rnd(&seed) + I * pl_test_rnd(&seed);
                 size_t at = (size_t)(2 * k + i - j) + (size_t)ld * (size_t)j;
                 lu.ab[at] = ab[at] = v;
                 zl.ab[at] = zab[at] = z;
             }
-        for (int i = 0; i < n; i++) x[i] = y[i] = rnd(&seed), zx[i] = zy[i] = rnd(&seed) + I * rnd(&seed);
+        for (int i = 0; i < n; i++) x[i] = y[i] = pl_test_rnd(&seed), zx[i] = zy[i] = pl_test_rnd(&seed) + I * pl_test_rnd(&seed);
         assert_int_equal(pl_bandlu_factor_narrow(&lu, NULL), PL_OK);
         pl_bandlu_solve(&lu, x, 1);
         assert_int_equal(LAPACKE_dgbsv(LAPACK_COL_MAJOR, n, k, k, 1, ab, ld, piv, y, n), 0);

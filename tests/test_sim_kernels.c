@@ -13,25 +13,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-static double rnd(unsigned *s)
-{
-    *s = *s * 1103515245u + 12345u;
-    return ((double)((*s >> 8) & 0xffffff) / 16777216.0) - 0.5;
-}
-
-/* dense[i + n j] and the band of a random symmetric matrix with diagonal shift. */
-static void fill(pl_band *a, double *dense, double shift, unsigned *seed)
-{
-    int n = a->n, k = a->k;
-    memset(dense, 0, sizeof(double) * (size_t)n * (size_t)n);
-    for (int j = 0; j < n; j++)
-        for (int i = j; i <= j + k && i < n; i++) {
-            double v = rnd(seed) + (i == j ? shift : 0.0);
-            PL_BAND_AT(a, i, j) = v;
-            dense[(size_t)i + (size_t)n * (size_t)j] = dense[(size_t)j + (size_t)n * (size_t)i] = v;
-        }
-}
-
 static void band_kernels_match_dense(void **state)
 {
     (void)state;
@@ -46,8 +27,8 @@ static void band_kernels_match_dense(void **state)
             assert_int_equal(pl_bandchol_init(&f, n, k, NULL), PL_OK);
             double *d = malloc(sizeof(double) * (size_t)n * (size_t)n), *x = malloc(sizeof(double) * 2 * (size_t)n),
                    *y = malloc(sizeof(double) * 2 * (size_t)n), *ax = malloc(sizeof(double) * (size_t)n);
-            fill(&a, d, 2.0 * k + 1.5, &seed);
-            for (int i = 0; i < n; i++) x[i] = rnd(&seed), y[i] = rnd(&seed);
+            pl_test_fill_sym_band(&a, d, 2.0 * k + 1.5, &seed);
+            for (int i = 0; i < n; i++) x[i] = pl_test_rnd(&seed), y[i] = pl_test_rnd(&seed);
             pl_band_gemv(&a, x, ax);
             double xay = 0.0, scale = 0.0;
             for (int i = 0; i < n; i++) {
@@ -63,7 +44,7 @@ static void band_kernels_match_dense(void **state)
             assert_rel_floor(pl_band_dot(&a, y, x), xay, 1e-14, scale);
             memcpy(f.ab, a.a, sizeof(double) * pl_band_size(&a));
             assert_int_equal(pl_bandchol_factor(&f, NULL), PL_OK);
-            for (int i = 0; i < 2 * n; i++) x[i] = y[i] = rnd(&seed);
+            for (int i = 0; i < 2 * n; i++) x[i] = y[i] = pl_test_rnd(&seed);
             pl_bandchol_solve(&f, x, 2);
             assert_int_equal(LAPACKE_dposv(LAPACK_COL_MAJOR, 'L', n, 2, d, n, y, n), 0);
             for (int i = 0; i < 2 * n; i++) assert_rel_floor(x[i], y[i], 1e-12, 1.0);
@@ -96,8 +77,8 @@ static void condensation_and_mass_solve(void **state)
         if (s->alg[i]) ca[a++] = i;
         else cd[q++] = i;
     }
-    for (int j = 0; j < s->nu; j++) u[j] = 10.0 * rnd(&seed);
-    for (int q = 0; q < nq; q++) z[cd[q]] = 1e-3 * rnd(&seed);
+    for (int j = 0; j < s->nu; j++) u[j] = 10.0 * pl_test_rnd(&seed);
+    for (int q = 0; q < nq; q++) z[cd[q]] = 1e-3 * pl_test_rnd(&seed);
     for (int a = 0; a < na; a++) z[ca[a]] = 1.0; /* overwritten */
     /* reference: K_cc z_c = (B u)_c - K_cd z_d */
     for (int a = 0; a < na; a++) {
@@ -129,7 +110,7 @@ static void condensation_and_mass_solve(void **state)
 
     /* (M0 + phi e_hub e_hub^T) a = f on the dynamic rows, 0 on the condensed ones */
     double phi = 0.37 * PL_BAND_AT(&s->M0, s->hub, s->hub);
-    for (int i = 0; i < nz; i++) w[i] = s->alg[i] ? 0.0 : rnd(&seed);
+    for (int i = 0; i < nz; i++) w[i] = s->alg[i] ? 0.0 : pl_test_rnd(&seed);
     for (int q = 0; q < nq; q++) {
         b[q] = w[cd[q]];
         for (int c = 0; c < nq; c++)
@@ -146,7 +127,7 @@ static void condensation_and_mass_solve(void **state)
     /* the gyroscopic terms and phi from one product equal the separate evaluations */
     double *zdot = calloc((size_t)nz, sizeof(double)), *f1 = calloc((size_t)nz, sizeof(double)),
            *f2 = calloc((size_t)nz, sizeof(double));
-    for (int q = 0; q < nq; q++) zdot[cd[q]] = rnd(&seed);
+    for (int q = 0; q < nq; q++) zdot[cd[q]] = pl_test_rnd(&seed);
     zdot[s->hub] = 3.0;
     double phi1, phi2;
     pl_sys_add_gyroscopic_phi(s, z, zdot, f1, &phi1, w);
