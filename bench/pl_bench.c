@@ -8,15 +8,18 @@
  *       pl_simulate (model build excluded, timed separately), steps, time per step, peak |tip|;
  *       --tip-out writes "t_s,tip_m" rows at dt_out for the comparison with the peers.
  *   pl_bench freq --model M --size N [--points P] [--fmin F0] [--fmax F1] [--input J]
- *                 [--output K] [--freq-in FILE] [--out FILE] [--jobs T]
+ *                 [--output K] [--freq-in FILE] [--out FILE] [--jobs T] [--counts]
  *       pl_freqresp at P log-spaced frequencies (or those of FILE, one per line): wall time,
  *       time per frequency (wall and CPU seconds: on a busy machine the CPU time is the
- *       comparable one); --jobs spreads them over T threads; --out writes "f_Hz,re,im".
+ *       comparable one); --jobs spreads them over T threads; --out writes "f_Hz,re,im";
+ *       --counts adds the work per frequency (refinement steps, double-double residuals) from a
+ *       second, untimed pass (pl_freqresp_counted).
  * Both print the build time and the peak resident memory of the process (getrusage), so that
  * one process per case gives the memory of that case alone.
  */
 #define _POSIX_C_SOURCE 200809L
 #include "piezolink.h"
+#include "freq.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -90,7 +93,7 @@ int main(int argc, char **argv)
     }
     int is_sim = !strcmp(argv[1], "sim");
     const char *model = "fem", *tip_out = NULL, *out = NULL, *freq_in = NULL;
-    int size = 10, linear = 0, points = 1000, input = PL_IN_TORQUE, output = PL_OUT_TIP, jobs = 1;
+    int size = 10, linear = 0, counts = 0, points = 1000, input = PL_IN_TORQUE, output = PL_OUT_TIP, jobs = 1;
     pl_sim_options so;
     pl_sim_options_default(&so);
     double fmin = 0.1, fmax = 1e4;
@@ -99,6 +102,10 @@ int main(int argc, char **argv)
         const char *a = argv[i], *v = i + 1 < argc ? argv[i + 1] : NULL;
         if (!strcmp(a, "--linear")) {
             linear = 1;
+            continue;
+        }
+        if (!strcmp(a, "--counts")) {
+            counts = 1;
             continue;
         }
         if (!v) return die(a, NULL);
@@ -214,6 +221,9 @@ int main(int argc, char **argv)
         pl_status r = pl_freqresp_threads(s, input, output, f, n, jobs, re, im, sing, &e);
         double wall = now() - t0, cpu = cpu_now() - c0;
         if (r) rc = die("freqresp", &e);
+        pl_freq_counts cnt = {0, 0, 0};
+        if (counts && !r && pl_freqresp_counted(s, input, output, f, n, re, im, sing, &cnt, &e))
+            rc = die("freqresp (counted)", &e);
         int ns = 0;
         for (int i = 0; i < n; i++) ns += sing[i];
         if (out) {
@@ -225,9 +235,9 @@ int main(int argc, char **argv)
         }
         printf("{\"kind\":\"freq\",\"model\":\"%s\",\"size\":%d,\"ndof\":%d,\"points\":%d,"
                "\"build_s\":%.9g,\"wall_s\":%.9g,\"cpu_s\":%.9g,\"per_freq_s\":%.9g,\"threads\":%d,\"singular\":%d,"
-               "\"maxrss_kb\":%ld,\"ok\":%d}\n",
+               "\"maxrss_kb\":%ld,\"steps_per_freq\":%.9g,\"exact_per_freq\":%.9g,\"ok\":%d}\n",
                model, size, pl_system_ndof(s), n, build_s, wall, cpu, wall / n, jobs, ns, maxrss_kb(),
-               r == PL_OK);
+               counts ? (double)cnt.steps / n : -1.0, counts ? (double)cnt.exact / n : -1.0, r == PL_OK);
         free(f);
         free(re);
         free(im);
