@@ -692,7 +692,8 @@ pl_status pl_sim_ga_probe(pl_sim *sim, double h, const double *x0, const double 
     if (sim->o.method != PL_SIM_GENALPHA)
         return pl_fail(err, PL_E_INVALID, "the probe of one step needs method genalpha");
     int flag = pl_ga_probe(&sim->c, sim->t, h, x0, a0, x1, a1);
-    return flag ? integ_fail(&sim->c, flag, "the step", err) : PL_OK;
+    if (flag) return integ_fail(&sim->c, flag, "the step", err);
+    return observe(sim, 0, err); /* its evaluations overwrote the observed q, q' (shared storage) */
 }
 
 double pl_sim_time(const pl_sim *sim) { return sim->t; }
